@@ -1,0 +1,177 @@
+"""Container geometry: inside tests, bounds, and wall sampling for boundary particles.
+
+A container's surface is where the fluid's volume ends. Fluid lattice sites sit d/2
+inside it and boundary particles d/2 outside it, so a fluid particle at rest next to a
+flat wall sees the boundary layer at the lattice spacing d, as it would see the next
+lattice layer (our choice; the paper is silent on boundaries).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Box", "Cylinder", "Goblet", "make_container"]
+
+
+def _grid_1d(lo: float, hi: float, spacing: float) -> np.ndarray:
+    """Points from lo to hi inclusive at a spacing as close to ``spacing`` as fits."""
+    n = max(int(round((hi - lo) / spacing)), 1)
+    return np.linspace(lo, hi, n + 1)
+
+
+@dataclass(frozen=True)
+class Box:
+    """Axis-aligned box [min, max]; ``closed`` puts a lid on top."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    closed: bool = True
+
+    def bounds(self):
+        return self.lower.copy(), self.upper.copy()
+
+    def contains(self, p: np.ndarray, *, tol: float = 0.0) -> np.ndarray:
+        """Whether points (n, 3) lie inside, ``tol`` [m] beyond the walls still counting."""
+        inside = np.all((p >= self.lower - tol) & (p <= self.upper + tol), axis=1)
+        if not self.closed:  # above an open top is not outside the container
+            inside |= np.all((p[:, :2] >= self.lower[:2] - tol) & (p[:, :2] <= self.upper[:2] + tol), axis=1) & (
+                p[:, 2] > self.upper[2])
+        return inside
+
+    def sample_wall(self, d: float) -> np.ndarray:
+        lo = self.lower - 0.5 * d
+        hi = self.upper + 0.5 * d
+        gx, gy, gz = (_grid_1d(lo[k], hi[k], d) for k in range(3))
+        faces = []
+        # Each edge and corner belongs to exactly one face: x-faces take everything,
+        # y-faces skip the x extremes, z-faces skip both.
+        for x in (gx[0], gx[-1]):
+            yy, zz = np.meshgrid(gy, gz, indexing="ij")
+            faces.append(np.column_stack([np.full(yy.size, x), yy.ravel(), zz.ravel()]))
+        for y in (gy[0], gy[-1]):
+            xx, zz = np.meshgrid(gx[1:-1], gz, indexing="ij")
+            faces.append(np.column_stack([xx.ravel(), np.full(xx.size, y), zz.ravel()]))
+        for z in (gz[0], gz[-1]) if self.closed else (gz[0],):
+            xx, yy = np.meshgrid(gx[1:-1], gy[1:-1], indexing="ij")
+            faces.append(np.column_stack([xx.ravel(), yy.ravel(), np.full(xx.size, z)]))
+        pts = np.concatenate(faces)
+        if not self.closed:
+            pts = pts[pts[:, 2] < gz[-1] - 1e-9 * d]  # no rim row above the walls' top
+        return pts
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """Vertical cylinder with its axis at ``center`` (x, y); ``closed`` puts a lid on top."""
+
+    center: np.ndarray
+    radius: float
+    bottom: float
+    height: float
+    closed: bool = True
+
+    def bounds(self):
+        c = self.center
+        return (np.array([c[0] - self.radius, c[1] - self.radius, self.bottom]),
+                np.array([c[0] + self.radius, c[1] + self.radius, self.bottom + self.height]))
+
+    def contains(self, p, *, tol: float = 0.0):
+        r = np.hypot(p[:, 0] - self.center[0], p[:, 1] - self.center[1])
+        ok = (r <= self.radius + tol) & (p[:, 2] >= self.bottom - tol)
+        if self.closed:
+            ok &= p[:, 2] <= self.bottom + self.height + tol
+        return ok
+
+    def sample_wall(self, d: float) -> np.ndarray:
+        R = self.radius + 0.5 * d
+        z0, z1 = self.bottom - 0.5 * d, self.bottom + self.height + 0.5 * d
+        n_theta = max(int(round(2 * math.pi * R / d)), 6)
+        theta = 2 * math.pi * np.arange(n_theta) / n_theta
+        zs = _grid_1d(z0, z1, d)
+        if not self.closed:
+            zs = zs[:-1]
+        tt, zz = np.meshgrid(theta, zs, indexing="ij")
+        wall = np.column_stack([self.center[0] + R * np.cos(tt.ravel()), self.center[1] + R * np.sin(tt.ravel()), zz.ravel()])
+        caps = [self._disc(z0, R - 0.5 * d, d)]
+        if self.closed:
+            caps.append(self._disc(z1, R - 0.5 * d, d))
+        return np.concatenate([wall] + caps)
+
+    def _disc(self, z, radius, d):
+        # Concentric rings at spacing d, each sampled at about d: no lattice seams.
+        pts = [np.array([[self.center[0], self.center[1], z]])]
+        for k in range(1, int(radius / d + 1e-9) + 1):
+            rk = k * d
+            m = max(int(round(2 * math.pi * rk / d)), 6)
+            th = 2 * math.pi * (np.arange(m) + 0.5 * (k % 2)) / m
+            pts.append(np.column_stack([self.center[0] + rk * np.cos(th), self.center[1] + rk * np.sin(th), np.full(m, z)]))
+        return np.concatenate(pts)
+
+
+@dataclass(frozen=True)
+class Goblet:
+    """Surface of revolution about the vertical axis through ``center``, open at the top.
+
+    ``profile`` is the inner wall as (radius, height) points, from the axis at the bottom
+    (radius 0) to the rim, heights non-decreasing.
+    """
+
+    profile: np.ndarray
+    center: np.ndarray
+
+    def bounds(self):
+        rmax = float(self.profile[:, 0].max())
+        c = self.center
+        return (np.array([c[0] - rmax, c[1] - rmax, self.profile[0, 1]]),
+                np.array([c[0] + rmax, c[1] + rmax, self.profile[-1, 1]]))
+
+    def radius_at(self, z: np.ndarray) -> np.ndarray:
+        """Inner radius at height z (the widest profile point at that height); 0 below the bottom."""
+        zp, rp = self.profile[:, 1], self.profile[:, 0]
+        # np.interp takes the last of repeated heights, i.e. the outer end of a flat floor.
+        r = np.interp(z, zp, rp)
+        return np.where(z < zp[0], 0.0, r)
+
+    def contains(self, p, *, tol: float = 0.0):
+        r = np.hypot(p[:, 0] - self.center[0], p[:, 1] - self.center[1])
+        z = p[:, 2]
+        rim = self.profile[-1, 1]
+        below_rim = (z >= self.profile[0, 1] - tol) & (r <= self.radius_at(np.minimum(z, rim)) + tol)
+        return np.where(z > rim, True, below_rim)
+
+    def sample_wall(self, d: float) -> np.ndarray:
+        prof = self.profile
+        seg = np.diff(prof, axis=0)
+        lengths = np.hypot(seg[:, 0], seg[:, 1])
+        keep = lengths > 0
+        seg, lengths, starts = seg[keep], lengths[keep], prof[:-1][keep]
+        cum = np.concatenate([[0.0], np.cumsum(lengths)])
+        # Rings at arc-length spacing d along the profile, moved d/2 away from the fluid.
+        s = np.linspace(0.0, cum[-1], max(int(round(cum[-1] / d)), 1) + 1)
+        k = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1)
+        tangent = seg[k] / lengths[k, None]
+        normal = np.column_stack([tangent[:, 1], -tangent[:, 0]])  # down at the floor, out at the wall
+        rz = starts[k] + (s - cum[k])[:, None] * tangent + 0.5 * d * normal
+        pts = []
+        for r, z in rz:
+            n = max(int(round(2 * math.pi * r / d)), 1) if r > 0.25 * d else 1
+            rr = r if n > 1 else 0.0
+            th = 2 * math.pi * np.arange(n) / n
+            pts.append(np.column_stack([self.center[0] + rr * np.cos(th), self.center[1] + rr * np.sin(th), np.full(n, z)]))
+        return np.concatenate(pts)
+
+
+def make_container(spec: dict):
+    """Container from a validated scene-file mapping."""
+    shape = spec["shape"]
+    if shape == "box":
+        return Box(np.asarray(spec["min"], float), np.asarray(spec["max"], float), bool(spec.get("closed", True)))
+    if shape == "cylinder":
+        return Cylinder(np.asarray(spec["center"], float), float(spec["radius"]), float(spec["bottom"]),
+                        float(spec["height"]), bool(spec.get("closed", True)))
+    if shape == "goblet":
+        return Goblet(np.asarray(spec["profile"], float), np.asarray(spec.get("center", [0.0, 0.0]), float))
+    raise ValueError(f"unknown container shape {shape!r}")

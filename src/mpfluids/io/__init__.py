@@ -1,0 +1,1 @@
+"""File formats: H5Part particle frames, PLY meshes."""

@@ -1,0 +1,206 @@
+"""Pressure (Eq. 17), artificial viscosity (Eq. 6) and interfacial tension (Eqs. 18-21).
+
+Pair forces are written so that F_ij = -F_ji (momentum conserving), with V = 1/delta in
+the modified model (V = m/rho in the standard one):
+
+- Pressure, modified (Eq. 17 with p'_{i,j} read as p'_i, Solenthaler & Pajarola 2008):
+  F_i = -sum_j (p_i V_i^2 + p_j V_j^2) grad W_ij.  Standard (Eq. 5):
+  F_i = -sum_j m_i m_j (p_i / rho_i^2 + p_j / rho_j^2) grad W_ij.
+  Boundary b (Akinci 2012, pressure mirrored): F_i -= (V_b / V0) 2 p_i V_i^2 grad W_ib.
+- Viscosity (Eq. 6, denominator |x_ij|^2 + 0.01 h^2, Monaghan):
+  F_i = 2 (dim + 2) sum_j mu_ij V_i V_j (v_ij . x_ij) / (|x_ij|^2 + 0.01 h^2) grad W_ij,
+  mu_ij the mean of the two phases' dynamic viscosities rho0_k nu_k.
+- Interfacial tension: one indicator colour per phase k (c = 1 on phase k, else 0),
+  Shepard-normalised (Eq. 19); normal n_k = sum_j V_j (c'_jk - c'_ik) grad W_ij (Eq. 20,
+  whose extra W_ij factor we read as a typo: n = grad c); curvature
+  kappa_k = -sum_j V_j (nhat_jk - nhat_ik) . grad W_ij / sum_j V_j W_ij (Eq. 21);
+  F_i = (sigma / 2) V_i sum_k kappa_k n_k (Eq. 18). For two phases the halves from both
+  indicators are equal, so this equals the single-colour form; for three or more every
+  phase pair is treated alike. No tension where |n_k| < 0.1 / h (noise); the Shepard
+  normalisation makes n vanish at a free surface.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+from ..kernels import cubic_dw, cubic_w
+from ..neighbors import cell_coord, row_range
+
+__all__ = ["colour_pass", "normal_pass", "force_pass", "integrate", "squared_norms"]
+
+
+@nb.njit(cache=True, parallel=True)
+def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, h, colour, shepard):
+    """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij."""
+    h2 = h * h
+    n_phases = colour.shape[1]
+    for i in nb.prange(n):
+        cx = cell_coord(x[i, 0], origin[0], inv_cell, dims[0])
+        cy = cell_coord(x[i, 1], origin[1], inv_cell, dims[1])
+        cz = cell_coord(x[i, 2], origin[2], inv_cell, dims[2])
+        for k in range(n_phases):
+            colour[i, k] = 0.0
+        den = 0.0
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+                for j in range(s, e):
+                    d0 = x[i, 0] - x[j, 0]
+                    d1 = x[i, 1] - x[j, 1]
+                    d2 = x[i, 2] - x[j, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 < h2:
+                        vw = volume[j] * cubic_w(math.sqrt(r2), h)
+                        den += vw
+                        colour[i, phase[j]] += vw
+        for k in range(n_phases):
+            colour[i, k] /= den
+        shepard[i] = den
+
+
+@nb.njit(cache=True, parallel=True)
+def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, h, normal, nhat):
+    """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h)."""
+    h2 = h * h
+    n_phases = colour.shape[1]
+    threshold = 0.1 / h
+    for i in nb.prange(n):
+        cx = cell_coord(x[i, 0], origin[0], inv_cell, dims[0])
+        cy = cell_coord(x[i, 1], origin[1], inv_cell, dims[1])
+        cz = cell_coord(x[i, 2], origin[2], inv_cell, dims[2])
+        for k in range(n_phases):
+            normal[i, k, 0] = 0.0
+            normal[i, k, 1] = 0.0
+            normal[i, k, 2] = 0.0
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+                for j in range(s, e):
+                    d0 = x[i, 0] - x[j, 0]
+                    d1 = x[i, 1] - x[j, 1]
+                    d2 = x[i, 2] - x[j, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 < h2 and r2 > 0.0:
+                        r = math.sqrt(r2)
+                        g = volume[j] * cubic_dw(r, h) / r
+                        for k in range(n_phases):
+                            dc = g * (colour[j, k] - colour[i, k])
+                            normal[i, k, 0] += dc * d0
+                            normal[i, k, 1] += dc * d1
+                            normal[i, k, 2] += dc * d2
+        for k in range(n_phases):
+            mag = math.sqrt(normal[i, k, 0] ** 2 + normal[i, k, 1] ** 2 + normal[i, k, 2] ** 2)
+            inv = 1.0 / mag if mag > threshold else 0.0
+            nhat[i, k, 0] = normal[i, k, 0] * inv
+            nhat[i, k, 1] = normal[i, k, 1] * inv
+            nhat[i, k, 2] = normal[i, k, 2] * inv
+
+
+@nb.njit(cache=True, parallel=True)
+def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, bcell_start,
+               origin, inv_cell, dims, h, mass, dyn_viscosity, delta_lattice, modified,
+               sigma, normal, nhat, shepard, curvature, gravity, accel):
+    """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
+
+    Tension is off when ``sigma == 0`` (then ``normal``, ``nhat``, ``shepard``,
+    ``curvature`` are not read and may be dummies).
+    """
+    h2 = h * h
+    eta2 = 0.01 * h2
+    visc_factor = 2.0 * (3 + 2)
+    tension = sigma > 0.0
+    n_phases = curvature.shape[1]
+    for i in nb.prange(n):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        cx = cell_coord(xi0, origin[0], inv_cell, dims[0])
+        cy = cell_coord(xi1, origin[1], inv_cell, dims[1])
+        cz = cell_coord(xi2, origin[2], inv_cell, dims[2])
+        ki = phase[i]
+        mi = mass[ki]
+        vi = volume[i]
+        pvi = pressure[i] * vi * vi
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        if tension:
+            for k in range(n_phases):
+                curvature[i, k] = 0.0
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+                for j in range(s, e):
+                    d0 = xi0 - x[j, 0]
+                    d1 = xi1 - x[j, 1]
+                    d2 = xi2 - x[j, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 >= h2 or r2 == 0.0:
+                        continue
+                    r = math.sqrt(r2)
+                    g = cubic_dw(r, h) / r  # grad W_ij = g * x_ij
+                    kj = phase[j]
+                    vj = volume[j]
+                    pvj = pressure[j] * vj * vj
+                    if modified:
+                        cp = pvi + pvj  # Eq. 17
+                    else:
+                        mj = mass[kj]
+                        cp = pvi * mj / mi + pvj * mi / mj  # Eq. 5
+                    vd = (v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2
+                    mu = 0.5 * (dyn_viscosity[ki] + dyn_viscosity[kj])
+                    cv = visc_factor * mu * vi * vj * vd / (r2 + eta2)  # Eq. 6
+                    c = (cv - cp) * g
+                    f0 += c * d0
+                    f1 += c * d1
+                    f2 += c * d2
+                    if tension:
+                        for k in range(n_phases):
+                            curvature[i, k] -= vj * g * ((nhat[j, k, 0] - nhat[i, k, 0]) * d0
+                                                         + (nhat[j, k, 1] - nhat[i, k, 1]) * d1
+                                                         + (nhat[j, k, 2] - nhat[i, k, 2]) * d2)
+                s, e = row_range(bcell_start, dims, cx, cy + dy, cz + dz)
+                for b in range(s, e):
+                    d0 = xi0 - bx[b, 0]
+                    d1 = xi1 - bx[b, 1]
+                    d2 = xi2 - bx[b, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 >= h2 or r2 == 0.0:
+                        continue
+                    r = math.sqrt(r2)
+                    c = -delta_lattice * bvol[b] * 2.0 * pvi * cubic_dw(r, h) / r
+                    f0 += c * d0
+                    f1 += c * d1
+                    f2 += c * d2
+        if tension:
+            for k in range(n_phases):
+                if nhat[i, k, 0] != 0.0 or nhat[i, k, 1] != 0.0 or nhat[i, k, 2] != 0.0:
+                    kappa = curvature[i, k] / shepard[i]  # Eq. 21
+                    st = 0.5 * sigma * kappa * vi  # Eq. 18, half per indicator
+                    f0 += st * normal[i, k, 0]
+                    f1 += st * normal[i, k, 1]
+                    f2 += st * normal[i, k, 2]
+        accel[i, 0] = f0 / mi + gravity[0]
+        accel[i, 1] = f1 / mi + gravity[1]
+        accel[i, 2] = f2 / mi + gravity[2]
+
+
+@nb.njit(cache=True, parallel=True)
+def integrate(n, x, v, accel, dt):
+    """Symplectic Euler: v += dt a, then x += dt v with the new v."""
+    for i in nb.prange(n):
+        for c in range(3):
+            vc = v[i, c] + dt * accel[i, c]
+            v[i, c] = vc
+            x[i, c] += dt * vc
+
+
+@nb.njit(cache=True, parallel=True)
+def squared_norms(n, v, accel, speed2, accel2):
+    """|v_i|^2 and |a_i|^2 into preallocated arrays (their maxima set the time step)."""
+    for i in nb.prange(n):
+        speed2[i] = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
+        accel2[i] = accel[i, 0] ** 2 + accel[i, 1] ** 2 + accel[i, 2] ** 2

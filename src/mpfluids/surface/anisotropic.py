@@ -1,0 +1,324 @@
+"""Anisotropic kernels (Yu & Turk 2013; the paper's Eqs. 24 to 36).
+
+For every particle i, with neighbour radius l = 2h and weights
+w_ij = 1 - (|x_i - x_j| / l)^3 inside l (Eq. 28):
+
+- weighted mean xw_i = sum_j w_ij x_j / sum_j w_ij (Eq. 27),
+- smoothed centre xbar_i = (1 - lambda) x_i + lambda xw_i (Eq. 24),
+- covariance C_i = sum_j w_ij (x_j - xw_i)(x_j - xw_i)^T / sum_j w_ij (Eq. 26),
+- C_i = R Sigma R^T with sigma_1 >= sigma_2 >= sigma_3 (Eq. 29),
+- Sigma~ = k_s diag(sigma_1, max(sigma_2, sigma_1/k_r), max(sigma_3, sigma_1/k_r)) when the
+  particle has more than N_eps neighbours, else k_n I (Eqs. 30, 31),
+- G_i = (1/h) R Sigma~^-1 R^T (Eq. 32), kernel W(r, G) = det(G) P(|G r|) (Eq. 25).
+
+``neighbours="same_phase"`` runs every sum over particles of the particle's own phase
+(the per-phase baseline, Eqs. 24 to 32); ``"all_phases"`` runs them over neighbours of
+every phase (the paper's Eqs. 33 to 36), so that a particle at a liquid-liquid
+interface is an interior particle with a round kernel.
+
+Choices where the paper is loose (METHOD-NOTES, "Anisotropic kernels"): the neighbour
+count N includes the particle itself; the smoothing of Eq. 24 is applied to every
+particle, isolated or not; and the default k_s is the reciprocal of sigma_1 of a fully
+surrounded particle of a cubic lattice (:func:`default_k_s`), which makes G = I/h in the
+bulk (the paper's k_s = 1400 is that constant in its own, unstated, units).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+
+__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS"]
+
+NEIGHBOURS = ("same_phase", "all_phases")
+
+
+def default_k_s(particle_diameter: float, support_radius: float) -> float:
+    """k_s [1/m^2] such that k_s sigma_1 = 1 for a fully surrounded particle of a cubic lattice.
+
+    sigma_1 is the largest eigenvalue of the weighted covariance (Eq. 26) of a particle
+    of a cubic lattice of spacing ``particle_diameter`` with neighbour radius
+    l = 2 ``support_radius``; by symmetry all three eigenvalues are equal. With this
+    k_s, Sigma~ = I and G = I/h in the bulk (METHOD-NOTES: "k_s sigma_1 is about 1").
+
+    For h = 2d this gives k_s d^2 = 0.4151 (k_s = 41.51 m^-2 at d = 0.1 m).
+    """
+    if not particle_diameter > 0 or not support_radius > 0:
+        raise ValueError("particle_diameter and support_radius must be positive [m], "
+                         f"got {particle_diameter!r}, {support_radius!r}")
+    d, l = float(particle_diameter), 2.0 * float(support_radius)
+    n = int(math.ceil(l / d)) + 1
+    ax = np.arange(-n, n + 1) * d
+    gx, gy, gz = np.meshgrid(ax, ax, ax, indexing="ij")
+    r = np.sqrt(gx**2 + gy**2 + gz**2)
+    w = np.where(r < l, 1.0 - (r / l) ** 3, 0.0)
+    sigma = np.sum(w * gx**2) / np.sum(w)
+    return float(1.0 / sigma)
+
+
+@dataclass
+class AnisotropicKernels:
+    """Per-particle anisotropic kernels, in the caller's particle order.
+
+    Attributes
+    ----------
+    centres : ndarray, shape (n, 3) [m]
+        Smoothed kernel centres xbar_i (Eqs. 24, 33).
+    G : ndarray, shape (n, 3, 3) [1/m]
+        Kernel matrices (Eqs. 32, 36), symmetric positive definite.
+    metric : ndarray, shape (n, 6) [1/m^2]
+        Upper triangle (00, 01, 02, 11, 12, 22) of G^T G, for the splatting kernel.
+    det : ndarray, shape (n,) [1/m^3]
+        det(G).
+    extent : ndarray, shape (n, 3) [m]
+        Half extent of the support ellipsoid |G r| <= 1 along x, y, z.
+    n_neighbours : ndarray of int64, shape (n,)
+        N, the number of neighbours within l = 2h (the particle included).
+    """
+
+    centres: np.ndarray
+    G: np.ndarray
+    metric: np.ndarray
+    det: np.ndarray
+    extent: np.ndarray
+    n_neighbours: np.ndarray
+
+
+@nb.njit(cache=True)
+def _jacobi3(a, v):
+    """Eigen-decomposition of a symmetric 3x3 ``a`` in place: diag(a) = eigenvalues, columns of v = vectors."""
+    for p in range(3):
+        for q in range(3):
+            v[p, q] = 1.0 if p == q else 0.0
+    for _sweep in range(50):
+        off = a[0, 1] ** 2 + a[0, 2] ** 2 + a[1, 2] ** 2
+        scale = a[0, 0] ** 2 + a[1, 1] ** 2 + a[2, 2] ** 2
+        if off <= 1e-30 * scale or off == 0.0:
+            break
+        for pq in range(3):
+            p = 0 if pq < 2 else 1
+            q = 2 if pq > 0 else 1
+            apq = a[p, q]
+            if apq == 0.0:
+                continue
+            theta = (a[q, q] - a[p, p]) / (2.0 * apq)
+            if abs(theta) > 1e150:
+                t = 0.5 / theta
+            else:
+                t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
+            c = 1.0 / math.sqrt(t * t + 1.0)
+            s = t * c
+            for k in range(3):
+                akp = a[k, p]
+                akq = a[k, q]
+                a[k, p] = c * akp - s * akq
+                a[k, q] = s * akp + c * akq
+            for k in range(3):
+                apk = a[p, k]
+                aqk = a[q, k]
+                a[p, k] = c * apk - s * aqk
+                a[q, k] = s * apk + c * aqk
+            for k in range(3):
+                vkp = v[k, p]
+                vkq = v[k, q]
+                v[k, p] = c * vkp - s * vkq
+                v[k, q] = s * vkp + c * vkq
+
+
+@nb.njit(cache=True, parallel=True)
+def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, h, lam, k_r, k_s, k_n, n_eps,
+             centres, gmat, metric, det, ext, nn):
+    l = 2.0 * h
+    l2 = l * l
+    for i in nb.prange(xs.shape[0]):
+        cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
+        cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
+        cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
+        # Pass 1: weighted mean (Eqs. 27, 33).
+        sw = 0.0
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        cnt = 0
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+                for j in range(s, e):
+                    if same_phase and ps[j] != ps[i]:
+                        continue
+                    d0 = xs[j, 0] - xs[i, 0]
+                    d1 = xs[j, 1] - xs[i, 1]
+                    d2 = xs[j, 2] - xs[i, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 < l2:
+                        q = math.sqrt(r2) / l
+                        w = 1.0 - q * q * q  # Eqs. 28, 35
+                        sw += w
+                        # Offsets from x_i keep the sums well conditioned far from the origin.
+                        m0 += w * d0
+                        m1 += w * d1
+                        m2 += w * d2
+                        cnt += 1
+        m0 /= sw
+        m1 /= sw
+        m2 /= sw
+        # Pass 2: weighted covariance about the weighted mean (Eqs. 26, 34).
+        a = np.zeros((3, 3))
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+                for j in range(s, e):
+                    if same_phase and ps[j] != ps[i]:
+                        continue
+                    d0 = xs[j, 0] - xs[i, 0]
+                    d1 = xs[j, 1] - xs[i, 1]
+                    d2 = xs[j, 2] - xs[i, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 < l2:
+                        q = math.sqrt(r2) / l
+                        w = 1.0 - q * q * q
+                        e0 = d0 - m0
+                        e1 = d1 - m1
+                        e2 = d2 - m2
+                        a[0, 0] += w * e0 * e0
+                        a[0, 1] += w * e0 * e1
+                        a[0, 2] += w * e0 * e2
+                        a[1, 1] += w * e1 * e1
+                        a[1, 2] += w * e1 * e2
+                        a[2, 2] += w * e2 * e2
+        a[0, 0] /= sw
+        a[0, 1] /= sw
+        a[0, 2] /= sw
+        a[1, 1] /= sw
+        a[1, 2] /= sw
+        a[2, 2] /= sw
+        a[1, 0] = a[0, 1]
+        a[2, 0] = a[0, 2]
+        a[2, 1] = a[1, 2]
+        r = np.empty((3, 3))
+        _jacobi3(a, r)  # Eq. 29
+        # Sort the eigenpairs so that sigma_1 >= sigma_2 >= sigma_3.
+        ev = np.empty(3)
+        idx = np.empty(3, dtype=np.int64)
+        for k in range(3):
+            ev[k] = a[k, k]
+            idx[k] = k
+        for u in range(3):
+            for w_ in range(2 - u):
+                if ev[idx[w_]] < ev[idx[w_ + 1]]:
+                    t = idx[w_]
+                    idx[w_] = idx[w_ + 1]
+                    idx[w_ + 1] = t
+        sig = np.empty(3)
+        if cnt > n_eps:  # Eq. 31
+            s1 = ev[idx[0]]
+            sig[0] = k_s * s1
+            sig[1] = k_s * max(ev[idx[1]], s1 / k_r)
+            sig[2] = k_s * max(ev[idx[2]], s1 / k_r)
+        else:
+            sig[0] = k_n
+            sig[1] = k_n
+            sig[2] = k_n
+        # G = (1/h) R Sigma~^-1 R^T (Eq. 32), M = G^T G, G^-1 = h R Sigma~ R^T.
+        for p in range(3):
+            for q in range(3):
+                g = 0.0
+                mm = 0.0
+                for k in range(3):
+                    rk = r[p, idx[k]] * r[q, idx[k]]
+                    g += rk / sig[k]
+                    mm += rk / (sig[k] * sig[k])
+                gmat[i, p, q] = g / h
+                if p <= q:
+                    metric[i, p * 3 + q - (p * (p + 1)) // 2] = mm / (h * h)
+        det[i] = 1.0 / (h * h * h * sig[0] * sig[1] * sig[2])
+        for p in range(3):
+            e_ = 0.0
+            for k in range(3):
+                e_ += (r[p, idx[k]] * sig[k]) ** 2
+            ext[i, p] = h * math.sqrt(e_)
+        centres[i, 0] = xs[i, 0] + lam * m0  # Eq. 24: (1 - lambda) x_i + lambda xw_i
+        centres[i, 1] = xs[i, 1] + lam * m1
+        centres[i, 2] = xs[i, 2] + lam * m2
+        nn[i] = cnt
+
+
+def anisotropic_kernels(positions, phase, *, support_radius: float, particle_diameter: float | None = None,
+                        neighbours: str = "same_phase", lambda_: float = 0.9, k_r: float = 4.0,
+                        k_s: float | None = None, k_n: float = 0.5, n_eps: int = 25) -> AnisotropicKernels:
+    """Smoothed centres and kernel matrices G of every particle (Eqs. 24 to 32; 33 to 36).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions [m].
+    phase : array_like of int, shape (n,)
+        Phase index of each particle.
+    support_radius : float
+        Kernel support radius h [m]; the neighbour radius is l = 2h (Eq. 28).
+    particle_diameter : float, optional
+        Particle spacing d [m]; needed only when ``k_s`` is None.
+    neighbours : {"same_phase", "all_phases"}
+        Which neighbours enter the sums: the particle's own phase (Yu & Turk per
+        phase) or every phase (the paper's Eqs. 33 to 36).
+    lambda_ : float in [0, 1]
+        Centre smoothing weight lambda of Eq. 24 [dimensionless], default 0.9.
+    k_r : float >= 1
+        Largest allowed ratio sigma_1 / sigma_k (Eq. 31) [dimensionless], default 4.
+    k_s : float > 0, optional
+        Covariance scale of Eq. 31 [1/m^2]; default :func:`default_k_s` (G = I/h in the bulk).
+    k_n : float > 0
+        Sigma~ = k_n I of particles with at most ``n_eps`` neighbours [dimensionless], default 0.5.
+    n_eps : int >= 0
+        Neighbour-count threshold N_eps of Eq. 31, default 25.
+
+    Returns
+    -------
+    AnisotropicKernels
+    """
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3:
+        raise ValueError(f"positions must have shape (n, 3), got {x.shape}")
+    ph = np.ascontiguousarray(phase, dtype=np.int64)
+    if ph.shape != (x.shape[0],):
+        raise ValueError(f"phase must have shape ({x.shape[0]},), got {ph.shape}")
+    if neighbours not in NEIGHBOURS:
+        raise ValueError(f"neighbours must be one of {NEIGHBOURS}, got {neighbours!r}")
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    if not 0.0 <= lambda_ <= 1.0:
+        raise ValueError(f"lambda_ must lie in [0, 1], got {lambda_!r}")
+    if not k_r >= 1.0:
+        raise ValueError(f"k_r must be >= 1, got {k_r!r}")
+    if k_s is None:
+        if particle_diameter is None:
+            raise ValueError("particle_diameter is needed to compute the default k_s")
+        k_s = default_k_s(particle_diameter, support_radius)
+    if not k_s > 0:
+        raise ValueError(f"k_s must be positive [1/m^2], got {k_s!r}")
+    if not k_n > 0:
+        raise ValueError(f"k_n must be positive, got {k_n!r}")
+    if int(n_eps) != n_eps or n_eps < 0:
+        raise ValueError(f"n_eps must be a non-negative integer, got {n_eps!r}")
+    n = x.shape[0]
+    out = AnisotropicKernels(np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n),
+                             np.empty((n, 3)), np.empty(n, dtype=np.int64))
+    if n == 0:
+        return out
+    h = float(support_radius)
+    cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), 2.0 * h)
+    order, cell_start = counting_sort(assign_cells(x, cg), cg)
+    sorted_out = AnisotropicKernels(np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n),
+                                    np.empty((n, 3)), np.empty(n, dtype=np.int64))
+    _kernels(x[order], ph[order], neighbours == "same_phase", cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
+             h, float(lambda_), float(k_r), float(k_s), float(k_n), int(n_eps),
+             sorted_out.centres, sorted_out.G, sorted_out.metric, sorted_out.det, sorted_out.extent,
+             sorted_out.n_neighbours)
+    for name in ("centres", "G", "metric", "det", "extent", "n_neighbours"):
+        getattr(out, name)[order] = getattr(sorted_out, name)
+    return out

@@ -1,0 +1,83 @@
+"""Binary-tree signed colour field (the paper's section 6.2).
+
+Phases are split off one at a time in ``order``. At each node the split-off phase's
+particles carry colour +1 and the particles of the phases still remaining -1, and
+
+    S(x) = sum_j c_j V_j W(x - xbar_j, G'_j)                              (Eq. 37)
+
+is interpolated from those particles only. The split-off phase's region is S > +eps,
+the remaining phases' region S < -eps. The next node recomputes S from the remaining
+phases alone, so on its own its field would spill into the phase split off before it:
+each child region is intersected with its parent's (the minimum of the two implicit
+functions, positive inside) before marching cubes (METHOD-NOTES; the paper does not
+spell this out). The last phase takes the remaining region of the last node.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .colour_field import splat
+from .grid import Grid
+
+__all__ = ["binary_tree_fields"]
+
+
+def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, order, eps: float = 0.01):
+    """Inside functions of every phase from the binary-tree signed colour field (section 6.2).
+
+    Parameters
+    ----------
+    grid : Grid
+    phase : array_like of int, shape (n,)
+        Phase index of each particle.
+    centres, metric, det, extent : arrays, shapes (n, 3), (n, 6), (n,), (n, 3)
+        Kernel data of every particle (see :func:`mpfluids.surface.colour_field.splat`);
+        the paper uses the all-phase anisotropic kernels (Eqs. 33 to 36).
+    volumes : array_like, shape (n,)
+        m_j / rho_j = 1 / delta_j [m^3].
+    order : sequence of int
+        Phase indices in the order they are split off, each phase once; phases not
+        listed get no region.
+    eps : float in (0, 0.1]
+        Iso level: a phase's surface is S = +eps, the remaining phases' S = -eps
+        [dimensionless, the field is about 1 inside], default 0.01.
+
+    Returns
+    -------
+    dict {phase index: ndarray float32 of ``grid.shape``}
+        f_k, positive inside phase k, zero on its surface.
+    """
+    if not 0.0 < eps <= 0.1:
+        raise ValueError(f"eps must lie in (0, 0.1] (the paper: 0 < eps < 0.1), got {eps!r}")
+    order = [int(k) for k in order]
+    if len(set(order)) != len(order):
+        raise ValueError(f"order lists a phase twice: {order}")
+    phase = np.asarray(phase)
+    volumes = np.asarray(volumes, dtype=np.float64)
+    out: dict[int, np.ndarray] = {}
+    parent = None  # implicit function of the region the remaining phases share
+    for node, k in enumerate(order):
+        rest = order[node + 1:]
+        if not rest:
+            # The last phase takes its parent's "remaining" region (the whole fluid if alone).
+            if parent is None:
+                sel = phase == k
+                f = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel])
+                f -= np.float32(eps)
+                parent = f
+            out[k] = parent
+            break
+        sel = np.isin(phase, [k] + rest)
+        colour = np.where(phase[sel] == k, 1.0, -1.0)
+        s = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], colour * volumes[sel])
+        f_k = s - np.float32(eps)
+        f_rest = -s
+        f_rest -= np.float32(eps)
+        del s
+        if parent is not None:
+            np.minimum(f_k, parent, out=f_k)
+            np.minimum(f_rest, parent, out=f_rest)
+        out[k] = f_k
+        parent = f_rest
+    return out

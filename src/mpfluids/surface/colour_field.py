@@ -1,0 +1,231 @@
+"""Colour fields on the shared grid: particle volumes and the splatting kernel.
+
+The one splatting kernel here evaluates
+
+    phi(x) = sum_j w_j det(G_j) P(|G_j (x - c_j)|)                     (Eqs. 22, 25, 37)
+
+for every grid sample, with P the cubic spline of unit support (``cubic_w(q, 1)``).
+The symmetric colour field (Eq. 22) is the special case G_j = I/h, c_j = x_j, for which
+``det(G) P(|G r|) = W(|r|, h)`` exactly; the anisotropic and signed fields pass their
+own G_j, smoothed centres and signed weights. One kernel, so the methods differ only in
+what they feed it.
+
+Parallelism: the grid is cut into x-slabs (``field[i]``, contiguous in memory); a
+``prange`` over slabs lets each thread write only its own slab, looping over the
+particles binned by slab in a fixed (stable-sorted) order. Every sample therefore sums
+its contributions in the same order whatever the number of threads: bitwise
+deterministic, race-free, no atomics.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..kernels import cubic_w
+from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+from .grid import Grid
+
+__all__ = ["number_density", "particle_volumes", "splat", "symmetric_colour_field", "isotropic_kernels"]
+
+
+@nb.njit(cache=True, parallel=True)
+def _number_density(xs, cell_start, origin, inv_cell, dims, h, out):
+    h2 = h * h
+    for i in nb.prange(xs.shape[0]):
+        cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
+        cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
+        cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
+        s_ = 0.0
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+                for j in range(s, e):
+                    d0 = xs[i, 0] - xs[j, 0]
+                    d1 = xs[i, 1] - xs[j, 1]
+                    d2 = xs[i, 2] - xs[j, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 <= h2:
+                        s_ += cubic_w(math.sqrt(r2), h)
+        out[i] = s_
+
+
+def _check_positions(positions) -> np.ndarray:
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3:
+        raise ValueError(f"positions must have shape (n, 3), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("positions must be finite")
+    return x
+
+
+def number_density(positions, support_radius: float) -> np.ndarray:
+    """Number density delta_i = sum_j W(|x_i - x_j|, h) over all particles (Eq. 7).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions [m] (all phases; the original, unsmoothed positions).
+    support_radius : float
+        Kernel support radius h [m], positive.
+
+    Returns
+    -------
+    ndarray, shape (n,), float64 [1/m^3]; the particle itself is included.
+    """
+    x = _check_positions(positions)
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    n = x.shape[0]
+    if n == 0:
+        return np.zeros(0)
+    cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), support_radius)
+    order, cell_start = counting_sort(assign_cells(x, cg), cg)
+    out_sorted = np.empty(n)
+    _number_density(x[order], cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, float(support_radius), out_sorted)
+    out = np.empty(n)
+    out[order] = out_sorted
+    return out
+
+
+def particle_volumes(positions, support_radius: float) -> np.ndarray:
+    """Particle volumes m_j / rho_j = 1 / delta_j of the modified density model (Eq. 9) [m^3]."""
+    return 1.0 / number_density(positions, support_radius)
+
+
+def isotropic_kernels(positions, support_radius: float):
+    """Kernel data (centres, metric M = G^T G, det G, half extents) of W(r, h) for :func:`splat`.
+
+    Returns
+    -------
+    centres : ndarray, shape (n, 3) [m]
+    metric : ndarray, shape (n, 6), (M00, M01, M02, M11, M12, M22) [1/m^2]
+    det : ndarray, shape (n,) [1/m^3]
+    extent : ndarray, shape (n, 3), half extent of the support along x, y, z [m]
+    """
+    x = _check_positions(positions)
+    n = x.shape[0]
+    h = float(support_radius)
+    metric = np.zeros((n, 6))
+    metric[:, [0, 3, 5]] = 1.0 / (h * h)
+    return x, metric, np.full(n, 1.0 / h**3), np.full((n, 3), h)
+
+
+@nb.njit(cache=True, parallel=True)
+def _splat(c, m, wdet, ext, slab_start, reach, origin, s, field):
+    nx, ny, nz = field.shape
+    for i in nb.prange(nx):
+        px = origin[0] + i * s
+        lo = max(0, i - reach)
+        hi = min(nx - 1, i + reach)
+        for p in range(slab_start[lo], slab_start[hi + 1]):
+            rx = px - c[p, 0]
+            if abs(rx) > ext[p, 0]:
+                continue
+            jlo = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) / s)))
+            jhi = min(ny - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) / s)))
+            m00 = m[p, 0]
+            m01 = m[p, 1]
+            m02 = m[p, 2]
+            m11 = m[p, 3]
+            m12 = m[p, 4]
+            m22 = m[p, 5]
+            for j in range(jlo, jhi + 1):
+                ry = origin[1] + j * s - c[p, 1]
+                # |G r|^2 = r^T M r <= 1 is a quadratic in rz along this z-row:
+                # a rz^2 + 2 b rz + cc <= 1; visit only the chord inside the support.
+                a = m22
+                b = m02 * rx + m12 * ry
+                cc = m00 * rx * rx + 2.0 * m01 * rx * ry + m11 * ry * ry
+                disc = b * b - a * (cc - 1.0)
+                if disc <= 0.0:
+                    continue
+                sq = math.sqrt(disc)
+                zlo = c[p, 2] + (-b - sq) / a
+                zhi = c[p, 2] + (-b + sq) / a
+                klo = max(0, int(math.ceil((zlo - origin[2]) / s)))
+                khi = min(nz - 1, int(math.floor((zhi - origin[2]) / s)))
+                for k in range(klo, khi + 1):
+                    rz = origin[2] + k * s - c[p, 2]
+                    q2 = a * rz * rz + 2.0 * b * rz + cc
+                    if q2 < 1.0:
+                        field[i, j, k] += wdet[p] * cubic_w(math.sqrt(q2), 1.0)
+
+
+def splat(grid: Grid, centres, metric, det, extent, weights, *, out=None) -> np.ndarray:
+    """Evaluate phi(x) = sum_j w_j det(G_j) P(|G_j (x - c_j)|) on every grid sample (Eqs. 22, 25, 37).
+
+    Parameters
+    ----------
+    grid : Grid
+        Sampling grid.
+    centres : array_like, shape (n, 3)
+        Kernel centres c_j [m] (original or smoothed positions).
+    metric : array_like, shape (n, 6)
+        Upper triangle (M00, M01, M02, M11, M12, M22) of M_j = G_j^T G_j [1/m^2].
+    det : array_like, shape (n,)
+        det(G_j) [1/m^3], positive.
+    extent : array_like, shape (n, 3)
+        Half extent of each kernel's support along x, y, z [m]; the kernel is zero
+        beyond it (a bounding box of the ellipsoid |G r| <= 1).
+    weights : array_like, shape (n,)
+        w_j [m^3], e.g. the particle volume 1/delta_j, signed by the colour in the
+        binary tree.
+    out : ndarray of float32, shape ``grid.shape``, optional
+        Field to add into (zeroed if not given).
+
+    Returns
+    -------
+    ndarray of float32, shape ``grid.shape`` [dimensionless].
+    """
+    c = _check_positions(centres)
+    n = c.shape[0]
+    metric = np.ascontiguousarray(metric, dtype=np.float64)
+    det = np.ascontiguousarray(det, dtype=np.float64)
+    extent = np.ascontiguousarray(extent, dtype=np.float64)
+    weights = np.ascontiguousarray(weights, dtype=np.float64)
+    if metric.shape != (n, 6):
+        raise ValueError(f"metric must have shape ({n}, 6), got {metric.shape}")
+    if det.shape != (n,) or weights.shape != (n,):
+        raise ValueError(f"det and weights must have shape ({n},), got {det.shape} and {weights.shape}")
+    if extent.shape != (n, 3) or np.any(extent < 0):
+        raise ValueError(f"extent must have shape ({n}, 3) and be non-negative, got {extent.shape}")
+    if out is None:
+        out = grid.zeros()
+    elif out.shape != grid.shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+        raise ValueError(f"out must be a C-contiguous float32 array of shape {grid.shape}")
+    if n == 0:
+        return out
+    s = grid.spacing
+    slab = np.clip(np.floor((c[:, 0] - grid.origin[0]) / s), 0, grid.shape[0] - 1).astype(np.int64)
+    order = np.argsort(slab, kind="stable")  # stable: fixed summation order per sample
+    slab_start = np.searchsorted(slab[order], np.arange(grid.shape[0] + 1)).astype(np.int64)
+    reach = int(math.ceil(extent[:, 0].max() / s)) + 1
+    _splat(c[order], metric[order], (weights * det)[order], extent[order], slab_start, reach,
+           grid.origin, float(s), out)
+    return out
+
+
+def symmetric_colour_field(grid: Grid, positions, volumes, support_radius: float, *, out=None) -> np.ndarray:
+    """Symmetric colour field phi(x) = sum_j V_j W(|x - x_j|, h) on the grid (Eq. 22, Mueller et al. 2003).
+
+    Parameters
+    ----------
+    grid : Grid
+    positions : array_like, shape (n, 3)
+        Positions of the particles that make up this field (one phase) [m].
+    volumes : array_like, shape (n,)
+        m_j / rho_j = 1 / delta_j [m^3], delta over all phases (see :func:`particle_volumes`).
+    support_radius : float
+        h [m].
+
+    Returns
+    -------
+    ndarray of float32, shape ``grid.shape``; about 1 inside the fluid, 0 outside.
+    """
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    c, m, det, ext = isotropic_kernels(positions, support_radius)
+    return splat(grid, c, m, det, ext, volumes, out=out)

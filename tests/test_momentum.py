@@ -1,0 +1,87 @@
+"""Pressure (Eq. 17) and viscosity (Eq. 6) pair forces conserve momentum."""
+
+import numpy as np
+import pytest
+
+from mpfluids.kernels import lattice_number_density
+from mpfluids.neighbors import CellGrid, assign_cells, counting_sort
+from mpfluids.sph.density import density_pass
+from mpfluids.sph.forces import colour_pass, force_pass, normal_pass
+from mpfluids.sph.initial import lattice_block
+
+
+def forces(x, v, phase, rho0, nu, d, h, modified, sigma=0.0):
+    n, P = len(x), len(rho0)
+    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), h)
+    order, cs = counting_sort(assign_cells(x, grid), grid)
+    xs, vs, ps = x[order].copy(), v[order].copy(), phase[order].copy()
+    bx, bv, bcs = np.zeros((0, 3)), np.zeros(0), np.zeros(grid.n_cells + 1, np.int64)
+    dlat = lattice_number_density(d, h)
+    mass = rho0 / dlat
+    tait_b = rho0 * 30.0**2 / 7
+    delta, rho, vol, p = (np.empty(n) for _ in range(4))
+    density_pass(n, xs, ps, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, h, mass, rho0, tait_b, 7.0, dlat,
+                 modified, delta, rho, vol, p)
+    colour, shep = np.zeros((n, P)), np.zeros(n)
+    normal, nhat, curv = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
+    if sigma > 0:
+        colour_pass(n, xs, ps, vol, cs, grid.origin, 1 / h, grid.dims, h, colour, shep)
+        normal_pass(n, xs, vol, colour, cs, grid.origin, 1 / h, grid.dims, h, normal, nhat)
+    a = np.empty((n, 3))
+    force_pass(n, xs, vs, ps, vol, rho, p, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, h, mass, rho0 * nu, dlat,
+               modified, sigma, normal, nhat, shep, curv, np.zeros(3), a)
+    a_in, p_in = np.empty_like(a), np.empty_like(p)
+    a_in[order], p_in[order] = a, p
+    return a_in, mass[phase], p_in
+
+
+@pytest.mark.parametrize("modified", [True, False])
+def test_pair_forces_sum_to_zero(rng, modified):
+    d, h = 0.1, 0.2
+    x = lattice_block({"shape": "box", "min": [0, 0, 0], "max": [1.2, 1.2, 1.2]}, d)
+    x = x + rng.uniform(-0.3 * d, 0.3 * d, x.shape)  # compressed and stretched pairs
+    x *= 0.97  # compress slightly so pressures are positive
+    v = rng.normal(scale=2.0, size=x.shape)
+    phase = rng.integers(0, 3, len(x)).astype(np.int32)
+    rho0 = np.array([1000.0, 200.0, 500.0])
+    nu = np.array([0.01, 0.05, 0.002])
+    a, m, p = forces(x, v, phase, rho0, nu, d, h, modified)
+    assert np.count_nonzero(p) > len(x) // 2
+    f = m[:, None] * a
+    total = np.abs(f.sum(axis=0))
+    scale = np.abs(f).sum(axis=0)
+    assert np.all(total < 1e-12 * scale), (total, scale)
+
+
+def test_viscosity_dissipates_kinetic_energy(rng):
+    # Sheared streams in a uniform lattice: pressure is uniform in the bulk, and the viscous
+    # power sum_i m_i v_i . a_i must be negative and scale with the viscosity.
+    d, h = 0.1, 0.2
+    x = lattice_block({"shape": "box", "min": [0, 0, 0], "max": [1.0, 1.0, 1.0]}, d)
+    v = np.zeros_like(x)
+    v[:, 0] = np.where(x[:, 2] > 0.5, 1.0, -1.0)
+    phase = np.zeros(len(x), np.int32)
+    power = []
+    for nu in (0.0, 0.05, 0.1):
+        a, m, _ = forces(x, v, phase, np.array([1000.0]), np.array([nu]), d, h, True)
+        power.append(np.sum(m * np.einsum("ij,ij->i", v, a)))
+    assert power[0] == pytest.approx(0.0, abs=1e-9)  # pressure does no work on this shear flow
+    assert power[1] < 0 and power[2] == pytest.approx(2 * power[1], rel=1e-9)
+
+
+def test_tension_pulls_a_droplet_together(rng):
+    # A cube of phase 1 inside phase 0: tension accelerates its surface particles inward.
+    d, h = 0.1, 0.2
+    x = lattice_block({"shape": "box", "min": [0, 0, 0], "max": [1.6, 1.6, 1.6]}, d)
+    centre = x.mean(axis=0)
+    inside = np.all(np.abs(x - centre) < 0.45, axis=1)
+    phase = inside.astype(np.int32)
+    v = np.zeros_like(x)
+    rho0, nu = np.array([1000.0, 1000.0]), np.array([0.0, 0.0])
+    xs, ph = x, phase
+    a0, _, _ = forces(x, v, phase, rho0, nu, d, h, True, sigma=0.0)
+    a1, _, _ = forces(x, v, phase, rho0, nu, d, h, True, sigma=5.0)
+    da = a1 - a0
+    shell = (ph == 1) & (np.max(np.abs(xs - centre), axis=1) > 0.3)
+    radial = np.einsum("ij,ij->i", da[shell], xs[shell] - centre)
+    assert np.mean(radial < 0) > 0.9

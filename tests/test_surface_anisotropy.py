@@ -1,0 +1,70 @@
+"""Anisotropy sanity on a resting lattice: round kernels in the bulk, flat ones at the free surface."""
+
+import numpy as np
+import pytest
+
+from mpfluids.surface.anisotropic import anisotropic_kernels, default_k_s
+from mpfluids.surface.calibration import resting_lattice
+
+D, H = 0.1, 0.2
+
+
+@pytest.fixture(scope="module")
+def lattice_kernels():
+    x = resting_lattice(16, 12, D)
+    rng = np.random.default_rng(5)
+    x = x + rng.uniform(-0.02 * D, 0.02 * D, x.shape)
+    ak = anisotropic_kernels(x, np.zeros(len(x), dtype=np.int64), support_radius=H, particle_diameter=D)
+    return x, ak
+
+
+def _nearest(x, target):
+    return int(np.argmin(np.linalg.norm(x - np.asarray(target), axis=1)))
+
+
+def test_default_k_s_makes_bulk_kernels_identity_over_h():
+    """k_s sigma_1 = 1 for a fully surrounded lattice particle (METHOD-NOTES)."""
+    x = resting_lattice(12, 12, D)
+    ak = anisotropic_kernels(x, np.zeros(len(x), dtype=np.int64), support_radius=H, particle_diameter=D)
+    i = _nearest(x, [0.6, 0.6, 0.6])
+    np.testing.assert_allclose(ak.G[i], np.eye(3) / H, atol=1e-9 / H)
+    assert default_k_s(D, H) * D**2 == pytest.approx(0.4151, abs=1e-4)  # the value in the docstring
+
+
+def test_bulk_particle_kernel_is_isotropic(lattice_kernels):
+    x, ak = lattice_kernels
+    i = _nearest(x, [0.8, 0.8, 0.6])
+    ev = np.linalg.eigvalsh(ak.G[i])
+    np.testing.assert_allclose(ev, 1.0 / H, rtol=0.10)
+    assert ak.n_neighbours[i] > 25
+
+
+def test_free_surface_particle_is_flattened_along_the_normal(lattice_kernels):
+    x, ak = lattice_kernels
+    i = _nearest(x, [0.8, 0.8, 1.2])  # top layer, centre
+    ev, vec = np.linalg.eigh(ak.G[i])
+    # The shortest kernel axis belongs to the largest eigenvalue of G.
+    shortest = vec[:, -1]
+    assert abs(shortest[2]) > 0.99
+    assert ev[-1] > 1.5 * ev[0]
+    # The smoothed centre moves into the fluid.
+    assert ak.centres[i, 2] < x[i, 2] - 0.5 * D
+
+
+def test_isolated_particle_gets_k_n_kernel():
+    x = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    ak = anisotropic_kernels(x, np.zeros(2, dtype=np.int64), support_radius=H, particle_diameter=D)
+    np.testing.assert_allclose(ak.G[0], np.eye(3) / (0.5 * H))
+
+
+def test_same_phase_vs_all_phases_at_a_liquid_interface():
+    """At a liquid-liquid interface the all-phase kernel stays round (Eqs. 33 to 36)."""
+    x = resting_lattice(14, 12, D)
+    phase = (x[:, 2] > 0.6).astype(np.int64)
+    i = _nearest(x, [0.7, 0.7, 0.55])
+    per = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="same_phase")
+    allp = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="all_phases")
+    np.testing.assert_allclose(np.linalg.eigvalsh(allp.G[i]), 1.0 / H, rtol=0.02)
+    assert np.linalg.eigvalsh(per.G[i])[-1] > 1.5 / H
+    assert abs(allp.centres[i, 2] - x[i, 2]) < 1e-9
+    assert per.centres[i, 2] < x[i, 2] - 0.5 * D

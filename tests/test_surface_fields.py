@@ -1,0 +1,160 @@
+"""Field evaluation against a naive O(N^2) numpy reference, and determinism of the kernels."""
+
+import numba
+import numpy as np
+import pytest
+
+from mpfluids.surface.anisotropic import anisotropic_kernels, default_k_s
+from mpfluids.surface.binary_tree import binary_tree_fields
+from mpfluids.surface.colour_field import number_density, splat, symmetric_colour_field
+from mpfluids.surface.grid import Grid
+
+D, H = 0.1, 0.2
+
+
+def naive_w(r, h):
+    """Cubic spline, support h (METHOD-NOTES "Kernel"), written out independently."""
+    q = np.asarray(r, dtype=np.float64) / h
+    k = 8.0 / (np.pi * h**3)
+    return np.where(q <= 0.5, k * (6 * q**3 - 6 * q**2 + 1), np.where(q <= 1.0, 2 * k * (1 - q) ** 3, 0.0))
+
+
+def naive_kernels(x, phase, *, same_phase, h=H, lam=0.9, k_r=4.0, k_s, k_n=0.5, n_eps=25):
+    """Eqs. 24 to 32 by dense matrices over all pairs."""
+    dx = x[None, :, :] - x[:, None, :]
+    r = np.linalg.norm(dx, axis=2)
+    l = 2 * h
+    mask = r < l
+    if same_phase:
+        mask &= phase[None, :] == phase[:, None]
+    w = np.where(mask, 1 - (r / l) ** 3, 0.0)
+    sw = w.sum(1)
+    xw = (w[..., None] * x[None]).sum(1) / sw[:, None]
+    e = x[None, :, :] - xw[:, None, :]
+    c = np.einsum("ij,ija,ijb->iab", w, e, e) / sw[:, None, None]
+    ev, rot = np.linalg.eigh(c)
+    ev, rot = ev[:, ::-1], rot[:, :, ::-1]
+    s1 = ev[:, 0]
+    sig = k_s * np.stack([s1, np.maximum(ev[:, 1], s1 / k_r), np.maximum(ev[:, 2], s1 / k_r)], axis=1)
+    sig[mask.sum(1) <= n_eps] = k_n
+    g = np.einsum("iak,ik,ibk->iab", rot, 1 / sig, rot) / h
+    return (1 - lam) * x + lam * xw, g
+
+
+def naive_field(points, centres, g, weights):
+    r = points[:, None, :] - centres[None]
+    q = np.linalg.norm(np.einsum("jab,pjb->pja", g, r), axis=2)
+    return (np.linalg.det(g)[None] * naive_w(q, 1.0) * weights[None]).sum(1)
+
+
+@pytest.fixture(scope="module")
+def blob():
+    """~400 particles: a jittered 8^3 block minus a corner, two phases split by a tilted plane."""
+    rng = np.random.default_rng(7)
+    idx = np.stack(np.meshgrid(*(np.arange(8),) * 3, indexing="ij"), -1).reshape(-1, 3)
+    idx = idx[~np.all(idx >= 5, axis=1)]
+    x = (idx + 0.5) * D + rng.uniform(-0.15 * D, 0.15 * D, idx.shape)
+    phase = (x[:, 0] + 0.5 * x[:, 2] > 0.55).astype(np.int64)
+    grid = Grid.covering(x.min(0), x.max(0), D / 4, 1.5 * H)
+    pts_idx = rng.integers(0, grid.n_cells, 4000)
+    pts = grid.points().reshape(-1, 3)[pts_idx]
+    return x, phase, grid, pts_idx, pts
+
+
+def test_number_density_matches_dense_sum(blob):
+    x = blob[0]
+    ref = naive_w(np.linalg.norm(x[:, None] - x[None], axis=2), H).sum(1)
+    np.testing.assert_allclose(number_density(x, H), ref, rtol=1e-12)
+
+
+def test_symmetric_field_matches_naive(blob):
+    x, phase, grid, pts_idx, pts = blob
+    vol = 1.0 / number_density(x, H)
+    sel = phase == 0
+    f = symmetric_colour_field(grid, x[sel], vol[sel], H)
+    ref = naive_field(pts, x[sel], np.broadcast_to(np.eye(3) / H, (sel.sum(), 3, 3)), vol[sel])
+    assert ref.max() > 0.5
+    np.testing.assert_allclose(f.reshape(-1)[pts_idx], ref, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("neighbours", ["same_phase", "all_phases"])
+def test_anisotropic_kernels_and_field_match_naive(blob, neighbours):
+    x, phase, grid, pts_idx, pts = blob
+    k_s = default_k_s(D, H)
+    ak = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours=neighbours)
+    c_ref, g_ref = naive_kernels(x, phase, same_phase=neighbours == "same_phase", k_s=k_s)
+    np.testing.assert_allclose(ak.centres, c_ref, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ak.G, g_ref, rtol=1e-9, atol=1e-9 / H)
+    np.testing.assert_allclose(ak.det, np.linalg.det(g_ref), rtol=1e-9)
+    # The support bounding box really bounds the ellipsoid |G r| <= 1.
+    ginv = np.linalg.inv(g_ref)
+    np.testing.assert_allclose(ak.extent, np.linalg.norm(ginv, axis=2), rtol=1e-9)
+    vol = 1.0 / number_density(x, H)
+    f = splat(grid, ak.centres, ak.metric, ak.det, ak.extent, vol)
+    ref = naive_field(pts, c_ref, g_ref, vol)
+    np.testing.assert_allclose(f.reshape(-1)[pts_idx], ref, rtol=1e-5, atol=1e-6)
+
+
+def test_signed_binary_tree_field_matches_naive(blob):
+    """Two phases: phase 0 is S - eps, phase 1 is -S - eps (section 6.2, Eq. 37)."""
+    x, phase, grid, pts_idx, pts = blob
+    ak = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="all_phases")
+    vol = 1.0 / number_density(x, H)
+    f = binary_tree_fields(grid, phase, ak.centres, ak.metric, ak.det, ak.extent, vol, order=[0, 1], eps=0.01)
+    c = np.where(phase == 0, 1.0, -1.0)
+    s_ref = naive_field(pts, ak.centres, ak.G, c * vol)
+    np.testing.assert_allclose(f[0].reshape(-1)[pts_idx], s_ref - 0.01, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(f[1].reshape(-1)[pts_idx], -s_ref - 0.01, rtol=1e-5, atol=1e-6)
+
+
+def test_three_phase_tree_intersects_child_with_parent(blob):
+    x, _, grid, pts_idx, pts = blob
+    phase = np.clip((x[:, 2] / 0.27).astype(np.int64), 0, 2)
+    ak = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="all_phases")
+    vol = 1.0 / number_density(x, H)
+    f = binary_tree_fields(grid, phase, ak.centres, ak.metric, ak.det, ak.extent, vol, order=[2, 0, 1], eps=0.01)
+    s1 = naive_field(pts, ak.centres, ak.G, np.where(phase == 2, 1.0, -1.0) * vol)
+    m = phase != 2
+    s2 = naive_field(pts, ak.centres[m], ak.G[m], np.where(phase[m] == 0, 1.0, -1.0) * vol[m])
+    np.testing.assert_allclose(f[2].reshape(-1)[pts_idx], s1 - 0.01, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(f[0].reshape(-1)[pts_idx], np.minimum(s2 - 0.01, -s1 - 0.01), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(f[1].reshape(-1)[pts_idx], np.minimum(-s2 - 0.01, -s1 - 0.01), rtol=1e-5, atol=1e-6)
+
+
+def test_splat_is_bitwise_deterministic_across_runs_and_threads(blob):
+    x, phase, grid, _, _ = blob
+    ak = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="all_phases")
+    w = np.where(phase == 0, 1.0, -1.0) / number_density(x, H)
+    a = splat(grid, ak.centres, ak.metric, ak.det, ak.extent, w)
+    b = splat(grid, ak.centres, ak.metric, ak.det, ak.extent, w)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        c = splat(grid, ak.centres, ak.metric, ak.det, ak.extent, w)
+    finally:
+        numba.set_num_threads(before)
+    assert a.dtype == np.float32
+    assert np.array_equal(a.view(np.uint32), b.view(np.uint32))
+    assert np.array_equal(a.view(np.uint32), c.view(np.uint32))
+
+
+def test_grid_margin_holds_the_whole_field(blob):
+    x, phase, grid, _, _ = blob
+    f = symmetric_colour_field(grid, x, 1.0 / number_density(x, H), H)
+    for axis in range(3):
+        assert np.all(np.take(f, [0, -1], axis=axis) == 0)
+
+
+def test_checked_wrappers_name_the_parameter(blob):
+    x, phase, grid, _, _ = blob
+    with pytest.raises(ValueError, match="support_radius"):
+        number_density(x, -1.0)
+    with pytest.raises(ValueError, match="lambda_"):
+        anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, lambda_=1.5)
+    with pytest.raises(ValueError, match="neighbours"):
+        anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="mine")
+    with pytest.raises(ValueError, match="metric"):
+        splat(grid, x, np.zeros((len(x), 3)), np.ones(len(x)), np.ones((len(x), 3)), np.ones(len(x)))
+    with pytest.raises(ValueError, match="eps"):
+        binary_tree_fields(grid, phase, x, np.zeros((len(x), 6)), np.ones(len(x)), np.ones((len(x), 3)),
+                           np.ones(len(x)), order=[0, 1], eps=0.5)

@@ -1,0 +1,144 @@
+"""The solver against known answers: Martin & Moyce's dam break, hydrostatics, buoyancy."""
+
+import numpy as np
+import pytest
+
+from mpfluids.scene import scene_from_dict
+from mpfluids.sph.simulate import Simulator
+
+G = 9.81
+
+# Martin & Moyce (1952), n^2 = 2 (METHOD-NOTES): T = t sqrt(2g/a), Z = front / a.
+MARTIN_MOYCE = np.array([(0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134), (4.034, 4.944)])
+
+
+def column_scene(a, d, *, width_particles=4, c=40.0, nu=0.01, end=1.0, interval=0.01):
+    w = width_particles * d
+    return scene_from_dict({
+        "particle_diameter": d,
+        "container": {"shape": "box", "min": [0, 0, 0], "max": [5 * a, w, 2.5 * a]},
+        "phases": [{"name": "water", "rest_density": 1000.0, "viscosity": nu}],
+        "fluid": [{"phase": "water", "shape": "box", "min": [0, 0, 0], "max": [a, w, 2 * a]}],
+        "physics": {"gravity": [0, 0, -G], "speed_of_sound": c, "cfl": 0.4},
+        "time": {"end": end, "frame_interval": interval},
+    }, source="martin-moyce")
+
+
+@pytest.mark.slow
+def test_dam_break_front_follows_martin_moyce():
+    a, d = 0.4, 0.025
+    t_end = 3.05 * np.sqrt(a / (2 * G))
+    sim = Simulator(column_scene(a, d, end=t_end))
+    T, Z, lost = [], [], []
+
+    def on_frame(s, k):
+        x = s.x[:s.n]
+        T.append(s.t * np.sqrt(2 * G / a))
+        Z.append(x[:, 0].max() / a)
+        lost.append(int(np.count_nonzero(~s.scene.container.contains(x, tol=0.5 * d))))
+
+    sim.run(on_frame=on_frame)
+    ref = MARTIN_MOYCE[MARTIN_MOYCE[:, 0] <= 3.0]
+    z_sim = np.interp(ref[:, 0], T, Z)
+    err = (z_sim - ref[:, 1]) / ref[:, 1]
+    assert np.all(np.abs(err) <= 0.15), np.c_[ref, z_sim, err]
+    assert max(lost) == 0
+
+
+def test_resting_block_has_rest_density_at_walls():
+    # Boundary volumes (Akinci, normalised to the lattice) make a lattice block resting in a
+    # box corner rest density where it is fully covered by fluid and walls: exactly in the
+    # bulk and along flat walls, within 2% where two or three walls meet (edge sampling).
+    d = 0.05
+    sc = scene_from_dict({
+        "particle_diameter": d,
+        "container": {"shape": "box", "min": [0, 0, 0], "max": [1.0, 1.0, 1.0]},
+        "phases": [{"name": "water", "rest_density": 1000.0}],
+        "fluid": [{"phase": "water", "shape": "box", "min": [0, 0, 0], "max": [0.6, 0.6, 0.5]}],
+        "physics": {"speed_of_sound": 40.0}, "time": {"end": 0.1, "frame_interval": 0.1},
+    }, source="rest")
+    sim = Simulator(sc)
+    sim.prepare()
+    x, rho, h = sim.x[:sim.n], sim.density[:sim.n] / 1000.0, sim.h
+    covered = (x[:, 0] < 0.6 - h) & (x[:, 1] < 0.6 - h) & (x[:, 2] < 0.5 - h)
+    near = (x < h).sum(axis=1)  # how many walls (x = 0, y = 0, z = 0) lie within the support
+    assert np.max(np.abs(rho[covered & (near == 0)] - 1)) < 1e-12
+    assert np.max(np.abs(rho[covered & (near == 1)] - 1)) < 1e-12
+    assert np.max(np.abs(rho[covered & (near >= 2)] - 1)) < 0.02
+
+
+@pytest.mark.slow
+def test_hydrostatic_column():
+    d, rho0 = 0.04, 1000.0
+    sc = scene_from_dict({
+        "particle_diameter": d,
+        "container": {"shape": "box", "min": [0, 0, 0], "max": [0.4, 0.4, 1.0]},
+        "phases": [{"name": "water", "rest_density": rho0, "viscosity": 0.05}],
+        "fluid": [{"phase": "water", "shape": "box", "min": [0, 0, 0], "max": [0.4, 0.4, 0.8]}],
+        # c = 80 m/s keeps the compression (and the lattice disorder it brings, which the
+        # symmetric pressure gradient answers with a zeroth-order error of a few percent
+        # of g) small; at c = 40 m/s the slope is 4.8% above rho0 g.
+        "physics": {"gravity": [0, 0, -G], "speed_of_sound": 80.0, "cfl": 0.4},
+        "time": {"end": 1.6, "frame_interval": 0.02},
+    }, source="hydrostatic")
+    sim = Simulator(sc)
+    p_sum, z_sum, frames, lost = 0, 0, 0, []
+
+    def on_frame(s, k):
+        nonlocal p_sum, z_sum, frames
+        f = s.fields_by_id()
+        lost.append(int(np.count_nonzero(~s.scene.container.contains(s.x[:s.n], tol=0.5 * d))))
+        if s.t >= 1.0:  # average over the settled end
+            p_sum = p_sum + f["pressure"]
+            z_sum = z_sum + f["z"]
+            frames += 1
+
+    sim.run(on_frame=on_frame)
+    p, z = p_sum / frames, z_sum / frames
+    f = sim.fields_by_id()
+    x, y = f["x"], f["y"]
+    surface = np.sort(z)[-100:].mean() + 0.5 * d  # top layer (10 x 10) plus half a spacing
+    h = sim.h
+    # Away from the walls, the floor and the free surface (within ~one support of the
+    # surface the depth itself is uncertain by a quarter spacing: 6% at 2h).
+    interior = (x > h) & (x < 0.4 - h) & (y > h) & (y < 0.4 - h) & (z > h) & (z < surface - 3 * h)
+    depth = surface - z[interior]
+    expected = rho0 * G * depth
+    # Layer means (one lattice layer per bin) within 5% of rho0 g depth.
+    bins = np.floor(z[interior] / d).astype(int)
+    for b in np.unique(bins):
+        m = bins == b
+        assert np.mean(p[interior][m]) == pytest.approx(np.mean(expected[m]), rel=0.05), (b, depth[m].mean())
+    slope = np.polyfit(depth, p[interior], 1)[0]
+    assert slope == pytest.approx(rho0 * G, rel=0.05)
+    assert max(lost) == 0
+
+
+@pytest.mark.slow
+def test_light_phase_rises_above_heavy_phase():
+    d = 0.04
+    sc = scene_from_dict({
+        "particle_diameter": d, "seed": 7, "jitter": 0.1,
+        "container": {"shape": "box", "min": [0, 0, 0], "max": [0.4, 0.4, 1.0]},
+        "phases": [{"name": "light", "rest_density": 200.0, "viscosity": 0.02},
+                   {"name": "heavy", "rest_density": 1000.0, "viscosity": 0.02}],
+        "fluid": [{"phase": "light", "shape": "box", "min": [0, 0, 0], "max": [0.4, 0.4, 0.4]},
+                  {"phase": "heavy", "shape": "box", "min": [0, 0, 0.4], "max": [0.4, 0.4, 0.8]}],
+        "physics": {"gravity": [0, 0, -G], "speed_of_sound": 30.0, "interfacial_tension": 0.05, "cfl": 0.4},
+        "time": {"end": 2.5, "frame_interval": 0.5},
+    }, source="separation")
+    sim = Simulator(sc)
+    f0 = None
+
+    def on_frame(s, k):
+        nonlocal f0
+        if k == 0:
+            f0 = s.fields_by_id()
+
+    sim.run(on_frame=on_frame)
+    f = sim.fields_by_id()
+    light, heavy = f["phase"] == 0, f["phase"] == 1
+    assert f0["z"][light].mean() < f0["z"][heavy].mean() - 0.3  # it started upside down
+    gap = f["z"][light].mean() - f["z"][heavy].mean()
+    assert gap > 0.2, gap  # fully layered would be about 0.4
+    assert np.count_nonzero(~sc.container.contains(np.c_[f["x"], f["y"], f["z"]], tol=0.5 * d)) == 0
