@@ -1,4 +1,4 @@
-"""The extraction benchmark's --smoke mode runs end to end."""
+"""The benchmarks' smoke modes run end to end (the benchmarks themselves are not in CI)."""
 
 import importlib.util
 import json
@@ -21,3 +21,20 @@ def test_bench_extract_smoke(tmp_path):
         assert row[m]["seconds"] > 0 and all(t > 0 for t in row[m]["triangles"])
     if has_pss:
         assert row["pysplashsurf"]["seconds"] > 0
+
+
+def _load(name):
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_bench_sph_smoke():
+    bench = _load("bench_sph")
+    (row,) = bench.main(["--sizes", "2000", "--steps", "3", "--warmup", "1", "--no-peer", "--smoke"])
+    nx, ny, nz = bench.block_dims(1000)
+    for key in ("ours_tension_off", "ours_tension_on"):
+        assert row[key]["particle_steps_per_s"] > 0
+        assert row[key]["n_particles"] == 2 * nx * ny * nz

@@ -1,0 +1,130 @@
+#!/usr/bin/env python
+"""Simulation speed: our multiphase WCSPH against SPlisHSPlasH's WCSPH, back to back.
+
+The same two-phase dam break as the peer script (benchmarks/peers/splishsplash_wcsph.py):
+a tank 3 nx d long, heavy block (1000) at one end and light block (200) at the other, each
+nx x ny x nz particles at d = 0.1 m, h = 0.2 m, cubic spline, Akinci boundary particles,
+a fixed time step of 5e-4 s, 2 threads. Our solver runs with interfacial tension off and
+on (the peer has no inter-phase tension). Prints particle-steps per second and the ratio,
+and writes benchmarks/results/sph.json.
+
+    python benchmarks/bench_sph.py                  # 20k, 126k, 252k
+    python benchmarks/bench_sph.py --sizes 20000 --steps 50 --smoke
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _machine import machine_info  # noqa: E402
+
+D = 0.1
+DT = 5e-4
+
+
+def block_dims(n_per_block: int):
+    # Same rule as the peer script, so both solvers get the same blocks.
+    presets = {10000: (20, 25, 20), 25000: (25, 40, 25), 63000: (36, 50, 35)}
+    if n_per_block in presets:
+        return presets[n_per_block]
+    nx = max(2, round((n_per_block / 1.25) ** (1 / 3)))
+    ny = max(2, round(n_per_block / (nx * nx)))
+    return nx, ny, nx
+
+
+def our_scene(n_total: int, tension: float):
+    from mpfluids.scene import scene_from_dict
+
+    nx, ny, nz = block_dims(n_total // 2)  # peer's y (up) is our z
+    L, W, H = 3 * nx * D, nz * D, 1.5 * ny * D
+    return scene_from_dict({
+        "particle_diameter": D, "support_radius": 2 * D,
+        "container": {"shape": "box", "min": [0, 0, 0], "max": [L, W, H]},
+        "phases": [{"name": "heavy", "rest_density": 1000.0, "viscosity": 0.01},
+                   {"name": "light", "rest_density": 200.0, "viscosity": 0.01}],
+        "fluid": [{"phase": "heavy", "shape": "box", "min": [0, 0, 0], "max": [nx * D, W, ny * D]},
+                  {"phase": "light", "shape": "box", "min": [L - nx * D, 0, 0], "max": [L, W, ny * D]}],
+        "physics": {"gravity": [0, 0, -9.81], "speed_of_sound": 60.0, "interfacial_tension": tension,
+                    "cfl": 0.4, "max_time_step": DT},
+        "time": {"end": 100.0, "frame_interval": 100.0},
+    }, source=f"bench-{n_total}")
+
+
+def run_ours(n_total: int, steps: int, warmup: int, tension: float) -> dict:
+    from mpfluids.sph.simulate import Simulator
+
+    sim = Simulator(our_scene(n_total, tension))
+    for _ in range(warmup):  # compile (or load the cache) and settle caches
+        sim.step()
+    times = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        sim.step()
+        times.append(time.perf_counter() - t0)
+    times = np.array(times)
+    assert np.all(np.isfinite(sim.x[:sim.n])), "our run went unstable"
+    return {"tool": "mpfluids", "n_particles": sim.n, "tension": tension, "dt": sim.last_dt,
+            "step_ms_median": 1e3 * float(np.median(times)), "step_ms_mean": 1e3 * float(times.mean()),
+            "particle_steps_per_s": sim.n / float(np.median(times))}
+
+
+def run_peer(n_total: int, steps: int, warmup: int) -> dict | None:
+    script = HERE / "peers" / "splishsplash_wcsph.py"
+    env = {**os.environ, "OMP_NUM_THREADS": "2", "LD_PRELOAD": "libGLdispatch.so.0"}
+    cmd = [sys.executable, str(script), "--n", str(n_total), "--steps", str(steps), "--warmup", str(warmup),
+           "--dt", str(DT)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    for line in proc.stdout.splitlines():
+        if line.startswith("RESULT "):
+            res = json.loads(line[len("RESULT "):])
+            res["particle_steps_per_s"] = res["n_particles"] / (res["step_ms_median"] / 1e3)
+            return res
+    print(f"SPlisHSPlasH did not run (exit {proc.returncode}): {proc.stderr[-400:]}", file=sys.stderr)
+    return None
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sizes", type=int, nargs="+", default=[20_000, 126_000, 252_000])
+    ap.add_argument("--steps", type=int, default=100)
+    ap.add_argument("--warmup", type=int, default=10)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--smoke", action="store_true", help="tiny run, no result file")
+    ap.add_argument("--out", type=Path, default=HERE / "results" / "sph.json")
+    a = ap.parse_args(argv)
+    import numba
+
+    numba.set_num_threads(min(a.threads, numba.config.NUMBA_NUM_THREADS))
+    rows = []
+    for n in a.sizes:
+        row = {"n_requested": n}
+        row["ours_tension_off"] = run_ours(n, a.steps, a.warmup, 0.0)
+        row["ours_tension_on"] = run_ours(n, a.steps, a.warmup, 0.5)
+        row["splishsplash"] = None if a.no_peer else run_peer(n, a.steps, a.warmup)
+        peer = row["splishsplash"]["particle_steps_per_s"] if row["splishsplash"] else float("nan")
+        for key in ("ours_tension_off", "ours_tension_on"):
+            row[key]["ratio_vs_peer"] = row[key]["particle_steps_per_s"] / peer
+        rows.append(row)
+        print(f"{row['ours_tension_off']['n_particles']:>8d} particles: ours {row['ours_tension_off']['particle_steps_per_s'] / 1e6:.3f} M/s "
+              f"(tension on {row['ours_tension_on']['particle_steps_per_s'] / 1e6:.3f}), SPlisHSPlasH {peer / 1e6:.3f} M/s, "
+              f"ratio {row['ours_tension_off']['ratio_vs_peer']:.2f} / {row['ours_tension_on']['ratio_vs_peer']:.2f}", flush=True)
+    if not a.smoke:
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps({"benchmark": "sph", "threads": a.threads, "dt": DT, "machine": machine_info(),
+                                     "rows": rows}, indent=1))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
