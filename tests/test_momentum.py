@@ -20,15 +20,15 @@ def forces(x, v, phase, rho0, nu, d, h, modified, sigma=0.0):
     mass = rho0 / dlat
     tait_b = rho0 * 30.0**2 / 7
     delta, rho, vol, p = (np.empty(n) for _ in range(4))
-    density_pass(n, xs, ps, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, h, mass, rho0, tait_b, 7.0, dlat,
+    density_pass(n, xs, ps, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0, tait_b, 7.0, dlat,
                  modified, delta, rho, vol, p)
     colour, shep = np.zeros((n, P)), np.zeros(n)
     normal, nhat, curv = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
     if sigma > 0:
-        colour_pass(n, xs, ps, vol, cs, grid.origin, 1 / h, grid.dims, h, colour, shep)
-        normal_pass(n, xs, vol, colour, cs, grid.origin, 1 / h, grid.dims, h, normal, nhat)
+        colour_pass(n, xs, ps, vol, cs, grid.origin, 1 / h, grid.dims, 1, h, colour, shep)
+        normal_pass(n, xs, vol, colour, cs, grid.origin, 1 / h, grid.dims, 1, h, normal, nhat)
     a = np.empty((n, 3))
-    force_pass(n, xs, vs, ps, vol, rho, p, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, h, mass, rho0 * nu, dlat,
+    force_pass(n, xs, vs, ps, vol, rho, p, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0 * nu, dlat,
                modified, sigma, normal, nhat, shep, curv, np.zeros(3), a)
     a_in, p_in = np.empty_like(a), np.empty_like(p)
     a_in[order], p_in[order] = a, p

@@ -75,6 +75,23 @@ def row_range(cell_start, dims, cx, cy, cz):
     return cell_start[base + lo], cell_start[base + hi + 1]
 
 
+@nb.njit(cache=True, inline="always")
+def row_range_reach(cell_start, dims, cx, cy, cz, reach):
+    """Index range of the 2 * reach + 1 cells (cx-reach..cx+reach, cy, cz), clipped to the grid.
+
+    With cells of h / reach, the (2 reach + 1)^3 cells around a particle hold its neighbours
+    within h; reach 2 visits about 125 / 216 of the candidates that reach 1 visits.
+    """
+    nx = dims[0]
+    ny = dims[1]
+    if cy < 0 or cy >= ny or cz < 0 or cz >= dims[2]:
+        return 0, 0
+    base = nx * (cy + ny * cz)
+    lo = cx - reach if cx >= reach else 0
+    hi = cx + reach if cx + reach < nx else nx - 1
+    return cell_start[base + lo], cell_start[base + hi + 1]
+
+
 @nb.njit(cache=True, parallel=True)
 def _assign_cells(x, n, origin, inv_cell, dims, cell_of):
     for i in nb.prange(n):

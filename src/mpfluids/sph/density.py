@@ -19,13 +19,13 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_w
-from ..neighbors import cell_coord, row_range
+from ..neighbors import cell_coord, row_range_reach
 
 __all__ = ["density_pass", "densities_both"]
 
 
 @nb.njit(cache=True, parallel=True)
-def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, h,
+def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, reach, h,
                  mass, rest_density, tait_b, gamma, delta_lattice, modified,
                  delta, density, volume, pressure):
     """Fill delta, density (the model's), volume and clamped pressure of the first n particles.
@@ -44,9 +44,9 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
         sum_w = 0.0
         sum_mw = 0.0
         sum_bw = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+        for dz in range(-reach, reach + 1):
+            for dy in range(-reach, reach + 1):
+                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
                 for j in range(s, e):
                     d0 = xi0 - x[j, 0]
                     d1 = xi1 - x[j, 1]
@@ -56,7 +56,7 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
                         w = cubic_w(math.sqrt(r2), h)
                         sum_w += w
                         sum_mw += mass[phase[j]] * w
-                s, e = row_range(bcell_start, dims, cx, cy + dy, cz + dz)
+                s, e = row_range_reach(bcell_start, dims, cx, cy + dy, cz + dz, reach)
                 for b in range(s, e):
                     d0 = xi0 - bx[b, 0]
                     d1 = xi1 - bx[b, 1]
@@ -115,7 +115,7 @@ def densities_both(positions, phase, rest_density, *, particle_diameter, support
     for model, flag in (("modified", True), ("standard", False)):
         delta, rho, vol, p = (np.empty(n) for _ in range(4))
         density_pass(n, x[order], phase[order], cs, bxp[border], bv[border], bcs, grid.origin, 1.0 / h,
-                     grid.dims, h, mass, rest_density, tait_b, 7.0, dlat, flag, delta, rho, vol, p)
+                     grid.dims, 1, h, mass, rest_density, tait_b, 7.0, dlat, flag, delta, rho, vol, p)
         res = np.empty(n)
         res[order] = rho
         out[model] = res

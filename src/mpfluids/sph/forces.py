@@ -27,13 +27,13 @@ import math
 import numba as nb
 
 from ..kernels import cubic_dw, cubic_w
-from ..neighbors import cell_coord, row_range
+from ..neighbors import cell_coord, row_range_reach
 
 __all__ = ["colour_pass", "normal_pass", "force_pass", "integrate", "squared_norms"]
 
 
 @nb.njit(cache=True, parallel=True)
-def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, h, colour, shepard):
+def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, reach, h, colour, shepard):
     """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij."""
     h2 = h * h
     n_phases = colour.shape[1]
@@ -44,9 +44,9 @@ def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, h, colo
         for k in range(n_phases):
             colour[i, k] = 0.0
         den = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+        for dz in range(-reach, reach + 1):
+            for dy in range(-reach, reach + 1):
+                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
                 for j in range(s, e):
                     d0 = x[i, 0] - x[j, 0]
                     d1 = x[i, 1] - x[j, 1]
@@ -62,7 +62,7 @@ def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, h, colo
 
 
 @nb.njit(cache=True, parallel=True)
-def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, h, normal, nhat):
+def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, reach, h, normal, nhat):
     """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h)."""
     h2 = h * h
     n_phases = colour.shape[1]
@@ -75,9 +75,9 @@ def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, h, nor
             normal[i, k, 0] = 0.0
             normal[i, k, 1] = 0.0
             normal[i, k, 2] = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+        for dz in range(-reach, reach + 1):
+            for dy in range(-reach, reach + 1):
+                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
                 for j in range(s, e):
                     d0 = x[i, 0] - x[j, 0]
                     d1 = x[i, 1] - x[j, 1]
@@ -101,7 +101,7 @@ def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, h, nor
 
 @nb.njit(cache=True, parallel=True)
 def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, bcell_start,
-               origin, inv_cell, dims, h, mass, dyn_viscosity, delta_lattice, modified,
+               origin, inv_cell, dims, reach, h, mass, dyn_viscosity, delta_lattice, modified,
                sigma, normal, nhat, shepard, curvature, gravity, accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
 
@@ -130,9 +130,9 @@ def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, 
         if tension:
             for k in range(n_phases):
                 curvature[i, k] = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+        for dz in range(-reach, reach + 1):
+            for dy in range(-reach, reach + 1):
+                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
                 for j in range(s, e):
                     d0 = xi0 - x[j, 0]
                     d1 = xi1 - x[j, 1]
@@ -162,7 +162,7 @@ def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, 
                             curvature[i, k] -= vj * g * ((nhat[j, k, 0] - nhat[i, k, 0]) * d0
                                                          + (nhat[j, k, 1] - nhat[i, k, 1]) * d1
                                                          + (nhat[j, k, 2] - nhat[i, k, 2]) * d2)
-                s, e = row_range(bcell_start, dims, cx, cy + dy, cz + dz)
+                s, e = row_range_reach(bcell_start, dims, cx, cy + dy, cz + dz, reach)
                 for b in range(s, e):
                     d0 = xi0 - bx[b, 0]
                     d1 = xi1 - bx[b, 1]

@@ -94,7 +94,9 @@ class Simulator:
             lo, hi = np.minimum(lo, e.sites.min(axis=0)), np.maximum(hi, e.sites.max(axis=0))
         if len(x0):
             lo, hi = np.minimum(lo, x0.min(axis=0)), np.maximum(hi, x0.max(axis=0))
-        self.grid = CellGrid.covering(lo, hi, h, margin_cells=2)
+        # Cells of h / 2 searched two cells deep: fewer candidate pairs than cells of h.
+        self.reach = 2
+        self.grid = CellGrid.covering(lo, hi, h / self.reach, margin_cells=2 * self.reach)
         self.boundary = build_boundary(scene.container, d, h, self.grid)
 
         rho0 = scene.rest_densities
@@ -159,7 +161,7 @@ class Simulator:
     def _density(self):
         g, b = self.grid, self.boundary
         density_pass(self.n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
-                     g.origin, 1.0 / g.cell_size, g.dims, self.h, self.mass, self.rest_density, self.tait_b,
+                     g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density, self.tait_b,
                      self.scene.gamma, self.delta_lattice, self.modified,
                      self.delta, self.density, self.volume, self.pressure)
 
@@ -168,11 +170,11 @@ class Simulator:
         sigma = self.scene.interfacial_tension
         if self.tension:
             colour_pass(n, self.x, self.phase, self.volume, self._cell_start, g.origin, 1.0 / g.cell_size, g.dims,
-                        self.h, self.colour, self.shepard)
+                        self.reach, self.h, self.colour, self.shepard)
             normal_pass(n, self.x, self.volume, self.colour, self._cell_start, g.origin, 1.0 / g.cell_size, g.dims,
-                        self.h, self.normal, self.nhat)
+                        self.reach, self.h, self.normal, self.nhat)
         force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure, self._cell_start,
-                   b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.h, self.mass,
+                   b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass,
                    self.dyn_viscosity, self.delta_lattice, self.modified, sigma if self.tension else 0.0,
                    self.normal, self.nhat, self.shepard, self.curvature, self.scene.gravity, self.accel)
 
