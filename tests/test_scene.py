@@ -67,6 +67,8 @@ BAD = [
     ({"particle_diameter": "thin"}, r"particle_diameter: 'thin' is not of type 'number'"),
     ({"phases": [{"name": "water", "rest_density": 1000}, {"name": "water", "rest_density": 500}]}, r"phases\[1\]\.name: 'water' is used twice"),
     ({"emitters": [{"phase": "water", "center": [0.2, 0.2, 0.4], "normal": [0, 0, -1], "radius": 0.1, "speed": 1, "start": 0}]}, r"emitters\[0\]: needs a stop time or max_particles"),
+    ({"physics": {"speed_of_sound": float("nan")}}, r"physics\.speed_of_sound: nan is not a finite number"),
+    ({"particle_diameter": 1e-4}, r"particle_diameter: 0\.0001 m .* would need about .* GiB .* over memory_budget_gib = 16"),
 ]
 
 

@@ -12,9 +12,8 @@ __all__ = ["main"]
 def _cmd_simulate(args) -> int:
     import numba
 
-    from .io.h5part import FrameWriter
     from .scene import SceneError, load_scene
-    from .sph.simulate import SimulationError, Simulator
+    from .sph.simulate import SimulationError, simulate_to_file
 
     if args.threads:
         numba.set_num_threads(args.threads)
@@ -31,21 +30,18 @@ def _cmd_simulate(args) -> int:
     except SceneError as exc:
         print(f"mpfluids simulate: error: {exc}", file=sys.stderr)
         return 2
-    sim = Simulator(scene, density_model=args.density_model)
-    print(f"{scene.name}: {sim.n} fluid particles (capacity {sim.capacity}), {len(sim.boundary)} boundary particles, "
-          f"d = {scene.particle_diameter:.4g} m, h = {scene.support_radius:.4g} m, {sim.density_model} density, "
-          f"{numba.get_num_threads()} threads", file=sys.stderr)
     out = Path(args.out)
+    print(f"{scene.name}: d = {scene.particle_diameter:.4g} m, h = {scene.support_radius:.4g} m, "
+          f"{numba.get_num_threads()} threads{', resuming' if args.resume else ''}", file=sys.stderr)
     try:
-        with FrameWriter(out, attrs=sim.file_attributes(), boundary_positions=sim.boundary.positions,
-                         boundary_volumes=sim.boundary.volumes) as writer:
-            stats = sim.run(writer, progress=not args.quiet)
+        sim, stats = simulate_to_file(scene, out, density_model=args.density_model, resume=args.resume,
+                                      progress=not args.quiet)
     except SimulationError as exc:
-        print(f"mpfluids simulate: error: {exc}; frames written so far are kept in {out}", file=sys.stderr)
+        print(f"mpfluids simulate: error: {exc}; every frame completed before it is kept in {out}", file=sys.stderr)
         return 3
-    print(f"{scene.name}: {stats.frames} frames to {out}, t = {sim.t:.4g} s, {stats.steps} steps, "
-          f"{sim.n} particles, {stats.wall_seconds:.1f} s wall, "
-          f"{stats.particle_steps_per_second / 1e6:.3f} M particle-steps/s")
+    print(f"{scene.name}: {sim.next_frame} frames in {out}, t = {sim.t:.4g} s, {stats.steps} steps this run, "
+          f"{sim.n} particles, {len(sim.boundary)} boundary particles, {sim.density_model} density, "
+          f"{stats.wall_seconds:.1f} s wall, {stats.particle_steps_per_second / 1e6:.3f} M particle-steps/s")
     return 0
 
 
@@ -63,6 +59,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--end", type=float, help="end time [s] (overrides the scene's time.end)")
     s.add_argument("--density-model", choices=["modified", "standard"], help="override physics.density_model")
     s.add_argument("--threads", type=int, default=0, help="numba threads (default: all cores)")
+    s.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run of the same scene from its last complete frame")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_simulate)
 

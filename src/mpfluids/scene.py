@@ -80,6 +80,7 @@ class Scene:
     max_time_step: float
     end_time: float
     frame_interval: float
+    limits: dict
     raw: dict = field(repr=False)
 
     @property
@@ -107,7 +108,7 @@ def _schema_error_message(err: jsonschema.ValidationError, source: str, schema: 
     # so the message points at the wrong key rather than at "not valid under any".
     if err.validator == "oneOf" and isinstance(err.instance, dict):
         shape = err.instance.get("shape")
-        if shape in schema["$defs"] and shape not in ("vec2", "vec3"):
+        if isinstance(shape, str) and shape in ("box", "cylinder", "goblet"):
             branch = {"$defs": schema["$defs"], "$ref": f"#/$defs/{shape}"}
             sub = next(iter(sorted(jsonschema.Draft202012Validator(branch).iter_errors(err.instance),
                                    key=lambda e: len(list(e.absolute_path)))), None)
@@ -157,6 +158,9 @@ def scene_from_dict(data: dict, *, source: str = "<scene>", source_text: str | N
     if not isinstance(data, dict):
         raise SceneError(f"{source}: a scene must be a mapping of keys, got {type(data).__name__}")
     data = _plain(data)
+    bad = _first_non_finite(data)
+    if bad is not None:
+        raise SceneError(f"{source}: {_path_str(bad[0])}: {bad[1]!r} is not a finite number")
     validator = jsonschema.Draft202012Validator(_SCHEMA)
     errors = sorted(validator.iter_errors(data), key=lambda e: (len(list(e.absolute_path)), str(list(e.absolute_path))))
     if errors:
@@ -177,6 +181,50 @@ def _plain(obj):
     if isinstance(obj, np.generic):
         return obj.item()
     return obj
+
+
+def _first_non_finite(obj, path=()):
+    """(key path, value) of the first NaN or infinity, or None (JSON schema ranges let NaN pass)."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return list(path), obj
+    if isinstance(obj, dict):
+        items = obj.items()
+    elif isinstance(obj, list):
+        items = enumerate(obj)
+    else:
+        return None
+    for k, v in items:
+        hit = _first_non_finite(v, path + (k,))
+        if hit is not None:
+            return hit
+    return None
+
+
+# Bytes per fluid particle of the solver's state (measured, rounded up), per boundary
+# particle, per cell of the neighbour grid.
+_BYTES_PER_PARTICLE, _BYTES_PER_BOUNDARY, _BYTES_PER_CELL = 600, 64, 8
+
+
+def estimate_memory(scene: "Scene") -> dict:
+    """Particle counts and bytes a simulation of ``scene`` would allocate, without allocating."""
+    d, h = scene.particle_diameter, scene.support_radius
+    n_fluid = 0.0
+    for b in scene.fluid:
+        if b["shape"] == "box":
+            n_fluid += float(np.prod(np.floor((np.asarray(b["max"]) - np.asarray(b["min"])) / d + 1e-6)))
+        else:
+            n_fluid += math.pi * (b["radius"] / d) ** 2 * math.floor(b["height"] / d + 1e-6)
+    for e in scene.emitters:
+        sites = max(math.pi * (e.radius / d) ** 2, 1.0)
+        layers = max(min(e.stop, scene.end_time) - e.start, 0.0) * e.speed / d + 1
+        n_fluid += min(e.max_particles, sites * layers)
+    lo, hi = scene.container.bounds()
+    ext = hi - lo + 2 * d
+    area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
+    n_boundary = area / d**2
+    n_cells = float(np.prod(np.ceil(ext / (0.5 * h)) + 8))
+    total = n_fluid * _BYTES_PER_PARTICLE + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
+    return {"fluid_particles": n_fluid, "boundary_particles": n_boundary, "cells": n_cells, "bytes": total}
 
 
 def _require(cond: bool, source: str, key: str, msg: str):
@@ -255,9 +303,10 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
 
     _require(bool(fluid) or bool(emitters), source, "fluid", "the scene has no fluid blocks and no emitters")
     phys, time = data["physics"], data["time"]
+    budget_gib = float(data.get("memory_budget_gib", 16.0))
     _require(float(time["frame_interval"]) <= float(time["end"]), source, "time.frame_interval",
              f"{time['frame_interval']} must not exceed time.end {time['end']}")
-    return Scene(
+    scene = Scene(
         name=str(data.get("name", Path(source).stem)), source_text=source_text,
         particle_diameter=d, support_radius=h, scale=scale, seed=int(data.get("seed", 0)),
         jitter=float(data.get("jitter", 0.0)), container=container, phases=phases, fluid=tuple(fluid),
@@ -265,7 +314,25 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
         speed_of_sound=float(phys["speed_of_sound"]), interfacial_tension=float(phys.get("interfacial_tension", 0.0)),
         cfl=float(phys.get("cfl", 0.4)), density_model=str(phys.get("density_model", "modified")),
         gamma=float(phys.get("gamma", 7.0)), max_time_step=float(phys.get("max_time_step", math.inf)),
-        end_time=float(time["end"]), frame_interval=float(time["frame_interval"]), raw=data)
+        end_time=float(time["end"]), frame_interval=float(time["frame_interval"]),
+        limits=_limits(phys.get("limits", {}), d, float(phys["speed_of_sound"]), float(phys.get("cfl", 0.4))), raw=data)
+    need = estimate_memory(scene)
+    if need["bytes"] > budget_gib * 2**30:
+        raise SceneError(
+            f"{source}: particle_diameter: {d:g} m (after scale {scale:g}) would need about {need['bytes'] / 2**30:.3g} GiB "
+            f"({need['fluid_particles']:.3g} fluid and {need['boundary_particles']:.3g} boundary particles, "
+            f"{need['cells']:.3g} grid cells), over memory_budget_gib = {budget_gib:g}; use a larger diameter or a "
+            "smaller scale, or raise memory_budget_gib")
+    return scene
+
+
+def _limits(spec: dict, d: float, c: float, cfl: float) -> dict:
+    """Instability bounds; defaults far outside any healthy weakly compressible run."""
+    return {
+        "max_density_error": float(spec.get("max_density_error", 1.0)),
+        "max_speed": float(spec.get("max_speed", 3.0 * c)),
+        "min_time_step": float(spec.get("min_time_step", 1e-4 * cfl * d / c)),
+    }
 
 
 def _check_container(spec: dict, source: str):

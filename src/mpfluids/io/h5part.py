@@ -18,7 +18,9 @@ attributes ``particle_diameter``, ``support_radius``, ``rest_density``.
 
 from __future__ import annotations
 
+import os
 import re
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,42 +156,108 @@ def read_boundary(path):
         return np.stack([g["x"][...], g["y"][...], g["z"][...]], axis=1), g["volume"][...]
 
 
-class FrameWriter:
-    """Append frames to an H5Part file; each frame is flushed when written."""
+def _atomic_h5(path: Path):
+    """Open ``path``'s temporary sibling for writing; :func:`_commit` renames it into place."""
+    tmp = path.with_name(path.name + ".tmp")
+    return tmp, h5py.File(tmp, "w")
 
-    def __init__(self, path, *, attrs: dict, boundary_positions=None, boundary_volumes=None, mode: str = "w"):
+
+def _commit(tmp: Path, path: Path):
+    os.replace(tmp, path)  # atomic on POSIX: readers see the old file or the new one
+
+
+class FrameWriter:
+    """Write frames so that a run killed at any moment leaves a readable file.
+
+    While a run is going, each frame is its own HDF5 file ``FRAMES.h5.parts/step_K.h5``
+    (written under a temporary name, then renamed), and ``FRAMES.h5`` is a small index
+    whose ``Step#K`` groups are external links to them, itself rewritten to a temporary
+    name and renamed after every frame. Readers (h5py, ParaView) follow the links, so the
+    index always holds every frame completed before a kill. :meth:`finalize` copies the
+    frames into one self-contained ``FRAMES.h5`` (again atomically) and removes the parts.
+
+    Parameters
+    ----------
+    path : path of the H5Part file
+    attrs : dict, root attributes (see the module docstring)
+    boundary_positions, boundary_volumes : arrays (nb, 3), (nb,), optional
+    resume_frames : int, optional
+        Continue an interrupted run: keep parts 0 .. resume_frames - 1 and append after them.
+    """
+
+    def __init__(self, path, *, attrs: dict, boundary_positions=None, boundary_volumes=None,
+                 resume_frames: int | None = None):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = h5py.File(self.path, mode)
-        if mode == "w":
-            for k, v in attrs.items():
-                self._f.attrs[k] = v
-            self._f.attrs["format"] = FORMAT
-            if boundary_positions is not None:
-                g = self._f.create_group("Boundary")
-                for axis, name in enumerate("xyz"):
-                    g.create_dataset(name, data=np.ascontiguousarray(boundary_positions[:, axis]))
-                g.create_dataset("volume", data=boundary_volumes)
-        self._next = len(_steps(self._f))
+        self.parts = self.path.with_name(self.path.name + ".parts")
+        self.attrs = dict(attrs)
+        if resume_frames is None:
+            if self.parts.exists():
+                shutil.rmtree(self.parts)
+            self.parts.mkdir(parents=True)
+            self._next = 0
+            tmp, f = _atomic_h5(self.parts / "boundary.h5")
+            with f:
+                g = f.create_group("Boundary")
+                if boundary_positions is not None:
+                    for axis, name in enumerate("xyz"):
+                        g.create_dataset(name, data=np.ascontiguousarray(boundary_positions[:, axis]))
+                    g.create_dataset("volume", data=boundary_volumes)
+            _commit(tmp, self.parts / "boundary.h5")
+        else:
+            if not (self.parts / "boundary.h5").exists():
+                raise ParticleFileError(f"{self.path}: no interrupted run to resume ({self.parts} is missing)")
+            self._next = int(resume_frames)
+            for stale in self.parts.glob("step_*.h5*"):  # frames past the checkpoint are rewritten
+                if int(stale.name.split("_")[1].split(".")[0]) >= self._next:
+                    stale.unlink()
+        self._write_index()
 
     @property
     def frames_written(self) -> int:
         return self._next
 
+    def _part(self, k: int) -> Path:
+        return self.parts / f"step_{k:06d}.h5"
+
+    def _write_index(self):
+        tmp, f = _atomic_h5(self.path)
+        with f:
+            for k, v in self.attrs.items():
+                f.attrs[k] = v
+            f.attrs["format"] = FORMAT
+            rel = self.parts.name
+            f["Boundary"] = h5py.ExternalLink(f"{rel}/boundary.h5", "/Boundary")
+            for k in range(self._next):
+                f[f"Step#{k}"] = h5py.ExternalLink(f"{rel}/{self._part(k).name}", f"/Step#{k}")
+        _commit(tmp, self.path)
+
     def write(self, time: float, fields: dict) -> int:
         """Write one frame of 1-D ``fields`` (names as in the module docstring); returns its index."""
-        g = self._f.create_group(f"Step#{self._next}")
-        g.attrs["TimeValue"] = float(time)
-        for name, arr in fields.items():
-            g.create_dataset(name, data=arr)
-        self._f.flush()
+        k = self._next
+        tmp, f = _atomic_h5(self._part(k))
+        with f:
+            g = f.create_group(f"Step#{k}")
+            g.attrs["TimeValue"] = float(time)
+            for name, arr in fields.items():
+                g.create_dataset(name, data=arr)
+        _commit(tmp, self._part(k))
         self._next += 1
-        return self._next - 1
+        self._write_index()
+        return k
+
+    def finalize(self):
+        """Copy every frame into one self-contained file (atomically) and remove the parts."""
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
+            for k, v in src.attrs.items():
+                dst.attrs[k] = v
+            for name in ["Boundary"] + [f"Step#{k}" for k in range(self._next)]:
+                src.copy(src[name], dst, name=name)  # follows the external link: copies the data
+        _commit(tmp, self.path)
+        shutil.rmtree(self.parts)
 
     def close(self):
-        if self._f:
-            self._f.close()
-            self._f = None
+        pass
 
     def __enter__(self):
         return self

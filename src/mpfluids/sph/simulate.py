@@ -9,8 +9,12 @@ gives bitwise-identical frames, with any thread count.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import time as _time
+from pathlib import Path
 from dataclasses import dataclass
 
 import numba as nb
@@ -26,7 +30,7 @@ from .emitter import Emitter
 from .forces import colour_pass, force_pass, integrate, normal_pass, squared_norms
 from .initial import fluid_particles
 
-__all__ = ["Simulator", "SimulationError", "RunStats"]
+__all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path"]
 
 
 class SimulationError(RuntimeError):
@@ -45,6 +49,18 @@ def _gather(n, order, x, v, phase, ids, x2, v2, phase2, ids2):
         v2[s, 2] = v[i, 2]
         phase2[s] = phase[i]
         ids2[s] = ids[i]
+
+
+@nb.njit(cache=True)
+def _worst_density_error(n, density, phase, rest_density):
+    worst = 0
+    err_max = 0.0
+    for i in range(n):
+        e = abs(density[i] / rest_density[phase[i]] - 1.0)
+        if not e <= err_max:  # NaN wins
+            err_max = e
+            worst = i
+    return worst, err_max
 
 
 @dataclass
@@ -137,8 +153,16 @@ class Simulator:
         self.next_id = n0
         self.t = 0.0
         self.step_count = 0
+        self.next_frame = 0
         self.last_dt = 0.0
         self.stats = RunStats()
+        lim = scene.limits
+        self.max_density_error = lim["max_density_error"]
+        if not self.modified and "max_density_error" not in scene.raw.get("physics", {}).get("limits", {}):
+            # The standard density is off by up to the density ratio at an interface (Figure 2).
+            self.max_density_error = max(self.max_density_error, float(rho0.max() / rho0.min()))
+        self.max_speed = lim["max_speed"]
+        self.min_time_step = lim["min_time_step"]
 
     # -- one step, in pieces -------------------------------------------------------
 
@@ -164,6 +188,11 @@ class Simulator:
                      g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density, self.tait_b,
                      self.scene.gamma, self.delta_lattice, self.modified,
                      self.delta, self.density, self.volume, self.pressure)
+        if self.n:
+            worst, err = _worst_density_error(self.n, self.density, self.phase, self.rest_density)
+            if not err <= self.max_density_error:  # also catches NaN
+                self._fail(f"density error {err:.3g} beyond the limit {self.max_density_error:g} "
+                           "(physics.limits.max_density_error)", particle=worst)
 
     def _forces(self):
         g, b, n = self.grid, self.boundary, self.n
@@ -185,18 +214,26 @@ class Simulator:
         amax = math.sqrt(self._accel2[:n].max()) if n else 0.0
         if not (math.isfinite(vmax) and math.isfinite(amax)):
             self._fail("non-finite velocity or acceleration")
+        if vmax > self.max_speed:
+            self._fail(f"speed {vmax:.4g} m/s beyond the limit {self.max_speed:g} m/s (physics.limits.max_speed)",
+                       particle=int(np.argmax(self._speed2[:n])))
         sc = self.scene
         dt = sc.cfl * self.d / (sc.speed_of_sound + vmax)  # CFL (METHOD-NOTES, "Time step")
         if amax > 0:
             dt = min(dt, 0.25 * math.sqrt(self.d / amax))  # force criterion
         if self.max_kinematic_viscosity > 0:
             dt = min(dt, 0.125 * self.h**2 / self.max_kinematic_viscosity)  # viscous criterion
+        if dt < self.min_time_step:
+            self._fail(f"time step {dt:.3g} s collapsed below the floor {self.min_time_step:.3g} s "
+                       "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:n])))
         return min(dt, sc.max_time_step, limit)
 
-    def _fail(self, what: str):
+    def _fail(self, what: str, particle: int | None = None):
         n = self.n
-        bad = np.where(~np.isfinite(self._speed2[:n]) | ~np.isfinite(self._accel2[:n]))[0]
-        i = int(bad[0]) if len(bad) else int(np.argmax(self._speed2[:n]))
+        if particle is None:
+            bad = np.where(~np.isfinite(self._speed2[:n]) | ~np.isfinite(self._accel2[:n]))[0]
+            particle = int(bad[0]) if len(bad) else int(np.argmax(self._speed2[:n]))
+        i = particle
         ph = self.scene.phases[self.phase[i]].name
         raise SimulationError(
             f"simulation unstable at step {self.step_count}, t = {self.t:.6g} s: {what}; worst particle id "
@@ -246,6 +283,44 @@ class Simulator:
             "mass": self.mass, "speed_of_sound": sc.speed_of_sound, "mpfluids_version": __version__,
         }
 
+    # -- checkpoints -------------------------------------------------------------------
+
+    def fingerprint(self) -> str:
+        """Hash of everything that decides the frames (scene text, scale, density model)."""
+        sc = self.scene
+        text = f"{sc.source_text}\n{sc.scale!r}\n{self.density_model}\n{json.dumps(sc.raw, sort_keys=True, default=str)}"
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def checkpoint_state(self) -> dict:
+        """Everything needed to continue bitwise identically: the arrays in their
+        cell-sorted memory order (the order decides every neighbour sum), time, counters,
+        emitter state. Valid right after a frame (after :meth:`prepare`, before :meth:`advance`)."""
+        n = self.n
+        return {
+            "x": self.x[:n].copy(), "v": self.v[:n].copy(), "phase": self.phase[:n].copy(), "ids": self.ids[:n].copy(),
+            "t": np.float64(self.t), "step_count": np.int64(self.step_count), "next_frame": np.int64(self.next_frame),
+            "next_id": np.int64(self.next_id), "emitted": np.array([e.emitted for e in self.emitters], np.int64),
+            "emit_next_time": np.array([e.next_time for e in self.emitters], np.float64),
+            "fingerprint": np.array(self.fingerprint()),
+        }
+
+    def restore_state(self, state, *, source: str = "checkpoint"):
+        """Inverse of :meth:`checkpoint_state`; refuses a checkpoint of another scene."""
+        if str(state["fingerprint"]) != self.fingerprint():
+            raise SimulationError(f"{source}: was written for another scene or settings (scene text, scale or "
+                                  "density model differ); cannot resume")
+        n = int(state["x"].shape[0])
+        if n > self.capacity:
+            raise SimulationError(f"{source}: holds {n} particles, more than this scene's capacity {self.capacity}")
+        self.x[:n], self.v[:n], self.phase[:n], self.ids[:n] = state["x"], state["v"], state["phase"], state["ids"]
+        self.n = n
+        self.t = float(state["t"])
+        self.step_count = int(state["step_count"])
+        self.next_frame = int(state["next_frame"])
+        self.next_id = int(state["next_id"])
+        for e, emitted, nt in zip(self.emitters, state["emitted"], state["emit_next_time"]):
+            e.emitted, e.next_time = int(emitted), float(nt)
+
     def run(self, writer=None, *, end_time: float | None = None, progress: bool = False, on_frame=None) -> RunStats:
         """Run to ``end_time`` (default the scene's), writing a frame every frame interval.
 
@@ -255,7 +330,6 @@ class Simulator:
         sc = self.scene
         end = sc.end_time if end_time is None else end_time
         interval = sc.frame_interval
-        frame = int(round(self.t / interval)) if self.t > 0 else 0
         tol = 1e-9 * interval
         bar = None
         if progress:
@@ -267,17 +341,18 @@ class Simulator:
         try:
             while True:
                 self.prepare()
-                if self.t >= frame * interval - tol:
+                if self.t >= self.next_frame * interval - tol:
+                    frame = self.next_frame
+                    self.next_frame += 1
                     if writer is not None:
                         writer.write(self.t, self.fields_by_id())
                     if on_frame is not None:
                         on_frame(self, frame)
                     self.stats.frames += 1
-                    frame += 1
                 if self.t >= end - tol:
                     break
                 t_before = self.t
-                self.advance(limit=min(frame * interval, end) - self.t)
+                self.advance(limit=min(self.next_frame * interval, end) - self.t)
                 self.stats.particle_steps += self.n
                 if bar is not None:
                     bar.update(self.t - t_before)
@@ -290,3 +365,47 @@ class Simulator:
             self.stats.steps += self.step_count - steps0
             self.stats.wall_seconds += _time.perf_counter() - t_wall0
         return self.stats
+
+
+def checkpoint_path(out) -> Path:
+    """Where the checkpoint of a run writing ``out`` lives (beside its frame parts)."""
+    out = Path(out)
+    return out.with_name(out.name + ".parts") / "checkpoint.npz"
+
+
+def _save_checkpoint(sim: Simulator, path: Path):
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, **sim.checkpoint_state())
+    os.replace(tmp, path)
+
+
+def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, resume: bool = False,
+                     progress: bool = False, end_time: float | None = None):
+    """Run a scene into an H5Part file that survives interruption.
+
+    Every frame is committed atomically with a checkpoint of the state (see
+    :class:`mpfluids.io.h5part.FrameWriter`); ``resume=True`` continues an interrupted
+    run from its last complete frame, writing the same bits an uninterrupted run would.
+    On success the frames are gathered into one self-contained file. On failure (a
+    :class:`SimulationError`, a kill) every frame completed before it stays readable.
+
+    Returns
+    -------
+    (Simulator, RunStats)
+    """
+    from ..io.h5part import FrameWriter
+
+    sim = Simulator(scene, density_model=density_model)
+    ckpt = checkpoint_path(out)
+    if resume:
+        if not ckpt.exists():
+            raise SimulationError(f"{out}: nothing to resume (no checkpoint at {ckpt}; a finished run has none)")
+        with np.load(ckpt) as state:
+            sim.restore_state(state, source=str(ckpt))
+        writer = FrameWriter(out, attrs=sim.file_attributes(), resume_frames=sim.next_frame)
+    else:
+        writer = FrameWriter(out, attrs=sim.file_attributes(), boundary_positions=sim.boundary.positions,
+                             boundary_volumes=sim.boundary.volumes)
+    stats = sim.run(writer, end_time=end_time, progress=progress, on_frame=lambda s, k: _save_checkpoint(s, ckpt))
+    writer.finalize()
+    return sim, stats

@@ -1,0 +1,158 @@
+"""Crash safety: a run killed with SIGKILL keeps its frames and resumes bitwise identically."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from mpfluids.io.h5part import frame_count, read_frame
+from mpfluids.scene import scene_from_dict
+from mpfluids.sph.simulate import SimulationError, Simulator, simulate_to_file
+
+from scene_cases import box_scene
+
+SCENE = box_scene(
+    container={"shape": "box", "min": [0, 0, 0], "max": [0.6, 0.4, 0.6]},
+    phases=[{"name": "light", "rest_density": 300.0}, {"name": "heavy", "rest_density": 1000.0}],
+    fluid=[{"phase": "light", "shape": "box", "min": [0, 0, 0], "max": [0.3, 0.4, 0.25]}],
+    emitters=[{"phase": "heavy", "center": [0.45, 0.2, 0.5], "normal": [0, 0, -1], "radius": 0.1,
+               "speed": 1.5, "start": 0.0, "max_particles": 150}],
+    physics={"gravity": [0, 0, -9.81], "speed_of_sound": 30.0, "interfacial_tension": 0.5, "cfl": 0.4},
+    time={"end": 0.4, "frame_interval": 0.02},
+)
+
+
+def cli(*args, threads=2):
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
+    return [sys.executable, "-m", "mpfluids.cli", *map(str, args)], env
+
+
+def frames_equal(a, b):
+    with h5py.File(a) as fa, h5py.File(b) as fb:
+        steps_a = sorted(k for k in fa if k.startswith("Step#"))
+        assert steps_a == sorted(k for k in fb if k.startswith("Step#"))
+        for step in steps_a:
+            assert fa[step].attrs["TimeValue"] == fb[step].attrs["TimeValue"]
+            for name in fa[step]:
+                assert np.array_equal(fa[step][name][...], fb[step][name][...]), (step, name)
+        return len(steps_a)
+
+
+@pytest.fixture
+def scene_file(tmp_path):
+    p = tmp_path / "scene.yaml"
+    p.write_text(yaml.safe_dump(SCENE))
+    return p
+
+
+@pytest.mark.slow
+def test_sigkill_then_resume_is_bitwise_identical(scene_file, tmp_path):
+    ref = tmp_path / "ref.h5"
+    cmd, env = cli("simulate", scene_file, "--out", ref, "--quiet")
+    subprocess.run(cmd, env=env, check=True, capture_output=True)
+
+    out = tmp_path / "killed.h5"
+    cmd, env = cli("simulate", scene_file, "--out", out, "--quiet")
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if out.exists():
+            try:
+                if frame_count(out) >= 6:
+                    break
+            except OSError:
+                pass  # index being replaced
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    n_before = frame_count(out)  # readable after the kill
+    assert 6 <= n_before < 21, n_before
+    for k in range(n_before):
+        assert read_frame(out, k).positions.shape[1] == 3
+
+    cmd, env = cli("simulate", scene_file, "--out", out, "--resume", "--quiet")
+    subprocess.run(cmd, env=env, check=True, capture_output=True)
+    assert frames_equal(ref, out) == 21
+    assert not (tmp_path / "killed.h5.parts").exists()  # gathered into one file
+
+
+@pytest.mark.slow
+def test_one_and_two_threads_give_the_same_bits(scene_file, tmp_path):
+    outs = []
+    for threads in (1, 2):
+        out = tmp_path / f"t{threads}.h5"
+        cmd, env = cli("simulate", scene_file, "--out", out, "--quiet", threads=threads)
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        outs.append(out)
+    assert frames_equal(*outs) == 21
+
+
+def test_resume_in_process_and_refusals(tmp_path):
+    sc = scene_from_dict(SCENE, source="resume")
+    ref = tmp_path / "ref.h5"
+    simulate_to_file(sc, ref)
+    # Interrupt after 5 frames by raising from the frame callback, as a crash would.
+    out = tmp_path / "out.h5"
+    import mpfluids.sph.simulate as S
+
+    original = S._save_checkpoint
+
+    def crash_after_five(sim, path):
+        original(sim, path)
+        if sim.next_frame == 5:
+            raise KeyboardInterrupt
+
+    S._save_checkpoint = crash_after_five
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            simulate_to_file(sc, out)
+    finally:
+        S._save_checkpoint = original
+    assert frame_count(out) == 5
+    simulate_to_file(sc, out, resume=True)
+    assert frames_equal(ref, out) == 21
+    with pytest.raises(SimulationError, match="nothing to resume"):
+        simulate_to_file(sc, out, resume=True)
+    # A checkpoint of another scene is refused.
+    other = scene_from_dict({**SCENE, "seed": 99, "jitter": 0.1}, source="other")
+    with pytest.raises(KeyboardInterrupt):
+        S._save_checkpoint = crash_after_five
+        try:
+            simulate_to_file(sc, out)
+        finally:
+            S._save_checkpoint = original
+    with pytest.raises(SimulationError, match="another scene"):
+        simulate_to_file(other, out, resume=True)
+
+
+@pytest.mark.parametrize("limits, message", [
+    ({"max_speed": 0.5}, r"speed .* beyond the limit 0\.5 m/s \(physics\.limits\.max_speed\)"),
+    ({"max_density_error": 0.001}, r"density error .* beyond the limit 0\.001 \(physics\.limits\.max_density_error\)"),
+    ({"min_time_step": 1.0}, r"time step .* collapsed below the floor 1 s \(physics\.limits\.min_time_step\)"),
+])
+def test_instability_stops_with_step_time_phase_particle(tmp_path, limits, message):
+    data = {**SCENE, "physics": {**SCENE["physics"], "limits": limits}}
+    sc = scene_from_dict(data, source="unstable")
+    out = tmp_path / "u.h5"
+    with pytest.raises(SimulationError, match=message) as info:
+        simulate_to_file(sc, out)
+    text = str(info.value)
+    assert "at step" in text and "t = " in text and "of phase" in text and "particle id" in text
+    # frames completed before the stop stay readable
+    if frame_count(out) > 0:
+        assert read_frame(out, 0).positions.shape[1] == 3
+
+
+def test_nan_is_caught():
+    sc = scene_from_dict(SCENE, source="nan")
+    sim = Simulator(sc)
+    sim.prepare()
+    sim.v[3, 1] = np.nan
+    with pytest.raises(SimulationError, match=r"non-finite velocity .* particle id \d+ of phase 'light'"):
+        sim.advance()
