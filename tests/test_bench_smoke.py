@@ -38,3 +38,9 @@ def test_bench_sph_smoke():
     for key in ("ours_tension_off", "ours_tension_on"):
         assert row[key]["particle_steps_per_s"] > 0
         assert row[key]["n_particles"] == 2 * nx * ny * nz
+
+
+def test_bench_scaling_smoke():
+    rows = _load("bench_scaling").main(["--smoke", "--no-extract"])
+    assert [r["n_particles"] for r in rows] == sorted(r["n_particles"] for r in rows)
+    assert all(r["ns_per_particle_step"] > 0 and r["peak_rss_mb"] > 0 for r in rows)

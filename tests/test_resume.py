@@ -156,3 +156,28 @@ def test_nan_is_caught():
     sim.v[3, 1] = np.nan
     with pytest.raises(SimulationError, match=r"non-finite velocity .* particle id \d+ of phase 'light'"):
         sim.advance()
+
+
+@pytest.mark.slow
+def test_soak_smoke_dam_break_ten_times_longer(tmp_path):
+    # The smoke-sized two-phase dam break (scale 0.004, 0.2 s), run for ten times as long.
+    from pathlib import Path
+
+    from mpfluids.scene import load_scene
+
+    root = Path(__file__).resolve().parents[1]
+    sc = load_scene(root / "config" / "scenes" / "dam_break_2phase.yaml", overrides={"scale": 0.004})
+    end = 10 * 0.2
+    sim = Simulator(sc)
+    n0 = sim.n
+    worst = {"lost": 0, "finite": True}
+
+    def on_frame(s, k):
+        x = s.x[:s.n]
+        worst["finite"] &= bool(np.all(np.isfinite(x)) and np.all(np.isfinite(s.v[:s.n])))
+        worst["lost"] = max(worst["lost"], int(np.count_nonzero(~s.scene.container.contains(x, tol=0.5 * s.d))))
+
+    sim.run(end_time=end, on_frame=on_frame)
+    assert sim.t == pytest.approx(end)
+    assert worst["finite"] and worst["lost"] == 0
+    assert sim.n == n0 and np.bincount(sim.phase[:sim.n]).tolist() == np.bincount(Simulator(sc).phase[:n0]).tolist()

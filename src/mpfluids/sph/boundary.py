@@ -11,6 +11,14 @@ acts exactly as the next lattice layer. To a
 fluid particle's number density it adds (V_b / V0) W_ib, V0 = 1 / delta_lattice being the
 rest volume of a fluid particle; its pressure force mirrors the fluid particle's own
 pressure (p_b = p_i, V_b' = V_i). Walls are free-slip (no boundary viscosity).
+
+The pressure force only repels particles with positive pressure, and an isolated splash
+particle has too little density for that (its pressure is clamped to zero), so it could
+fly through a wall. :func:`keep_inside` is the safety net: after each step a particle that
+crossed the container surface (where the fluid's volume ends, d/2 before the boundary
+particles) is put back onto it and loses its outward velocity (inelastic). Resting fluid
+never gets there (its outermost centres sit d/2 inside), so only escapees are touched; a
+clearance of d/4 was seen to clamp compressed particles in corners and bias hydrostatics.
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ import numpy as np
 from ..kernels import cubic_w, kernel_value, lattice_number_density
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 
-__all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor"]
+__all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside"]
 
 
 def wall_volume_factor(d: float, h: float) -> float:
@@ -97,3 +105,95 @@ def build_boundary(container, d: float, h: float, grid: CellGrid) -> BoundarySet
     """Sample the container's walls at spacing d, compute volumes and sort them into ``grid``."""
     pos = np.ascontiguousarray(container.sample_wall(d), dtype=np.float64)
     return BoundarySet(pos, boundary_volumes(pos, h, gamma=wall_volume_factor(d, h)), grid)
+
+
+@nb.njit(cache=True, parallel=True)
+def _keep_in_box(n, x, v, lo, hi, closed, clearance):
+    for i in nb.prange(n):
+        for c in range(3):
+            a = lo[c] + clearance
+            if x[i, c] < a:
+                x[i, c] = a
+                if v[i, c] < 0.0:
+                    v[i, c] = 0.0
+            if c < 2 or closed:
+                b = hi[c] - clearance
+                if x[i, c] > b:
+                    x[i, c] = b
+                    if v[i, c] > 0.0:
+                        v[i, c] = 0.0
+
+
+@nb.njit(cache=True, parallel=True)
+def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed, clearance):
+    r_max = radius - clearance
+    for i in nb.prange(n):
+        if x[i, 2] < bottom + clearance:
+            x[i, 2] = bottom + clearance
+            if v[i, 2] < 0.0:
+                v[i, 2] = 0.0
+        if closed and x[i, 2] > top - clearance:
+            x[i, 2] = top - clearance
+            if v[i, 2] > 0.0:
+                v[i, 2] = 0.0
+        dx = x[i, 0] - cx
+        dy = x[i, 1] - cy
+        r = math.sqrt(dx * dx + dy * dy)
+        if r > r_max:
+            ux = dx / r
+            uy = dy / r
+            x[i, 0] = cx + r_max * ux
+            x[i, 1] = cy + r_max * uy
+            vr = v[i, 0] * ux + v[i, 1] * uy
+            if vr > 0.0:
+                v[i, 0] -= vr * ux
+                v[i, 1] -= vr * uy
+
+
+@nb.njit(cache=True, parallel=True)
+def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, clearance, shell):
+    z0 = prof_z[0]
+    rim = prof_z[-1]
+    for i in nb.prange(n):
+        z = x[i, 2]
+        if z > rim:
+            continue  # above the rim: in flight or spilling, not the wall's business
+        dx = x[i, 0] - cx
+        dy = x[i, 1] - cy
+        r = math.sqrt(dx * dx + dy * dy)
+        r_wall = np.interp(max(z, z0), prof_z, prof_r)
+        if r > r_wall + shell:
+            continue  # well outside: spilled over the rim earlier
+        if z < z0 + clearance and r <= r_wall + shell:
+            x[i, 2] = z0 + clearance
+            if v[i, 2] < 0.0:
+                v[i, 2] = 0.0
+        r_max = r_wall - clearance
+        if r > r_max and r > 0.0:
+            ux = dx / r
+            uy = dy / r
+            rr = max(r_max, 0.0)
+            x[i, 0] = cx + rr * ux
+            x[i, 1] = cy + rr * uy
+            vr = v[i, 0] * ux + v[i, 1] * uy
+            if vr > 0.0:
+                v[i, 0] -= vr * ux
+                v[i, 1] -= vr * uy
+
+
+def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, d: float):
+    """Put particles that crossed the container surface back onto it (in place)."""
+    from ..containers import Box, Cylinder, Goblet
+
+    clearance = 0.0
+    if isinstance(container, Box):
+        _keep_in_box(n, x, v, container.lower, container.upper, container.closed, clearance)
+    elif isinstance(container, Cylinder):
+        _keep_in_cylinder(n, x, v, container.center[0], container.center[1], container.radius, container.bottom,
+                          container.bottom + container.height, container.closed, clearance)
+    elif isinstance(container, Goblet):
+        _keep_in_goblet(n, x, v, container.center[0], container.center[1],
+                        np.ascontiguousarray(container.profile[:, 0]), np.ascontiguousarray(container.profile[:, 1]),
+                        clearance, 2.0 * d)
+    else:
+        raise TypeError(f"no wall handling for container {type(container).__name__}")

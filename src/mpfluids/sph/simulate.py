@@ -24,7 +24,7 @@ from .. import __version__
 from ..kernels import lattice_number_density
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
-from .boundary import build_boundary
+from .boundary import build_boundary, keep_inside
 from .density import density_pass
 from .emitter import Emitter
 from .forces import colour_pass, force_pass, integrate, normal_pass, squared_norms
@@ -252,6 +252,7 @@ class Simulator:
         self._forces()
         dt = self._time_step(limit)
         integrate(self.n, self.x, self.v, self.accel, dt)
+        keep_inside(self.scene.container, self.n, self.x, self.v, self.d)
         self.t += dt
         self.step_count += 1
         self.last_dt = dt
