@@ -122,9 +122,37 @@ def read_frame(path, frame: int | None = None) -> ParticleFrame:
             if g[key].shape != (n,):
                 raise ParticleFileError(
                     f"{path}: dataset 'Step#{steps[frame]}/{key}' has shape {g[key].shape}, expected ({n},) like 'x'")
-        pos = np.stack([g["x"][...], g["y"][...], g["z"][...]], axis=1).astype(np.float64)
-        phase = g["phase"][...].astype(np.int32)
-        rest = np.atleast_1d(np.asarray(f.attrs["rest_density"], dtype=np.float64))
+        step = f"Step#{steps[frame]}"
+        try:
+            pos = np.stack([g["x"][...], g["y"][...], g["z"][...]], axis=1).astype(np.float64)
+            raw_phase = g["phase"][...]
+            rest = np.atleast_1d(np.asarray(f.attrs["rest_density"], dtype=np.float64))
+        except (TypeError, ValueError) as exc:
+            raise ParticleFileError(f"{path}: {step}: x, y, z, phase and rest_density must be numeric ({exc})") from None
+        bad = ~np.isfinite(pos).all(axis=1)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ParticleFileError(f"{path}: {step}: {int(bad.sum())} particles have non-finite positions "
+                                    f"(first: index {i}, {pos[i].tolist()})")
+        if raw_phase.size and not np.all(raw_phase == np.round(raw_phase)):
+            raise ParticleFileError(f"{path}: {step}/phase: phase indices must be integers")
+        phase = raw_phase.astype(np.int64)
+        if rest.size == 0 or not np.all(np.isfinite(rest) & (rest > 0)):
+            raise ParticleFileError(f"{path}: root attribute 'rest_density' must list one positive density per phase, "
+                                    f"got {rest.tolist()}")
+        out_of_range = (phase < 0) | (phase >= rest.shape[0])
+        if out_of_range.any():
+            i = int(np.argmax(out_of_range))
+            raise ParticleFileError(f"{path}: {step}/phase: index {int(phase[i])} at particle {i} is outside the phase "
+                                    f"list 0..{rest.shape[0] - 1} (rest_density has {rest.shape[0]} entries)")
+        phase = phase.astype(np.int32)
+        for key in ("particle_diameter", "support_radius"):
+            val = np.asarray(f.attrs[key]).ravel()
+            if val.size != 1 or not np.isfinite(val[0]) or val[0] <= 0:
+                raise ParticleFileError(f"{path}: root attribute '{key}' must be one positive number, got {val.tolist()}")
+        if not float(f.attrs["support_radius"]) > float(f.attrs["particle_diameter"]):
+            raise ParticleFileError(f"{path}: root attribute 'support_radius' ({float(f.attrs['support_radius']):g}) must "
+                                    f"exceed 'particle_diameter' ({float(f.attrs['particle_diameter']):g})")
         names = f.attrs.get("phase_names")
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in names] if names is not None else \
             [f"phase_{k}" for k in range(rest.shape[0])]
