@@ -21,6 +21,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import os
+
 import numpy as np
 
 __all__ = ["write_ply", "read_ply", "MeshFileError"]
@@ -73,10 +75,13 @@ def write_ply(path, vertices, faces, *, comment: str | None = None) -> Path:
     rec = np.empty(f.shape[0], dtype=_FACE)
     rec["n"] = 3
     rec["v"] = f
-    with open(path, "wb") as fh:
+    # Written under a temporary name and renamed: a reader never sees half a mesh.
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
         fh.write(("\n".join(header) + "\n").encode("ascii"))
         fh.write(v.tobytes())
         fh.write(rec.tobytes())
+    os.replace(tmp, path)
     return path
 
 
