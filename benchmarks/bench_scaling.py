@@ -32,7 +32,7 @@ def one(n_total: int, steps: int, extract: bool, threads: int) -> dict:
     import numba
     import numpy as np
 
-    from bench_sph import our_scene
+    from bench_sph import our_scene, step_times
     from mpfluids.sph.simulate import Simulator
 
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
@@ -43,11 +43,7 @@ def one(n_total: int, steps: int, extract: bool, threads: int) -> dict:
     base = _rss_mb()
     sim = Simulator(our_scene(n_total, 0.5))
     sim.step()
-    times = []
-    for _ in range(steps):
-        t0 = time.perf_counter()
-        sim.step()
-        times.append(time.perf_counter() - t0)
+    times = step_times(sim, steps)
     sim_peak = _rss_mb()
     n = sim.n
     row = {"n_particles": n, "seconds_per_step": float(np.median(times)),

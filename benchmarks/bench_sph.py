@@ -60,18 +60,23 @@ def our_scene(n_total: int, tension: float):
     }, source=f"bench-{n_total}")
 
 
+def step_times(sim, steps: int) -> np.ndarray:
+    """Wall seconds of each of ``steps`` further steps of ``sim``."""
+    times = np.empty(steps)
+    for k in range(steps):
+        t0 = time.perf_counter()
+        sim.step()
+        times[k] = time.perf_counter() - t0
+    return times
+
+
 def run_ours(n_total: int, steps: int, warmup: int, tension: float) -> dict:
     from mpfluids.sph.simulate import Simulator
 
     sim = Simulator(our_scene(n_total, tension))
     for _ in range(warmup):  # compile (or load the cache) and settle caches
         sim.step()
-    times = []
-    for _ in range(steps):
-        t0 = time.perf_counter()
-        sim.step()
-        times.append(time.perf_counter() - t0)
-    times = np.array(times)
+    times = step_times(sim, steps)
     assert np.all(np.isfinite(sim.x[:sim.n])), "our run went unstable"
     return {"tool": "mpfluids", "n_particles": sim.n, "tension": tension, "dt": sim.last_dt,
             "step_ms_median": 1e3 * float(np.median(times)), "step_ms_mean": 1e3 * float(times.mean()),

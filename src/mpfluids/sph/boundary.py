@@ -124,6 +124,23 @@ def _keep_in_box(n, x, v, lo, hi, closed, clearance):
                         v[i, c] = 0.0
 
 
+@nb.njit(cache=True, inline="always")
+def _pull_in_radially(x, v, i, cx, cy, r_max):
+    """Move particle i onto radius r_max about (cx, cy) if beyond it; drop its outward radial velocity."""
+    dx = x[i, 0] - cx
+    dy = x[i, 1] - cy
+    r = math.sqrt(dx * dx + dy * dy)
+    if r > r_max and r > 0.0:
+        ux = dx / r
+        uy = dy / r
+        x[i, 0] = cx + r_max * ux
+        x[i, 1] = cy + r_max * uy
+        vr = v[i, 0] * ux + v[i, 1] * uy
+        if vr > 0.0:
+            v[i, 0] -= vr * ux
+            v[i, 1] -= vr * uy
+
+
 @nb.njit(cache=True, parallel=True)
 def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed, clearance):
     r_max = radius - clearance
@@ -136,18 +153,7 @@ def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed, clearance):
             x[i, 2] = top - clearance
             if v[i, 2] > 0.0:
                 v[i, 2] = 0.0
-        dx = x[i, 0] - cx
-        dy = x[i, 1] - cy
-        r = math.sqrt(dx * dx + dy * dy)
-        if r > r_max:
-            ux = dx / r
-            uy = dy / r
-            x[i, 0] = cx + r_max * ux
-            x[i, 1] = cy + r_max * uy
-            vr = v[i, 0] * ux + v[i, 1] * uy
-            if vr > 0.0:
-                v[i, 0] -= vr * ux
-                v[i, 1] -= vr * uy
+        _pull_in_radially(x, v, i, cx, cy, r_max)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -168,17 +174,7 @@ def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, clearance, shell):
             x[i, 2] = z0 + clearance
             if v[i, 2] < 0.0:
                 v[i, 2] = 0.0
-        r_max = r_wall - clearance
-        if r > r_max and r > 0.0:
-            ux = dx / r
-            uy = dy / r
-            rr = max(r_max, 0.0)
-            x[i, 0] = cx + rr * ux
-            x[i, 1] = cy + rr * uy
-            vr = v[i, 0] * ux + v[i, 1] * uy
-            if vr > 0.0:
-                v[i, 0] -= vr * ux
-                v[i, 1] -= vr * uy
+        _pull_in_radially(x, v, i, cx, cy, max(r_wall - clearance, 0.0))
 
 
 def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, d: float):
