@@ -15,8 +15,9 @@ the modified model (V = m/rho in the standard one):
   whose extra W_ij factor we read as a typo: n = grad c); curvature
   kappa_k = -sum_j V_j (nhat_jk - nhat_ik) . grad W_ij / sum_j V_j W_ij (Eq. 21);
   F_i = (sigma / 2) V_i sum_k kappa_k n_k (Eq. 18). For two phases the halves from both
-  indicators are equal, so this equals the single-colour form; for three or more every
-  phase pair is treated alike. No tension where |n_k| < 0.1 / h (noise); the Shepard
+  indicators are equal (c'_1 = 1 - c'_0), so this is the single-colour form and only
+  phase 0's normal and curvature are computed; for three or more every phase pair is
+  treated alike. No tension where |n_k| < 0.1 / h (noise); the Shepard
   normalisation makes n vanish at a free surface.
 """
 
@@ -30,6 +31,12 @@ from ..kernels import cubic_dw, cubic_w
 from ..neighbors import cell_coord, row_range_reach
 
 __all__ = ["colour_pass", "normal_pass", "force_pass", "integrate", "squared_norms"]
+
+
+@nb.njit(cache=True, inline="always")
+def independent_indicators(n_phases):
+    """Indicators whose normals and curvatures are computed (two phases: one suffices)."""
+    return 1 if n_phases == 2 else n_phases
 
 
 @nb.njit(cache=True, parallel=True)
@@ -63,9 +70,13 @@ def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, reach, 
 
 @nb.njit(cache=True, parallel=True)
 def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, reach, h, normal, nhat):
-    """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h)."""
+    """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h).
+
+    With two phases only phase 0's is computed: the Shepard-normalised indicators sum to
+    one, so phase 1's normal is minus phase 0's.
+    """
     h2 = h * h
-    n_phases = colour.shape[1]
+    n_phases = independent_indicators(colour.shape[1])
     threshold = 0.1 / h
     for i in nb.prange(n):
         cx = cell_coord(x[i, 0], origin[0], inv_cell, dims[0])
@@ -112,7 +123,9 @@ def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, 
     eta2 = 0.01 * h2
     visc_factor = 2.0 * (3 + 2)
     tension = sigma > 0.0
-    n_phases = curvature.shape[1]
+    n_phases = independent_indicators(curvature.shape[1])
+    # Two phases: the second indicator's half of the force equals the first's.
+    sigma_k = sigma if curvature.shape[1] == 2 else 0.5 * sigma
     for i in nb.prange(n):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -179,7 +192,7 @@ def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, 
             for k in range(n_phases):
                 if nhat[i, k, 0] != 0.0 or nhat[i, k, 1] != 0.0 or nhat[i, k, 2] != 0.0:
                     kappa = curvature[i, k] / shepard[i]  # Eq. 21
-                    st = 0.5 * sigma * kappa * vi  # Eq. 18, half per indicator
+                    st = sigma_k * kappa * vi  # Eq. 18, half per indicator
                     f0 += st * normal[i, k, 0]
                     f1 += st * normal[i, k, 1]
                     f2 += st * normal[i, k, 2]
