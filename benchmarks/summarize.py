@@ -25,7 +25,7 @@ def sph_table(data: dict) -> str:
 
 
 def scaling_table(data: dict) -> str:
-    lines = [f"**Scaling** (`bench_scaling.py`; {data['threads']} threads)", "",
+    lines = [f"**Scaling** (`bench_scaling.py`; {data['threads']} threads, interfacial tension on)", "",
              "| particles | ns per particle-step | vs 40k | peak memory per particle [B] | extraction [us/particle] |",
              "|---:|---:|---:|---:|---:|"]
     for r in data["rows"]:
