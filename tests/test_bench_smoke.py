@@ -40,6 +40,28 @@ def test_bench_sph_smoke():
         assert row[key]["n_particles"] == 2 * nx * ny * nz
 
 
+def test_bench_surface_smoke(tmp_path):
+    bench = _load("bench_surface")
+    has_pss = importlib.util.find_spec("pysplashsurf") is not None
+    out = tmp_path / "surface.json"
+    argv = ["--smoke", "--out", str(out)] + ([] if has_pss else ["--no-splashsurf"])
+    assert bench.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["meta"]["numba_threads"] >= 1 and "packages" in data["meta"]["machine"]
+    assert [r["name"].split("_")[0] for r in data["results"]] == ["block", "splash"]
+    for res in data["results"]:
+        runs = res["runs"]
+        for name in ("symmetric", "symmetric_1", "anisotropic", "multiphase",
+                     "symmetric_3", "anisotropic_3", "multiphase_3"):
+            assert runs[name]["seconds"] > 0 and all(t > 0 for t in runs[name]["triangles"]), name
+            assert runs[name]["peak_memory_mib"] is not None
+        assert len(runs["multiphase_3"]["triangles"]) == 3 and len(runs["symmetric_1"]["triangles"]) == 1
+        if has_pss:
+            assert runs["pysplashsurf"]["seconds"] > 0 and len(runs["pysplashsurf"]["triangles"]) == 2
+            assert runs["pysplashsurf_1"]["triangles"][0] > 0
+            assert res["ratios"]["symmetric_over_pysplashsurf"] > 0
+
+
 def test_bench_scaling_smoke():
     rows = _load("bench_scaling").main(["--smoke", "--no-extract"])
     assert [r["n_particles"] for r in rows] == sorted(r["n_particles"] for r in rows)

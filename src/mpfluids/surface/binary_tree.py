@@ -17,13 +17,29 @@ from __future__ import annotations
 
 import numpy as np
 
-from .colour_field import splat
+from .colour_field import splat, splat_band
 from .grid import Grid
 
 __all__ = ["binary_tree_fields"]
 
 
-def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, order, eps: float = 0.01):
+#: Fill value of S in the narrow band's filled blocks. S is about +-1 in the bulk (up to
+#: about 15 at the corners of a block of fluid, where the flattened kernels' det(G) is
+#: large), but near every surface the parent's function is about 0, far below this fill:
+#: a filled node then never decides the intersection with its parent there, so the
+#: meshes are those of the exact fields (the signs are right everywhere).
+SIGNED_FILL = 4.0
+
+
+def signed_band_levels(eps: float) -> dict:
+    """Narrow-band settings of the signed field S (about +-1 inside, levels +-eps): blocks whose
+    corners all lie beyond +-0.5 are filled with +-:data:`SIGNED_FILL`."""
+    return dict(hi_level=float(eps), hi_thr=0.5, hi_fill=SIGNED_FILL, lo_level=-float(eps), lo_thr=-0.5,
+                lo_fill=-SIGNED_FILL)
+
+
+def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, order, eps: float = 0.01,
+                       narrow_band: bool = False, stats: dict | None = None):
     """Inside functions of every phase from the binary-tree signed colour field (section 6.2).
 
     Parameters
@@ -42,6 +58,13 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
     eps : float in (0, 0.1]
         Iso level: a phase's surface is S = +eps, the remaining phases' S = -eps
         [dimensionless, the field is about 1 inside], default 0.01.
+    narrow_band : bool
+        Evaluate S exactly only in the blocks that can hold the level +eps or -eps
+        (:mod:`mpfluids.surface.narrowband`; :func:`signed_band_levels`), fill S with
+        +-:data:`SIGNED_FILL` in the blocks clearly inside the split-off or the remaining phases. Default False:
+        exact everywhere.
+    stats : dict, optional
+        Filled with the narrow band's block fractions per node.
 
     Returns
     -------
@@ -63,14 +86,28 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
             # The last phase takes its parent's "remaining" region (the whole fluid if alone).
             if parent is None:
                 sel = phase == k
-                f = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel])
+                if narrow_band:
+                    st = {}
+                    f = splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], stats=st,
+                                   hi_level=float(eps), hi_thr=0.5, hi_fill=SIGNED_FILL)
+                    if stats is not None:
+                        stats[f"node_{node}"] = st
+                else:
+                    f = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel])
                 f -= np.float32(eps)
                 parent = f
             out[k] = parent
             break
         sel = np.isin(phase, [k] + rest)
         colour = np.where(phase[sel] == k, 1.0, -1.0)
-        s = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], colour * volumes[sel])
+        if narrow_band:
+            st = {}
+            s = splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], colour * volumes[sel], stats=st,
+                           **signed_band_levels(eps))
+            if stats is not None:
+                stats[f"node_{node}"] = st
+        else:
+            s = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], colour * volumes[sel])
         f_k = s - np.float32(eps)
         f_rest = -s
         f_rest -= np.float32(eps)

@@ -76,7 +76,8 @@ def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: flo
     h = support_ratio * d
     x = resting_lattice(n_lateral, n_layers, d)
     res = extract_surfaces(x, np.zeros(len(x), dtype=np.int32), [1000.0], method=method, particle_diameter=d,
-                           support_radius=h, cell_size=cell_fraction * d, iso=0.0, compute_meshes=False, **aniso)
+                           support_radius=h, cell_size=cell_fraction * d, iso=0.0, compute_meshes=False,
+                           narrow_band=False, **aniso)
     g = res.grid
     wall = 2.0 * h + d
     if n_lateral * d - 2 * wall < d:

@@ -14,7 +14,12 @@ Parallelism: the grid is cut into x-slabs (``field[i]``, contiguous in memory); 
 ``prange`` over slabs lets each thread write only its own slab, looping over the
 particles binned by slab in a fixed (stable-sorted) order. Every sample therefore sums
 its contributions in the same order whatever the number of threads: bitwise
-deterministic, race-free, no atomics.
+deterministic, race-free, no atomics. Along each z-row the kernel is evaluated by a
+branch-free loop over unsigned offsets that LLVM vectorises (no fast-math: each SIMD
+lane computes what the scalar loop would).
+
+:func:`splat_band` is the narrow-band variant used by ``extract_surfaces``
+(:mod:`mpfluids.surface.narrowband`).
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from ..kernels import cubic_w
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 from .grid import Grid
 
-__all__ = ["number_density", "particle_volumes", "splat", "symmetric_colour_field", "isotropic_kernels"]
+__all__ = ["number_density", "particle_volumes", "splat", "splat_band", "symmetric_colour_field", "isotropic_kernels"]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -113,9 +118,36 @@ def isotropic_kernels(positions, support_radius: float):
     return x, metric, np.full(n, 1.0 / h**3), np.full((n, 3), h)
 
 
+_K1 = 8.0 / math.pi  # cubic spline normalisation of unit support, cubic_w(q, 1) = _K1 P~(q)
+
+
+@nb.njit(cache=True, inline="always")
+def _accumulate_row(flat, base, klo, k0, k1, z_lo, s, a, b, cc, wk):
+    """flat[base + k] += wk P~(q) for k in k0..k1, q^2 = a rz^2 + 2 b rz + cc, rz = z_lo + (k - klo) s.
+
+    ``flat`` is the field raveled (C order), ``base`` the flat index of sample (i, j, 0).
+
+    P~ is the cubic spline of unit support without its constant (wk carries 8/pi):
+    6 q^3 - 6 q^2 + 1 for q <= 1/2, 2 (1 - q)^3 up to q = 1, 0 beyond (q clamped to 1).
+    Written branch-free over unsigned offsets so that LLVM vectorises it (SIMD lanes
+    compute exactly what the scalar loop would: no reassociation, no fast-math).
+    """
+    start = np.uint64(base + klo)
+    for kk in range(np.uint64(k0 - klo), np.uint64(k1 + 1 - klo)):
+        rz = z_lo + np.float64(kk) * s
+        q2 = a * rz * rz + 2.0 * b * rz + cc
+        q = math.sqrt(min(max(q2, 0.0), 1.0))
+        f = 1.0 - q
+        w1 = 6.0 * q * q * (q - 1.0) + 1.0
+        w2 = 2.0 * f * f * f
+        flat[start + kk] += wk * (w1 if q <= 0.5 else w2)
+
+
 @nb.njit(cache=True, parallel=True)
 def _splat(c, m, wdet, ext, slab_start, reach, origin, s, field):
     nx, ny, nz = field.shape
+    flat = field.reshape(nx * ny * nz)
+    inv_s = 1.0 / s
     for i in nb.prange(nx):
         px = origin[0] + i * s
         lo = max(0, i - reach)
@@ -124,14 +156,16 @@ def _splat(c, m, wdet, ext, slab_start, reach, origin, s, field):
             rx = px - c[p, 0]
             if abs(rx) > ext[p, 0]:
                 continue
-            jlo = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) / s)))
-            jhi = min(ny - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) / s)))
+            jlo = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) * inv_s)))
+            jhi = min(ny - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) * inv_s)))
             m00 = m[p, 0]
             m01 = m[p, 1]
             m02 = m[p, 2]
             m11 = m[p, 3]
             m12 = m[p, 4]
             m22 = m[p, 5]
+            inv_a = 1.0 / m22
+            wk = wdet[p] * _K1
             for j in range(jlo, jhi + 1):
                 ry = origin[1] + j * s - c[p, 1]
                 # |G r|^2 = r^T M r <= 1 is a quadratic in rz along this z-row:
@@ -143,15 +177,29 @@ def _splat(c, m, wdet, ext, slab_start, reach, origin, s, field):
                 if disc <= 0.0:
                     continue
                 sq = math.sqrt(disc)
-                zlo = c[p, 2] + (-b - sq) / a
-                zhi = c[p, 2] + (-b + sq) / a
-                klo = max(0, int(math.ceil((zlo - origin[2]) / s)))
-                khi = min(nz - 1, int(math.floor((zhi - origin[2]) / s)))
-                for k in range(klo, khi + 1):
-                    rz = origin[2] + k * s - c[p, 2]
-                    q2 = a * rz * rz + 2.0 * b * rz + cc
-                    if q2 < 1.0:
-                        field[i, j, k] += wdet[p] * cubic_w(math.sqrt(q2), 1.0)
+                zlo = c[p, 2] + (-b - sq) * inv_a
+                zhi = c[p, 2] + (-b + sq) * inv_a
+                klo = max(0, int(math.ceil((zlo - origin[2]) * inv_s)))
+                khi = min(nz - 1, int(math.floor((zhi - origin[2]) * inv_s)))
+                if klo > khi:
+                    continue
+                _accumulate_row(flat, (i * ny + j) * nz, klo, klo, khi, origin[2] + klo * s - c[p, 2], s, a, b, cc, wk)
+
+
+def _check_kernels(centres, metric, det, extent, weights):
+    c = _check_positions(centres)
+    n = c.shape[0]
+    metric = np.ascontiguousarray(metric, dtype=np.float64)
+    det = np.ascontiguousarray(det, dtype=np.float64)
+    extent = np.ascontiguousarray(extent, dtype=np.float64)
+    weights = np.ascontiguousarray(weights, dtype=np.float64)
+    if metric.shape != (n, 6):
+        raise ValueError(f"metric must have shape ({n}, 6), got {metric.shape}")
+    if det.shape != (n,) or weights.shape != (n,):
+        raise ValueError(f"det and weights must have shape ({n},), got {det.shape} and {weights.shape}")
+    if extent.shape != (n, 3) or np.any(extent < 0):
+        raise ValueError(f"extent must have shape ({n}, 3) and be non-negative, got {extent.shape}")
+    return c, metric, det, extent, weights
 
 
 def splat(grid: Grid, centres, metric, det, extent, weights, *, out=None) -> np.ndarray:
@@ -180,18 +228,8 @@ def splat(grid: Grid, centres, metric, det, extent, weights, *, out=None) -> np.
     -------
     ndarray of float32, shape ``grid.shape`` [dimensionless].
     """
-    c = _check_positions(centres)
+    c, metric, det, extent, weights = _check_kernels(centres, metric, det, extent, weights)
     n = c.shape[0]
-    metric = np.ascontiguousarray(metric, dtype=np.float64)
-    det = np.ascontiguousarray(det, dtype=np.float64)
-    extent = np.ascontiguousarray(extent, dtype=np.float64)
-    weights = np.ascontiguousarray(weights, dtype=np.float64)
-    if metric.shape != (n, 6):
-        raise ValueError(f"metric must have shape ({n}, 6), got {metric.shape}")
-    if det.shape != (n,) or weights.shape != (n,):
-        raise ValueError(f"det and weights must have shape ({n},), got {det.shape} and {weights.shape}")
-    if extent.shape != (n, 3) or np.any(extent < 0):
-        raise ValueError(f"extent must have shape ({n}, 3) and be non-negative, got {extent.shape}")
     if out is None:
         out = grid.zeros()
     elif out.shape != grid.shape or out.dtype != np.float32 or not out.flags.c_contiguous:
@@ -206,6 +244,18 @@ def splat(grid: Grid, centres, metric, det, extent, weights, *, out=None) -> np.
     _splat(c[order], metric[order], (weights * det)[order], extent[order], slab_start, reach,
            grid.origin, float(s), out)
     return out
+
+
+def splat_band(grid: Grid, centres, metric, det, extent, weights, **levels) -> np.ndarray:
+    """:func:`splat` evaluated exactly only in the blocks that can hold a level crossing.
+
+    The other blocks hold fill values of the right sign (see
+    :func:`mpfluids.surface.narrowband.splat_narrow`, which takes ``levels``).
+    """
+    from .narrowband import splat_narrow
+
+    c, metric, det, extent, weights = _check_kernels(centres, metric, det, extent, weights)
+    return splat_narrow(grid, c, metric, det, extent, weights, **levels)
 
 
 def symmetric_colour_field(grid: Grid, positions, volumes, support_radius: float, *, out=None) -> np.ndarray:

@@ -26,7 +26,7 @@ import numpy as np
 from . import calibration
 from .anisotropic import anisotropic_kernels, default_k_s
 from .binary_tree import binary_tree_fields
-from .colour_field import isotropic_kernels, particle_volumes, splat
+from .colour_field import isotropic_kernels, particle_volumes, splat, splat_band
 from .grid import Grid
 from .marching import Mesh, march
 
@@ -46,11 +46,20 @@ class SurfaceResult:
         Per-phase implicit function on ``grid``, positive inside the phase, zero on its
         surface (``field - iso`` for the per-phase methods, the intersected signed field
         minus eps for ``multiphase``). A phase without particles is all negative.
+        With ``narrow_band`` (the default) the values are exact only in the blocks that
+        can hold a surface (and where no kernel reaches); elsewhere they are fill values
+        of the right sign, so every sample is on the correct side and every surface
+        crossing, hence every mesh, is that of the exact field.
     meshes : list of Mesh, one per phase (empty if ``compute_meshes=False``)
     params : dict
         Every parameter value used, defaults resolved.
     timings : dict
-        Wall-clock seconds per stage ("kernels", "fields", "marching", "total").
+        Wall-clock seconds per stage: "volumes" (particle volumes, Eq. 9), "kernels"
+        (volumes plus the kernel setup of the method), "fields" (splatting, the
+        binary-tree combination), "marching", "total".
+    stats : dict
+        Per field, the narrow band's block fractions (see
+        :func:`mpfluids.surface.narrowband.splat_narrow`); empty with ``narrow_band=False``.
     """
 
     method: str
@@ -59,6 +68,7 @@ class SurfaceResult:
     meshes: list
     params: dict
     timings: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
 
     @property
     def n_phases(self) -> int:
@@ -114,22 +124,36 @@ def _grid_for(positions, centres, extent, cell_size) -> Grid:
     return Grid.covering(lower, upper, cell_size, float(extent.max()) + cell_size)
 
 
-def _per_phase(positions, phase, volumes, kernels, n_phases, p):
+def band_levels(iso: float) -> dict:
+    """Narrow-band settings of a per-phase field (about 1 inside, >= 0) with surface at ``iso``.
+
+    Blocks whose corners all reach iso + 0.65 (1 - iso) are filled with 1 (inside).
+    """
+    return dict(hi_level=float(iso), hi_thr=float(iso) + 0.65 * (1.0 - float(iso)), hi_fill=1.0)
+
+
+def _per_phase(positions, phase, volumes, kernels, n_phases, p, stats):
     centres, metric, det, extent = kernels
     grid = _grid_for(positions, centres, extent, p["cell_size"])
     inside = np.empty((n_phases,) + grid.shape, dtype=np.float32)
     for k in range(n_phases):
         sel = phase == k
-        inside[k] = 0.0
-        splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], out=inside[k])
-        inside[k] -= np.float32(p["iso"])
+        if p["narrow_band"]:
+            st = {}
+            splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], out=inside[k],
+                       offset=np.float32(p["iso"]), stats=st, **band_levels(p["iso"]))
+            stats[f"phase_{k}"] = st
+        else:
+            inside[k] = 0.0
+            splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], out=inside[k])
+            inside[k] -= np.float32(p["iso"])
     return grid, inside
 
 
-def _symmetric(positions, phase, volumes, n_phases, p):
+def _symmetric(positions, phase, volumes, n_phases, p, stats):
     """Mueller 2003 colour field per phase (Eq. 22)."""
     kernels = isotropic_kernels(positions, p["support_radius"])
-    return kernels, lambda: _per_phase(positions, phase, volumes, kernels, n_phases, p)
+    return kernels, lambda: _per_phase(positions, phase, volumes, kernels, n_phases, p, stats)
 
 
 def _aniso_kernels(positions, phase, p, neighbours):
@@ -138,13 +162,13 @@ def _aniso_kernels(positions, phase, p, neighbours):
     return ak.centres, ak.metric, ak.det, ak.extent
 
 
-def _anisotropic(positions, phase, volumes, n_phases, p):
+def _anisotropic(positions, phase, volumes, n_phases, p, stats):
     """Yu & Turk 2013 kernels per phase (Eqs. 24 to 32)."""
     kernels = _aniso_kernels(positions, phase, p, "same_phase")
-    return kernels, lambda: _per_phase(positions, phase, volumes, kernels, n_phases, p)
+    return kernels, lambda: _per_phase(positions, phase, volumes, kernels, n_phases, p, stats)
 
 
-def _multiphase(positions, phase, volumes, n_phases, p):
+def _multiphase(positions, phase, volumes, n_phases, p, stats):
     """All-phase kernels (Eqs. 33 to 36) and the binary-tree signed colour field (section 6.2, Eq. 37)."""
     kernels = _aniso_kernels(positions, phase, p, "all_phases")
 
@@ -152,7 +176,7 @@ def _multiphase(positions, phase, volumes, n_phases, p):
         centres, metric, det, extent = kernels
         grid = _grid_for(positions, centres, extent, p["cell_size"])
         f = binary_tree_fields(grid, phase, centres, metric, det, extent, volumes,
-                               order=p["phase_order"], eps=p["eps"])
+                               order=p["phase_order"], eps=p["eps"], narrow_band=p["narrow_band"], stats=stats)
         inside = np.empty((n_phases,) + grid.shape, dtype=np.float32)
         for k in range(n_phases):
             inside[k] = f.pop(k) if k in f else -1.0
@@ -168,7 +192,7 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
                      support_radius: float, cell_size: float | None = None, iso: float | None = None,
                      lambda_: float = 0.9, k_r: float = 4.0, k_s: float | None = None, k_n: float = 0.5,
                      n_eps: int = 25, eps: float = 0.01, phase_order=None,
-                     compute_meshes: bool = True) -> SurfaceResult:
+                     compute_meshes: bool = True, narrow_band: bool = True) -> SurfaceResult:
     """Extract one closed surface per phase from multiphase particles.
 
     Parameters
@@ -210,6 +234,12 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
         Order in which ``multiphase`` splits phases off; default by ascending rest density.
     compute_meshes : bool
         March the fields into meshes (default); False returns the fields only.
+    narrow_band : bool
+        Evaluate the kernel sums only in the blocks of the grid that can hold a surface
+        (default; :mod:`mpfluids.surface.narrowband`): there ``inside`` is exact, elsewhere
+        it holds a fill value of the right sign (1 - iso inside a per-phase field, -iso
+        where no kernel reaches; +-4 - eps for the signed field). The meshes are the same.
+        False evaluates the fields exactly on every sample (the calibration needs that).
 
     Returns
     -------
@@ -261,11 +291,13 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     p = dict(method=method, particle_diameter=float(particle_diameter), support_radius=float(support_radius),
              cell_size=float(cell_size), iso=None if iso is None else float(iso), lambda_=float(lambda_),
              k_r=float(k_r), k_s=float(k_s), k_n=float(k_n), n_eps=int(n_eps), eps=float(eps),
-             phase_order=phase_order)
+             phase_order=phase_order, narrow_band=bool(narrow_band))
     timings = {}
+    stats = {}
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
-    kernels, fields = METHODS[method](x, ph, volumes, n_phases, p)
+    timings["volumes"] = time.perf_counter() - t
+    kernels, fields = METHODS[method](x, ph, volumes, n_phases, p, stats)
     timings["kernels"] = time.perf_counter() - t
     t = time.perf_counter()
     grid, inside = fields()
@@ -274,4 +306,5 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     meshes = [march(inside[k], grid) for k in range(n_phases)] if compute_meshes else []
     timings["marching"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
-    return SurfaceResult(method=method, grid=grid, inside=inside, meshes=meshes, params=p, timings=timings)
+    return SurfaceResult(method=method, grid=grid, inside=inside, meshes=meshes, params=p, timings=timings,
+                         stats=stats)
