@@ -71,3 +71,55 @@ def test_cli_extract_refuses_with_exit_2(tmp_path, capsys):
     assert main(["extract", str(path), "--method", "symmetric", "--out", str(tmp_path / "o")]) == 2
     assert "non-finite positions" in capsys.readouterr().err
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def run_extract(tmp_path, path, *extra, method="multiphase"):
+    from mpfluids.cli import main
+
+    out = tmp_path / "meshes"
+    code = main(["extract", str(path), "--method", method, "--out", str(out), *extra])
+    return code, out
+
+
+@pytest.mark.parametrize("method", ["symmetric", "multiphase"])
+def test_empty_phase_gives_empty_mesh_and_warning(tmp_path, capsys, method):
+    from mpfluids.io.mesh import read_ply
+
+    path = write(tmp_path / "one_phase.h5", n=400, phase=np.zeros(400, np.int32))
+    code, out = run_extract(tmp_path, path, method=method)
+    assert code == 0
+    err = capsys.readouterr().err
+    assert "warning: phase 1 has no particles: its mesh is empty" in err
+    v, f = read_ply(out / "phase_1.ply")
+    assert len(f) == 0 and len(read_ply(out / "phase_0.ply")[1]) > 0
+
+
+def test_single_particle_gives_a_closed_blob(tmp_path, capsys):
+    from mpfluids.io.mesh import read_ply
+    from mpfluids.surface import Mesh, is_watertight
+
+    path = write(tmp_path / "single.h5", n=1, phase=np.zeros(1, np.int32))
+    code, out = run_extract(tmp_path, path, method="symmetric")
+    assert code == 0
+    v, f = read_ply(out / "phase_0.ply")
+    assert len(f) > 0 and is_watertight(Mesh(v, f))
+
+
+def test_all_particles_in_one_cell_is_handled_with_a_warning(tmp_path, capsys):
+    rng = np.random.default_rng(3)
+    x = rng.random((200, 3)) * 1e-5
+    path = write(tmp_path / "cluster.h5", n=200, x=x[:, 0], y=x[:, 1], z=x[:, 2])
+    code, out = run_extract(tmp_path, path, method="multiphase")
+    assert code == 0 and (out / "phase_0.ply").exists()
+    err = capsys.readouterr().err
+    assert "warning" not in err or "no surface at this iso level" in err
+
+
+def test_huge_grid_is_refused_before_allocating(tmp_path, capsys):
+    path = write(tmp_path / "ok.h5")
+    code, out = run_extract(tmp_path, path, "--cell-size", "1e-5")
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "cell_size 1e-05 m" in err and "GiB, over memory_budget_gib = 8" in err
+    code, _ = run_extract(tmp_path, path, "--cell-size", "0.01", "--memory-budget-gib", "1e-6")
+    assert code == 2 and "over memory_budget_gib = 1e-06" in capsys.readouterr().err

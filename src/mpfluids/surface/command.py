@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from pathlib import Path
 
 __all__ = ["add_parser", "run_extract", "main"]
@@ -52,6 +53,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--eps", type=float, default=0.01, help="signed-field level of multiphase, section 6.2 [1] (default 0.01)")
     p.add_argument("--phase-order", type=_phase_order, default=None, metavar="K0,K1,...",
                    help="binary-tree order of multiphase (default: ascending rest density)")
+    p.add_argument("--memory-budget-gib", type=float, default=8.0,
+                   help="refuse a grid needing more memory [GiB] before allocating it (default 8)")
     p.set_defaults(func=run_extract)
     return p
 
@@ -71,10 +74,15 @@ def run_extract(args) -> int:
     h = args.support_radius or frame.support_radius
     t0 = time.perf_counter()
     try:
-        res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=args.method,
-                               particle_diameter=d, support_radius=h, cell_size=args.cell_size, iso=args.iso,
-                               lambda_=args.lambda_, k_r=args.k_r, k_s=args.k_s, k_n=args.k_n, n_eps=args.n_eps,
-                               eps=args.eps, phase_order=args.phase_order)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=args.method,
+                                   particle_diameter=d, support_radius=h, cell_size=args.cell_size, iso=args.iso,
+                                   lambda_=args.lambda_, k_r=args.k_r, k_s=args.k_s, k_n=args.k_n, n_eps=args.n_eps,
+                                   eps=args.eps, phase_order=args.phase_order,
+                                   memory_budget_gib=args.memory_budget_gib)
+        for w in caught:
+            print(f"mpfluids extract: warning: {w.message}", file=sys.stderr)
     except ValueError as exc:
         print(f"mpfluids extract: {exc}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -188,11 +189,29 @@ def _multiphase(positions, phase, volumes, n_phases, p, stats):
 METHODS = {"symmetric": _symmetric, "anisotropic": _anisotropic, "multiphase": _multiphase}
 
 
+def _check_grid_budget(x, n_phases, cell_size, support_radius, k_n, budget_gib):
+    """Estimate the grid over the particles' box plus the widest kernel margin, refuse if too big."""
+    if not budget_gib > 0:
+        raise ValueError(f"memory_budget_gib must be positive, got {budget_gib!r}")
+    # The widest support any method uses: stretched anisotropic kernels reach about k_r / k_n
+    # times less far than 2 h; two supports is a safe upper bound for the margin.
+    margin = 2.0 * support_radius
+    extent = x.max(axis=0) - x.min(axis=0) + 2 * margin
+    samples = float(np.prod(np.floor(extent / cell_size) + 2))
+    need = samples * 4 * (n_phases + 3)  # float32 field per phase plus working arrays
+    if need > budget_gib * 2**30:
+        raise ValueError(
+            f"cell_size {cell_size:g} m over a {extent[0]:.3g} x {extent[1]:.3g} x {extent[2]:.3g} m box would need a grid "
+            f"of {samples:.3g} samples, about {need / 2**30:.3g} GiB, over memory_budget_gib = {budget_gib:g}; "
+            "use a larger cell_size or raise the budget")
+
+
 def extract_surfaces(positions, phase, rest_density, *, method: str, particle_diameter: float,
                      support_radius: float, cell_size: float | None = None, iso: float | None = None,
                      lambda_: float = 0.9, k_r: float = 4.0, k_s: float | None = None, k_n: float = 0.5,
                      n_eps: int = 25, eps: float = 0.01, phase_order=None,
-                     compute_meshes: bool = True, narrow_band: bool = True) -> SurfaceResult:
+                     compute_meshes: bool = True, narrow_band: bool = True,
+                     memory_budget_gib: float = 8.0) -> SurfaceResult:
     """Extract one closed surface per phase from multiphase particles.
 
     Parameters
@@ -240,6 +259,16 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
         it holds a fill value of the right sign (1 - iso inside a per-phase field, -iso
         where no kernel reaches; +-4 - eps for the signed field). The meshes are the same.
         False evaluates the fields exactly on every sample (the calibration needs that).
+    memory_budget_gib : float
+        Refuse, before allocating, a grid whose float32 fields would need more [GiB]
+        (default 8): a too small ``cell_size`` gives an error with the estimated size
+        instead of an out-of-memory kill.
+
+    Warns
+    -----
+    UserWarning
+        For a phase without particles (its mesh is empty) and for a phase whose particles
+        give no surface (too few, or all within a fraction of a kernel support).
 
     Returns
     -------
@@ -292,6 +321,7 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
              cell_size=float(cell_size), iso=None if iso is None else float(iso), lambda_=float(lambda_),
              k_r=float(k_r), k_s=float(k_s), k_n=float(k_n), n_eps=int(n_eps), eps=float(eps),
              phase_order=phase_order, narrow_band=bool(narrow_band))
+    _check_grid_budget(x, n_phases, cell_size, support_radius, k_n, memory_budget_gib)
     timings = {}
     stats = {}
     t = time.perf_counter()
@@ -306,5 +336,12 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     meshes = [march(inside[k], grid) for k in range(n_phases)] if compute_meshes else []
     timings["marching"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
+    counts = np.bincount(ph, minlength=n_phases)
+    for k, mesh in enumerate(meshes):
+        if counts[k] == 0:
+            warnings.warn(f"phase {k} has no particles: its mesh is empty", stacklevel=2)
+        elif mesh.n_triangles == 0:
+            warnings.warn(f"phase {k} has {counts[k]} particles but no surface at this iso level (too few, or "
+                          "packed within a fraction of a kernel support): its mesh is empty", stacklevel=2)
     return SurfaceResult(method=method, grid=grid, inside=inside, meshes=meshes, params=p, timings=timings,
                          stats=stats)
