@@ -30,6 +30,9 @@ def test_flat_wall_volume_equals_lattice_volume():
      [[-1, 0, 0], [0, 1, 0], [0, 0, 1]]),
     (Goblet(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]]), np.zeros(2)), [[1.05, 0.0, 1.0], [0.0, 0.5, -0.03]],
      [[-1, 0, 0], [0, 0, 1]]),
+    # A sloped bowl: through the floor off the axis is pushed back along the wall's normal.
+    (Goblet(np.array([[0.0, 0.0], [1.0, 0.5], [1.5, 2.0]]), np.zeros(2)), [[0.6, 0.0, 0.25], [0.0, 0.4, 0.15]],
+     [[-0.4472136, 0, 0.894427], [0, -0.4472136, 0.894427]]),
 ])
 def test_keep_inside_puts_particles_back_and_stops_outward_motion(container, outside, inward):
     d = 0.1

@@ -213,15 +213,17 @@ def estimate_memory(scene: "Scene") -> dict:
         if b["shape"] == "box":
             n_fluid += float(np.prod(np.floor((np.asarray(b["max"]) - np.asarray(b["min"])) / d + 1e-6)))
         else:
-            n_fluid += math.pi * (b["radius"] / d) ** 2 * math.floor(b["height"] / d + 1e-6)
+            rd = b["radius"] / d  # products, not powers: an overflow gives inf (refused below), not an error
+            n_fluid += math.pi * rd * rd * math.floor(b["height"] / d + 1e-6)
     for e in scene.emitters:
-        sites = max(math.pi * (e.radius / d) ** 2, 1.0)
+        rd = e.radius / d
+        sites = max(math.pi * rd * rd, 1.0)
         layers = max(min(e.stop, scene.end_time) - e.start, 0.0) * e.speed / d + 1
         n_fluid += min(e.max_particles, sites * layers)
     lo, hi = scene.container.bounds()
     ext = hi - lo + 2 * d
     area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
-    n_boundary = area / d**2
+    n_boundary = area / (d * d)
     n_cells = float(np.prod(np.ceil(ext / (0.5 * h)) + 8))
     total = n_fluid * _BYTES_PER_PARTICLE + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
     return {"fluid_particles": n_fluid, "boundary_particles": n_boundary, "cells": n_cells, "bytes": total}

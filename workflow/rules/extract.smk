@@ -1,16 +1,20 @@
+# Stage 2: one frame -> one closed mesh per phase (phase_<k>.ply) and the grid fields
+# (fields.npz), one job per (scene, method, frame); written to DIR.part and renamed.
 rule extract:
     input:
         f"{OUT}/simulate/{{scene}}.h5",
     output:
         directory(f"{OUT}/extract/{{scene}}/{{method}}/{{frame}}"),
     params:
-        options=lambda w: PLAN.extract_options(w.method),
+        options=lambda w: PLAN.extract_kwargs(w.method),
     threads: 1
     resources:
         mem_mb=4000,
         runtime=60,
+        cpus_per_task=1,
     log:
         f"{OUT}/logs/extract/{{scene}}/{{method}}/{{frame}}.log",
-    shell:
-        "mpfluids extract {input} --method {wildcards.method} --frame {wildcards.frame} --out {output} "
-        "{params.options} > {log} 2>&1"
+    benchmark:
+        f"{OUT}/benchmarks/extract/{{scene}}/{{method}}/{{frame}}.tsv"
+    script:
+        "../scripts/extract.py"

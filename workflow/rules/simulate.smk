@@ -1,3 +1,5 @@
+# Stage 1: scene file -> H5Part frames. Written to a temporary name and renamed when the
+# run is complete, so no later stage reads a half-written file.
 rule simulate:
     input:
         scene=lambda w: PLAN.scene_file(w.scene),
@@ -9,9 +11,12 @@ rule simulate:
     threads: 2
     resources:
         mem_mb=4000,
-        runtime=600,
+        runtime=lambda w: PLAN.runtime_minutes("simulate", w.scene),
+        cpus_per_task=2,
     log:
         f"{OUT}/logs/simulate/{{scene}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/simulate/{{scene}}.tsv"
     shell:
-        "mpfluids simulate {input.scene} --out {output} --scale {params.scale} --end {params.end} "
-        "--threads {threads} --quiet > {log} 2>&1"
+        "mpfluids simulate {input.scene} --out {output}.part.h5 --scale {params.scale} --end {params.end} "
+        "--threads {threads} --quiet > {log} 2>&1 && mv {output}.part.h5 {output}"

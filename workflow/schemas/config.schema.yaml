@@ -7,6 +7,9 @@ properties:
   results:
     type: string
     description: output folder
+  profile:
+    type: string
+    description: name of the profile (shown in the report)
   scenes:
     type: object
     minProperties: 1
@@ -15,13 +18,23 @@ properties:
       additionalProperties: false
       required: [file, scale, extract_times]
       properties:
-        file: {type: string}
-        scale: {type: number, exclusiveMinimum: 0, maximum: 1000}
-        end: {type: number, exclusiveMinimum: 0}
+        file: {type: string, description: scene YAML file relative to the repository root}
+        scale: {type: number, exclusiveMinimum: 0, maximum: 1000, description: particle-count factor}
+        end: {type: number, exclusiveMinimum: 0, description: "end time [s] (default: the scene's)"}
         extract_times:
           type: array
           minItems: 1
           items: {type: number, minimum: 0}
+          description: "times [s] of the frames to extract; frame = round(t / frame_interval)"
+        figure:
+          type: object
+          additionalProperties: false
+          properties:
+            number: {type: integer}
+            rows: {enum: [methods, frames]}
+            methods:
+              type: array
+              items: {enum: [symmetric, anisotropic, multiphase]}
   methods:
     type: array
     minItems: 1
@@ -31,7 +44,23 @@ properties:
   extract:
     type: object
     additionalProperties: false
+    description: keyword arguments of mpfluids.surface.extract_surfaces per method
     properties:
       symmetric: {type: object}
       anisotropic: {type: object}
       multiphase: {type: object}
+  measure:
+    type: object
+    additionalProperties: false
+    properties:
+      free_surface_margin:
+        type: number
+        minimum: 0
+        description: gap counted only deeper than this many support radii h below the free surface
+  resources:
+    type: object
+    description: "cluster requests per stage, e.g. simulate: {runtime: 120} [min]"
+    additionalProperties:
+      type: object
+      properties:
+        runtime: {type: integer, minimum: 1}

@@ -157,24 +157,57 @@ def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed, clearance):
 
 
 @nb.njit(cache=True, parallel=True)
-def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, clearance, shell):
-    z0 = prof_z[0]
+def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, shell):
+    # In the (r, z) half-plane the wall is the profile polyline; its outward normal of
+    # segment (dr, dz) is (dz, -dr) / length (down at the floor, out at the side).
     rim = prof_z[-1]
+    n_seg = prof_r.shape[0] - 1
     for i in nb.prange(n):
-        z = x[i, 2]
-        if z > rim:
+        if x[i, 2] > rim:
             continue  # above the rim: in flight or spilling, not the wall's business
         dx = x[i, 0] - cx
         dy = x[i, 1] - cy
         r = math.sqrt(dx * dx + dy * dy)
-        r_wall = np.interp(max(z, z0), prof_z, prof_r)
-        if r > r_wall + shell:
-            continue  # well outside: spilled over the rim earlier
-        if z < z0 + clearance and r <= r_wall + shell:
-            x[i, 2] = z0 + clearance
-            if v[i, 2] < 0.0:
-                v[i, 2] = 0.0
-        _pull_in_radially(x, v, i, cx, cy, max(r_wall - clearance, 0.0))
+        z = x[i, 2]
+        best = 1e300
+        side = 0.0
+        qr = 0.0
+        qz = 0.0
+        nr = 0.0
+        nz = 0.0
+        for k in range(n_seg):
+            sr = prof_r[k + 1] - prof_r[k]
+            sz = prof_z[k + 1] - prof_z[k]
+            ln2 = sr * sr + sz * sz
+            if ln2 == 0.0:
+                continue
+            t = ((r - prof_r[k]) * sr + (z - prof_z[k]) * sz) / ln2
+            t = min(max(t, 0.0), 1.0)
+            pr = prof_r[k] + t * sr
+            pz = prof_z[k] + t * sz
+            dist2 = (r - pr) ** 2 + (z - pz) ** 2
+            if dist2 < best:
+                ln = math.sqrt(ln2)
+                best = dist2
+                qr, qz, nr, nz = pr, pz, sz / ln, -sr / ln
+                side = (r - pr) * nr + (z - pz) * nz
+        if side <= 0.0 or best > shell * shell:
+            continue  # inside, or far outside (spilled over the rim earlier)
+        # Onto the wall; drop the outward normal velocity.
+        if r > 0.0:
+            ux = dx / r
+            uy = dy / r
+        else:
+            ux = 1.0
+            uy = 0.0
+        x[i, 0] = cx + qr * ux
+        x[i, 1] = cy + qr * uy
+        x[i, 2] = qz
+        vn = (v[i, 0] * ux + v[i, 1] * uy) * nr + v[i, 2] * nz
+        if vn > 0.0:
+            v[i, 0] -= vn * nr * ux
+            v[i, 1] -= vn * nr * uy
+            v[i, 2] -= vn * nz
 
 
 def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, d: float):
@@ -190,6 +223,6 @@ def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, d: float):
     elif isinstance(container, Goblet):
         _keep_in_goblet(n, x, v, container.center[0], container.center[1],
                         np.ascontiguousarray(container.profile[:, 0]), np.ascontiguousarray(container.profile[:, 1]),
-                        clearance, 2.0 * d)
+                        2.0 * d)
     else:
         raise TypeError(f"no wall handling for container {type(container).__name__}")

@@ -1,0 +1,1 @@
+"""Metrics of the pipeline: interface defects, surfaces, simulation health, density contrast, tables."""

@@ -1,0 +1,152 @@
+"""Interface metrics on synthetic grid fields with known gap and overlap volumes."""
+
+import numpy as np
+import pytest
+
+from mpfluids.metrics.interface import interface_defects
+from mpfluids.metrics.surfaces import (LABEL_GAP, LABEL_OVERLAP, free_surface_displacement, normal_roughness,
+                                       pair_defects, section_labels)
+from mpfluids.surface.grid import Grid
+from mpfluids.surface.marching import march
+
+S = 0.1  # grid spacing [m]
+N = 40   # samples per axis: a 4 m box
+
+
+def grid():
+    return Grid(np.zeros(3), S, (N, N, N))
+
+
+def slab(lo, hi, axis=0):
+    """Implicit function positive for lo < coordinate < hi (samples at i * S), others across the grid's core."""
+    g = grid()
+    c = g.axis(axis)
+    inside = np.full(g.shape, -1.0, dtype=np.float32)
+    core = [slice(5, N - 5)] * 3
+    sel = (c > lo) & (c < hi) & (np.arange(N) >= 5) & (np.arange(N) < N - 5)
+    idx = [np.arange(N)[cs] for cs in core]
+    idx[axis] = np.nonzero(sel)[0]
+    inside[np.ix_(*idx)] = 1.0
+    return inside
+
+
+def fluid():
+    return slab(-1.0, 10.0)  # the whole core: samples 5 .. 34 on every axis
+
+
+def count(lo, hi):
+    c = grid().axis(0)
+    return int(np.count_nonzero((c > lo) & (c < hi) & (np.arange(N) >= 5) & (np.arange(N) < N - 5)))
+
+
+def test_gap_between_two_slabs_has_the_known_volume():
+    g = grid()
+    a = slab(-1.0, 1.65)     # samples 5 .. 16
+    b = slab(2.05, 10.0)     # samples 21 .. 34 -> samples 17 .. 20 are the gap (4 layers)
+    inside = np.stack([a, b])
+    expected = 4 * 30 * 30 * g.cell_volume
+    res = interface_defects(inside, fluid(), g)
+    assert res["gap_volume"] == pytest.approx(expected)
+    assert res["overlap_volume"] == 0
+    pairs = pair_defects(inside, fluid(), g)
+    assert pairs["0-1"]["gap_volume"] == pytest.approx(expected)
+    assert pairs["0-1"]["overlap_volume"] == 0
+
+
+def test_overlap_between_two_slabs_has_the_known_volume():
+    g = grid()
+    a = slab(-1.0, 2.05)     # samples 5 .. 20
+    b = slab(1.65, 10.0)     # samples 17 .. 34 -> 17 .. 20 claimed twice
+    inside = np.stack([a, b])
+    expected = 4 * 30 * 30 * g.cell_volume
+    pairs = pair_defects(inside, fluid(), g)
+    assert pairs["0-1"]["overlap_volume"] == pytest.approx(expected)
+    assert pairs["0-1"]["gap_volume"] == 0
+    assert interface_defects(inside, fluid(), g)["overlap_volume"] == pytest.approx(expected)
+
+
+def test_three_phases_attribute_each_gap_to_its_interface():
+    g = grid()
+    a = slab(-1.0, 1.25)      # samples 5 .. 12
+    b = slab(1.45, 2.25)      # samples 15 .. 22 (gap 13, 14 with a: 2 layers)
+    c = slab(2.55, 10.0)      # samples 26 .. 34 (gap 23 .. 25 with b: 3 layers)
+    inside = np.stack([a, b, c])
+    layer = 30 * 30 * g.cell_volume
+    pairs = pair_defects(inside, fluid(), g)
+    assert pairs["0-1"]["gap_volume"] == pytest.approx(2 * layer)
+    assert pairs["1-2"]["gap_volume"] == pytest.approx(3 * layer)
+    assert pairs["0-2"]["gap_volume"] == 0
+    total = interface_defects(inside, fluid(), g)["gap_volume"]
+    assert sum(p["gap_volume"] for p in pairs.values()) == pytest.approx(total)
+
+
+def test_free_surface_margin_excludes_the_shell_below_the_fluid_surface():
+    g = grid()
+    inside = np.stack([slab(-1.0, 10.0) * 0 - 1.0, slab(-1.0, 10.0) * 0 - 1.0])  # nothing claimed
+    all_gap = interface_defects(inside, fluid(), g)["gap_volume"]
+    assert all_gap == pytest.approx(30 ** 3 * g.cell_volume)
+    deep = pair_defects(inside, fluid(), g, free_surface_margin=0.5)["0-1"]["gap_volume"]
+    # samples farther than 0.5 m (5 spacings) from the outside: a core of 30 - 2 * 5 = 20 per axis
+    assert deep == pytest.approx(20 ** 3 * g.cell_volume)
+
+
+def test_section_labels_paint_gap_and_overlap():
+    g = grid()
+    a = slab(-1.0, 1.65)
+    b = slab(2.05, 10.0)
+    lab, ext = section_labels(np.stack([a, b]), fluid(), g, axis=1, position=2.0)
+    assert lab.shape == (N, N)
+    assert np.count_nonzero(lab == LABEL_GAP) == 4 * 30
+    assert np.count_nonzero(lab == LABEL_OVERLAP) == 0
+    assert np.count_nonzero(lab == 1) == 12 * 30 and np.count_nonzero(lab == 2) == 14 * 30
+    assert ext == (0.0, (N - 1) * S, 0.0, (N - 1) * S)
+
+
+def test_free_surface_displacement_of_a_lowered_top():
+    g = grid()
+    ref = slab(-1.0, 2.95, axis=2)        # top sample 29
+    low = slab(-1.0, 2.55, axis=2)        # top sample 25: 4 spacings lower
+    res = free_surface_displacement(np.stack([low]), ref, g)
+    # both crossings interpolate halfway between +1 and -1 samples: the shift is exact
+    assert res["median"] == pytest.approx(-0.4)
+    assert res["mean"] == pytest.approx(-0.4)
+    assert res["columns"] == 30 * 30
+
+
+def sphere_field(radius, noise=0.0, seed=0):
+    g = grid()
+    p = g.points().reshape(g.shape + (3,))
+    r = np.linalg.norm(p - 2.0, axis=-1)
+    f = (radius - r).astype(np.float32)
+    if noise:
+        f += noise * np.random.default_rng(seed).standard_normal(f.shape).astype(np.float32)
+    return g, f
+
+
+def test_roughness_is_zero_for_a_plane_and_grows_with_noise():
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
+    f = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
+    assert normal_roughness(v, f)[0] == pytest.approx(0.0, abs=1e-9)
+    g, smooth = sphere_field(1.2)
+    _, noisy = sphere_field(1.2, noise=0.05)
+    m0, m1 = march(smooth, g), march(noisy, g)
+    r0, r1 = normal_roughness(m0.vertices, m0.faces)[0], normal_roughness(m1.vertices, m1.faces)[0]
+    assert r0 < 6.0          # a sphere of 12 cells radius: a few degrees between neighbouring normals
+    assert r1 > 1.5 * r0
+
+
+def test_reference_interface_area_of_two_stacked_blocks():
+    from mpfluids.metrics.surfaces import phase_colour_fields, reference_interface_areas
+    from mpfluids.surface.calibration import ISO_SYMMETRIC, resting_lattice
+
+    d, h = 1.0, 2.0
+    x = resting_lattice(12, 12, d)
+    phase = (x[:, 2] > 6.0).astype(int)
+    g = Grid.covering(x.min(axis=0), x.max(axis=0), 0.25 * d, h + 0.25 * d)
+    areas = reference_interface_areas(phase_colour_fields(x, phase, 2, g, support_radius=h), g, iso=ISO_SYMMETRIC)
+    assert areas["0-1"] == pytest.approx(144.0, rel=0.1)   # the 12 d x 12 d contact plane
+    apart = x.copy()
+    apart[phase == 1, 2] += 3.0 * d                         # separated by more than the kernel support
+    g2 = Grid.covering(apart.min(axis=0), apart.max(axis=0), 0.25 * d, h + 0.25 * d)
+    areas = reference_interface_areas(phase_colour_fields(apart, phase, 2, g2, support_radius=h), g2, iso=ISO_SYMMETRIC)
+    assert areas["0-1"] == 0.0

@@ -1,0 +1,79 @@
+# Stage 3: metrics. One job per extraction (interface defects, free surface, volumes,
+# smoothness, cut-away labels), one per scene for the simulation's health over every
+# frame, one for the density-contrast lattice (Figure 2); then the tidy tables, the
+# summary the report quotes and the netCDF Dataset.
+rule measure_frame:
+    input:
+        frames=f"{OUT}/simulate/{{scene}}.h5",
+        meshes=f"{OUT}/extract/{{scene}}/{{method}}/{{frame}}",
+    output:
+        json=f"{OUT}/measure/frames/{{scene}}/{{method}}/{{frame}}.json",
+        section=f"{OUT}/measure/frames/{{scene}}/{{method}}/{{frame}}.section.npz",
+    params:
+        margin_factor=lambda w: PLAN.measure_option("free_surface_margin", 1.0),
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=60,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/measure/frames/{{scene}}/{{method}}/{{frame}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/measure_frame/{{scene}}/{{method}}/{{frame}}.tsv"
+    script:
+        "../scripts/measure_frame.py"
+
+
+rule measure_health:
+    input:
+        f"{OUT}/simulate/{{scene}}.h5",
+    output:
+        f"{OUT}/measure/health/{{scene}}.csv",
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/measure/health/{{scene}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/measure_health/{{scene}}.tsv"
+    script:
+        "../scripts/measure_health.py"
+
+
+rule measure_density_contrast:
+    output:
+        f"{OUT}/measure/density_contrast.csv",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/measure/density_contrast.log",
+    benchmark:
+        f"{OUT}/benchmarks/measure_density_contrast/all.tsv"
+    script:
+        "../scripts/measure_density_contrast.py"
+
+
+rule measure_tables:
+    input:
+        frames=PLAN.measure_jsons(OUT),
+        health=PLAN.health_csvs(OUT),
+        contrast=f"{OUT}/measure/density_contrast.csv",
+    output:
+        **{name: f"{OUT}/measure/{name}.csv" for name in ("interface", "surfaces", "phases", "health", "summary")},
+        dataset=f"{OUT}/measure/metrics.nc",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/measure/tables.log",
+    benchmark:
+        f"{OUT}/benchmarks/measure_tables/all.tsv"
+    script:
+        "../scripts/measure_tables.py"

@@ -1,0 +1,67 @@
+# Stage 4: figures. PyVista off-screen panels of every scene (paper Figs 7 to 9, one camera
+# per scene, the scene's phase colours), cut-aways with gaps and overlaps painted, plots.
+rule render_scene:
+    input:
+        frames=f"{OUT}/simulate/{{scene}}.h5",
+        meshes=lambda w: PLAN.scene_extract_dirs(OUT, w.scene),
+    output:
+        figure=report(f"{OUT}/render/{{scene}}/figure.png", category="Renders",
+                      caption="../report/render_scene.rst"),
+        panels=directory(f"{OUT}/render/{{scene}}/panels"),
+    params:
+        layout=lambda w: PLAN.figure(w.scene),
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=30,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/render/{{scene}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/render_scene/{{scene}}.tsv"
+    script:
+        "../scripts/render_scene.py"
+
+
+rule render_sections:
+    input:
+        lambda w: PLAN.scene_sections(OUT, w.scene),
+    output:
+        report(f"{OUT}/render/{{scene}}/sections.png", category="Cut-aways", caption="../report/render_sections.rst"),
+    params:
+        methods=config["methods"],
+        frames=lambda w: PLAN.frames(w.scene),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/render/{{scene}}_sections.log",
+    benchmark:
+        f"{OUT}/benchmarks/render_sections/{{scene}}.tsv"
+    script:
+        "../scripts/render_sections.py"
+
+
+rule render_plots:
+    input:
+        surfaces=f"{OUT}/measure/surfaces.csv",
+        health=f"{OUT}/measure/health.csv",
+        contrast=f"{OUT}/measure/density_contrast.csv",
+    output:
+        defects=report(f"{OUT}/render/plots/defects.png", category="Plots", caption="../report/plot_defects.rst"),
+        health=report(f"{OUT}/render/plots/health.png", category="Plots", caption="../report/plot_health.rst"),
+        contrast=report(f"{OUT}/render/plots/density_contrast.png", category="Plots",
+                        caption="../report/plot_contrast.rst"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+        cpus_per_task=1,
+    log:
+        f"{OUT}/logs/render/plots.log",
+    benchmark:
+        f"{OUT}/benchmarks/render_plots/all.tsv"
+    script:
+        "../scripts/render_plots.py"

@@ -1,0 +1,7 @@
+"""Adapter: two-layer lattice -> standard vs modified density profile (Figure 2)."""
+
+from mpfluids.metrics.tables import write_density_contrast
+
+sm = snakemake  # noqa: F821
+with open(sm.log[0], "w") as log:
+    print(write_density_contrast(sm.output[0]).to_string(), file=log)

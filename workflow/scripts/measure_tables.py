@@ -1,0 +1,10 @@
+"""Adapter: per-job measures -> tidy CSV tables, summary.csv and metrics.nc."""
+
+from pathlib import Path
+
+from mpfluids.metrics.tables import combine
+
+sm = snakemake  # noqa: F821
+with open(sm.log[0], "w") as log:
+    tables = combine(sm.input.frames, sm.input.health, sm.input.contrast, Path(sm.output.summary).parent)
+    print(tables["summary"].to_string(), file=log)
