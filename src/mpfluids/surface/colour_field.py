@@ -143,6 +143,28 @@ def _accumulate_row(flat, base, klo, k0, k1, z_lo, s, a, b, cc, wk):
         flat[start + kk] += wk * (w1 if q <= 0.5 else w2)
 
 
+@nb.njit(cache=True, inline="always")
+def row_chord(rx, ry, cz, m00, m01, m02, m11, m12, m22, inv_a, oz, inv_s, nz):
+    """Samples klo..khi of the z-row at offset (rx, ry) inside a particle's support.
+
+    |G r|^2 = r^T M r <= 1 is a quadratic in rz along the row, a rz^2 + 2 b rz + cc <= 1;
+    only the chord inside the support is visited. Returns (a, b, cc, klo, khi), with
+    klo > khi when the row misses the support.
+    """
+    a = m22
+    b = m02 * rx + m12 * ry
+    cc = m00 * rx * rx + 2.0 * m01 * rx * ry + m11 * ry * ry
+    disc = b * b - a * (cc - 1.0)
+    if disc <= 0.0:
+        return a, b, cc, 1, 0
+    sq = math.sqrt(disc)
+    zlo = cz + (-b - sq) * inv_a
+    zhi = cz + (-b + sq) * inv_a
+    klo = max(0, int(math.ceil((zlo - oz) * inv_s)))
+    khi = min(nz - 1, int(math.floor((zhi - oz) * inv_s)))
+    return a, b, cc, klo, khi
+
+
 @nb.njit(cache=True, parallel=True)
 def _splat(c, m, wdet, ext, slab_start, reach, origin, s, field):
     nx, ny, nz = field.shape
@@ -168,19 +190,8 @@ def _splat(c, m, wdet, ext, slab_start, reach, origin, s, field):
             wk = wdet[p] * _K1
             for j in range(jlo, jhi + 1):
                 ry = origin[1] + j * s - c[p, 1]
-                # |G r|^2 = r^T M r <= 1 is a quadratic in rz along this z-row:
-                # a rz^2 + 2 b rz + cc <= 1; visit only the chord inside the support.
-                a = m22
-                b = m02 * rx + m12 * ry
-                cc = m00 * rx * rx + 2.0 * m01 * rx * ry + m11 * ry * ry
-                disc = b * b - a * (cc - 1.0)
-                if disc <= 0.0:
-                    continue
-                sq = math.sqrt(disc)
-                zlo = c[p, 2] + (-b - sq) * inv_a
-                zhi = c[p, 2] + (-b + sq) * inv_a
-                klo = max(0, int(math.ceil((zlo - origin[2]) * inv_s)))
-                khi = min(nz - 1, int(math.floor((zhi - origin[2]) * inv_s)))
+                a, b, cc, klo, khi = row_chord(rx, ry, c[p, 2], m00, m01, m02, m11, m12, m22, inv_a,
+                                               origin[2], inv_s, nz)
                 if klo > khi:
                     continue
                 _accumulate_row(flat, (i * ny + j) * nz, klo, klo, khi, origin[2] + klo * s - c[p, 2], s, a, b, cc, wk)

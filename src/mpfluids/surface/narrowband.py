@@ -49,7 +49,7 @@ import numba as nb
 import numpy as np
 
 from .anisotropic import _jacobi3
-from .colour_field import _K1, _accumulate_row, _splat
+from .colour_field import _K1, _accumulate_row, _splat, row_chord
 from .grid import Grid
 
 __all__ = ["splat_narrow", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO", "DEFAULT_BLOCK"]
@@ -298,17 +298,8 @@ def _splat_blocks(c, m, wdet, ext, slab_start, reach, origin, s, B, target, rowa
                 if rowany[bx, by] == 0:
                     continue
                 ry = origin[1] + j * s - c[p, 1]
-                a = m22
-                b = m02 * rx + m12 * ry
-                cc = m00 * rx * rx + 2.0 * m01 * rx * ry + m11 * ry * ry
-                disc = b * b - a * (cc - 1.0)
-                if disc <= 0.0:
-                    continue
-                sq = math.sqrt(disc)
-                zlo = c[p, 2] + (-b - sq) * inv_a
-                zhi = c[p, 2] + (-b + sq) * inv_a
-                klo = max(0, int(math.ceil((zlo - origin[2]) * inv_s)))
-                khi = min(nz - 1, int(math.floor((zhi - origin[2]) * inv_s)))
+                a, b, cc, klo, khi = row_chord(rx, ry, c[p, 2], m00, m01, m02, m11, m12, m22, inv_a,
+                                               origin[2], inv_s, nz)
                 if klo > khi:
                     continue
                 z_lo = origin[2] + klo * s - c[p, 2]
