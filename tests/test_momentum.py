@@ -20,15 +20,17 @@ def forces(x, v, phase, rho0, nu, d, h, modified, sigma=0.0):
     mass = rho0 / dlat
     tait_b = rho0 * 30.0**2 / 7
     delta, rho, vol, p = (np.empty(n) for _ in range(4))
+    nbr, count = np.empty((n, 128), np.int32), np.empty(n, np.int32)
     density_pass(n, xs, ps, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0, tait_b, 7.0, dlat,
-                 modified, delta, rho, vol, p)
+                 modified, delta, rho, vol, p, nbr, count)
+    assert count.max() <= nbr.shape[1]
     colour, shep = np.zeros((n, P)), np.zeros(n)
     normal, nhat, curv = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
     if sigma > 0:
-        colour_pass(n, xs, ps, vol, cs, grid.origin, 1 / h, grid.dims, 1, h, colour, shep)
-        normal_pass(n, xs, vol, colour, cs, grid.origin, 1 / h, grid.dims, 1, h, normal, nhat)
+        colour_pass(n, xs, ps, vol, nbr, count, h, colour, shep)
+        normal_pass(n, xs, vol, colour, nbr, count, h, normal, nhat)
     a = np.empty((n, 3))
-    force_pass(n, xs, vs, ps, vol, rho, p, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0 * nu, dlat,
+    force_pass(n, xs, vs, ps, vol, rho, p, nbr, count, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0 * nu, dlat,
                modified, sigma, normal, nhat, shep, curv, np.zeros(3), a)
     a_in, p_in = np.empty_like(a), np.empty_like(p)
     a_in[order], p_in[order] = a, p
@@ -85,3 +87,37 @@ def test_tension_pulls_a_droplet_together(rng):
     shell = (ph == 1) & (np.max(np.abs(xs - centre), axis=1) > 0.3)
     radial = np.einsum("ij,ij->i", da[shell], xs[shell] - centre)
     assert np.mean(radial < 0) > 0.9
+
+
+def _droplet(d, box, radius):
+    x = lattice_block({"shape": "box", "min": [0, 0, 0], "max": [box, box, box]}, d)
+    centre = np.full(3, box / 2)
+    return x, centre, (np.linalg.norm(x - centre, axis=1) < radius).astype(np.int32)
+
+
+def test_tension_on_a_sphere_follows_laplace():
+    # Summed over the particles, the CSF force (sigma/2) V sum_k kappa_k n_k of a spherical
+    # droplet approximates the integral of sigma kappa |grad c| over the interface: a
+    # radial pull of sigma (2 / R) 4 pi R^2 = 8 pi R sigma toward the centre (Laplace).
+    d, h, R, sigma = 0.05, 0.1, 0.4, 2.0
+    x, centre, phase = _droplet(d, 1.4, R)
+    v = np.zeros_like(x)
+    rho0, nu = np.array([1000.0, 1000.0]), np.zeros(2)
+    a0, m, _ = forces(x, v, phase, rho0, nu, d, h, True, sigma=0.0)
+    a1, _, _ = forces(x, v, phase, rho0, nu, d, h, True, sigma=sigma)
+    rhat = (x - centre) / np.linalg.norm(x - centre, axis=1)[:, None]
+    pull = -np.sum(m * np.einsum("ij,ij->i", a1 - a0, rhat))
+    # SPH curvature of a colour field smoothed over h underestimates 2 / R (about 0.7 here).
+    assert 0.6 < pull / (8 * np.pi * R * sigma) < 1.1
+    assert np.linalg.norm(np.sum(m[:, None] * (a1 - a0), axis=0)) < 1e-6 * pull  # no net force
+
+
+def test_three_phase_tension_reduces_to_two_phase():
+    # With the third phase absent its indicator is zero and the other two indicators'
+    # halves add up to the single-colour two-phase force (the code takes separate paths).
+    d, h = 0.1, 0.2
+    x, _, phase = _droplet(d, 1.6, 0.5)
+    v = np.zeros_like(x)
+    a2, _, _ = forces(x, v, phase, np.array([1000.0, 500.0]), np.full(2, 0.01), d, h, True, sigma=3.0)
+    a3, _, _ = forces(x, v, phase, np.array([1000.0, 500.0, 200.0]), np.full(3, 0.01), d, h, True, sigma=3.0)
+    np.testing.assert_allclose(a3, a2, rtol=1e-9, atol=1e-9 * np.abs(a2).max())

@@ -27,13 +27,18 @@ __all__ = ["density_pass", "densities_both"]
 @nb.njit(cache=True, parallel=True)
 def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, reach, h,
                  mass, rest_density, tait_b, gamma, delta_lattice, modified,
-                 delta, density, volume, pressure):
-    """Fill delta, density (the model's), volume and clamped pressure of the first n particles.
+                 delta, density, volume, pressure, nbr, nbr_count):
+    """Fill delta, density (the model's), volume and clamped pressure of the first n particles,
+    and the fluid neighbour list the later passes of the step reuse.
 
     ``x``/``phase`` are cell-sorted with ``cell_start``; ``bx``/``bvol`` likewise with
-    ``bcell_start`` on the same grid. Each iteration writes only particle i.
+    ``bcell_start`` on the same grid. ``nbr[i, :nbr_count[i]]`` receives the fluid
+    neighbours j with |x_ij| < h (i itself included), in the order of the cell search;
+    ``nbr_count[i]`` counts them all, also beyond ``nbr.shape[1]`` (then the caller must
+    enlarge ``nbr`` and call again). Each iteration writes only particle i.
     """
     h2 = h * h
+    stride = nbr.shape[1]
     for i in nb.prange(n):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
@@ -44,6 +49,7 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
         sum_w = 0.0
         sum_mw = 0.0
         sum_bw = 0.0
+        count = 0
         for dz in range(-reach, reach + 1):
             for dy in range(-reach, reach + 1):
                 s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
@@ -56,6 +62,9 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
                         w = cubic_w(math.sqrt(r2), h)
                         sum_w += w
                         sum_mw += mass[phase[j]] * w
+                        if count < stride:
+                            nbr[i, count] = j
+                        count += 1
                 s, e = row_range_reach(bcell_start, dims, cx, cy + dy, cz + dz, reach)
                 for b in range(s, e):
                     d0 = xi0 - bx[b, 0]
@@ -64,6 +73,7 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
                     r2 = d0 * d0 + d1 * d1 + d2 * d2
                     if r2 < h2:
                         sum_bw += bvol[b] * cubic_w(math.sqrt(r2), h)
+        nbr_count[i] = count
         k = phase[i]
         dl = sum_w + delta_lattice * sum_bw
         delta[i] = dl
@@ -112,10 +122,12 @@ def densities_both(positions, phase, rest_density, *, particle_diameter, support
     tait_b = np.ones_like(rest_density)
     out = {}
     n = len(x)
+    nbr, nbr_count = np.empty((n, 0), np.int32), np.empty(n, np.int32)  # no list needed here
     for model, flag in (("modified", True), ("standard", False)):
         delta, rho, vol, p = (np.empty(n) for _ in range(4))
         density_pass(n, x[order], phase[order], cs, bxp[border], bv[border], bcs, grid.origin, 1.0 / h,
-                     grid.dims, 1, h, mass, rest_density, tait_b, 7.0, dlat, flag, delta, rho, vol, p)
+                     grid.dims, 1, h, mass, rest_density, tait_b, 7.0, dlat, flag, delta, rho, vol, p,
+                     nbr, nbr_count)
         res = np.empty(n)
         res[order] = rho
         out[model] = res

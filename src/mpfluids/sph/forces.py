@@ -40,68 +40,57 @@ def independent_indicators(n_phases):
 
 
 @nb.njit(cache=True, parallel=True)
-def colour_pass(n, x, phase, volume, cell_start, origin, inv_cell, dims, reach, h, colour, shepard):
-    """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij."""
-    h2 = h * h
+def colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
+    """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij.
+
+    ``nbr``/``nbr_count``: the step's fluid neighbour list (see ``density_pass``).
+    """
     n_phases = colour.shape[1]
     for i in nb.prange(n):
-        cx = cell_coord(x[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(x[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(x[i, 2], origin[2], inv_cell, dims[2])
         for k in range(n_phases):
             colour[i, k] = 0.0
         den = 0.0
-        for dz in range(-reach, reach + 1):
-            for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
-                for j in range(s, e):
-                    d0 = x[i, 0] - x[j, 0]
-                    d1 = x[i, 1] - x[j, 1]
-                    d2 = x[i, 2] - x[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < h2:
-                        vw = volume[j] * cubic_w(math.sqrt(r2), h)
-                        den += vw
-                        colour[i, phase[j]] += vw
+        for a in range(nbr_count[i]):
+            j = nbr[i, a]
+            d0 = x[i, 0] - x[j, 0]
+            d1 = x[i, 1] - x[j, 1]
+            d2 = x[i, 2] - x[j, 2]
+            vw = volume[j] * cubic_w(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), h)
+            den += vw
+            colour[i, phase[j]] += vw
         for k in range(n_phases):
             colour[i, k] /= den
         shepard[i] = den
 
 
 @nb.njit(cache=True, parallel=True)
-def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, reach, h, normal, nhat):
+def normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
     """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h).
 
     With two phases only phase 0's is computed: the Shepard-normalised indicators sum to
     one, so phase 1's normal is minus phase 0's.
     """
-    h2 = h * h
     n_phases = independent_indicators(colour.shape[1])
     threshold = 0.1 / h
     for i in nb.prange(n):
-        cx = cell_coord(x[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(x[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(x[i, 2], origin[2], inv_cell, dims[2])
         for k in range(n_phases):
             normal[i, k, 0] = 0.0
             normal[i, k, 1] = 0.0
             normal[i, k, 2] = 0.0
-        for dz in range(-reach, reach + 1):
-            for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
-                for j in range(s, e):
-                    d0 = x[i, 0] - x[j, 0]
-                    d1 = x[i, 1] - x[j, 1]
-                    d2 = x[i, 2] - x[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < h2 and r2 > 0.0:
-                        r = math.sqrt(r2)
-                        g = volume[j] * cubic_dw(r, h) / r
-                        for k in range(n_phases):
-                            dc = g * (colour[j, k] - colour[i, k])
-                            normal[i, k, 0] += dc * d0
-                            normal[i, k, 1] += dc * d1
-                            normal[i, k, 2] += dc * d2
+        for a in range(nbr_count[i]):
+            j = nbr[i, a]
+            d0 = x[i, 0] - x[j, 0]
+            d1 = x[i, 1] - x[j, 1]
+            d2 = x[i, 2] - x[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 > 0.0:
+                r = math.sqrt(r2)
+                g = volume[j] * cubic_dw(r, h) / r
+                for k in range(n_phases):
+                    dc = g * (colour[j, k] - colour[i, k])
+                    normal[i, k, 0] += dc * d0
+                    normal[i, k, 1] += dc * d1
+                    normal[i, k, 2] += dc * d2
         for k in range(n_phases):
             mag = math.sqrt(normal[i, k, 0] ** 2 + normal[i, k, 1] ** 2 + normal[i, k, 2] ** 2)
             inv = 1.0 / mag if mag > threshold else 0.0
@@ -111,10 +100,13 @@ def normal_pass(n, x, volume, colour, cell_start, origin, inv_cell, dims, reach,
 
 
 @nb.njit(cache=True, parallel=True)
-def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, bcell_start,
+def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bvol, bcell_start,
                origin, inv_cell, dims, reach, h, mass, dyn_viscosity, delta_lattice, modified,
                sigma, normal, nhat, shepard, curvature, gravity, accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
+
+    Fluid neighbours come from the step's list (``nbr``/``nbr_count``, see
+    ``density_pass``); boundary neighbours from the cell search over ``bcell_start``.
 
     Tension is off when ``sigma == 0`` (then ``normal``, ``nhat``, ``shepard``,
     ``curvature`` are not read and may be dummies).
@@ -140,41 +132,50 @@ def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, 
         f0 = 0.0
         f1 = 0.0
         f2 = 0.0
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        kappa0 = 0.0
         if tension:
             for k in range(n_phases):
                 curvature[i, k] = 0.0
+        for a in range(nbr_count[i]):
+            j = nbr[i, a]
+            d0 = xi0 - x[j, 0]
+            d1 = xi1 - x[j, 1]
+            d2 = xi2 - x[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 == 0.0:  # i itself
+                continue
+            r = math.sqrt(r2)
+            g = cubic_dw(r, h) / r  # grad W_ij = g * x_ij
+            kj = phase[j]
+            vj = volume[j]
+            pvj = pressure[j] * vj * vj
+            if modified:
+                cp = pvi + pvj  # Eq. 17
+            else:
+                mj = mass[kj]
+                cp = pvi * mj / mi + pvj * mi / mj  # Eq. 5
+            vd = (v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2
+            mu = 0.5 * (dyn_viscosity[ki] + dyn_viscosity[kj])
+            cv = visc_factor * mu * vi * vj * vd / (r2 + eta2)  # Eq. 6
+            c = (cv - cp) * g
+            f0 += c * d0
+            f1 += c * d1
+            f2 += c * d2
+            if tension:
+                # Eq. 21's sum_j V_j (nhat_j - nhat_i) . grad W_ij, split so that the nhat_i
+                # part is one vector sum s for all indicators; the first one stays in a register.
+                vg = vj * g
+                s0 += vg * d0
+                s1 += vg * d1
+                s2 += vg * d2
+                kappa0 += vg * (nhat[j, 0, 0] * d0 + nhat[j, 0, 1] * d1 + nhat[j, 0, 2] * d2)
+                for k in range(1, n_phases):
+                    curvature[i, k] += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
         for dz in range(-reach, reach + 1):
             for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
-                for j in range(s, e):
-                    d0 = xi0 - x[j, 0]
-                    d1 = xi1 - x[j, 1]
-                    d2 = xi2 - x[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 >= h2 or r2 == 0.0:
-                        continue
-                    r = math.sqrt(r2)
-                    g = cubic_dw(r, h) / r  # grad W_ij = g * x_ij
-                    kj = phase[j]
-                    vj = volume[j]
-                    pvj = pressure[j] * vj * vj
-                    if modified:
-                        cp = pvi + pvj  # Eq. 17
-                    else:
-                        mj = mass[kj]
-                        cp = pvi * mj / mi + pvj * mi / mj  # Eq. 5
-                    vd = (v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2
-                    mu = 0.5 * (dyn_viscosity[ki] + dyn_viscosity[kj])
-                    cv = visc_factor * mu * vi * vj * vd / (r2 + eta2)  # Eq. 6
-                    c = (cv - cp) * g
-                    f0 += c * d0
-                    f1 += c * d1
-                    f2 += c * d2
-                    if tension:
-                        for k in range(n_phases):
-                            curvature[i, k] -= vj * g * ((nhat[j, k, 0] - nhat[i, k, 0]) * d0
-                                                         + (nhat[j, k, 1] - nhat[i, k, 1]) * d1
-                                                         + (nhat[j, k, 2] - nhat[i, k, 2]) * d2)
                 s, e = row_range_reach(bcell_start, dims, cx, cy + dy, cz + dz, reach)
                 for b in range(s, e):
                     d0 = xi0 - bx[b, 0]
@@ -189,7 +190,9 @@ def force_pass(n, x, v, phase, volume, density, pressure, cell_start, bx, bvol, 
                     f1 += c * d1
                     f2 += c * d2
         if tension:
+            curvature[i, 0] = kappa0
             for k in range(n_phases):
+                curvature[i, k] = -(curvature[i, k] - (nhat[i, k, 0] * s0 + nhat[i, k, 1] * s1 + nhat[i, k, 2] * s2))
                 if nhat[i, k, 0] != 0.0 or nhat[i, k, 1] != 0.0 or nhat[i, k, 2] != 0.0:
                     kappa = curvature[i, k] / shepard[i]  # Eq. 21
                     st = sigma_k * kappa * vi  # Eq. 18, half per indicator

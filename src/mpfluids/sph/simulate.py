@@ -2,9 +2,11 @@
 
 Every per-particle operation is a numba kernel over preallocated arrays (sized for the
 fluid plus everything the emitters can add), so a step allocates nothing per particle.
-Particles are re-sorted by cell every step with a stable counting sort, and each kernel
-writes only its own particle with a fixed neighbour order: a rerun of the same scene
-gives bitwise-identical frames, with any thread count.
+Particles are re-sorted by cell every step with a stable counting sort; the density pass
+searches the cells once and stores each particle's fluid neighbours, which the colour,
+normal and force passes of the step reuse. Each kernel writes only its own particle with
+a fixed neighbour order: a rerun of the same scene gives bitwise-identical frames, with
+any thread count.
 """
 
 from __future__ import annotations
@@ -31,6 +33,10 @@ from .forces import colour_pass, force_pass, integrate, normal_pass, squared_nor
 from .initial import fluid_particles
 
 __all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path"]
+
+
+#: Initial width of the per-particle neighbour list (int32 slots: 192 B per particle).
+NEIGHBOUR_SLOTS = 48
 
 
 class SimulationError(RuntimeError):
@@ -137,6 +143,12 @@ class Simulator:
         self._cell_of = np.zeros(cap, np.int64)
         self._order = np.zeros(cap, np.int64)
         self._cell_start = np.zeros(self.grid.n_cells + 1, np.int64)
+        # Fluid neighbour list, filled by the density pass and reused by the colour, normal
+        # and force passes (each would otherwise repeat the search over 125 cells for about
+        # 4x as many candidates as neighbours). 48 slots hold a lattice's 27 neighbours with
+        # room for compression; a step that needs more widens it once (then it stays wide).
+        self._nbr = np.zeros((cap, NEIGHBOUR_SLOTS), np.int32)
+        self._nbr_count = np.zeros(cap, np.int32)
         self.tension = scene.interfacial_tension > 0
         pt = cap if self.tension else 1
         self.colour = np.zeros((pt, P), f8)
@@ -183,11 +195,16 @@ class Simulator:
         self.ids, self._ids2 = self._ids2, self.ids
 
     def _density(self):
-        g, b = self.grid, self.boundary
-        density_pass(self.n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
-                     g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density, self.tait_b,
-                     self.scene.gamma, self.delta_lattice, self.modified,
-                     self.delta, self.density, self.volume, self.pressure)
+        g, b, n = self.grid, self.boundary, self.n
+        while True:
+            density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
+                         g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density,
+                         self.tait_b, self.scene.gamma, self.delta_lattice, self.modified,
+                         self.delta, self.density, self.volume, self.pressure, self._nbr, self._nbr_count)
+            most = int(self._nbr_count[:n].max()) if n else 0
+            if most <= self._nbr.shape[1]:
+                break
+            self._nbr = np.zeros((self.capacity, most + 16), np.int32)  # rare: a strongly compressed cluster
         if self.n:
             worst, err = _worst_density_error(self.n, self.density, self.phase, self.rest_density)
             if not err <= self.max_density_error:  # also catches NaN
@@ -198,11 +215,12 @@ class Simulator:
         g, b, n = self.grid, self.boundary, self.n
         sigma = self.scene.interfacial_tension
         if self.tension:
-            colour_pass(n, self.x, self.phase, self.volume, self._cell_start, g.origin, 1.0 / g.cell_size, g.dims,
-                        self.reach, self.h, self.colour, self.shepard)
-            normal_pass(n, self.x, self.volume, self.colour, self._cell_start, g.origin, 1.0 / g.cell_size, g.dims,
-                        self.reach, self.h, self.normal, self.nhat)
-        force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure, self._cell_start,
+            colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self.h,
+                        self.colour, self.shepard)
+            normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self.h,
+                        self.normal, self.nhat)
+        force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
+                   self._nbr, self._nbr_count,
                    b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass,
                    self.dyn_viscosity, self.delta_lattice, self.modified, sigma if self.tension else 0.0,
                    self.normal, self.nhat, self.shepard, self.curvature, self.scene.gravity, self.accel)
