@@ -6,12 +6,12 @@ results: results
 scenes:
   dam_break_2phase:
     file: config/scenes/dam_break_2phase.yaml
-    scale: 0.05          # 2 x 5,940 particles, d = 0.27 m
+    scale: 0.05          # 5,940 + 6,270 particles, d = 0.27 m
     end: 4.0
     extract_times: [0.5, 1.5, 2.5, 4.0]   # falling, mixing, separating, settling
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
-    scale: 0.2           # about 8,000 particles, d = 0.17 m
+    scale: 0.2           # 8,280 particles, d = 0.17 m
     end: 4.0
     extract_times: [0.0, 0.5, 1.5, 4.0]   # stacked in reverse, collapsing, mixing, settling
   cocktail:

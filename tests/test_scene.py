@@ -47,6 +47,24 @@ def test_scale_reduces_particles_keeps_geometry():
     assert np.allclose(sc.container.bounds()[1], [12, 6, 10])
 
 
+
+@pytest.mark.parametrize("scale", [0.2, 0.37, 1.0])
+def test_stacked_blocks_continue_one_lattice(scale):
+    # The cylinder's three blocks are stacked 1.3 m apart; at a scale where 1.3 m is not a
+    # multiple of d each block must still continue the lattice below it: no void at the
+    # shared faces, the layers d apart all the way up, and the bottom one d/2 above the floor.
+    sc = load_scene(SCENES / "cylinder_3phase.yaml", overrides={"scale": scale})
+    d = sc.particle_diameter
+    x, ph = fluid_particles(sc)
+    levels = np.unique(np.round(x[:, 2] / (1e-6 * d)).astype(np.int64)) * 1e-6 * d
+    np.testing.assert_allclose(np.diff(levels), d, rtol=1e-5)
+    assert levels[0] == pytest.approx(0.5 * d)
+    assert levels[-1] < 3.9 and levels[-1] + d >= 3.9  # the column's height, to within one layer
+    # Each layer is one phase, and the phases change where the blocks meet.
+    for z in levels:
+        assert len(np.unique(ph[np.abs(x[:, 2] - z) < 0.25 * d])) == 1
+    assert np.all(sc.container.contains(x, tol=-0.5 * d * (1 - 1e-6)))
+
 def write(tmp_path, data):
     p = tmp_path / "scene.yaml"
     p.write_text(yaml.safe_dump(data))

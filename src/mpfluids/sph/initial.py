@@ -1,4 +1,14 @@
-"""Initial fluid particles: blocks filled on a cubic lattice of spacing d."""
+"""Initial fluid particles: the fluid blocks cut from one cubic lattice of spacing d.
+
+All blocks of a scene share one lattice, anchored so that the first block's sites lie d/2
+inside its lower faces; a site belongs to the first block that contains its centre (boxes
+and heights as half-open intervals, so blocks sharing a face split its sites). Stacked or
+adjoining blocks therefore continue each other's lattice without a seam even when their
+extents are not multiples of d (a scaled scene): one block per phase centred on its own
+would leave a void of up to one spacing at every shared face. A cylindrical block keeps
+its sites d/2 inside its curved face; every site is at least d/2 inside the container
+(the Akinci boundary particles sit d/2 outside it).
+"""
 
 from __future__ import annotations
 
@@ -8,50 +18,72 @@ from ..scene import Scene
 
 __all__ = ["lattice_block", "fluid_particles"]
 
-
-def _axis_sites(lo: float, hi: float, d: float) -> np.ndarray:
-    # Sites d/2 inside both faces; a block whose extent is not a multiple of d is
-    # centred so the leftover is shared by both faces.
-    n = int(np.floor((hi - lo) / d + 1e-6))
-    start = lo + 0.5 * (hi - lo - n * d) + 0.5 * d
-    return start + d * np.arange(n)
+_EPS = 1e-9  # relative: a site this close to a face counts as on its far side
 
 
-def lattice_block(block: dict, d: float) -> np.ndarray:
-    """Lattice sites (n, 3) [m] of one fluid block (a validated ``fluid`` mapping)."""
+def _block_bounds(block: dict):
+    """Lower and upper corner of a block's bounding box [m]."""
     if block["shape"] == "box":
-        lo, hi = np.asarray(block["min"], float), np.asarray(block["max"], float)
-        axes = [_axis_sites(lo[k], hi[k], d) for k in range(3)]
-        g = np.meshgrid(*axes, indexing="ij")
-        return np.column_stack([a.ravel() for a in g])
+        return np.asarray(block["min"], float), np.asarray(block["max"], float)
     c, r = np.asarray(block["center"], float), float(block["radius"])
-    z0, H = float(block["bottom"]), float(block["height"])
-    ax = _axis_sites(-r, r, d)
-    gx, gy, gz = np.meshgrid(c[0] + ax, c[1] + ax, _axis_sites(z0, z0 + H, d), indexing="ij")
-    keep = np.hypot(gx - c[0], gy - c[1]) <= r - 0.5 * d + 1e-9 * d
-    return np.column_stack([gx[keep], gy[keep], gz[keep]])
+    z0 = float(block["bottom"])
+    return np.array([c[0] - r, c[1] - r, z0]), np.array([c[0] + r, c[1] + r, z0 + float(block["height"])])
+
+
+def _block_sites(block: dict, d: float, anchor: np.ndarray):
+    """Integer lattice indices (n, 3) and positions (n, 3) of one block's sites.
+
+    Site k sits at anchor + (k + 1/2) d; it is in the block when lo <= site < hi.
+    """
+    lo, hi = _block_bounds(block)
+    k_lo = np.ceil((lo - anchor) / d - 0.5 - _EPS).astype(np.int64)
+    k_hi = np.ceil((hi - anchor) / d - 0.5 - _EPS).astype(np.int64)  # exclusive
+    axes = [np.arange(k_lo[a], max(k_hi[a], k_lo[a])) for a in range(3)]
+    g = np.meshgrid(*axes, indexing="ij")
+    k = np.column_stack([a.ravel() for a in g])
+    x = anchor + (k + 0.5) * d
+    if block["shape"] != "box":
+        c, r = np.asarray(block["center"], float), float(block["radius"])
+        keep = np.hypot(x[:, 0] - c[0], x[:, 1] - c[1]) <= r - 0.5 * d + _EPS * d
+        k, x = k[keep], x[keep]
+    return k, x
+
+
+def lattice_block(block: dict, d: float, *, anchor=None) -> np.ndarray:
+    """Lattice sites (n, 3) [m] of one fluid block (a validated ``fluid`` mapping).
+
+    ``anchor`` (3,) [m]: the lattice's origin, sites at anchor + (k + 1/2) d; by default
+    the block's own lower corner, so a block whose extent is a multiple of d gets its
+    sites d/2 inside every face.
+    """
+    anchor = _block_bounds(block)[0] if anchor is None else np.asarray(anchor, float)
+    return _block_sites(block, d, anchor)[1]
 
 
 def fluid_particles(scene: Scene):
     """Positions (n, 3) [m] and phase indices (n,) of all fluid blocks, jittered by the scene's seed.
 
-    Overlapping blocks keep the site of the earlier block.
+    Blocks are cut from one lattice (see the module docstring); where blocks overlap, the
+    earlier block keeps the site.
     """
     d = scene.particle_diameter
-    pos, phase = [], []
+    if not scene.fluid:
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.int32)
+    anchor = _block_bounds(scene.fluid[0])[0]
+    keys, pos, phase = [], [], []
     for block in scene.fluid:
-        p = lattice_block(block, d)
+        k, p = _block_sites(block, d, anchor)
+        keys.append(k)
         pos.append(p)
         phase.append(np.full(len(p), block["phase_index"], dtype=np.int32))
-    if not pos:
-        return np.zeros((0, 3)), np.zeros(0, dtype=np.int32)
+    k = np.concatenate(keys)
     x = np.concatenate(pos)
     ph = np.concatenate(phase)
-    # Drop sites that repeat an earlier block's site (blocks may share a face).
-    key = np.round(x / (0.5 * d)).astype(np.int64)
-    _, first = np.unique(key, axis=0, return_index=True)
-    first.sort()
+    _, first = np.unique(k, axis=0, return_index=True)
+    first.sort()  # block order, then each block's own order
     x, ph = x[first], ph[first]
+    inside = scene.container.contains(x, tol=-0.5 * d * (1.0 - 1e-6))
+    x, ph = x[inside], ph[inside]
     if scene.jitter > 0:
         rng = np.random.default_rng(scene.seed)
         x = x + rng.uniform(-scene.jitter * d, scene.jitter * d, size=x.shape)
