@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .colour_field import splat, splat_band
+from .colour_field import _check_kernels, splat_sparse
 from .grid import Grid
 
 __all__ = ["binary_tree_fields"]
@@ -39,7 +39,7 @@ def signed_band_levels(eps: float) -> dict:
 
 
 def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, order, eps: float = 0.01,
-                       narrow_band: bool = False, stats: dict | None = None):
+                       narrow_band: bool = False, stats: dict | None = None, sparse: bool = False):
     """Inside functions of every phase from the binary-tree signed colour field (section 6.2).
 
     Parameters
@@ -65,12 +65,17 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
         exact everywhere.
     stats : dict, optional
         Filled with the narrow band's block fractions per node.
+    sparse : bool
+        Return :class:`~mpfluids.surface.sparse.SparseField` values instead of dense arrays
+        (the same samples; the intersections with the parents are taken block by block).
 
     Returns
     -------
-    dict {phase index: ndarray float32 of ``grid.shape``}
+    dict {phase index: ndarray float32 of ``grid.shape`` (or SparseField)}
         f_k, positive inside phase k, zero on its surface.
     """
+    from .narrowband import splat_narrow
+
     if not 0.0 < eps <= 0.1:
         raise ValueError(f"eps must lie in (0, 0.1] (the paper: 0 < eps < 0.1), got {eps!r}")
     order = [int(k) for k in order]
@@ -78,7 +83,18 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
         raise ValueError(f"order lists a phase twice: {order}")
     phase = np.asarray(phase)
     volumes = np.asarray(volumes, dtype=np.float64)
-    out: dict[int, np.ndarray] = {}
+
+    def field(sel, weights, levels, node):
+        if narrow_band:
+            c, m, d_, e, w = _check_kernels(centres[sel], metric[sel], det[sel], extent[sel], weights)
+            st = {}
+            f = splat_narrow(grid, c, m, d_, e, w, stats=st, sparse=True, **levels)
+            if stats is not None:
+                stats[f"node_{node}"] = st
+            return f
+        return splat_sparse(grid, centres[sel], metric[sel], det[sel], extent[sel], weights)
+
+    out: dict = {}
     parent = None  # implicit function of the region the remaining phases share
     for node, k in enumerate(order):
         rest = order[node + 1:]
@@ -86,35 +102,24 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
             # The last phase takes its parent's "remaining" region (the whole fluid if alone).
             if parent is None:
                 sel = phase == k
-                if narrow_band:
-                    st = {}
-                    f = splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], stats=st,
-                                   hi_level=float(eps), hi_thr=0.5, hi_fill=SIGNED_FILL)
-                    if stats is not None:
-                        stats[f"node_{node}"] = st
-                else:
-                    f = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel])
+                f = field(sel, volumes[sel], dict(hi_level=float(eps), hi_thr=0.5, hi_fill=SIGNED_FILL), node)
                 f -= np.float32(eps)
                 parent = f
             out[k] = parent
             break
         sel = np.isin(phase, [k] + rest)
         colour = np.where(phase[sel] == k, 1.0, -1.0)
-        if narrow_band:
-            st = {}
-            s = splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], colour * volumes[sel], stats=st,
-                           **signed_band_levels(eps))
-            if stats is not None:
-                stats[f"node_{node}"] = st
-        else:
-            s = splat(grid, centres[sel], metric[sel], det[sel], extent[sel], colour * volumes[sel])
-        f_k = s - np.float32(eps)
+        s = field(sel, colour * volumes[sel], signed_band_levels(eps), node)
         f_rest = -s
+        f_k = s
+        f_k -= np.float32(eps)
         f_rest -= np.float32(eps)
         del s
         if parent is not None:
-            np.minimum(f_k, parent, out=f_k)
-            np.minimum(f_rest, parent, out=f_rest)
+            f_k = f_k.minimum(parent)
+            f_rest = f_rest.minimum(parent)
         out[k] = f_k
         parent = f_rest
+    if not sparse:
+        out = {k: v.dense() for k, v in out.items()}
     return out

@@ -10,13 +10,20 @@ The symmetric colour field (Eq. 22) is the special case G_j = I/h, c_j = x_j, fo
 own G_j, smoothed centres and signed weights. One kernel, so the methods differ only in
 what they feed it.
 
-Parallelism: the grid is cut into x-slabs (``field[i]``, contiguous in memory); a
-``prange`` over slabs lets each thread write only its own slab, looping over the
-particles binned by slab in a fixed (stable-sorted) order. Every sample therefore sums
-its contributions in the same order whatever the number of threads: bitwise
-deterministic, race-free, no atomics. Along each z-row the kernel is evaluated by a
-branch-free loop over unsigned offsets that LLVM vectorises (no fast-math: each SIMD
-lane computes what the scalar loop would).
+Parallelism: :func:`splat` evaluates the field block by block
+(:func:`mpfluids.surface.narrowband.splat_blocks`, on the blocks of 4^3 samples that a
+support reaches; the others are exactly 0): each block is written by one thread, summing
+the kernels in a fixed order (sorted by the block their centre lies in) into a float64
+accumulator. Every sample therefore gets the same value whatever the number of threads
+and whichever other blocks are evaluated: bitwise deterministic, race-free, no atomics.
+The inner loop over a block's 16 (y, z) lanes is branch-free over unsigned offsets, so
+LLVM vectorises it (no fast-math: each SIMD lane computes what the scalar loop would).
+:func:`splat_sparse` returns the same field block-sparse
+(:class:`~mpfluids.surface.sparse.SparseField`).
+
+``_splat`` (x-slabs of the grid, each thread writing its own slab, z-rows cut to the
+support's chord) evaluates the field on the coarse grid of block corners for the narrow
+band's classification.
 
 :func:`splat_band` is the narrow-band variant used by ``extract_surfaces``
 (:mod:`mpfluids.surface.narrowband`).
@@ -33,7 +40,7 @@ from ..kernels import cubic_w
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 from .grid import Grid
 
-__all__ = ["number_density", "particle_volumes", "splat", "splat_band", "symmetric_colour_field", "isotropic_kernels"]
+__all__ = ["number_density", "particle_volumes", "splat", "splat_sparse", "splat_band", "symmetric_colour_field", "isotropic_kernels"]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -240,28 +247,31 @@ def splat(grid: Grid, centres, metric, det, extent, weights, *, out=None) -> np.
     ndarray of float32, shape ``grid.shape`` [dimensionless].
     """
     c, metric, det, extent, weights = _check_kernels(centres, metric, det, extent, weights)
-    n = c.shape[0]
-    if out is None:
-        out = grid.zeros()
-    elif out.shape != grid.shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+    if out is not None and (out.shape != grid.shape or out.dtype != np.float32 or not out.flags.c_contiguous):
         raise ValueError(f"out must be a C-contiguous float32 array of shape {grid.shape}")
-    if n == 0:
-        return out
-    s = grid.spacing
-    slab = np.clip(np.floor((c[:, 0] - grid.origin[0]) / s), 0, grid.shape[0] - 1).astype(np.int64)
-    order = np.argsort(slab, kind="stable")  # stable: fixed summation order per sample
-    slab_start = np.searchsorted(slab[order], np.arange(grid.shape[0] + 1)).astype(np.int64)
-    reach = int(math.ceil(extent[:, 0].max() / s)) + 1
-    _splat(c[order], metric[order], (weights * det)[order], extent[order], slab_start, reach,
-           grid.origin, float(s), out)
+    field = splat_sparse(grid, c, metric, det, extent, weights, checked=True)
+    if out is None:
+        return field.dense()
+    out += field.dense()
     return out
 
 
-def splat_band(grid: Grid, centres, metric, det, extent, weights, **levels) -> np.ndarray:
+def splat_sparse(grid: Grid, centres, metric, det, extent, weights, *, offset: float = 0.0, checked: bool = False):
+    """:func:`splat` as a :class:`~mpfluids.surface.sparse.SparseField` (minus ``offset``): the
+    blocks the supports reach stored exactly, the others constant (0 - ``offset``)."""
+    from .narrowband import splat_exact_sparse
+
+    if not checked:
+        centres, metric, det, extent, weights = _check_kernels(centres, metric, det, extent, weights)
+    return splat_exact_sparse(grid, centres, metric, det, extent, weights, offset=offset)
+
+
+def splat_band(grid: Grid, centres, metric, det, extent, weights, **levels):
     """:func:`splat` evaluated exactly only in the blocks that can hold a level crossing.
 
     The other blocks hold fill values of the right sign (see
-    :func:`mpfluids.surface.narrowband.splat_narrow`, which takes ``levels``).
+    :func:`mpfluids.surface.narrowband.splat_narrow`, which takes ``levels``, and
+    ``sparse=True`` for the block-sparse result).
     """
     from .narrowband import splat_narrow
 

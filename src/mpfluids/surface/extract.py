@@ -27,9 +27,11 @@ import numpy as np
 from . import calibration
 from .anisotropic import anisotropic_kernels, default_k_s
 from .binary_tree import binary_tree_fields
-from .colour_field import isotropic_kernels, particle_volumes, splat, splat_band
+from .colour_field import isotropic_kernels, particle_volumes, splat_band, splat_sparse
 from .grid import Grid
 from .marching import Mesh, march
+from .narrowband import DEFAULT_BLOCK
+from .sparse import SparseField
 
 __all__ = ["SurfaceResult", "METHODS", "extract_surfaces", "default_iso", "default_phase_order"]
 
@@ -43,14 +45,18 @@ class SurfaceResult:
     method : str
     grid : Grid
         The shared sampling grid.
-    inside : ndarray, shape (n_phases, nx, ny, nz), float32
-        Per-phase implicit function on ``grid``, positive inside the phase, zero on its
-        surface (``field - iso`` for the per-phase methods, the intersected signed field
-        minus eps for ``multiphase``). A phase without particles is all negative.
+    fields : list of SparseField, one per phase
+        Per-phase implicit function on ``grid`` (:class:`~mpfluids.surface.sparse.SparseField`:
+        blocks of 4^3 samples, stored where the function is exact, constant elsewhere),
+        positive inside the phase, zero on its surface (``field - iso`` for the per-phase
+        methods, the intersected signed field minus eps for ``multiphase``). A phase without
+        particles is all negative.
         With ``narrow_band`` (the default) the values are exact only in the blocks that
         can hold a surface (and where no kernel reaches); elsewhere they are fill values
         of the right sign, so every sample is on the correct side and every surface
         crossing, hence every mesh, is that of the exact field.
+    inside : ndarray, shape (n_phases, nx, ny, nz), float32
+        ``fields`` as one dense array (built on first access, then kept).
     meshes : list of Mesh, one per phase (empty if ``compute_meshes=False``)
     params : dict
         Every parameter value used, defaults resolved.
@@ -65,15 +71,25 @@ class SurfaceResult:
 
     method: str
     grid: Grid
-    inside: np.ndarray
+    fields: list
     meshes: list
     params: dict
     timings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    _inside: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def inside(self) -> np.ndarray:
+        if self._inside is None:
+            inside = np.empty((len(self.fields),) + self.grid.shape, dtype=np.float32)
+            for k, f in enumerate(self.fields):
+                f.dense(out=inside[k])
+            self._inside = inside
+        return self._inside
 
     @property
     def n_phases(self) -> int:
-        return int(self.inside.shape[0])
+        return len(self.fields)
 
     def triangle_counts(self) -> list:
         return [m.n_triangles for m in self.meshes]
@@ -136,19 +152,18 @@ def band_levels(iso: float) -> dict:
 def _per_phase(positions, phase, volumes, kernels, n_phases, p, stats):
     centres, metric, det, extent = kernels
     grid = _grid_for(positions, centres, extent, p["cell_size"])
-    inside = np.empty((n_phases,) + grid.shape, dtype=np.float32)
+    fields = []
     for k in range(n_phases):
         sel = phase == k
         if p["narrow_band"]:
             st = {}
-            splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], out=inside[k],
-                       offset=np.float32(p["iso"]), stats=st, **band_levels(p["iso"]))
+            fields.append(splat_band(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel],
+                                     offset=np.float32(p["iso"]), stats=st, sparse=True, **band_levels(p["iso"])))
             stats[f"phase_{k}"] = st
         else:
-            inside[k] = 0.0
-            splat(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel], out=inside[k])
-            inside[k] -= np.float32(p["iso"])
-    return grid, inside
+            fields.append(splat_sparse(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel],
+                                       offset=np.float32(p["iso"])))
+    return grid, fields
 
 
 def _symmetric(positions, phase, volumes, n_phases, p, stats):
@@ -176,12 +191,10 @@ def _multiphase(positions, phase, volumes, n_phases, p, stats):
     def fields():
         centres, metric, det, extent = kernels
         grid = _grid_for(positions, centres, extent, p["cell_size"])
-        f = binary_tree_fields(grid, phase, centres, metric, det, extent, volumes,
-                               order=p["phase_order"], eps=p["eps"], narrow_band=p["narrow_band"], stats=stats)
-        inside = np.empty((n_phases,) + grid.shape, dtype=np.float32)
-        for k in range(n_phases):
-            inside[k] = f.pop(k) if k in f else -1.0
-        return grid, inside
+        f = binary_tree_fields(grid, phase, centres, metric, det, extent, volumes, order=p["phase_order"],
+                               eps=p["eps"], narrow_band=p["narrow_band"], stats=stats, sparse=True)
+        B = next(iter(f.values())).block if f else DEFAULT_BLOCK
+        return grid, [f.pop(k) if k in f else SparseField.constant(grid, B, -1.0) for k in range(n_phases)]
 
     return kernels, fields
 
@@ -330,10 +343,10 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     kernels, fields = METHODS[method](x, ph, volumes, n_phases, p, stats)
     timings["kernels"] = time.perf_counter() - t
     t = time.perf_counter()
-    grid, inside = fields()
+    grid, phase_fields = fields()
     timings["fields"] = time.perf_counter() - t
     t = time.perf_counter()
-    meshes = [march(inside[k], grid) for k in range(n_phases)] if compute_meshes else []
+    meshes = [march(f) for f in phase_fields] if compute_meshes else []
     timings["marching"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     counts = np.bincount(ph, minlength=n_phases)
@@ -343,5 +356,5 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
         elif mesh.n_triangles == 0:
             warnings.warn(f"phase {k} has {counts[k]} particles but no surface at this iso level (too few, or "
                           "packed within a fraction of a kernel support): its mesh is empty", stacklevel=2)
-    return SurfaceResult(method=method, grid=grid, inside=inside, meshes=meshes, params=p, timings=timings,
+    return SurfaceResult(method=method, grid=grid, fields=phase_fields, meshes=meshes, params=p, timings=timings,
                          stats=stats)

@@ -1,4 +1,21 @@
-"""Marching cubes on the shared grid (scikit-image), and the mesh measures the tests use."""
+"""Marching cubes on the shared grid, and the mesh measures the tests use.
+
+:func:`march` is our own marching cubes (numba, parallel over blocks of cells) on a
+:class:`~mpfluids.surface.sparse.SparseField` (or a dense array, viewed as one): it visits
+only the blocks of cells next to a stored block, so the narrow band's meshes cost time in
+proportion to the surface, not to the grid. The case tables come from
+:mod:`mpfluids.surface.mc_tables` (traced on the cube faces with a sign-only rule for
+ambiguous faces, so neighbouring cells agree). Every vertex sits on one grid edge and is
+shared by all the triangles around that edge (one vertex per crossing edge, linear
+interpolation of the two samples); every triangle faces out of the phase; the mesh is
+closed wherever the phase reaches the grid's border (the samples beyond the border count
+as outside, as a one-sample padding of -1 would). Each block of cells writes only its own
+vertices and triangles, at offsets from a prefix sum: the mesh is the same for any number
+of threads.
+
+:func:`march_skimage` is scikit-image's ``marching_cubes`` on the dense field: the
+reference the tests compare :func:`march` with.
+"""
 
 from __future__ import annotations
 
@@ -8,14 +25,16 @@ import numba as nb
 import numpy as np
 from skimage.measure import marching_cubes
 
+from . import mc_tables
 from .grid import Grid
+from .sparse import SparseField
 
 try:  # what marching_cubes(allow_degenerate=False) calls; see march()
     from skimage.measure._marching_cubes_lewiner_cy import remove_degenerate_faces as _remove_degenerate
 except ImportError:  # pragma: no cover
     _remove_degenerate = None
 
-__all__ = ["Mesh", "march", "mesh_volume", "mesh_area", "is_watertight"]
+__all__ = ["Mesh", "march", "march_skimage", "mesh_volume", "mesh_area", "is_watertight"]
 
 
 @dataclass
@@ -103,28 +122,15 @@ def _border_negative(f) -> bool:
     return bool(all(np.all(np.take(f, [0, -1], axis=a) < 0) for a in range(3)))
 
 
-def march(inside: np.ndarray, grid: Grid, *, use_mask: bool = True) -> Mesh:
-    """Surface ``inside = 0`` of an implicit function that is positive inside the phase.
+def march_skimage(inside: np.ndarray, grid: Grid, *, use_mask: bool = True) -> Mesh:
+    """The surface ``inside = 0`` by scikit-image's ``marching_cubes`` (Lewiner): the reference
+    :func:`march` is tested against (same geometry; the triangles differ where a cube face is
+    ambiguous and in how each cube's polygon is cut into triangles).
 
     Where the phase touches the grid's border the field is padded by one sample of
-    "outside" on every side, so the mesh is closed (watertight) there too; a field that is
-    negative on the whole border is marched as it is (the same triangles, no copy).
-
-    With ``use_mask`` (default) marching cubes visits only the cells of the blocks of
-    :data:`MASK_BLOCK`^3 cells whose samples are not all on one side of 0 (scikit-image's
-    ``mask``, on the sub-grid cropped to those blocks); the other cells hold no triangle,
-    so the mesh is the same (the same faces; the vertices up to rounding of the offset).
-
-    Parameters
-    ----------
-    inside : ndarray, shape ``grid.shape``
-        Implicit function, positive inside [any unit].
-    grid : Grid
-    use_mask : bool
-
-    Returns
-    -------
-    Mesh, vertices in world coordinates, triangles facing out of the phase.
+    "outside" on every side, so the mesh is closed (watertight) there too. With
+    ``use_mask`` (default) marching cubes visits only the cells of the blocks of
+    :data:`MASK_BLOCK`^3 cells whose samples are not all on one side of 0.
     """
     inside = np.asarray(inside)
     if inside.shape != grid.shape:
@@ -172,6 +178,271 @@ def march(inside: np.ndarray, grid: Grid, *, use_mask: bool = True) -> Mesh:
                                             gradient_direction="ascent", allow_degenerate=False, mask=mask)
     verts = verts.astype(np.float64) + offset
     return Mesh(verts, faces.astype(np.int64))
+
+
+_TRI_COUNT = mc_tables.TRI_COUNT.astype(np.int32)
+_TRI_EDGES = mc_tables.TRI_EDGES.astype(np.int32)
+_EDGE_ORIGIN = mc_tables.EDGE_ORIGIN.astype(np.int32)
+_EDGE_AXIS = mc_tables.EDGE_AXIS.astype(np.int32)
+
+
+@nb.njit(cache=True, inline="always")
+def _gather_cube(index, fill, data, B, i0, j0, k0, L):
+    """L = the (B+1)^3 samples from (i0, j0, k0) = the first sample of block (i0, j0, k0) / B:
+    that block's samples and the first layer of the blocks after it (-1 beyond the grid)."""
+    nbx, nby, nbz = index.shape
+    bx = i0 // B
+    by = j0 // B
+    bz = k0 // B
+    for dx in range(2):
+        for dy in range(2):
+            for dz in range(2):
+                a0 = dx * B
+                a1 = B if dx == 0 else B + 1
+                b0 = dy * B
+                b1 = B if dy == 0 else B + 1
+                c0 = dz * B
+                c1 = B if dz == 0 else B + 1
+                X = bx + dx
+                Y = by + dy
+                Z = bz + dz
+                if X >= nbx or Y >= nby or Z >= nbz:
+                    for a in range(a0, a1):
+                        for b in range(b0, b1):
+                            for c in range(c0, c1):
+                                L[a, b, c] = -1.0
+                    continue
+                t = index[X, Y, Z]
+                if t < 0:
+                    v = fill[X, Y, Z]
+                    for a in range(a0, a1):
+                        for b in range(b0, b1):
+                            for c in range(c0, c1):
+                                L[a, b, c] = v
+                else:
+                    for a in range(a0, a1):
+                        for b in range(b0, b1):
+                            for c in range(c0, c1):
+                                L[a, b, c] = data[t, a - a0, b - b0, c - c0]
+
+
+@nb.njit(cache=True, parallel=True)
+def _mc_count(index, fill, data, B, n0, n1, n2, vis, tri_count, cases, nv, nt):
+    """Cases of every cell of every visited block, and its numbers of owned vertices and triangles.
+
+    Block (bx, by, bz) holds the cells whose lower corner is a sample of that block (up to
+    sample n - 2 along each axis); a cell owns the three edges from its lower corner.
+    """
+    for t in nb.prange(vis.shape[0]):
+        L = np.empty((B + 1, B + 1, B + 1), dtype=np.float32)
+        i0 = vis[t, 0] * B
+        j0 = vis[t, 1] * B
+        k0 = vis[t, 2] * B
+        _gather_cube(index, fill, data, B, i0, j0, k0, L)
+        v_ = 0
+        tr = 0
+        for a in range(B):
+            for b in range(B):
+                for c in range(B):
+                    if i0 + a > n0 - 2 or j0 + b > n1 - 2 or k0 + c > n2 - 2:
+                        cases[t, a, b, c] = 0
+                        continue
+                    case = ((1 if L[a, b, c] > 0.0 else 0) | (2 if L[a + 1, b, c] > 0.0 else 0)
+                            | (4 if L[a, b + 1, c] > 0.0 else 0) | (8 if L[a + 1, b + 1, c] > 0.0 else 0)
+                            | (16 if L[a, b, c + 1] > 0.0 else 0) | (32 if L[a + 1, b, c + 1] > 0.0 else 0)
+                            | (64 if L[a, b + 1, c + 1] > 0.0 else 0) | (128 if L[a + 1, b + 1, c + 1] > 0.0 else 0))
+                    cases[t, a, b, c] = case
+                    if case == 0 or case == 255:
+                        continue
+                    tr += tri_count[case]
+                    if (case & 1) != ((case >> 1) & 1):
+                        v_ += 1
+                    if (case & 1) != ((case >> 2) & 1):
+                        v_ += 1
+                    if (case & 1) != ((case >> 4) & 1):
+                        v_ += 1
+        nv[t] = v_
+        nt[t] = tr
+
+
+@nb.njit(cache=True, parallel=True)
+def _mc_vertices(index, fill, data, B, vis, cases, voff, origin, s, vid, verts):
+    for t in nb.prange(vis.shape[0]):
+        if voff[t + 1] == voff[t]:
+            continue
+        L = np.empty((B + 1, B + 1, B + 1), dtype=np.float32)
+        i0 = vis[t, 0] * B
+        j0 = vis[t, 1] * B
+        k0 = vis[t, 2] * B
+        _gather_cube(index, fill, data, B, i0, j0, k0, L)
+        n = voff[t]
+        local = 0
+        for a in range(B):
+            for b in range(B):
+                for c in range(B):
+                    case = cases[t, a, b, c]
+                    if case == 0 or case == 255:
+                        continue
+                    f0 = np.float64(L[a, b, c])
+                    x = origin[0] + (i0 + a) * s
+                    y = origin[1] + (j0 + b) * s
+                    z = origin[2] + (k0 + c) * s
+                    for ax in range(3):
+                        if ax == 0:
+                            bit = 2
+                            f1 = np.float64(L[a + 1, b, c])
+                        elif ax == 1:
+                            bit = 4
+                            f1 = np.float64(L[a, b + 1, c])
+                        else:
+                            bit = 16
+                            f1 = np.float64(L[a, b, c + 1])
+                        if (case & 1) == (1 if (case & bit) else 0):
+                            continue
+                        w = f0 / (f0 - f1)
+                        verts[n, 0] = x + (w * s if ax == 0 else 0.0)
+                        verts[n, 1] = y + (w * s if ax == 1 else 0.0)
+                        verts[n, 2] = z + (w * s if ax == 2 else 0.0)
+                        vid[t, a, b, c, ax] = local
+                        local += 1
+                        n += 1
+
+
+@nb.njit(cache=True, parallel=True)
+def _mc_faces(B, vis, cbindex, cases, voff, toff, vid, tri_count, tri_edges, edge_origin, edge_axis, faces):
+    for t in nb.prange(vis.shape[0]):
+        n = toff[t]
+        if toff[t + 1] == n:
+            continue
+        cx = vis[t, 0]
+        cy = vis[t, 1]
+        cz = vis[t, 2]
+        for a in range(B):
+            for b in range(B):
+                for c in range(B):
+                    case = cases[t, a, b, c]
+                    for q in range(tri_count[case]):
+                        for r in range(3):
+                            e = tri_edges[case, q, r]
+                            pa = a + edge_origin[e, 0]
+                            pb = b + edge_origin[e, 1]
+                            pc = c + edge_origin[e, 2]
+                            u = np.int64(t)
+                            if pa == B or pb == B or pc == B:
+                                u = cbindex[cx + (1 if pa == B else 0), cy + (1 if pb == B else 0),
+                                            cz + (1 if pc == B else 0)]
+                                pa = 0 if pa == B else pa
+                                pb = 0 if pb == B else pb
+                                pc = 0 if pc == B else pc
+                            faces[n, r] = voff[u] + vid[u, pa, pb, pc, edge_axis[e]]
+                        n += 1
+
+
+@nb.njit(cache=True, parallel=True)
+def _border_inside(index, fill, data, B, n0, n1, n2, out):
+    """out[bx] = 1 if a sample on the grid's border in x-slab of blocks bx is > 0."""
+    nbx, nby, nbz = index.shape
+    for bx in nb.prange(nbx):
+        out[bx] = 0
+        for by in range(nby):
+            for bz in range(nbz):
+                if not (bx == 0 or by == 0 or bz == 0 or bx == nbx - 1 or by == nby - 1 or bz == nbz - 1):
+                    continue
+                t = index[bx, by, bz]
+                for a in range(B):
+                    i = bx * B + a
+                    if i >= n0:
+                        break
+                    for b in range(B):
+                        j = by * B + b
+                        if j >= n1:
+                            break
+                        for c in range(B):
+                            k = bz * B + c
+                            if k >= n2:
+                                break
+                            if not (i == 0 or j == 0 or k == 0 or i == n0 - 1 or j == n1 - 1 or k == n2 - 1):
+                                continue
+                            v = fill[bx, by, bz] if t < 0 else data[t, a, b, c]
+                            if v > 0.0:
+                                out[bx] = 1
+
+
+def _march_sparse(field: SparseField) -> Mesh:
+    grid = field.grid
+    B = field.block
+    n0, n1, n2 = grid.shape
+    flag = np.empty(field.index.shape[0], dtype=np.uint8)
+    _border_inside(field.index, field.fill, field.data, B, n0, n1, n2, flag)
+    if flag.any() or min(grid.shape) < 2:
+        # The phase reaches the grid's border: march it padded by one sample of outside on
+        # every side, so that the mesh is closed there too.
+        padded = np.pad(field.dense(), 1, mode="constant", constant_values=-1.0)
+        pgrid = Grid(origin=grid.origin - grid.spacing, spacing=grid.spacing, shape=padded.shape)
+        return _march_sparse(SparseField.for_marching(padded, pgrid, B))
+    stored = field.index >= 0
+    if not stored.any():
+        return Mesh.empty()
+    # Block c holds the cells that use the samples of blocks c and c + 1 per axis.
+    p = np.pad(stored, ((1, 0), (1, 0), (1, 0)))
+    vis_mask = np.zeros(stored.shape, dtype=bool)
+    for dx in (0, 1):
+        for dy in (0, 1):
+            for dz in (0, 1):
+                vis_mask |= p[1 - dx:1 - dx + stored.shape[0], 1 - dy:1 - dy + stored.shape[1],
+                              1 - dz:1 - dz + stored.shape[2]]
+    vis = np.argwhere(vis_mask).astype(np.int64)
+    nvis = vis.shape[0]
+    # One row past the last block per axis: faces look up cbindex[c + 1] (never used there).
+    cbindex = np.full(tuple(n + 1 for n in vis_mask.shape), -1, dtype=np.int64)
+    cbindex[tuple(vis.T)] = np.arange(nvis)
+    cases = np.empty((nvis, B, B, B), dtype=np.uint8)
+    nv = np.empty(nvis, dtype=np.int64)
+    nt = np.empty(nvis, dtype=np.int64)
+    _mc_count(field.index, field.fill, field.data, B, n0, n1, n2, vis, _TRI_COUNT, cases, nv, nt)
+    voff = np.zeros(nvis + 1, dtype=np.int64)
+    np.cumsum(nv, out=voff[1:])
+    toff = np.zeros(nvis + 1, dtype=np.int64)
+    np.cumsum(nt, out=toff[1:])
+    if toff[-1] == 0:
+        return Mesh.empty()
+    vid = np.empty((nvis, B, B, B, 3), dtype=np.int16)
+    verts = np.empty((int(voff[-1]), 3), dtype=np.float64)
+    _mc_vertices(field.index, field.fill, field.data, B, vis, cases, voff, grid.origin, float(grid.spacing), vid,
+                 verts)
+    faces = np.empty((int(toff[-1]), 3), dtype=np.int64)
+    _mc_faces(B, vis, cbindex, cases, voff, toff, vid, _TRI_COUNT, _TRI_EDGES, _EDGE_ORIGIN, _EDGE_AXIS, faces)
+    return Mesh(verts, faces)
+
+
+def march(inside, grid: Grid | None = None, *, use_mask: bool = True) -> Mesh:
+    """Surface ``inside = 0`` of an implicit function that is positive inside the phase.
+
+    Parameters
+    ----------
+    inside : ndarray of ``grid.shape``, or SparseField
+        Implicit function, positive inside [any unit]. A dense array is viewed as a
+        :class:`~mpfluids.surface.sparse.SparseField` whose stored blocks are those with
+        both signs (``use_mask``, default) or all blocks (``use_mask=False``; same mesh).
+    grid : Grid
+        The field's grid (optional for a SparseField).
+
+    Returns
+    -------
+    Mesh, vertices in world coordinates, triangles facing out of the phase, closed (also
+    where the phase is cut by the grid's border).
+    """
+    if isinstance(inside, SparseField):
+        if grid is not None and tuple(grid.shape) != tuple(inside.grid.shape):
+            raise ValueError(f"inside is on a grid of shape {inside.grid.shape}, not {grid.shape}")
+        return _march_sparse(inside)
+    inside = np.asarray(inside)
+    if grid is None or inside.shape != grid.shape:
+        raise ValueError(f"inside must have the grid's shape {None if grid is None else grid.shape}, "
+                         f"got {inside.shape}")
+    f = np.ascontiguousarray(inside, dtype=np.float32)
+    field = SparseField.for_marching(f, grid) if use_mask else SparseField.from_dense(f, grid)
+    return _march_sparse(field)
 
 
 def mesh_volume(mesh: Mesh) -> float:
