@@ -1,16 +1,19 @@
 """Surface-extraction benchmark: our three methods beside pysplashsurf, on the same particles.
 
-    python benchmarks/bench_surface.py                  # settled block 50k + 250k, splash frame
+    python benchmarks/bench_surface.py                  # settled block 50k + 250k, dam-break splash frame
     python benchmarks/bench_surface.py --smoke          # a few thousand particles, seconds
-    python benchmarks/bench_surface.py --splash FILE.h5 # the splash frame from a simulation
+    python benchmarks/bench_surface.py --splash FILE.h5 # the last frame of your own simulation
 
 Particle sets (the same for everyone):
 
 - ``block_<n>``: a settled two-phase block (jittered cubic lattice, heavy phase below,
   ``tests/surface_cases.py: settled_block``), d = 0.1 m, h = 2d;
-- ``splash``: the last frame of an H5Part file (``--splash``; e.g. from
-  ``mpfluids simulate config/scenes/dam_break_2phase.yaml --scale 0.2 --end 1.0``), or, if
-  none is given, a synthetic splash: a two-phase pool plus a sheet and a cloud of droplets.
+- ``splash``: by default (``--splash dam-break``) the two-phase dam break of
+  ``config/scenes/dam_break_2phase.yaml`` at scale 0.2 (about 50k particles, d = 0.17 m)
+  simulated by us to t = 0.9 s, while the columns collide and splash (simulated once, about
+  a minute, and kept in ``benchmarks/results/splash_dam_break.h5``, git-ignored); or the last
+  frame of any H5Part file (``--splash FILE.h5``); or ``synthetic``, a two-phase pool plus
+  a sheet and a cloud of droplets.
 
 Runs per set, interleaved in every repetition so that all see the same machine load
 (medians over ``--reps`` repetitions, wall clock, the first call of everything JIT-warmed
@@ -55,6 +58,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
 sys.path.insert(0, str(HERE.parent / "tests"))  # the jittered-lattice cases live beside the tests
 sys.path.insert(0, str(HERE))
 
@@ -135,6 +139,27 @@ def synthetic_splash(n_target=60_000, d=sc.D, seed=11):
     ph = np.concatenate([phase, np.ones(ns, dtype=np.int64)] + dphase)
     return ParticleSet(f"splash_synthetic_{len(x) // 1000}k", x, ph, [1000.0, 200.0], d, 2 * d,
                        "synthetic: two-layer pool + sheet + droplet cloud")
+
+
+SPLASH_SCENE = ROOT / "config" / "scenes" / "dam_break_2phase.yaml"
+SPLASH_SCALE, SPLASH_TIME = 0.2, 0.9
+
+
+def dam_break_splash_file() -> Path:
+    """The default splash frame's H5Part file: simulated on first use, then reused."""
+    path = HERE / "results" / "splash_dam_break.h5"
+    if not path.exists():
+        from dataclasses import replace
+
+        from mpfluids.scene import load_scene
+        from mpfluids.sph.simulate import simulate_to_file
+
+        scene = load_scene(SPLASH_SCENE, overrides={"scale": SPLASH_SCALE})
+        scene = replace(scene, end_time=SPLASH_TIME, frame_interval=SPLASH_TIME)
+        print(f"simulating the splash frame ({SPLASH_SCENE.name}, scale {SPLASH_SCALE}, to t = {SPLASH_TIME} s) "
+              f"into {path}", flush=True)
+        simulate_to_file(scene, path)
+    return path
 
 
 def splash_from_file(path):
@@ -337,8 +362,8 @@ def main(argv=None) -> int:
     ap.add_argument("--smoke", action="store_true", help="tiny sets, one repetition, runs in seconds")
     ap.add_argument("--sizes", type=int, nargs="*", default=None, help="settled-block sizes (default 50000 250000)")
     ap.add_argument("--splash", default=None,
-                    help="H5Part file whose last frame is the splash set; 'synthetic' (default) for a synthetic one, "
-                         "'none' to skip")
+                    help="'dam-break' (default): our dam break at scale 0.2 at t = 0.9 s; an H5Part file whose last "
+                         "frame is the splash set; 'synthetic' for a synthetic one (the --smoke default); 'none' to skip")
     ap.add_argument("--reps", type=int, default=None, help="repetitions, median reported (default 3, smoke 1)")
     ap.add_argument("--memory", choices=("rss", "tracemalloc", "none"), default=None,
                     help="peak-memory measurement (default rss; smoke tracemalloc)")
@@ -352,8 +377,10 @@ def main(argv=None) -> int:
     pss = None if args.no_splashsurf else _splashsurf()
 
     sets = [settled(n) for n in sizes]
-    splash = args.splash or "synthetic"
-    if splash == "synthetic":
+    splash = args.splash or ("synthetic" if args.smoke else "dam-break")
+    if splash == "dam-break":
+        sets.append(splash_from_file(dam_break_splash_file()))
+    elif splash == "synthetic":
         sets.append(synthetic_splash(3000 if args.smoke else 60_000))
     elif splash != "none":
         sets.append(splash_from_file(splash))

@@ -35,15 +35,38 @@ def scaling_table(data: dict) -> str:
     return "\n".join(lines)
 
 
+def surface_table(data: dict) -> str:
+    meta = data["meta"]
+    lines = [f"**Surface extraction** (`bench_surface.py`; {meta['machine']['cpu']}, {meta['numba_threads']} threads, "
+             f"{meta['statistic']} of {meta['reps']}; seconds, triangles summed over phases, peak memory growth [MiB])", "",
+             "| particle set | ours symmetric | pysplashsurf | ratio | one phase: ours / pysplashsurf | anisotropic "
+             "| multiphase | 3 phases: multiphase / symmetric |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|"]
+
+    def cell(run):
+        mem = f", {run['peak_memory_mib']:.0f} MiB" if run.get("peak_memory_mib") is not None else ""
+        return f"{run['seconds']:.2f} s ({sum(run['triangles']):,}{mem})"
+
+    for r in data["results"]:
+        runs, q = r["runs"], r["ratios"]
+        pss, pss1 = runs.get("pysplashsurf"), runs.get("pysplashsurf_1")
+        one = (f"{runs['symmetric_1']['seconds']:.2f} / {pss1['seconds']:.2f} s "
+               f"= {q['symmetric_1_over_pysplashsurf_1']:.2f}") if pss1 else "n/a"
+        lines.append(f"| {r['name']} ({r['n_particles']:,}) | {cell(runs['symmetric'])} | "
+                     f"{cell(pss) if pss else 'n/a'} | "
+                     f"{q['symmetric_over_pysplashsurf'] if q['symmetric_over_pysplashsurf'] is not None else 'n/a'} | "
+                     f"{one} | {cell(runs['anisotropic'])} | {cell(runs['multiphase'])} | "
+                     f"{runs['multiphase_3']['seconds']:.2f} / {runs['symmetric_3']['seconds']:.2f} s "
+                     f"= {q['multiphase_3_over_symmetric_3']:.2f} |")
+    return "\n".join(lines)
+
+
 def main():
     parts = []
-    for name, fn in (("sph.json", sph_table), ("scaling.json", scaling_table)):
+    for name, fn in (("sph.json", sph_table), ("surface.json", surface_table), ("scaling.json", scaling_table)):
         p = HERE / "results" / name
         if p.exists():
             parts.append(fn(json.loads(p.read_text())))
-    for name in ("surface.json", "extract.json"):
-        if (HERE / "results" / name).exists():
-            parts.append(f"Surface extraction: see `results/{name}` (written by its benchmark script).")
     readme = HERE / "README.md"
     text = readme.read_text()
     block = f"{START}\n" + "\n\n".join(parts) + f"\n{END}"
