@@ -1,5 +1,5 @@
 # Default profile: the three paper scenes scaled down so that `snakemake -j2` finishes in
-# about half an hour on 2 cores (measured: see results/report/report.md, "Runtimes").
+# about 6 minutes on 2 cores (measured: see results/report/report.md, "Runtimes").
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
 profile: default
 results: results

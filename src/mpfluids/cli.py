@@ -1,4 +1,4 @@
-"""Command line: ``mpfluids simulate | extract``."""
+"""Command line: ``mpfluids simulate | extract | measure``."""
 
 from __future__ import annotations
 
@@ -45,6 +45,47 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _cmd_measure(args) -> int:
+    import numpy as np
+
+    from .io.fields import load_fields
+    from .io.h5part import ParticleFileError, frame_times
+    from .metrics.tables import measure_frame_files
+
+    fields = Path(args.meshes) / "fields.npz"
+    if not fields.exists():
+        print(f"mpfluids measure: error: {fields} not found (run `mpfluids extract ... --fields`)", file=sys.stderr)
+        return 2
+    try:
+        times = frame_times(args.frames)
+    except (OSError, ParticleFileError) as exc:
+        print(f"mpfluids measure: error: {args.frames}: {exc}", file=sys.stderr)
+        return 2
+    _, _, meta = load_fields(fields)
+    frame = args.frame
+    if frame is None:  # the frame the meshes were extracted from
+        frame = int(np.argmin(np.abs(times - meta["time"]))) if len(times) else 0
+    elif frame < 0:
+        frame += len(times)
+    if not 0 <= frame < len(times):
+        print(f"mpfluids measure: error: --frame {args.frame}: {args.frames} has frames 0 to {len(times) - 1}",
+              file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    section = Path(args.section) if args.section else out.with_suffix(".section.npz")
+    try:
+        doc = measure_frame_files(args.frames, args.meshes, out, section, scene=args.scene or Path(args.frames).stem,
+                                  method=meta["method"], frame=frame, margin_factor=args.margin_factor)
+    except (ParticleFileError, ValueError) as exc:
+        print(f"mpfluids measure: error: {exc}", file=sys.stderr)
+        return 2
+    s = doc["surface"]
+    print(f"{args.frames} frame {frame}, method {meta['method']}: gap {s['gap_thickness_d']:.3g} d, overlap "
+          f"{s['overlap_thickness_d']:.3g} d, free surface {s['free_surface_median_d']:+.3g} d, roughness "
+          f"{s['roughness_deg']:.3g} deg -> {out} (per pair and per phase inside), {section}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -70,6 +111,22 @@ def build_parser() -> argparse.ArgumentParser:
         add_extract = None
     if add_extract is not None:
         add_extract(sub)
+
+    m = sub.add_parser("measure", help="interface gaps and overlaps, free surface, volumes of one extraction",
+                       description="Measure an extraction directory (phase_<k>.ply + fields.npz from "
+                                   "`mpfluids extract --fields`) against its particle frame: gap and overlap "
+                                   "thickness per phase pair [d], free-surface offset [d], phase volumes, roughness. "
+                                   "Writes JSON and a cut-away section (labels on the y mid-plane, .npz).")
+    m.add_argument("frames", metavar="FRAMES.h5", help="the H5Part particle file the meshes came from")
+    m.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply, fields.npz)")
+    m.add_argument("--out", required=True, help="measures JSON")
+    m.add_argument("--section", help="cut-away labels .npz (default: beside --out)")
+    m.add_argument("--frame", type=int, default=None, metavar="K",
+                   help="frame index (default: the frame at the time stored in fields.npz)")
+    m.add_argument("--margin-factor", type=float, default=1.0,
+                   help="gap counted deeper than this many h below the free surface (default 1)")
+    m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
+    m.set_defaults(func=_cmd_measure)
     return p
 
 

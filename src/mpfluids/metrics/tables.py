@@ -26,13 +26,16 @@ __all__ = ["measure_frame_files", "write_health", "write_density_contrast", "com
 
 
 def scene_container(h5path):
-    """The container of the scene stored in an H5Part file written by ``mpfluids simulate``."""
+    """The container of the scene stored in an H5Part file written by ``mpfluids simulate``
+    (None for a particle file without a scene)."""
     import h5py
     import yaml
 
     from ..containers import make_container
 
     with h5py.File(h5path, "r") as f:
+        if "scene" not in f.attrs:
+            return None
         text = f.attrs["scene"]
     if isinstance(text, bytes):
         text = text.decode()
@@ -67,15 +70,22 @@ def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: st
     from .simulation import keep_inside
 
     container = scene_container(h5path)
-    fr, n_lost = keep_inside(read_frame(h5path, frame), container)
+    fr, n_lost = read_frame(h5path, frame), 0
+    if container is not None:
+        fr, n_lost = keep_inside(fr, container)
     with h5py.File(h5path, "r") as f:
-        mass = np.atleast_1d(np.asarray(f.attrs["mass"], dtype=np.float64))
+        mass = f.attrs.get("mass")
+    if mass is None:  # a foreign file: the masses mpfluids simulate would give (rho0 / lattice number density)
+        from ..kernels import lattice_number_density
+
+        mass = np.asarray(fr.rest_density, float) / lattice_number_density(fr.particle_diameter, fr.support_radius)
+    mass = np.atleast_1d(np.asarray(mass, dtype=np.float64))
     inside, grid, _ = load_fields(Path(extract_dir) / "fields.npz")
     meshes = [read_ply(Path(extract_dir) / f"phase_{k}.ply") for k in range(fr.n_phases)]
     margin = margin_factor * fr.support_radius
     m = measure_extraction(fr, inside, grid, meshes, method=method, mass=mass, free_surface_margin=margin)
     m["surface"]["particles_dropped"] = n_lost
-    lo, hi = container.bounds()
+    lo, hi = container.bounds() if container is not None else (fr.positions.min(axis=0), fr.positions.max(axis=0))
     y_mid = 0.5 * (float(np.asarray(lo)[1]) + float(np.asarray(hi)[1]))
     labels, extent = section_labels(inside, m["fluid"], grid, axis=1, position=y_mid, free_surface_margin=margin,
                                     region=m["region"])

@@ -53,6 +53,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--eps", type=float, default=0.01, help="signed-field level of multiphase, section 6.2 [1] (default 0.01)")
     p.add_argument("--phase-order", type=_phase_order, default=None, metavar="K0,K1,...",
                    help="binary-tree order of multiphase (default: ascending rest density)")
+    p.add_argument("--fields", action="store_true",
+                   help="also write fields.npz (the per-phase implicit functions on the grid), which "
+                        "`mpfluids measure` needs")
     p.add_argument("--memory-budget-gib", type=float, default=8.0,
                    help="refuse a grid needing more memory [GiB] before allocating it (default 8)")
     p.set_defaults(func=run_extract)
@@ -96,6 +99,11 @@ def run_extract(args) -> int:
         path = write_ply(out / f"phase_{k}.ply", mesh.vertices, mesh.faces,
                          comment=f"mpfluids extract method={args.method} phase={k} ({names[k]}) t={frame.time:g}")
         print(f"  phase {k} ({names[k]}): {mesh.n_triangles} triangles -> {path}")
+    if args.fields:
+        from ..io.fields import save_fields
+
+        path = save_fields(out / "fields.npz", res.inside, res.grid, method=args.method, time=frame.time)
+        print(f"  fields: {path}")
     t = res.timings
     print(f"  time: {elapsed:.2f} s (kernels {t['kernels']:.2f}, fields {t['fields']:.2f}, "
           f"marching {t['marching']:.2f})")
