@@ -39,6 +39,11 @@ def count(lo, hi):
     return int(np.count_nonzero((c > lo) & (c < hi) & (np.arange(N) >= 5) & (np.arange(N) < N - 5)))
 
 
+# The metric interpolates the fields trilinearly between samples (as marching cubes does),
+# which rounds the slabs' edges where they meet the fluid's sides: 1% of these volumes.
+EDGE = 0.01
+
+
 def test_gap_between_two_slabs_has_the_known_volume():
     g = grid()
     a = slab(-1.0, 1.65)     # samples 5 .. 16
@@ -46,10 +51,10 @@ def test_gap_between_two_slabs_has_the_known_volume():
     inside = np.stack([a, b])
     expected = 4 * 30 * 30 * g.cell_volume
     res = interface_defects(inside, fluid(), g)
-    assert res["gap_volume"] == pytest.approx(expected)
+    assert res["gap_volume"] == pytest.approx(expected, rel=EDGE)
     assert res["overlap_volume"] == 0
     pairs = pair_defects(inside, fluid(), g)
-    assert pairs["0-1"]["gap_volume"] == pytest.approx(expected)
+    assert pairs["0-1"]["gap_volume"] == pytest.approx(res["gap_volume"])
     assert pairs["0-1"]["overlap_volume"] == 0
 
 
@@ -60,9 +65,9 @@ def test_overlap_between_two_slabs_has_the_known_volume():
     inside = np.stack([a, b])
     expected = 4 * 30 * 30 * g.cell_volume
     pairs = pair_defects(inside, fluid(), g)
-    assert pairs["0-1"]["overlap_volume"] == pytest.approx(expected)
-    assert pairs["0-1"]["gap_volume"] == 0
-    assert interface_defects(inside, fluid(), g)["overlap_volume"] == pytest.approx(expected)
+    assert pairs["0-1"]["overlap_volume"] == pytest.approx(expected, rel=EDGE)
+    assert pairs["0-1"]["gap_volume"] == pytest.approx(0.0, abs=EDGE * expected)
+    assert interface_defects(inside, fluid(), g)["overlap_volume"] == pytest.approx(pairs["0-1"]["overlap_volume"])
 
 
 def test_three_phases_attribute_each_gap_to_its_interface():
@@ -73,18 +78,39 @@ def test_three_phases_attribute_each_gap_to_its_interface():
     inside = np.stack([a, b, c])
     layer = 30 * 30 * g.cell_volume
     pairs = pair_defects(inside, fluid(), g)
-    assert pairs["0-1"]["gap_volume"] == pytest.approx(2 * layer)
-    assert pairs["1-2"]["gap_volume"] == pytest.approx(3 * layer)
+    assert pairs["0-1"]["gap_volume"] == pytest.approx(2 * layer, rel=2 * EDGE)
+    assert pairs["1-2"]["gap_volume"] == pytest.approx(3 * layer, rel=2 * EDGE)
     assert pairs["0-2"]["gap_volume"] == 0
     total = interface_defects(inside, fluid(), g)["gap_volume"]
     assert sum(p["gap_volume"] for p in pairs.values()) == pytest.approx(total)
 
 
+
+def linear_phases(a_below: float, b_above: float):
+    """Phase a claims x < a_below, phase b x > b_above (linear fields), within the fluid's core."""
+    g = grid()
+    x = g.axis(0)[:, None, None] + np.zeros(g.shape)
+    return np.stack([a_below - x, x - b_above]).astype(np.float32)
+
+
+@pytest.mark.parametrize("a_below, b_above", [(1.695, 1.705), (1.64, 1.77), (1.61, 1.79)])
+def test_gap_between_samples_is_measured_at_its_width(a_below, b_above):
+    # Whole-sample counting sees 0 or 1 or 2 spacings (0.1 m) whatever the width; the
+    # subsampled count resolves it to a quarter spacing. Core: 3 m x 3 m.
+    g = grid()
+    inside = linear_phases(a_below, b_above)
+    true = (b_above - a_below) * 3.0 * 3.0
+    gap = interface_defects(inside, fluid(), g)["gap_volume"]
+    assert gap == pytest.approx(true, abs=0.25 * S * 9.0 + EDGE * true)
+    claims = (inside > 0).sum(axis=0)
+    whole = g.cell_volume * np.count_nonzero((claims == 0) & (fluid() > 0))
+    assert abs(gap - true) < abs(whole - true)
+
 def test_free_surface_margin_excludes_the_shell_below_the_fluid_surface():
     g = grid()
     inside = np.stack([slab(-1.0, 10.0) * 0 - 1.0, slab(-1.0, 10.0) * 0 - 1.0])  # nothing claimed
     all_gap = interface_defects(inside, fluid(), g)["gap_volume"]
-    assert all_gap == pytest.approx(30 ** 3 * g.cell_volume)
+    assert all_gap == pytest.approx(30 ** 3 * g.cell_volume, rel=EDGE)
     deep = pair_defects(inside, fluid(), g, free_surface_margin=0.5)["0-1"]["gap_volume"]
     # samples farther than 0.5 m (5 spacings) from the outside: a core of 30 - 2 * 5 = 20 per axis
     assert deep == pytest.approx(20 ** 3 * g.cell_volume)

@@ -4,10 +4,16 @@
 symmetric colour field of every particle (Eq. 22) at the calibrated symmetric iso
 value. On the grid of one extraction,
 
-- gap volume = samples inside the fluid claimed by no phase,
-- overlap volume = samples claimed by two or more phases,
+- gap volume = the part of the fluid claimed by no phase,
+- overlap volume = the part claimed by two or more phases,
 
-each times the sample volume, and thickness = volume / interface area [m].
+and thickness = volume / interface area [m]. "Claimed by phase k" is where phase k's
+implicit function, interpolated trilinearly between the samples (as marching cubes
+interpolates it along the edges), is positive: each sample stands for its cube of side
+s (the spacing), and a sample whose 26 neighbours are claimed alike counts as a whole;
+the others are split into SUBSAMPLES^3 points. Counting whole samples instead would make
+a gap thinner than one spacing count as 0 or as a full spacing depending on where the
+samples fall (a flat interface of an unjittered lattice lies exactly on a sample plane).
 
 A method whose free surface lies inside the reference's (the anisotropic kernels pull it
 in by about 0.75 d) would count that shell as gap; ``free_surface_margin`` excludes the
@@ -20,10 +26,15 @@ from the meshes.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
-__all__ = ["fluid_inside", "interface_defects", "interface_area_from_meshes", "column_crossings",
-           "surface_heights"]
+__all__ = ["fluid_inside", "deep_region", "defect_fractions", "interface_defects", "interface_area_from_meshes",
+           "column_crossings", "surface_heights", "SUBSAMPLES"]
+
+#: Points per axis into which a sample's cube is split where its neighbours are claimed
+#: differently (a resolution of spacing / 4 at an interface).
+SUBSAMPLES = 4
 
 
 def fluid_inside(positions, grid, *, particle_diameter: float, support_radius: float, iso: float | None = None):
@@ -55,6 +66,126 @@ def fluid_inside(positions, grid, *, particle_diameter: float, support_radius: f
     return f
 
 
+def deep_region(fluid, grid, margin: float):
+    """Samples inside the fluid (``fluid`` > 0) farther than ``margin`` [m] from its surface;
+    the grid border counts as outside."""
+    region = np.asarray(fluid) > 0
+    if margin > 0:
+        from scipy.ndimage import distance_transform_edt
+
+        dist = distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1, 1:-1] * grid.spacing
+        region &= dist > margin
+    return region
+
+
+@nb.njit(cache=True, parallel=True)
+def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
+    n, nx, ny, nz = inside.shape
+    w = 1.0 / (n_sub * n_sub * n_sub)
+    for i in nb.prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                m = mask[i, j, k]
+                pure = True
+                for a in range(max(i - 1, 0), min(i + 2, nx)):
+                    for b in range(max(j - 1, 0), min(j + 2, ny)):
+                        for c in range(max(k - 1, 0), min(k + 2, nz)):
+                            if mask[a, b, c] != m:
+                                pure = False
+                if pure:
+                    phases = m & ((1 << n) - 1)
+                    if phases == 0:
+                        if region[i, j, k] and m != 0:  # bit n: inside the fluid
+                            gap[i, j, k] = 1.0
+                    else:
+                        m = phases
+                        for p in range(n):
+                            if (m >> p) & 1:
+                                for q in range(p + 1, n):
+                                    if (m >> q) & 1:
+                                        overlap_slab[i, p, q] += 1.0
+                        if m & (m - 1):  # two or more phases
+                            overlap_slab[i, 0, 0] += 1.0
+                    continue
+                g = 0.0
+                for u in range(n_sub):
+                    ou = (u + 0.5) / n_sub - 0.5  # offset in spacings, within the sample's cube
+                    ia = min(max(i + (1 if ou > 0 else -1), 0), nx - 1)
+                    fu = abs(ou)
+                    for v in range(n_sub):
+                        ov = (v + 0.5) / n_sub - 0.5
+                        jb = min(max(j + (1 if ov > 0 else -1), 0), ny - 1)
+                        fv = abs(ov)
+                        for t in range(n_sub):
+                            ot = (t + 0.5) / n_sub - 0.5
+                            kc = min(max(k + (1 if ot > 0 else -1), 0), nz - 1)
+                            ft = abs(ot)
+                            claims = 0
+                            sub = 0
+                            for p in range(n):
+                                # trilinear between the sample and its neighbours toward the point
+                                f = ((1 - fu) * ((1 - fv) * ((1 - ft) * inside[p, i, j, k] + ft * inside[p, i, j, kc])
+                                                 + fv * ((1 - ft) * inside[p, i, jb, k] + ft * inside[p, i, jb, kc]))
+                                     + fu * ((1 - fv) * ((1 - ft) * inside[p, ia, j, k] + ft * inside[p, ia, j, kc])
+                                             + fv * ((1 - ft) * inside[p, ia, jb, k] + ft * inside[p, ia, jb, kc])))
+                                if f > 0.0:
+                                    claims += 1
+                                    sub |= 1 << p
+                            if claims == 0:
+                                fl = ((1 - fu) * ((1 - fv) * ((1 - ft) * fluid[i, j, k] + ft * fluid[i, j, kc])
+                                                  + fv * ((1 - ft) * fluid[i, jb, k] + ft * fluid[i, jb, kc]))
+                                      + fu * ((1 - fv) * ((1 - ft) * fluid[ia, j, k] + ft * fluid[ia, j, kc])
+                                              + fv * ((1 - ft) * fluid[ia, jb, k] + ft * fluid[ia, jb, kc])))
+                                if fl > 0.0:
+                                    g += w
+                            elif claims >= 2:
+                                overlap_slab[i, 0, 0] += w
+                                for p in range(n):
+                                    if (sub >> p) & 1:
+                                        for q in range(p + 1, n):
+                                            if (sub >> q) & 1:
+                                                overlap_slab[i, p, q] += w
+                if region[i, j, k]:
+                    gap[i, j, k] = g
+
+
+def defect_fractions(inside, fluid, region, *, subsamples: int = SUBSAMPLES):
+    """Per-sample gap fraction and the overlap volume per phase pair, in samples.
+
+    Parameters
+    ----------
+    inside : ndarray, shape (n_phases, nx, ny, nz)
+        Per-phase implicit functions, positive inside (at most 30 phases).
+    fluid : ndarray, shape (nx, ny, nz)
+        The whole fluid's implicit function, positive inside: a gap point must be inside it.
+    region : bool ndarray, shape (nx, ny, nz)
+        Where a gap counts (:func:`deep_region`).
+    subsamples : int, keyword-only
+        Points per axis of a sample's cube where its neighbours are claimed differently.
+
+    Returns
+    -------
+    gap : ndarray float32, shape (nx, ny, nz)
+        Fraction of each sample's cube inside the fluid and claimed by no phase (0 outside
+        ``region``).
+    overlap : ndarray float64, shape (n_phases, n_phases)
+        ``overlap[a, b]`` (a < b): sample cubes claimed by both a and b; ``overlap[0, 0]``:
+        claimed by two or more phases.
+    """
+    inside = np.ascontiguousarray(inside, dtype=np.float32)
+    n = inside.shape[0]
+    if n > 30:
+        raise ValueError(f"at most 30 phases, got {n}")
+    fluid = np.ascontiguousarray(fluid, dtype=np.float32)
+    mask = (fluid > 0).astype(np.int32) << n
+    for k in range(n):
+        mask |= (inside[k] > 0).astype(np.int32) << k
+    gap = np.zeros(inside.shape[1:], dtype=np.float32)
+    slab = np.zeros((inside.shape[1], max(n, 1), max(n, 1)))
+    _defect_fractions(inside, fluid, mask, np.ascontiguousarray(region, dtype=np.bool_), int(subsamples), gap, slab)
+    return gap, slab.sum(axis=0)
+
+
 def interface_defects(inside, fluid, grid, *, interface_area: float | None = None,
                       free_surface_margin: float = 0.0) -> dict:
     """Gap and overlap volumes of per-phase implicit functions.
@@ -84,19 +215,9 @@ def interface_defects(inside, fluid, grid, *, interface_area: float | None = Non
                          f"got {inside.shape} and {fluid.shape}")
     if not free_surface_margin >= 0:
         raise ValueError(f"free_surface_margin must be non-negative [m], got {free_surface_margin!r}")
-    claims = np.zeros(grid.shape, dtype=np.uint8)
-    for k in range(inside.shape[0]):
-        claims += inside[k] > 0
-    region = fluid > 0
-    if free_surface_margin > 0:
-        from scipy.ndimage import distance_transform_edt
-
-        # Distance of each fluid sample to the nearest sample outside the fluid; the
-        # padding makes the grid border count as outside.
-        dist = distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1, 1:-1] * grid.spacing
-        region &= dist > free_surface_margin
-    gap = grid.cell_volume * float(np.count_nonzero((claims == 0) & region))
-    overlap = grid.cell_volume * float(np.count_nonzero(claims >= 2))
+    gap_frac, over = defect_fractions(inside, fluid, deep_region(fluid, grid, free_surface_margin))
+    gap = grid.cell_volume * float(gap_frac.sum(dtype=np.float64))
+    overlap = grid.cell_volume * float(over[0, 0])
     out = dict(gap_volume=gap, overlap_volume=overlap, gap_thickness=None, overlap_thickness=None)
     if interface_area is not None:
         if not interface_area > 0:

@@ -5,11 +5,12 @@ Definitions (stated again in the report):
 - **Inside the fluid**: one reconstruction of all particles as a single phase, the
   symmetric colour field (Eq. 22) at the calibrated symmetric iso value
   (:func:`mpfluids.metrics.interface.fluid_inside`), on the extraction's own grid.
-- **Gap** (void): grid samples inside the fluid, deeper than ``free_surface_margin``
-  (the pipeline uses h) below the fluid's surface, claimed by no phase. A gap sample is
+- **Gap** (void): the part of the fluid deeper than ``free_surface_margin`` (the
+  pipeline uses h) below the fluid's surface claimed by no phase, at sub-sample
+  resolution (:func:`mpfluids.metrics.interface.defect_fractions`). A gap sample is
   attributed to the pair of the two phases whose claimed regions are nearest to it
   (Euclidean distance transform per phase).
-- **Overlap**: samples claimed by two or more phases; counted for every pair (a, b)
+- **Overlap**: the part claimed by two or more phases; counted for every pair (a, b)
   that both claim it.
 - **Thickness** = volume / interface area, in particle diameters d. The a-b interface
   area comes from the symmetric reference surfaces on the same grid: the part of phase
@@ -30,7 +31,9 @@ import itertools
 
 import numpy as np
 
-__all__ = ["pair_label", "phase_colour_fields", "reference_interface_areas", "deep_region", "pair_defects", "free_surface_displacement",
+from .interface import deep_region, defect_fractions
+
+__all__ = ["pair_label", "phase_colour_fields", "reference_interface_areas", "pair_defects", "free_surface_displacement",
            "normal_roughness", "measure_extraction", "section_labels", "LABEL_OUTSIDE", "LABEL_GAP",
            "LABEL_OVERLAP", "LABEL_FREE_SHELL"]
 
@@ -105,22 +108,7 @@ def reference_interface_areas(fields, grid, *, iso: float, contact: float = 0.2)
     return out
 
 
-def deep_region(fluid, grid, margin):
-    """Samples inside the fluid farther than ``margin`` [m] from its surface (the grid border counts as outside)."""
-    return _region(fluid, grid, margin)
-
-
-def _region(fluid, grid, margin):
-    region = fluid > 0
-    if margin > 0:
-        from scipy.ndimage import distance_transform_edt
-
-        dist = distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1, 1:-1] * grid.spacing
-        region &= dist > margin
-    return region
-
-
-def pair_defects(inside, fluid, grid, *, free_surface_margin: float = 0.0, region=None) -> dict:
+def pair_defects(inside, fluid, grid, *, free_surface_margin: float = 0.0, region=None, fractions=None) -> dict:
     """Gap and overlap volume of every phase pair [m^3].
 
     Parameters
@@ -130,7 +118,10 @@ def pair_defects(inside, fluid, grid, *, free_surface_margin: float = 0.0, regio
     grid : Grid
     free_surface_margin : float [m]
     region : bool ndarray, optional
-        :func:`deep_region` of ``fluid``, if already computed.
+        :func:`~mpfluids.metrics.interface.deep_region` of ``fluid``, if already computed.
+    fractions : tuple, optional
+        :func:`~mpfluids.metrics.interface.defect_fractions` of ``inside`` and ``region``,
+        if already computed.
 
     Returns
     -------
@@ -142,33 +133,33 @@ def pair_defects(inside, fluid, grid, *, free_surface_margin: float = 0.0, regio
 
     inside = np.asarray(inside)
     n = inside.shape[0]
-    claimed = inside > 0
-    claims = claimed.sum(axis=0)
-    if region is None:
-        region = _region(fluid, grid, free_surface_margin)
-    gap = (claims == 0) & region
+    if fractions is None:
+        if region is None:
+            region = deep_region(fluid, grid, free_surface_margin)
+        fractions = defect_fractions(inside, fluid, region)
+    gap, over = fractions
     out = {pair_label(a, b): dict(gap_volume=0.0, overlap_volume=0.0) for a, b in itertools.combinations(range(n), 2)}
     cv = grid.cell_volume
     for a, b in itertools.combinations(range(n), 2):
-        out[pair_label(a, b)]["overlap_volume"] = cv * float(np.count_nonzero(claimed[a] & claimed[b]))
-    n_gap = int(np.count_nonzero(gap))
-    if n_gap == 0 or n < 2:
+        out[pair_label(a, b)]["overlap_volume"] = cv * float(over[a, b])
+    gi = np.nonzero(gap > 0)
+    if len(gi[0]) == 0 or n < 2:
         return out
     if n == 2:
-        out["0-1"]["gap_volume"] = cv * n_gap
+        out["0-1"]["gap_volume"] = cv * float(gap.sum(dtype=np.float64))
         return out
-    dist = np.empty((n, n_gap), dtype=np.float32)
-    gi = [ix // 2 for ix in np.nonzero(gap)]
+    # Attribute each (partial) gap sample to the two phases claiming the nearest samples.
+    claimed = inside > 0
+    weight = gap[gi].astype(np.float64)
+    dist = np.empty((n, len(weight)), dtype=np.float32)
+    coarse_idx = tuple(ix // 2 for ix in gi)
     for k in range(n):
         coarse = claimed[k][::2, ::2, ::2]
-        if np.any(coarse):
-            dist[k] = distance_transform_edt(~coarse)[tuple(gi)]
-        else:
-            dist[k] = np.inf
-    nearest = np.argsort(dist, axis=0)[:2]
+        dist[k] = distance_transform_edt(~coarse)[coarse_idx] if np.any(coarse) else np.inf
+    nearest = np.argsort(dist, axis=0, kind="stable")[:2]
     a, b = np.minimum(nearest[0], nearest[1]), np.maximum(nearest[0], nearest[1])
     for i, j in itertools.combinations(range(n), 2):
-        out[pair_label(i, j)]["gap_volume"] = cv * float(np.count_nonzero((a == i) & (b == j)))
+        out[pair_label(i, j)]["gap_volume"] = cv * float(weight[(a == i) & (b == j)].sum())
     return out
 
 
@@ -237,7 +228,7 @@ def section_labels(inside, fluid, grid, *, axis: int = 1, position: float, free_
     sl[axis] = i
     claimed = inside[(slice(None),) + tuple(sl)] > 0
     fl = np.asarray(fluid) > 0
-    deep = (_region(fluid, grid, free_surface_margin) if region is None else region)[tuple(sl)]
+    deep = (deep_region(fluid, grid, free_surface_margin) if region is None else region)[tuple(sl)]
     fl = fl[tuple(sl)]
     claims = claimed.sum(axis=0)
     lab = np.zeros(claims.shape, dtype=np.uint8)
@@ -285,10 +276,11 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass, free_s
     fluid = sum(f for f in fields if f is not None) - np.float32(iso)
     areas = reference_interface_areas(fields, grid, iso=iso)
     del fields
-    region = _region(fluid, grid, free_surface_margin)
-    per_pair = pair_defects(inside, fluid, grid, free_surface_margin=free_surface_margin, region=region)
+    region = deep_region(fluid, grid, free_surface_margin)
+    fractions = defect_fractions(inside, fluid, region)
+    per_pair = pair_defects(inside, fluid, grid, region=region, fractions=fractions)
     total = dict(gap_volume=sum(p["gap_volume"] for p in per_pair.values()),
-                 overlap_volume=grid.cell_volume * float(np.count_nonzero((np.asarray(inside) > 0).sum(axis=0) >= 2)))
+                 overlap_volume=grid.cell_volume * fractions[1][0, 0])
     names = frame.phase_names
     min_area = d * d  # below one particle cross-section the thickness is not meaningful
     pairs = []

@@ -255,6 +255,7 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
 
     from ..io.fields import atomic_file
     from ..metrics.tables import SUMMARY_QUANTITIES
+    from ..metrics.interface import SUBSAMPLES
     from ..surface import calibration
 
     tables_dir, out_dir = Path(tables_dir), Path(out_dir)
@@ -302,11 +303,15 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
     md.append(
         "- **Inside the fluid**: one reconstruction of all particles as a single phase (symmetric colour field, "
         f"Eq. 22, at the calibrated iso {calibration.ISO_SYMMETRIC}), on each extraction's own grid.\n"
-        "- **Gap (void)**: grid samples inside the fluid, more than one support radius h below the all-particle "
+        "- **Gap (void)**: the part of the fluid more than one support radius h below the all-particle "
         "free surface, that no phase claims; attributed to the pair of the two nearest phases. The free-surface "
         "shrink (samples within h of the free surface) is not counted as gap; it is reported separately as the "
         "free-surface displacement.\n"
-        "- **Overlap**: samples claimed by two or more phases (per pair: both claim it).\n"
+        "- **Overlap**: the part claimed by two or more phases (per pair: both claim it).\n"
+        "- **Claimed**: where a phase's implicit function, interpolated trilinearly between the grid samples (as "
+        f"marching cubes interpolates it), is positive; each sample stands for its cube, split into "
+        f"{SUBSAMPLES}^3 points where its neighbours are claimed differently, so a gap thinner than one "
+        "cell is measured at its width rather than as 0 or a whole cell.\n"
         "- **Thickness** = volume / liquid-liquid interface area, in particle diameters d; the a-b interface area is "
         "the part of the symmetric reference surface of a where b's colour field exceeds 0.2 (in contact), "
         "averaged with the same part of b's surface, on the same grid.\n"
