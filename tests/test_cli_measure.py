@@ -50,3 +50,21 @@ def test_measure_rejects_a_frame_out_of_range(tmp_path, foreign, capsys):
     assert main(["extract", str(foreign), "--method", "symmetric", "--out", str(meshes), "--fields"]) == 0
     assert main(["measure", str(foreign), str(meshes), "--out", str(tmp_path / "m.json"), "--frame", "3"]) == 2
     assert "has frames 0 to 0" in capsys.readouterr().err
+
+
+def test_render_an_extraction_to_a_png(tmp_path, foreign, capsys):
+    import numpy as np
+    from PIL import Image
+
+    meshes = tmp_path / "r"
+    assert main(["extract", str(foreign), "--method", "multiphase", "--out", str(meshes)]) == 0
+    png = tmp_path / "r.png"
+    assert main(["render", str(meshes), "--out", str(png), "--size", "320", "240", "--frames", str(foreign)]) == 0
+    img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    assert img.shape == (240, 320, 3)
+    # The two phases show in two different colours against the white background.
+    coloured = img[np.abs(img - 255).sum(axis=2) > 60]
+    assert len(coloured) > 0.05 * 320 * 240
+    assert len(np.unique((coloured // 32).astype(int), axis=0)) >= 2
+    assert "2 phase meshes" in capsys.readouterr().out
+    assert main(["render", str(tmp_path / "nothing"), "--out", str(png)]) == 2

@@ -1,4 +1,4 @@
-"""Command line: ``mpfluids simulate | extract | measure``."""
+"""Command line: ``mpfluids simulate | extract | measure | render``."""
 
 from __future__ import annotations
 
@@ -86,6 +86,47 @@ def _cmd_measure(args) -> int:
     return 0
 
 
+def _cmd_render(args) -> int:
+    import numpy as np
+
+    from .io.h5part import ParticleFileError, read_frame
+    from .io.mesh import read_ply
+    from .metrics.tables import scene_container
+    from .render.figures import render_panel
+
+    paths = sorted(Path(args.meshes).glob("phase_*.ply"), key=lambda q: int(q.stem.split("_")[1]))
+    if not paths:
+        print(f"mpfluids render: error: no phase_<k>.ply in {args.meshes}", file=sys.stderr)
+        return 2
+    meshes = [read_ply(q) for q in paths]
+    colours = container = None
+    if args.frames:
+        try:
+            fr = read_frame(args.frames, 0)
+        except ParticleFileError as exc:
+            print(f"mpfluids render: error: {exc}", file=sys.stderr)
+            return 2
+        colours = fr.phase_colors
+        container = scene_container(args.frames)
+    if colours is None or len(colours) < len(meshes):
+        import matplotlib
+
+        colours = np.array([matplotlib.colormaps["tab10"](k)[:3] for k in range(len(meshes))])
+    verts = [v for v, f in meshes if len(f)]
+    if container is not None:
+        lower, upper = (np.asarray(b, float) for b in container.bounds())
+    elif verts:
+        allv = np.concatenate(verts)
+        lower, upper = allv.min(axis=0), allv.max(axis=0)
+    else:
+        print(f"mpfluids render: error: every mesh in {args.meshes} is empty", file=sys.stderr)
+        return 2
+    out = render_panel(meshes, colours, args.out, lower=lower, upper=upper, window_size=tuple(args.size),
+                       title=args.title, container=container)
+    print(f"{len(meshes)} phase meshes -> {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -127,6 +168,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gap counted deeper than this many h below the free surface (default 1)")
     m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
     m.set_defaults(func=_cmd_measure)
+
+    r = sub.add_parser("render", help="render an extraction's phase meshes off-screen to a PNG",
+                       description="Render phase_<k>.ply of an extraction directory off-screen (PyVista) to a PNG; "
+                                   "with the particle file, in the scene's phase colours inside its container.")
+    r.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply)")
+    r.add_argument("--out", required=True, help="PNG file")
+    r.add_argument("--frames", metavar="FRAMES.h5", help="the particle file: phase colours and container")
+    r.add_argument("--size", type=int, nargs=2, default=[960, 720], metavar=("W", "H"), help="pixels")
+    r.add_argument("--title", help="text in the image's corner")
+    r.set_defaults(func=_cmd_render)
     return p
 
 
