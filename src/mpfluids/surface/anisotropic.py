@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range_reach
 
 __all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS"]
 
@@ -59,6 +59,13 @@ def default_k_s(particle_diameter: float, support_radius: float) -> float:
     w = np.where(r < l, 1.0 - (r / l) ** 3, 0.0)
     sigma = np.sum(w * gx**2) / np.sum(w)
     return float(1.0 / sigma)
+
+
+#: Cells of l / NEIGHBOUR_REACH searched that many cells deep: with 2 the candidates per
+#: particle are the (5/2 l)^3 = 1000 d^3 around it instead of the (3 l)^3 = 1728 d^3 of cells
+#: of l (the neighbours within l = 2h are about 270 at h = 2d). Measured at 256k particles:
+#: 0.78 s with 1, 0.65 with 2, 0.66 with 3, 0.70 with 4 (more row look-ups).
+NEIGHBOUR_REACH = 2
 
 
 @dataclass
@@ -131,23 +138,32 @@ def _jacobi3(a, v):
 
 
 @nb.njit(cache=True, parallel=True)
-def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, h, lam, k_r, k_s, k_n, n_eps,
-             centres, gmat, metric, det, ext, nn):
+def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, reach, h, lam, k_r, k_s, k_n, n_eps,
+             centres, gmat, metric, det, ext, nn, cov, rot):
+    """Per particle i (cell-sorted ``xs``, cells of l / reach searched ``reach`` deep):
+    the weighted mean and covariance of its neighbours within l = 2h in one pass (sums of
+    offsets from x_i, which keeps them well conditioned), then G. ``cov``/``rot`` are
+    (n, 3, 3) scratch, so the loop allocates nothing."""
     l = 2.0 * h
     l2 = l * l
     for i in nb.prange(xs.shape[0]):
         cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
         cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
         cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
-        # Pass 1: weighted mean (Eqs. 27, 33).
         sw = 0.0
         m0 = 0.0
         m1 = 0.0
         m2 = 0.0
+        s00 = 0.0
+        s01 = 0.0
+        s02 = 0.0
+        s11 = 0.0
+        s12 = 0.0
+        s22 = 0.0
         cnt = 0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
+        for dz in range(-reach, reach + 1):
+            for dy in range(-reach, reach + 1):
+                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
                 for j in range(s, e):
                     if same_phase and ps[j] != ps[i]:
                         continue
@@ -159,89 +175,62 @@ def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, h, lam, k_r
                         q = math.sqrt(r2) / l
                         w = 1.0 - q * q * q  # Eqs. 28, 35
                         sw += w
-                        # Offsets from x_i keep the sums well conditioned far from the origin.
                         m0 += w * d0
                         m1 += w * d1
                         m2 += w * d2
+                        s00 += w * d0 * d0
+                        s01 += w * d0 * d1
+                        s02 += w * d0 * d2
+                        s11 += w * d1 * d1
+                        s12 += w * d1 * d2
+                        s22 += w * d2 * d2
                         cnt += 1
-        m0 /= sw
+        m0 /= sw  # weighted mean offset (Eqs. 27, 33)
         m1 /= sw
         m2 /= sw
-        # Pass 2: weighted covariance about the weighted mean (Eqs. 26, 34).
-        a = np.zeros((3, 3))
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
-                for j in range(s, e):
-                    if same_phase and ps[j] != ps[i]:
-                        continue
-                    d0 = xs[j, 0] - xs[i, 0]
-                    d1 = xs[j, 1] - xs[i, 1]
-                    d2 = xs[j, 2] - xs[i, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < l2:
-                        q = math.sqrt(r2) / l
-                        w = 1.0 - q * q * q
-                        e0 = d0 - m0
-                        e1 = d1 - m1
-                        e2 = d2 - m2
-                        a[0, 0] += w * e0 * e0
-                        a[0, 1] += w * e0 * e1
-                        a[0, 2] += w * e0 * e2
-                        a[1, 1] += w * e1 * e1
-                        a[1, 2] += w * e1 * e2
-                        a[2, 2] += w * e2 * e2
-        a[0, 0] /= sw
-        a[0, 1] /= sw
-        a[0, 2] /= sw
-        a[1, 1] /= sw
-        a[1, 2] /= sw
-        a[2, 2] /= sw
+        # Weighted covariance about the weighted mean (Eqs. 26, 34).
+        a = cov[i]
+        a[0, 0] = s00 / sw - m0 * m0
+        a[0, 1] = s01 / sw - m0 * m1
+        a[0, 2] = s02 / sw - m0 * m2
+        a[1, 1] = s11 / sw - m1 * m1
+        a[1, 2] = s12 / sw - m1 * m2
+        a[2, 2] = s22 / sw - m2 * m2
         a[1, 0] = a[0, 1]
         a[2, 0] = a[0, 2]
         a[2, 1] = a[1, 2]
-        r = np.empty((3, 3))
+        r = rot[i]
         _jacobi3(a, r)  # Eq. 29
-        # Sort the eigenpairs so that sigma_1 >= sigma_2 >= sigma_3.
-        ev = np.empty(3)
-        idx = np.empty(3, dtype=np.int64)
-        for k in range(3):
-            ev[k] = a[k, k]
-            idx[k] = k
-        for u in range(3):
-            for w_ in range(2 - u):
-                if ev[idx[w_]] < ev[idx[w_ + 1]]:
-                    t = idx[w_]
-                    idx[w_] = idx[w_ + 1]
-                    idx[w_ + 1] = t
-        sig = np.empty(3)
+        # Order the eigenpairs so that sigma_1 >= sigma_2 >= sigma_3.
+        i0, i1, i2 = 0, 1, 2
+        if a[i0, i0] < a[i1, i1]:
+            i0, i1 = i1, i0
+        if a[i1, i1] < a[i2, i2]:
+            i1, i2 = i2, i1
+        if a[i0, i0] < a[i1, i1]:
+            i0, i1 = i1, i0
         if cnt > n_eps:  # Eq. 31
-            s1 = ev[idx[0]]
-            sig[0] = k_s * s1
-            sig[1] = k_s * max(ev[idx[1]], s1 / k_r)
-            sig[2] = k_s * max(ev[idx[2]], s1 / k_r)
+            s1 = a[i0, i0]
+            sg0 = k_s * s1
+            sg1 = k_s * max(a[i1, i1], s1 / k_r)
+            sg2 = k_s * max(a[i2, i2], s1 / k_r)
         else:
-            sig[0] = k_n
-            sig[1] = k_n
-            sig[2] = k_n
+            sg0 = k_n
+            sg1 = k_n
+            sg2 = k_n
         # G = (1/h) R Sigma~^-1 R^T (Eq. 32), M = G^T G, G^-1 = h R Sigma~ R^T.
         for p in range(3):
             for q in range(3):
-                g = 0.0
-                mm = 0.0
-                for k in range(3):
-                    rk = r[p, idx[k]] * r[q, idx[k]]
-                    g += rk / sig[k]
-                    mm += rk / (sig[k] * sig[k])
-                gmat[i, p, q] = g / h
+                r0 = r[p, i0] * r[q, i0]
+                r1 = r[p, i1] * r[q, i1]
+                r2_ = r[p, i2] * r[q, i2]
+                gmat[i, p, q] = (r0 / sg0 + r1 / sg1 + r2_ / sg2) / h
                 if p <= q:
-                    metric[i, p * 3 + q - (p * (p + 1)) // 2] = mm / (h * h)
-        det[i] = 1.0 / (h * h * h * sig[0] * sig[1] * sig[2])
+                    metric[i, p * 3 + q - (p * (p + 1)) // 2] = (r0 / (sg0 * sg0) + r1 / (sg1 * sg1)
+                                                                  + r2_ / (sg2 * sg2)) / (h * h)
+        det[i] = 1.0 / (h * h * h * sg0 * sg1 * sg2)
         for p in range(3):
-            e_ = 0.0
-            for k in range(3):
-                e_ += (r[p, idx[k]] * sig[k]) ** 2
-            ext[i, p] = h * math.sqrt(e_)
+            ext[i, p] = h * math.sqrt((r[p, i0] * sg0) ** 2 + (r[p, i1] * sg1) ** 2 + (r[p, i2] * sg2) ** 2)
         centres[i, 0] = xs[i, 0] + lam * m0  # Eq. 24: (1 - lambda) x_i + lambda xw_i
         centres[i, 1] = xs[i, 1] + lam * m1
         centres[i, 2] = xs[i, 2] + lam * m2
@@ -311,14 +300,15 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
     if n == 0:
         return out
     h = float(support_radius)
-    cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), 2.0 * h)
+    reach = NEIGHBOUR_REACH
+    cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), 2.0 * h / reach)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     sorted_out = AnisotropicKernels(np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n),
                                     np.empty((n, 3)), np.empty(n, dtype=np.int64))
     _kernels(x[order], ph[order], neighbours == "same_phase", cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
-             h, float(lambda_), float(k_r), float(k_s), float(k_n), int(n_eps),
+             reach, h, float(lambda_), float(k_r), float(k_s), float(k_n), int(n_eps),
              sorted_out.centres, sorted_out.G, sorted_out.metric, sorted_out.det, sorted_out.extent,
-             sorted_out.n_neighbours)
+             sorted_out.n_neighbours, np.empty((n, 3, 3)), np.empty((n, 3, 3)))
     for name in ("centres", "G", "metric", "det", "extent", "n_neighbours"):
         getattr(out, name)[order] = getattr(sorted_out, name)
     return out
