@@ -26,20 +26,11 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+from _blocks import block_dims  # noqa: E402
 from _machine import machine_info  # noqa: E402
 
 D = 0.1
 DT = 5e-4
-
-
-def block_dims(n_per_block: int):
-    # Same rule as the peer script, so both solvers get the same blocks.
-    presets = {10000: (20, 25, 20), 25000: (25, 40, 25), 63000: (36, 50, 35)}
-    if n_per_block in presets:
-        return presets[n_per_block]
-    nx = max(2, round((n_per_block / 1.25) ** (1 / 3)))
-    ny = max(2, round(n_per_block / (nx * nx)))
-    return nx, ny, nx
 
 
 def our_scene(n_total: int, tension: float):

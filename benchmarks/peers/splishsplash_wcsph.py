@@ -31,21 +31,13 @@ except OSError:
 import pysplishsplash as sph  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+from _blocks import block_dims  # noqa: E402  (the same blocks as bench_sph.py)
 VENV_BIN = os.path.dirname(sys.executable)
 UNITBOX = os.path.join(VENV_BIN, "data", "models", "UnitBox.obj")
 
 R = 0.05          # particle radius
 D = 2 * R         # spacing
-
-
-def block_dims(n_per_block):
-    """Pick (nx, ny, nz) with ny ~ 1.25 nx, nx ~ nz, nx*ny*nz ~ n_per_block."""
-    presets = {10000: (20, 25, 20), 25000: (25, 40, 25), 63000: (36, 50, 35)}
-    if n_per_block in presets:
-        return presets[n_per_block]
-    nx = max(2, round((n_per_block / 1.25) ** (1 / 3)))
-    ny = max(2, round(n_per_block / (nx * nx)))
-    return nx, ny, nx
 
 
 def make_scene(n_total, boundary=2, kernel=None, viscosity=0.01, stiffness=50000.0,

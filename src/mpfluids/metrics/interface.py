@@ -78,6 +78,16 @@ def deep_region(fluid, grid, margin: float):
     return region
 
 
+@nb.njit(cache=True, inline="always")
+def _trilinear(f, i, j, k, ia, jb, kc, fu, fv, ft):
+    """f between sample (i, j, k) and its neighbours (ia, jb, kc) toward a point at fractions
+    (fu, fv, ft) of the spacing from the sample."""
+    return ((1 - fu) * ((1 - fv) * ((1 - ft) * f[i, j, k] + ft * f[i, j, kc])
+                        + fv * ((1 - ft) * f[i, jb, k] + ft * f[i, jb, kc]))
+            + fu * ((1 - fv) * ((1 - ft) * f[ia, j, k] + ft * f[ia, j, kc])
+                    + fv * ((1 - ft) * f[ia, jb, k] + ft * f[ia, jb, kc])))
+
+
 @nb.njit(cache=True, parallel=True)
 def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
     n, nx, ny, nz = inside.shape
@@ -123,20 +133,11 @@ def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
                             claims = 0
                             sub = 0
                             for p in range(n):
-                                # trilinear between the sample and its neighbours toward the point
-                                f = ((1 - fu) * ((1 - fv) * ((1 - ft) * inside[p, i, j, k] + ft * inside[p, i, j, kc])
-                                                 + fv * ((1 - ft) * inside[p, i, jb, k] + ft * inside[p, i, jb, kc]))
-                                     + fu * ((1 - fv) * ((1 - ft) * inside[p, ia, j, k] + ft * inside[p, ia, j, kc])
-                                             + fv * ((1 - ft) * inside[p, ia, jb, k] + ft * inside[p, ia, jb, kc])))
-                                if f > 0.0:
+                                if _trilinear(inside[p], i, j, k, ia, jb, kc, fu, fv, ft) > 0.0:
                                     claims += 1
                                     sub |= 1 << p
                             if claims == 0:
-                                fl = ((1 - fu) * ((1 - fv) * ((1 - ft) * fluid[i, j, k] + ft * fluid[i, j, kc])
-                                                  + fv * ((1 - ft) * fluid[i, jb, k] + ft * fluid[i, jb, kc]))
-                                      + fu * ((1 - fv) * ((1 - ft) * fluid[ia, j, k] + ft * fluid[ia, j, kc])
-                                              + fv * ((1 - ft) * fluid[ia, jb, k] + ft * fluid[ia, jb, kc])))
-                                if fl > 0.0:
+                                if _trilinear(fluid, i, j, k, ia, jb, kc, fu, fv, ft) > 0.0:
                                     g += w
                             elif claims >= 2:
                                 overlap_slab[i, 0, 0] += w

@@ -128,10 +128,7 @@ def compose_grid(images, out_png, *, row_labels, col_labels, title: str = "", dp
                 ax.set_ylabel(row_labels[i], fontsize=10)
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=dpi)
-    plt.close(fig)
-    return Path(out_png)
+    return _save(plt, fig, out_png, dpi)
 
 
 def _section_rgb(labels, colours):
@@ -190,10 +187,7 @@ def section_figure(sections, out_png, *, row_labels, col_labels, title: str = ""
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 3), fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0.65 / height, 1, 1 - 0.35 / height))
-    fig.savefig(out_png, dpi=dpi)
-    plt.close(fig)
-    return Path(out_png)
+    return _save(plt, fig, out_png, dpi, rect=(0, 0.65 / height, 1, 1 - 0.35 / height))
 
 
 def _plt():
@@ -206,6 +200,20 @@ def _plt():
 
 
 METHOD_STYLE = {"symmetric": ("tab:red", "o"), "anisotropic": ("tab:blue", "s"), "multiphase": ("tab:green", "^")}
+
+
+def _time_axis(ax):
+    ax.set_xlabel("t [s]", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.tick_params(labelsize=7)
+
+
+def _save(plt, fig, out_png, dpi, rect=None):
+    """Lay out, write and close a matplotlib figure; returns its path."""
+    fig.tight_layout(rect=rect)
+    fig.savefig(out_png, dpi=dpi)
+    plt.close(fig)
+    return Path(out_png)
 
 
 def plot_defects(surfaces, out_png, *, dpi: int = 110):
@@ -222,16 +230,11 @@ def plot_defects(surfaces, out_png, *, dpi: int = 110):
                 gm = gm.sort_values("time")
                 ax.plot(gm["time"], gm[q], marker=mk, color=c, label=m)
             ax.set_title(f"{s}: {lab}", fontsize=9)
-            ax.set_xlabel("t [s]", fontsize=8)
+            _time_axis(ax)
             ax.set_ylabel(f"{lab} volume / interface area [d]", fontsize=8)
             ax.set_ylim(bottom=0)
-            ax.grid(alpha=0.3)
-            ax.tick_params(labelsize=7)
     axes[0][0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=dpi)
-    plt.close(fig)
-    return Path(out_png)
+    return _save(plt, fig, out_png, dpi)
 
 
 def plot_health(health, out_png, *, dpi: int = 110):
@@ -255,13 +258,8 @@ def plot_health(health, out_png, *, dpi: int = 110):
         axes[i][2].plot(f["time"], f["kinetic_energy"], color="tab:purple")
         axes[i][2].set_title(f"{s}: kinetic energy [J]", fontsize=9)
         for ax in axes[i]:
-            ax.set_xlabel("t [s]", fontsize=8)
-            ax.grid(alpha=0.3)
-            ax.tick_params(labelsize=7)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=dpi)
-    plt.close(fig)
-    return Path(out_png)
+            _time_axis(ax)
+    return _save(plt, fig, out_png, dpi)
 
 
 def plot_density_contrast(profile, out_png, *, dpi: int = 110):
@@ -279,10 +277,7 @@ def plot_density_contrast(profile, out_png, *, dpi: int = 110):
     ax.set_title("Density across a 1000/200 interface (lattice, h = 2d)", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_png, dpi=dpi)
-    plt.close(fig)
-    return Path(out_png)
+    return _save(plt, fig, out_png, dpi)
 
 
 def render_scene_figure(h5path, extract_dirs, *, methods, frames, rows: str, out_png, panels_dir, title: str):

@@ -29,11 +29,6 @@ from . import mc_tables
 from .grid import Grid
 from .sparse import SparseField
 
-try:  # what marching_cubes(allow_degenerate=False) calls; see march()
-    from skimage.measure._marching_cubes_lewiner_cy import remove_degenerate_faces as _remove_degenerate
-except ImportError:  # pragma: no cover
-    _remove_degenerate = None
-
 __all__ = ["Mesh", "march", "march_skimage", "mesh_volume", "mesh_area", "is_watertight"]
 
 
@@ -60,77 +55,17 @@ class Mesh:
         return cls(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
 
 
-MASK_BLOCK = 8  # samples per block edge of the marching mask
-
-
-@nb.njit(cache=True, parallel=True)
-def _crossing_blocks(f, B, flags):
-    """flags[b] = 1 if the cells whose lower corner lies in block b can hold the level 0.
-
-    The cells of block b span samples b B .. b B + B (one past the block) per axis; they
-    hold no triangle when all those samples lie on one side of 0.
-    """
-    nx, ny, nz = f.shape
-    nbx, nby, nbz = flags.shape
-    for bx in nb.prange(nbx):
-        for by in range(nby):
-            for bz in range(nbz):
-                neg = False
-                pos = False
-                for i in range(bx * B, min(nx, bx * B + B + 1)):
-                    for j in range(by * B, min(ny, by * B + B + 1)):
-                        for k in range(bz * B, min(nz, bz * B + B + 1)):
-                            v = f[i, j, k]
-                            if v < 0.0:
-                                neg = True
-                            elif v > 0.0:
-                                pos = True
-                            else:  # exactly on the level: march, whichever side skimage counts it on
-                                neg = True
-                                pos = True
-                    if neg and pos:
-                        break
-                flags[bx, by, bz] = 1 if (neg and pos) else 0
-
-
-@nb.njit(cache=True, parallel=True)
-def _sample_mask(flags, B, mask):
-    """mask[i, j, k] = True if a flagged block's cells use sample (i, j, k) (its own or the one past it).
-
-    ``mask`` must come in all False. Parallel over x-slabs; each thread writes only its own slab.
-    """
-    nx, ny, nz = mask.shape
-    nbx, nby, nbz = flags.shape
-    for i in nb.prange(nx):
-        b0 = i // B
-        b1 = (i - 1) // B if (i % B == 0 and i > 0) else b0
-        fl2 = np.zeros((nby, nbz), dtype=np.uint8)
-        for by in range(nby):
-            for bz in range(nbz):
-                if (b0 < nbx and flags[b0, by, bz]) or flags[b1, by, bz]:
-                    fl2[by, bz] = 1
-        for j in range(ny):
-            c0 = j // B
-            c1 = (j - 1) // B if (j % B == 0 and j > 0) else c0
-            for bz in range(nbz):
-                if (c0 < nby and fl2[c0, bz]) or fl2[c1, bz]:
-                    for k in range(bz * B, min(nz, bz * B + B + 1)):
-                        mask[i, j, k] = True
-
-
 def _border_negative(f) -> bool:
     return bool(all(np.all(np.take(f, [0, -1], axis=a) < 0) for a in range(3)))
 
 
-def march_skimage(inside: np.ndarray, grid: Grid, *, use_mask: bool = True) -> Mesh:
+def march_skimage(inside: np.ndarray, grid: Grid) -> Mesh:
     """The surface ``inside = 0`` by scikit-image's ``marching_cubes`` (Lewiner): the reference
     :func:`march` is tested against (same geometry; the triangles differ where a cube face is
     ambiguous and in how each cube's polygon is cut into triangles).
 
     Where the phase touches the grid's border the field is padded by one sample of
-    "outside" on every side, so the mesh is closed (watertight) there too. With
-    ``use_mask`` (default) marching cubes visits only the cells of the blocks of
-    :data:`MASK_BLOCK`^3 cells whose samples are not all on one side of 0.
+    "outside" on every side, so the mesh is closed (watertight) there too.
     """
     inside = np.asarray(inside)
     if inside.shape != grid.shape:
@@ -143,39 +78,9 @@ def march_skimage(inside: np.ndarray, grid: Grid, *, use_mask: bool = True) -> M
     else:
         f = np.pad(f, 1, mode="constant", constant_values=-1.0)
         offset = grid.origin - grid.spacing  # undo the padding
-    mask = None
-    if use_mask:
-        B = MASK_BLOCK
-        flags = np.empty(tuple((n + B - 1) // B for n in f.shape), dtype=np.uint8)
-        _crossing_blocks(f, B, flags)
-        hit = np.nonzero(flags)
-        if hit[0].size == 0:
-            return Mesh.empty()
-        # Crop to the flagged blocks (block-aligned, plus the one sample past the last
-        # block that its cells use): the same cells in the same order, fewer to visit.
-        lo = [int(h.min()) for h in hit]
-        hi = [int(h.max()) for h in hit]
-        sl = tuple(slice(lo[a] * B, min(f.shape[a], (hi[a] + 1) * B + 1)) for a in range(3))
-        f = np.ascontiguousarray(f[sl])
-        offset = offset + np.array([lo[a] * B for a in range(3)], dtype=np.float64) * grid.spacing
-        sub = np.ascontiguousarray(flags[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1])
-        mask = np.zeros(f.shape, dtype=np.bool_)
-        _sample_mask(sub, B, mask)
-        if min(f.shape) < 2:
-            return Mesh.empty()
     # "ascent": values grow towards the inside, which makes skimage's triangles face outwards.
-    if use_mask and _remove_degenerate is not None:
-        # skimage's own removal of degenerate faces, only when one can exist: a vertex lies
-        # on a grid sample (where the field is 0 or interpolates to it). Otherwise every
-        # vertex is interior to its own edge and no face can collapse; same result, faster.
-        verts, faces, normals, values = marching_cubes(f, level=0.0, gradient_direction="ascent",
-                                                       allow_degenerate=True, mask=mask)
-        if np.any(np.all(verts == np.round(verts), axis=1)):
-            verts, faces, normals, values = _remove_degenerate(verts.astype(np.float32), faces, normals, values)
-        verts = (verts * np.r_[(grid.spacing,) * 3]).astype(np.float32)
-    else:
-        verts, faces, _, _ = marching_cubes(f, level=0.0, spacing=(grid.spacing,) * 3,
-                                            gradient_direction="ascent", allow_degenerate=False, mask=mask)
+    verts, faces, _, _ = marching_cubes(f, level=0.0, spacing=(grid.spacing,) * 3,
+                                        gradient_direction="ascent", allow_degenerate=False)
     verts = verts.astype(np.float64) + offset
     return Mesh(verts, faces.astype(np.int64))
 
