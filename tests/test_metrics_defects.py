@@ -6,7 +6,7 @@ import pytest
 from mpfluids.metrics.interface import interface_defects
 from mpfluids.metrics.surfaces import (LABEL_GAP, LABEL_OVERLAP, free_surface_displacement, normal_roughness,
                                        pair_defects, section_labels)
-from mpfluids.surface.grid import Grid
+from mpfluids.grid import Grid
 from mpfluids.surface.marching import march
 
 S = 0.1  # grid spacing [m]

@@ -7,7 +7,7 @@ import pytest
 from mpfluids.surface.anisotropic import anisotropic_kernels, default_k_s
 from mpfluids.surface.binary_tree import binary_tree_fields
 from mpfluids.surface.colour_field import number_density, splat, symmetric_colour_field
-from mpfluids.surface.grid import Grid
+from mpfluids.grid import Grid
 
 D, H = 0.1, 0.2
 

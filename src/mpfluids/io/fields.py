@@ -27,7 +27,7 @@ def save_fields(path, inside, grid, *, method: str, time: float = 0.0) -> Path:
 
 def load_fields(path):
     """Read ``fields.npz``: returns (inside, grid, meta dict with method and time)."""
-    from ..surface.grid import Grid
+    from ..grid import Grid
 
     with np.load(path) as z:
         grid = Grid(z["origin"], float(z["spacing"]), tuple(int(s) for s in z["shape"]))

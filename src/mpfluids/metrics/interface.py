@@ -44,7 +44,7 @@ def fluid_inside(positions, grid, *, particle_diameter: float, support_radius: f
     ----------
     positions : array_like, shape (n, 3)
         All particles [m].
-    grid : mpfluids.surface.grid.Grid
+    grid : mpfluids.grid.Grid
         The extraction's grid.
     particle_diameter, support_radius : float
         d and h [m].

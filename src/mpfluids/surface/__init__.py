@@ -6,7 +6,7 @@ functions on one shared :class:`Grid`.
 """
 
 from .extract import METHODS, SurfaceResult, default_iso, default_phase_order, extract_surfaces
-from .grid import Grid
+from ..grid import Grid
 from .marching import Mesh, is_watertight, mesh_area, mesh_volume
 
 __all__ = ["METHODS", "SurfaceResult", "extract_surfaces", "default_iso", "default_phase_order", "Grid", "Mesh",

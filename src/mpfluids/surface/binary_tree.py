@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .colour_field import _check_kernels, splat_sparse
-from .grid import Grid
+from ..grid import Grid
 
 __all__ = ["binary_tree_fields"]
 

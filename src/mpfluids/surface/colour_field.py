@@ -38,7 +38,7 @@ import numpy as np
 
 from ..kernels import cubic_w
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
-from .grid import Grid
+from ..grid import Grid
 
 __all__ = ["number_density", "particle_volumes", "splat", "splat_sparse", "splat_band", "symmetric_colour_field", "isotropic_kernels"]
 

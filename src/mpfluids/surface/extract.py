@@ -1,6 +1,6 @@
 """Per-phase surface extraction: the public entry point and the method registry.
 
-``extract_surfaces`` builds one shared :class:`~mpfluids.surface.grid.Grid` over the
+``extract_surfaces`` builds one shared :class:`~mpfluids.grid.Grid` over the
 fluid's bounding box plus the largest kernel support, computes one implicit function per
 phase on it (positive inside), and marches each into a closed mesh. The methods differ
 only in the kernels and the field they splat:
@@ -28,7 +28,7 @@ from . import calibration
 from .anisotropic import anisotropic_kernels, default_k_s
 from .binary_tree import binary_tree_fields
 from .colour_field import isotropic_kernels, particle_volumes, splat_band, splat_sparse
-from .grid import Grid
+from ..grid import Grid
 from .marching import Mesh, march
 from .narrowband import DEFAULT_BLOCK
 from .sparse import SparseField

@@ -26,7 +26,7 @@ import numpy as np
 from skimage.measure import marching_cubes
 
 from . import mc_tables
-from .grid import Grid
+from ..grid import Grid
 from .sparse import SparseField
 
 __all__ = ["Mesh", "march", "march_skimage", "mesh_volume", "mesh_area", "is_watertight"]

@@ -60,7 +60,7 @@ import numpy as np
 
 from .anisotropic import _jacobi3
 from .colour_field import _K1, _splat
-from .grid import Grid
+from ..grid import Grid
 from .sparse import SparseField
 
 __all__ = ["splat_narrow", "splat_exact_sparse", "splat_blocks", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO", "DEFAULT_BLOCK"]

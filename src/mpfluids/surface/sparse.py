@@ -20,7 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .grid import Grid
+from ..grid import Grid
 
 __all__ = ["SparseField"]
 
