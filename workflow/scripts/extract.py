@@ -4,7 +4,8 @@ Particles lost from the container (outside by more than d/2; counted by the heal
 metrics) are left out, so that a leak cannot stretch the grid.
 """
 
-from mpfluids.io.fields import atomic_dir, save_fields
+from mpfluids.io.atomic import atomic_dir
+from mpfluids.io.fields import save_fields
 from mpfluids.io.h5part import read_frame
 from mpfluids.io.mesh import write_ply
 from mpfluids.metrics.simulation import keep_inside

@@ -2,7 +2,7 @@
 
 import pandas as pd
 
-from mpfluids.io.fields import atomic_file
+from mpfluids.io.atomic import atomic_file
 from mpfluids.render.figures import plot_defects, plot_density_contrast, plot_health
 
 sm = snakemake  # noqa: F821

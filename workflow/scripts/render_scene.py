@@ -2,7 +2,7 @@
 
 import pyvista as pv
 
-from mpfluids.io.fields import atomic_dir, atomic_file
+from mpfluids.io.atomic import atomic_dir, atomic_file
 from mpfluids.render.figures import render_scene_figure
 
 pv.OFF_SCREEN = True

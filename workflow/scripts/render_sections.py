@@ -1,6 +1,6 @@
 """Adapter: a scene's cut-away labels -> the sections figure (written atomically)."""
 
-from mpfluids.io.fields import atomic_file
+from mpfluids.io.atomic import atomic_file
 from mpfluids.render.figures import render_sections_figure
 
 sm = snakemake  # noqa: F821

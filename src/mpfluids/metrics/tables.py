@@ -62,7 +62,8 @@ def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: st
     """
     import h5py
 
-    from ..io.fields import atomic_file, load_fields
+    from ..io.atomic import atomic_file
+    from ..io.fields import load_fields
     from ..io.h5part import read_frame
     from ..io.mesh import read_ply
     from .surfaces import measure_extraction, section_labels
@@ -105,7 +106,7 @@ def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: st
 
 def write_health(h5path, out_csv, *, scene: str):
     """Health of every frame (:func:`~mpfluids.metrics.simulation.health_table`) -> CSV, atomically."""
-    from ..io.fields import atomic_file
+    from ..io.atomic import atomic_file
     from .simulation import health_table
 
     df = health_table(h5path, scene_container(h5path))
@@ -116,7 +117,7 @@ def write_health(h5path, out_csv, *, scene: str):
 
 
 def write_density_contrast(out_csv, *, rest_density=(1000.0, 200.0)):
-    from ..io.fields import atomic_file
+    from ..io.atomic import atomic_file
     from .density_contrast import density_profile
 
     df = density_profile(rest_density=rest_density)
@@ -212,7 +213,7 @@ def combine(frame_jsons, health_csvs, contrast_csv, out_dir) -> dict:
     """Tidy tables, summary and netCDF from the per-job files; returns the DataFrames."""
     import pandas as pd
 
-    from ..io.fields import atomic_file
+    from ..io.atomic import atomic_file
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

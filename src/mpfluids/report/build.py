@@ -253,7 +253,7 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
     import pandas as pd
     import yaml
 
-    from ..io.fields import atomic_file
+    from ..io.atomic import atomic_file
     from ..metrics.tables import SUMMARY_QUANTITIES
     from ..metrics.interface import SUBSAMPLES
     from ..surface import calibration
