@@ -8,8 +8,9 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
-from plan import Plan  # noqa: E402
+from mpfluids.pipeline.plan import Plan  # noqa: E402
+from mpfluids.surface import METHODS, ExtractParams  # noqa: E402
+from mpfluids.metrics import MeasureParams  # noqa: E402
 
 
 def smoke():
@@ -23,15 +24,44 @@ def bad_configs():
     unknown_method["methods"] = ["symmetric", "marching_squares"]
     late = smoke()
     late["scenes"]["cylinder_3phase"]["extract_times"] = [0.1, 5.0]
+    extract_typo = smoke()
+    extract_typo["extract"] = {"multiphase": {"epss": 0.02}}
+    extract_range = smoke()
+    extract_range["extract"] = {"symmetric": {"iso": 1.5}}
+    measure_typo = smoke()
+    measure_typo["measure"] = {"free_surface_margn": 1.0}
     return {"unknown_scene": (unknown_scene, "scenes.nope"), "unknown_method": (unknown_method, "marching_squares"),
-            "frame_beyond_end": (late, "scenes.cylinder_3phase.extract_times")}
+            "frame_beyond_end": (late, "scenes.cylinder_3phase.extract_times"),
+            "extract_typo": (extract_typo, "extract.multiphase.*epss"),
+            "extract_range": (extract_range, "extract.symmetric.*iso"),
+            "measure_typo": (measure_typo, "measure.*free_surface_margn")}
 
 
-@pytest.mark.parametrize("case", ["unknown_scene", "frame_beyond_end"])
+@pytest.mark.parametrize("case", ["unknown_scene", "frame_beyond_end", "extract_typo", "extract_range",
+                                  "measure_typo"])
 def test_plan_rejects_bad_config_naming_the_key(case):
     cfg, key = bad_configs()[case]
-    with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+    with pytest.raises(ValueError, match=key.replace(".", r"\.").replace(r"\.*", ".*")):
         Plan(cfg, root=ROOT)
+
+
+def test_misspelt_extract_key_lists_the_allowed_ones():
+    cfg, _ = bad_configs()["extract_typo"]
+    with pytest.raises(ValueError) as info:
+        Plan(cfg, root=ROOT, source="my.yaml")
+    text = str(info.value)
+    assert "my.yaml" in text and "epss" in text
+    assert all(name in text for name in ("eps", "iso", "cell_size"))
+
+
+def test_plan_passes_the_config_values_to_the_stages():
+    cfg = smoke()
+    cfg["extract"] = {"multiphase": {"eps": 0.02, "cell_size": 0.05}}
+    cfg["measure"] = {"free_surface_margin": 2.0}
+    plan = Plan(cfg, root=ROOT)
+    assert plan.extract_params("multiphase") == ExtractParams(eps=0.02, cell_size=0.05)
+    assert plan.extract_params("symmetric") == ExtractParams()
+    assert plan.measure_params == MeasureParams(free_surface_margin=2.0)
 
 
 def test_plan_rejects_unknown_method():
@@ -50,7 +80,7 @@ def snakemake_dry(args, tmp_path):
                           capture_output=True, text=True, timeout=180)
 
 
-@pytest.mark.parametrize("case", ["unknown_method", "frame_beyond_end"])
+@pytest.mark.parametrize("case", ["unknown_method", "frame_beyond_end", "extract_typo", "measure_typo"])
 def test_snakemake_fails_at_load_time_naming_the_key(case, tmp_path):
     """Through the Snakefile: the schema (unknown method) and the Plan (frame beyond the end)."""
     cfg, key = bad_configs()[case]
@@ -60,7 +90,7 @@ def test_snakemake_fails_at_load_time_naming_the_key(case, tmp_path):
     r = snakemake_dry(["--configfile", str(path)], tmp_path)
     out = r.stdout + r.stderr
     assert r.returncode != 0, out
-    assert key.split(".")[-1] in out, out
+    assert key.split(".")[-1].lstrip("*") in out, out
     assert not (tmp_path / "results").exists()  # nothing ran
 
 

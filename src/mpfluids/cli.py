@@ -127,6 +127,127 @@ def _cmd_render(args) -> int:
     return 0
 
 
+def _param_flag(f) -> str:
+    return f.metadata.get("cli") or "--" + f.name.rstrip("_").replace("_", "-")
+
+
+def _param_help(f) -> str:
+    md = f.metadata
+    text = md.get("help", "")
+    unit = md.get("unit")
+    rng = []
+    if md.get("exclusive_minimum") is not None:
+        rng.append(f"> {md['exclusive_minimum']:g}")
+    elif md.get("minimum") is not None:
+        rng.append(f">= {md['minimum']:g}")
+    if md.get("maximum") is not None:
+        rng.append(f"<= {md['maximum']:g}")
+    if md.get("exclusive_maximum") is not None:
+        rng.append(f"< {md['exclusive_maximum']:g}")
+    parts = [text]
+    if unit and unit != "1":
+        parts.append(f"[{unit}]")
+    if rng:
+        parts.append("(" + ", ".join(rng) + ")")
+    default = f.default
+    parts.append(f"(default: {'method default' if default is None else default})")
+    methods = md.get("methods")
+    if methods:
+        parts.append(f"(methods: {', '.join(methods)})")
+    return " ".join(p for p in parts if p)
+
+
+def _add_params(parser, params_cls, *, group_title: str):
+    """One flag per field of a parameter dataclass: name, type, unit, range and default from its metadata."""
+    import dataclasses
+
+    group = parser.add_argument_group(group_title)
+    for f in dataclasses.fields(params_cls):
+        kind = str(f.type)
+        flag = _param_flag(f)
+        if "bool" in kind:
+            group.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=None,
+                               help=_param_help(f))
+        elif "tuple" in kind:
+            group.add_argument(flag, dest=f.name, type=_int_list(flag), default=None, metavar="K0,K1,...",
+                               help=_param_help(f))
+        else:
+            typ = int if kind.startswith("int") else float
+            group.add_argument(flag, dest=f.name, type=typ, default=None, help=_param_help(f))
+
+
+def _int_list(flag):
+    def parse(text: str):
+        try:
+            return tuple(int(t) for t in text.split(",") if t.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{flag} takes comma-separated integers, got {text!r}") from None
+    return parse
+
+
+def _params_from_args(args, params_cls, *, where: str):
+    """The dataclass from the flags given (the others keep their defaults); range errors name the flag."""
+    import dataclasses
+
+    given = {f.name: getattr(args, f.name) for f in dataclasses.fields(params_cls)
+             if getattr(args, f.name, None) is not None}
+    return params_cls.from_mapping(given, where=where)
+
+
+def _cmd_extract(args) -> int:
+    import warnings
+
+    from .io.h5part import ParticleFileError
+    from .pipeline.extract import extract_frame_files
+    from .surface import ExtractParams
+
+    try:
+        params = _params_from_args(args, ExtractParams, where="mpfluids extract")
+    except ValueError as exc:
+        print(f"mpfluids extract: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            summary = extract_frame_files(args.frames, args.out, frame=args.frame, method=args.method, params=params,
+                                          write_fields=args.fields, particle_diameter=args.particle_diameter,
+                                          support_radius=args.support_radius)
+        for w in caught:
+            print(f"mpfluids extract: warning: {w.message}", file=sys.stderr)
+    except (ParticleFileError, ValueError) as exc:
+        print(f"mpfluids extract: error: {exc}", file=sys.stderr)
+        return 2
+    print("\n".join(summary.lines()))
+    return 0
+
+
+def _add_extract(sub):
+    from .surface import METHODS, ExtractParams
+
+    p = sub.add_parser(
+        "extract", help="extract one closed surface mesh per phase from a particle frame",
+        description="Extract one closed surface per phase (PLY, binary little-endian) from an H5Part frame; "
+                    "a foreign file needs only Step#0 x, y, z, phase and the root attributes particle_diameter, "
+                    "support_radius, rest_density. Lengths in metres.")
+    p.add_argument("frames", metavar="FRAMES.h5", type=Path, help="H5Part particle file")
+    p.add_argument("--method", default="multiphase", choices=list(METHODS),
+                   help="reconstruction method: " + "; ".join(f"{k}: {v.description}" for k, v in METHODS.items()))
+    p.add_argument("--frame", type=int, default=None, metavar="K",
+                   help="frame index, negative counts from the end (default: the last frame)")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory for phase_<k>.ply")
+    p.add_argument("--support-radius", type=float, default=None, metavar="H",
+                   help="kernel support radius h [m] (default: the file's support_radius)")
+    p.add_argument("--particle-diameter", type=float, default=None, metavar="D",
+                   help="particle diameter d [m] (default: the file's particle_diameter)")
+    p.add_argument("--fields", action="store_true",
+                   help="also write fields.npz (the per-phase implicit functions on the grid), which "
+                        "`mpfluids measure` needs")
+    _add_params(p, ExtractParams, group_title="extraction parameters (ExtractParams)")
+    p.set_defaults(func=_cmd_extract)
+    return p
+
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -146,12 +267,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_simulate)
 
-    try:
-        from .surface.command import add_parser as add_extract
-    except ImportError:  # surface stage not installed in this build
-        add_extract = None
-    if add_extract is not None:
-        add_extract(sub)
+    _add_extract(sub)
 
     m = sub.add_parser("measure", help="interface gaps and overlaps, free surface, volumes of one extraction",
                        description="Measure an extraction directory (phase_<k>.ply + fields.npz from "

@@ -6,7 +6,7 @@ rule extract:
     output:
         directory(f"{OUT}/extract/{{scene}}/{{method}}/{{frame}}"),
     params:
-        options=lambda w: PLAN.extract_kwargs(w.method),
+        params=lambda w: PLAN.extract_params(w.method),
     threads: 1
     resources:
         mem_mb=4000,

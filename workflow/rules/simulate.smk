@@ -1,5 +1,7 @@
 # Stage 1: scene file -> H5Part frames. Written to a temporary name and renamed when the
-# run is complete, so no later stage reads a half-written file.
+# run is complete, so no later stage reads a half-written file. A killed run (the job, or
+# snakemake itself) leaves its completed frames and checkpoint under {output}.part.h5.parts/;
+# the rerun continues from there (--resume starts from t = 0 when there is no checkpoint yet).
 rule simulate:
     input:
         scene=lambda w: PLAN.scene_file(w.scene),
@@ -19,4 +21,4 @@ rule simulate:
         f"{OUT}/benchmarks/simulate/{{scene}}.tsv"
     shell:
         "mpfluids simulate {input.scene} --out {output}.part.h5 --scale {params.scale} --end {params.end} "
-        "--threads {threads} --quiet > {log} 2>&1 && mv {output}.part.h5 {output}"
+        "--threads {threads} --resume --quiet > {log} 2>&1 && mv {output}.part.h5 {output}"

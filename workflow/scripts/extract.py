@@ -1,29 +1,11 @@
-"""Adapter: one H5Part frame -> phase_<k>.ply meshes + fields.npz (the grid fields) in a directory.
+"""Rule ``extract``: one H5Part frame -> phase_<k>.ply + fields.npz (the same function as `mpfluids extract`)."""
 
-Particles lost from the container (outside by more than d/2; counted by the health
-metrics) are left out, so that a leak cannot stretch the grid.
-"""
-
-from mpfluids.io.atomic import atomic_dir
-from mpfluids.io.fields import save_fields
-from mpfluids.io.h5part import read_frame
-from mpfluids.io.mesh import write_ply
-from mpfluids.metrics.simulation import keep_inside
-from mpfluids.metrics.tables import scene_container
-from mpfluids.surface import extract_surfaces
+from mpfluids.pipeline import use_threads
+from mpfluids.pipeline.extract import extract_frame_files
 
 sm = snakemake  # noqa: F821
+use_threads(sm.threads)
 with open(sm.log[0], "w") as log:
-    frame, n_lost = keep_inside(read_frame(sm.input[0], int(sm.wildcards.frame)), scene_container(sm.input[0]))
-    method = sm.wildcards.method
-    res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=method,
-                           particle_diameter=frame.particle_diameter, support_radius=frame.support_radius,
-                           **sm.params.options)
-    with atomic_dir(sm.output[0]) as out:
-        for k, mesh in enumerate(res.meshes):
-            write_ply(out / f"phase_{k}.ply", mesh.vertices, mesh.faces,
-                      comment=f"mpfluids method={method} phase={k} ({frame.phase_names[k]}) t={frame.time:g}")
-        save_fields(out / "fields.npz", res.inside, res.grid, method=method, time=frame.time)
-    print(f"{sm.input[0]} frame {sm.wildcards.frame} (t = {frame.time:g} s): {len(frame.positions)} particles "
-          f"({n_lost} lost ones left out), method {method}, grid {res.grid.shape}, "
-          f"triangles {res.triangle_counts()}, timings {res.timings}", file=log)
+    summary = extract_frame_files(sm.input[0], sm.output[0], frame=int(sm.wildcards.frame), method=sm.wildcards.method,
+                                  params=sm.params.params)
+    print("\n".join(summary.lines()), file=log)

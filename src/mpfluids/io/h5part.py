@@ -26,8 +26,11 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import yaml
 
-__all__ = ["ParticleFrame", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary"]
+from ..containers import make_container
+
+__all__ = ["ParticleFrame", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary", "read_container"]
 
 _STEP = re.compile(r"^Step#(\d+)$")
 FORMAT = "H5Part/mpfluids-1"
@@ -182,6 +185,23 @@ def read_boundary(path):
             return None, None
         g = f["Boundary"]
         return np.stack([g["x"][...], g["y"][...], g["z"][...]], axis=1), g["volume"][...]
+
+
+def read_container(path):
+    """The container of the scene stored in a file written by ``mpfluids simulate``.
+
+    Returns
+    -------
+    mpfluids.containers.Container or None
+        None for a particle file without a ``scene`` attribute (another tool's file).
+    """
+    with h5py.File(path, "r") as f:
+        text = f.attrs.get("scene")
+    if text is None:
+        return None
+    if isinstance(text, bytes):
+        text = text.decode()
+    return make_container(yaml.safe_load(text)["container"])
 
 
 def _atomic_h5(path: Path):

@@ -1,46 +1,63 @@
-"""Which jobs the pipeline runs: scenes, frames and methods from the validated config."""
+"""Which jobs the workflow runs: scenes, frames and methods from the validated config.
+
+The Snakefile builds one :class:`Plan` when it loads; every mistake in the config that the
+JSON schema cannot see (a scene file that does not exist or does not validate, a frame
+beyond the simulation's end, an unknown method, a misspelt or out-of-range key under
+``extract:`` or ``measure:``) is refused here, before any job runs, naming the key.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
+from ..metrics import MeasureParams
+from ..render import FIGURE_DEFAULTS
+from ..scene import load_scene
+from ..surface import METHODS, ExtractParams
 
-
-#: Figure layout per paper scene: Fig. 7 one column per method (a row per frame), Fig. 8
-#: rows anisotropic and multiphase, Fig. 9 a row per method.
-FIGURE_DEFAULTS = {
-    "dam_break_2phase": dict(number=7, rows="frames"),
-    "cylinder_3phase": dict(number=8, rows="methods", methods=["anisotropic", "multiphase"]),
-    "cocktail": dict(number=9, rows="methods"),
-}
+__all__ = ["Plan"]
 
 
 class Plan:
-    def __init__(self, config: dict, *, root: Path):
+    """Scenes x methods x frames of one config (already checked against the workflow's schema).
+
+    Parameters
+    ----------
+    config : dict
+        The workflow's config (``config/*.yaml``).
+    root : path
+        The repository root: scene files are relative to it.
+    source : str
+        Name of the config in error messages (e.g. the config file).
+    """
+
+    def __init__(self, config: dict, *, root: Path, source: str = "config"):
         self.config = config
         self.root = Path(root)
-        from mpfluids.scene import load_scene
-
-        from mpfluids.surface import METHODS
-
         unknown = [m for m in config["methods"] if m not in METHODS]
         if unknown:
-            raise ValueError(f"config: methods: unknown method(s) {unknown}; known: {sorted(METHODS)}")
+            raise ValueError(f"{source}: methods: unknown method(s) {unknown}; known: {sorted(METHODS)}")
+        extract = config.get("extract", {}) or {}
+        bad = sorted(set(extract) - set(METHODS))
+        if bad:
+            raise ValueError(f"{source}: extract: unknown method(s) {bad}; known: {sorted(METHODS)}")
+        self._extract = {m: ExtractParams.from_mapping(extract.get(m) or {}, where=f"{source}: extract.{m}")
+                         for m in METHODS}
+        self.measure_params = MeasureParams.from_mapping(config.get("measure") or {}, where=f"{source}: measure")
         self._scenes = {}
         for name, entry in config["scenes"].items():
             path = self.root / entry["file"]
             if not path.is_file():
-                raise ValueError(f"config: scenes.{name}.file: unknown scene, no scene file {path}")
+                raise ValueError(f"{source}: scenes.{name}.file: unknown scene, no scene file {path}")
             try:
                 scene = load_scene(path, overrides={"scale": entry["scale"]})
             except ValueError as exc:
-                raise ValueError(f"config: scenes.{name}: {exc}") from None
+                raise ValueError(f"{source}: scenes.{name}: {exc}") from None
             end = entry.get("end", scene.end_time)
             times = entry["extract_times"]
-            bad = [t for t in times if t > end + 1e-9]
-            if bad:
-                raise ValueError(f"config: scenes.{name}.extract_times: {bad} beyond the simulation's end {end} s")
+            late = [t for t in times if t > end + 1e-9]
+            if late:
+                raise ValueError(f"{source}: scenes.{name}.extract_times: {late} beyond the simulation's end {end} s")
             self._scenes[name] = (entry, scene, end)
 
     def scene(self, name: str) -> dict:
@@ -56,13 +73,9 @@ class Plan:
         entry, scene, _ = self._scenes[name]
         return [int(round(t / scene.frame_interval)) for t in entry["extract_times"]]
 
-    def extract_options(self, method: str) -> str:
-        opts = self.config.get("extract", {}).get(method, {}) or {}
-        return " ".join(f"--{k.replace('_', '-')} {v}" for k, v in opts.items())
-
-    def extract_kwargs(self, method: str) -> dict:
-        """Keyword arguments of ``extract_surfaces`` for ``method`` from the config's ``extract`` section."""
-        return dict(self.config.get("extract", {}).get(method, {}) or {})
+    def extract_params(self, method: str) -> ExtractParams:
+        """The checked extraction parameters of ``method`` (the config's ``extract.<method>`` over the defaults)."""
+        return self._extract[method]
 
     def runtime_minutes(self, stage: str, name: str) -> int:
         """Wall-time request for a cluster job [min]: from the config's ``resources`` or a default."""
@@ -117,6 +130,3 @@ class Plan:
         for p in ("defects", "health", "density_contrast"):
             files[f"plot_{p}"] = f"{out}/render/plots/{p}.png"
         return files
-
-    def all_meshes(self, out: str) -> list[str]:
-        return [f"{out}/extract/{s}/{m}/{f}" for s in self._scenes for m in self.config["methods"] for f in self.frames(s)]

@@ -1,6 +1,8 @@
-"""The ``extract`` subcommand on our own frame files and on a foreign particle file."""
+"""``mpfluids extract`` on our own frame files and on a foreign particle file; the same bits as the workflow's rule."""
 
-import argparse
+import runpy
+from pathlib import Path
+from types import SimpleNamespace
 
 import h5py
 import numpy as np
@@ -10,8 +12,10 @@ import surface_cases as sc
 from mpfluids.io.h5part import FrameWriter
 from mpfluids.io.mesh import read_ply
 from mpfluids.surface import is_watertight
-from mpfluids.surface.command import add_parser, main
-from mpfluids.surface.marching import Mesh
+from mpfluids.cli import build_parser, main
+from mpfluids.surface import Mesh
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -31,15 +35,13 @@ def write_foreign(path, case):
 
 
 def test_add_parser_registers_extract_with_every_parameter():
-    parser = argparse.ArgumentParser()
-    add_parser(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["extract", "f.h5", "--method", "multiphase", "--out", "o", "--frame", "2",
+    args = build_parser().parse_args(["extract", "f.h5", "--method", "multiphase", "--out", "o", "--frame", "2",
                               "--iso", "0.5", "--lambda", "0.8", "--k-r", "3", "--k-s", "40", "--k-n", "0.4",
                               "--n-eps", "20", "--eps", "0.02", "--cell-size", "0.03", "--support-radius", "0.25",
                               "--particle-diameter", "0.11", "--phase-order", "1,0"])
     assert (args.frame, args.iso, args.lambda_, args.k_r, args.k_s, args.k_n, args.n_eps, args.eps,
             args.cell_size, args.support_radius, args.particle_diameter, args.phase_order) == \
-        (2, 0.5, 0.8, 3.0, 40.0, 0.4, 20, 0.02, 0.03, 0.25, 0.11, [1, 0])
+        (2, 0.5, 0.8, 3.0, 40.0, 0.4, 20, 0.02, 0.03, 0.25, 0.11, (1, 0))
     assert callable(args.func)
 
 
@@ -86,3 +88,43 @@ def test_extract_reports_bad_input(tmp_path, case, capsys):
     write_foreign(good, case)
     assert main(["extract", str(good), "--method", "multiphase", "--eps", "0.5", "--out", str(tmp_path)]) == 2
     assert "eps" in capsys.readouterr().err
+
+
+BOX_SCENE = """
+container: {shape: box, min: [0.0, 0.0, 0.0], max: [1.0, 1.0, 0.8]}
+"""
+
+
+def run_rule_script(frames, out, *, method, frame, params=None):
+    """The workflow's extract rule as Snakemake runs it: its script with a `snakemake` object."""
+    from mpfluids.surface import ExtractParams
+
+    sm = SimpleNamespace(input=[str(frames)], output=[str(out)], log=[str(out) + ".log"], threads=1,
+                         wildcards=SimpleNamespace(method=method, frame=str(frame)),
+                         params=SimpleNamespace(params=params or ExtractParams()))
+    runpy.run_path(str(ROOT / "workflow" / "scripts" / "extract.py"), init_globals={"snakemake": sm})
+
+
+@pytest.mark.parametrize("method", ["symmetric", "multiphase"])
+def test_cli_and_workflow_rule_write_the_same_bits_with_lost_particles(tmp_path, case, method):
+    """A frame with particles outside its container: both drop them and write identical files."""
+    pos = case.positions * (0.9 / case.positions.max())  # inside the unit box
+    lost = np.array([[3.0, 0.5, 0.5], [0.5, 0.5, -2.0], [0.5, 5.0, 0.5]])
+    pos = np.vstack([pos, lost])
+    phase = np.concatenate([case.phase, [0, 1, 0]]).astype(np.int32)
+    src = tmp_path / "run.h5"
+    attrs = dict(particle_diameter=case.d * 0.9 / case.positions.max(), support_radius=case.h * 0.9 / case.positions.max(),
+                 rest_density=case.rest_density, phase_names=["water", "oil"], scene=BOX_SCENE)
+    with FrameWriter(src, attrs=attrs) as w:
+        w.write(0.0, dict(x=pos[:, 0], y=pos[:, 1], z=pos[:, 2], phase=phase))
+    cli_out, rule_out = tmp_path / "cli", tmp_path / "rule"
+    assert main(["extract", str(src), "--method", method, "--frame", "0", "--fields", "--out", str(cli_out)]) == 0
+    run_rule_script(src, rule_out, method=method, frame=0)
+    assert "(3 lost ones left out)" in Path(str(rule_out) + ".log").read_text()
+    names = sorted(p.name for p in cli_out.iterdir())
+    assert names == ["fields.npz", "phase_0.ply", "phase_1.ply"]
+    assert names == sorted(p.name for p in rule_out.iterdir())
+    for name in names:
+        assert (cli_out / name).read_bytes() == (rule_out / name).read_bytes(), name
+    v, f = read_ply(cli_out / "phase_1.ply")
+    assert v.max() < 1.5  # the lost particles did not stretch the grid or get a surface

@@ -1,0 +1,63 @@
+"""The workflow survives interruption: snakemake killed mid-simulation, rerun, the same bits."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from test_resume import frames_equal
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow
+
+SCENE = "cylinder_3phase"
+
+
+def config(tmp_path, results):
+    cfg = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    cfg["results"] = str(results)
+    cfg["scenes"][SCENE]["end"] = 0.5
+    cfg["scenes"][SCENE]["extract_times"] = [0.5]
+    path = tmp_path / f"{Path(results).name}.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    return path, cfg
+
+
+def snakemake(path, target, **kw):
+    return subprocess.Popen([sys.executable, "-m", "snakemake", "-j1", "--configfile", str(path), str(target)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True, **kw)
+
+
+def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
+    ref_cfg, _ = config(tmp_path, tmp_path / "ref")
+    ref_target = tmp_path / "ref" / "simulate" / f"{SCENE}.h5"
+    p = snakemake(ref_cfg, ref_target)
+    out, _ = p.communicate(timeout=600)
+    assert p.returncode == 0, out[-3000:]
+
+    path, _ = config(tmp_path, tmp_path / "killed")
+    target = tmp_path / "killed" / "simulate" / f"{SCENE}.h5"
+    parts = Path(f"{target}.part.h5.parts")
+    p = snakemake(path, target)
+    deadline = time.monotonic() + 600
+    while not (parts / "step_3.h5").exists():  # a few frames written, the run still going
+        assert p.poll() is None, "the simulation finished before it could be interrupted"
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGINT)  # Ctrl-C to snakemake and its job
+    out, _ = p.communicate(timeout=120)
+    assert p.returncode != 0 and not target.exists(), out[-3000:]
+    assert (parts / "checkpoint.npz").exists()
+
+    p = snakemake(path, target)
+    out, _ = p.communicate(timeout=600)
+    assert p.returncode == 0, out[-3000:]
+    log = (tmp_path / "killed" / "logs" / "simulate" / f"{SCENE}.log").read_text()
+    assert "resum" in log.lower(), log
+    assert frames_equal(ref_target, target) == 26  # t = 0 .. 0.5 s every 0.02 s
