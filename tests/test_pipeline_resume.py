@@ -21,8 +21,8 @@ SCENE = "cylinder_3phase"
 def config(tmp_path, results):
     cfg = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
     cfg["results"] = str(results)
-    cfg["scenes"][SCENE]["end"] = 0.5
-    cfg["scenes"][SCENE]["extract_times"] = [0.5]
+    cfg["scenes"][SCENE]["end"] = 0.6
+    cfg["scenes"][SCENE]["extract_times"] = [0.6]
     path = tmp_path / f"{Path(results).name}.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path, cfg
@@ -46,7 +46,7 @@ def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
     parts = Path(f"{target}.part.h5.parts")
     p = snakemake(path, target)
     deadline = time.monotonic() + 600
-    while not (parts / "step_3.h5").exists():  # a few frames written, the run still going
+    while not (parts / "step_2.h5").exists():  # a few frames written, the run still going
         assert p.poll() is None, "the simulation finished before it could be interrupted"
         assert time.monotonic() < deadline
         time.sleep(0.05)
@@ -60,4 +60,4 @@ def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
     assert p.returncode == 0, out[-3000:]
     log = (tmp_path / "killed" / "logs" / "simulate" / f"{SCENE}.log").read_text()
     assert "resum" in log.lower(), log
-    assert frames_equal(ref_target, target) == 26  # t = 0 .. 0.5 s every 0.02 s
+    assert frames_equal(ref_target, target) == 7  # t = 0 .. 0.6 s every 0.1 s
