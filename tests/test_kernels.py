@@ -1,9 +1,28 @@
-"""Cubic spline kernel: normalisation, gradient, compact support; numba and numpy forms agree."""
+"""Cubic spline kernel: normalisation, gradient, compact support; the njit spline equals a slow twin."""
+
+import math
 
 import numpy as np
 import pytest
 
 from mpfluids.kernels import cubic_dw, cubic_w, kernel_gradient, kernel_value, lattice_number_density
+from mpfluids.lattice import site_offsets
+
+
+def twin_w(r, h):
+    """The spline as METHOD-NOTES writes it, one branch per piece, in plain Python."""
+    q, k = r / h, 8.0 / (math.pi * h**3)
+    if q <= 0.5:
+        return k * (6 * q**3 - 6 * q**2 + 1)
+    return 2 * k * (1 - q) ** 3 if q <= 1 else 0.0
+
+
+def twin_dw(r, h):
+    """d/dr of :func:`twin_w`, differentiated by hand."""
+    q, k = r / h, 8.0 / (math.pi * h**3)
+    if q <= 0.5:
+        return k * (18 * q**2 - 12 * q) / h
+    return -6 * k * (1 - q) ** 2 / h if q <= 1 else 0.0
 
 
 @pytest.mark.parametrize("h", [0.2, 1.0, 2.5])
@@ -46,19 +65,25 @@ def test_compact_support_and_continuity():
     assert np.all(kernel_value(np.linspace(0, h, 100), h) >= 0)
 
 
-def test_numba_scalar_equals_numpy(rng):
+def test_spline_equals_the_slow_twin(rng):
     h = 0.2
-    r = rng.uniform(0, 1.2 * h, 500)
-    assert np.array([cubic_w(x, h) for x in r]) == pytest.approx(kernel_value(r, h), rel=1e-14, abs=1e-14)
+    r = np.concatenate([rng.uniform(0, 1.2 * h, 500), [0.0, 0.5 * h, h]])
+    twin = np.array([twin_w(x, h) for x in r])
+    assert np.array([cubic_w(x, h) for x in r]) == pytest.approx(twin, rel=1e-14, abs=1e-14)
+    assert kernel_value(r.reshape(-1, 1), h)[:, 0] == pytest.approx(twin, rel=1e-14, abs=1e-14)
+    dw = np.array([twin_dw(x, h) for x in r])
+    assert np.array([cubic_dw(x, h) for x in r]) == pytest.approx(dw, rel=1e-12, abs=1e-10)
     rv = np.column_stack([r, np.zeros_like(r), np.zeros_like(r)])
-    dw = np.array([cubic_dw(x, h) for x in r])
-    assert dw == pytest.approx(kernel_gradient(rv, h)[:, 0], rel=1e-12, abs=1e-10)
+    assert kernel_gradient(rv, h)[r > 0, 0] == pytest.approx(dw[r > 0], rel=1e-12, abs=1e-10)
 
 
 def test_lattice_sum_close_to_inverse_volume():
     # For h = 2d the lattice kernel sum is within 0.01% of 1/d^3 (it is not exact).
     d = 0.1
     assert lattice_number_density(d, 2 * d) * d**3 == pytest.approx(1.0, rel=1e-4)
+    # ... and is the twin's sum over the 7^3 sites around a site (h = 2d reaches 2 sites).
+    twin = sum(twin_w(np.linalg.norm(o), 2 * d) for o in site_offsets(3, d))
+    assert lattice_number_density(d, 2 * d) == pytest.approx(twin, rel=1e-13)
 
 
 def test_rejects_bad_support():

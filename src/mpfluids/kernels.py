@@ -1,4 +1,4 @@
-"""Cubic spline SPH kernel with compact support radius ``h``.
+"""Cubic spline SPH kernel W(r, h) (paper Eq. 1's W) with compact support radius ``h``.
 
 The form SPlisHSPlasH uses (METHOD-NOTES, "Kernel"): with q = r / h and
 k = 8 / (pi h^3),
@@ -8,9 +8,10 @@ k = 8 / (pi h^3),
     W(q) = 0                        beyond.
 
 ``h`` is the *support radius* (the paper's Tables 1 and 2: h = 0.2 m for d = 0.1 m),
-not the smoothing length of some other texts. The scalar ``@njit`` functions are
-shared by the simulation and the surface stages; the array wrappers are for tests and
-users.
+not the smoothing length of some other texts. The scalar ``@njit`` functions
+:func:`cubic_w` and :func:`cubic_dw` are the one implementation: the simulation and the
+surface stages inline them into their kernels, and the array functions below loop over
+them.
 """
 
 from __future__ import annotations
@@ -20,12 +21,28 @@ import math
 import numba as nb
 import numpy as np
 
-__all__ = ["cubic_w", "cubic_dw", "kernel_value", "kernel_gradient", "lattice_number_density"]
+from .lattice import site_offsets
+
+__all__ = ["cubic_w", "cubic_dw", "kernel_value", "kernel_gradient", "lattice_kernel_sum",
+           "lattice_number_density"]
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def cubic_w(r: float, h: float) -> float:
-    """Kernel value W(r, h) [1/m^3] for a distance r [m] and support radius h [m]."""
+    """Kernel value W(r, h) of the cubic spline (Eq. 1's W; METHOD-NOTES, "Kernel").
+
+    Parameters
+    ----------
+    r : float
+        Distance [m], non-negative.
+    h : float
+        Support radius [m], positive (not checked: this is the inner-loop form).
+
+    Returns
+    -------
+    float
+        W [1/m^3]; zero for r >= h.
+    """
     q = r / h
     k = 8.0 / (math.pi * h * h * h)
     if q <= 0.5:
@@ -38,7 +55,20 @@ def cubic_w(r: float, h: float) -> float:
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def cubic_dw(r: float, h: float) -> float:
-    """Radial derivative dW/dr [1/m^4]; the gradient is ``cubic_dw(r, h) * r_vec / r``."""
+    """Radial derivative dW/dr of :func:`cubic_w`; the gradient is ``cubic_dw(r, h) * r_vec / r``.
+
+    Parameters
+    ----------
+    r : float
+        Distance [m], non-negative.
+    h : float
+        Support radius [m], positive (not checked).
+
+    Returns
+    -------
+    float
+        dW/dr [1/m^4]; zero for r >= h and at r = 0.
+    """
     q = r / h
     k = 8.0 / (math.pi * h * h * h)
     if q <= 0.5:
@@ -49,68 +79,112 @@ def cubic_dw(r: float, h: float) -> float:
     return 0.0
 
 
-def kernel_value(r, h: float) -> np.ndarray:
-    """Vectorised W for an array of distances.
+@nb.njit(cache=True)
+def _w_of(r, h, out):
+    for i in range(r.shape[0]):
+        out[i] = cubic_w(r[i], h)
+
+
+@nb.njit(cache=True)
+def _gradient_of(rvec, h, out):
+    for i in range(rvec.shape[0]):
+        r = math.sqrt(rvec[i, 0] * rvec[i, 0] + rvec[i, 1] * rvec[i, 1] + rvec[i, 2] * rvec[i, 2])
+        g = cubic_dw(r, h) / r if r > 0.0 else 0.0
+        for c in range(3):
+            out[i, c] = g * rvec[i, c]
+
+
+def _check_support(support_radius) -> float:
+    h = float(support_radius)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"support radius must be a positive finite number [m], got {support_radius!r}")
+    return h
+
+
+def kernel_value(r, support_radius: float) -> np.ndarray:
+    """W(r, h) (:func:`cubic_w`) for an array of distances.
 
     Parameters
     ----------
-    r : array_like, any shape
+    r : array_like of float, any shape
         Distances [m], non-negative.
-    h : float
-        Support radius [m], positive.
+    support_radius : float
+        Support radius h [m], positive.
 
     Returns
     -------
-    ndarray, same shape as ``r``, [1/m^3].
+    ndarray of float64, same shape as ``r``
+        W [1/m^3].
     """
-    if not h > 0:
-        raise ValueError(f"support radius h must be positive, got {h!r}")
-    r = np.asarray(r, dtype=np.float64)
-    q = r / h
-    k = 8.0 / (np.pi * h**3)
-    inner = k * (6.0 * q**3 - 6.0 * q**2 + 1.0)
-    outer = 2.0 * k * np.clip(1.0 - q, 0.0, None) ** 3
-    return np.where(q <= 0.5, inner, np.where(q <= 1.0, outer, 0.0))
+    h = _check_support(support_radius)
+    r = np.ascontiguousarray(r, dtype=np.float64)
+    out = np.empty_like(r)
+    _w_of(r.reshape(-1), h, out.reshape(-1))
+    return out
 
 
-def kernel_gradient(rvec, h: float) -> np.ndarray:
-    """Vectorised gradient of W with respect to the first point, for offsets x_i - x_j.
+def kernel_gradient(rvec, support_radius: float) -> np.ndarray:
+    """grad_i W(x_i - x_j, h) (:func:`cubic_dw` times the unit offset) for an array of offsets.
 
     Parameters
     ----------
-    rvec : array_like, shape (..., 3)
+    rvec : array_like of float, shape (..., 3)
         Offsets x_i - x_j [m].
-    h : float
-        Support radius [m].
+    support_radius : float
+        Support radius h [m], positive.
 
     Returns
     -------
-    ndarray, shape (..., 3), [1/m^4]; zero at r = 0 and beyond h.
+    ndarray of float64, shape (..., 3)
+        Gradient [1/m^4]; zero at r = 0 and for r >= h.
     """
-    if not h > 0:
-        raise ValueError(f"support radius h must be positive, got {h!r}")
-    rvec = np.asarray(rvec, dtype=np.float64)
-    r = np.linalg.norm(rvec, axis=-1)
-    q = r / h
-    k = 8.0 / (np.pi * h**3)
-    dw = np.where(
-        q <= 0.5,
-        k * (18.0 * q**2 - 12.0 * q) / h,
-        np.where(q <= 1.0, -6.0 * k * np.clip(1.0 - q, 0.0, None) ** 2 / h, 0.0),
-    )
-    with np.errstate(invalid="ignore", divide="ignore"):
-        factor = np.where(r > 0, dw / r, 0.0)
-    return rvec * factor[..., None]
+    h = _check_support(support_radius)
+    rvec = np.ascontiguousarray(rvec, dtype=np.float64)
+    if rvec.ndim == 0 or rvec.shape[-1] != 3:
+        raise ValueError(f"offsets must have shape (..., 3), got {rvec.shape}")
+    out = np.empty_like(rvec)
+    _gradient_of(rvec.reshape(-1, 3), h, out.reshape(-1, 3))
+    return out
 
 
-def lattice_number_density(spacing: float, h: float) -> float:
-    """Kernel sum delta of a particle fully surrounded by a cubic lattice [1/m^3].
+def lattice_kernel_sum(offsets, support_radius: float) -> float:
+    """sum_j W(|o_j|, h) over lattice offsets o_j (itself included if o = 0 is listed).
+
+    Parameters
+    ----------
+    offsets : array_like of float, shape (n, 3)
+        Offsets of the lattice sites from the particle [m] (e.g. :func:`mpfluids.lattice.site_offsets`).
+    support_radius : float
+        Support radius h [m], positive.
+
+    Returns
+    -------
+    float
+        The kernel sum [1/m^3].
+    """
+    o = np.asarray(offsets, dtype=np.float64)
+    r = np.sqrt(o[:, 0] ** 2 + o[:, 1] ** 2 + o[:, 2] ** 2)
+    return float(np.sum(kernel_value(r, support_radius)))
+
+
+def lattice_number_density(particle_diameter: float, support_radius: float) -> float:
+    """Number density delta (Eq. 7) of a particle fully surrounded by a cubic lattice.
 
     Each phase's mass is set to ``rest_density / lattice_number_density(d, h)`` so that
-    a particle at rest spacing has modified density exactly rho0 (METHOD-NOTES, Eq. 7).
+    a particle at rest spacing has modified density exactly rho0 (Eq. 8; METHOD-NOTES).
+
+    Parameters
+    ----------
+    particle_diameter : float
+        Lattice spacing d [m], positive.
+    support_radius : float
+        Support radius h [m], positive.
+
+    Returns
+    -------
+    float
+        delta [1/m^3].
     """
-    n = int(math.ceil(h / spacing)) + 1
-    ax = np.arange(-n, n + 1) * spacing
-    gx, gy, gz = np.meshgrid(ax, ax, ax, indexing="ij")
-    r = np.sqrt(gx**2 + gy**2 + gz**2)
-    return float(np.sum(kernel_value(r, h)))
+    h = _check_support(support_radius)
+    reach = int(math.ceil(h / particle_diameter)) + 1
+    return lattice_kernel_sum(site_offsets(reach, particle_diameter), h)

@@ -28,19 +28,31 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_w, kernel_value, lattice_number_density
+from ..kernels import cubic_w, lattice_kernel_sum, lattice_number_density
+from ..lattice import site_offsets
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 
 __all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside"]
 
 
-def wall_volume_factor(d: float, h: float) -> float:
-    """gamma = (kernel sum over a square lattice plane) / (kernel sum over the cubic lattice)."""
-    n = int(math.ceil(h / d)) + 1
-    ax = np.arange(-n, n + 1) * d
-    gx, gy = np.meshgrid(ax, ax, indexing="ij")
-    plane = float(np.sum(kernel_value(np.sqrt(gx**2 + gy**2), h)))
-    return plane / lattice_number_density(d, h)
+def wall_volume_factor(particle_diameter: float, support_radius: float) -> float:
+    """Akinci's gamma made lattice-consistent: (kernel sum over a square lattice plane) / delta_lattice.
+
+    Parameters
+    ----------
+    particle_diameter : float
+        Lattice spacing d [m], positive.
+    support_radius : float
+        Support radius h [m], positive.
+
+    Returns
+    -------
+    float
+        gamma, dimensionless (0.70 for h = 2d).
+    """
+    d, h = float(particle_diameter), float(support_radius)
+    reach = int(math.ceil(h / d)) + 1
+    return lattice_kernel_sum(site_offsets(reach, d, plane=True), h) / lattice_number_density(d, h)
 
 
 @nb.njit(cache=True, parallel=True)

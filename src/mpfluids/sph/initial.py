@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..lattice import lattice_indices, lattice_sites
 from ..scene import Scene
 
 __all__ = ["lattice_block", "fluid_particles"]
@@ -38,10 +39,8 @@ def _block_sites(block: dict, d: float, anchor: np.ndarray):
     lo, hi = _block_bounds(block)
     k_lo = np.ceil((lo - anchor) / d - 0.5 - _EPS).astype(np.int64)
     k_hi = np.ceil((hi - anchor) / d - 0.5 - _EPS).astype(np.int64)  # exclusive
-    axes = [np.arange(k_lo[a], max(k_hi[a], k_lo[a])) for a in range(3)]
-    g = np.meshgrid(*axes, indexing="ij")
-    k = np.column_stack([a.ravel() for a in g])
-    x = anchor + (k + 0.5) * d
+    k = lattice_indices(np.maximum(k_hi - k_lo, 0), start=k_lo)
+    x = lattice_sites(k, d, anchor=anchor)
     if block["shape"] != "box":
         c, r = np.asarray(block["center"], float), float(block["radius"])
         keep = np.hypot(x[:, 0] - c[0], x[:, 1] - c[1]) <= r - 0.5 * d + _EPS * d
