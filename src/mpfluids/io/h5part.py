@@ -18,7 +18,7 @@ attributes ``particle_diameter``, ``support_radius``, ``rest_density``.
 
 from __future__ import annotations
 
-import os
+import contextlib
 import re
 import shutil
 from dataclasses import dataclass
@@ -26,6 +26,8 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+
+from .atomic import atomic_file
 
 __all__ = ["ParticleFrame", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary"]
 
@@ -184,14 +186,11 @@ def read_boundary(path):
         return np.stack([g["x"][...], g["y"][...], g["z"][...]], axis=1), g["volume"][...]
 
 
+@contextlib.contextmanager
 def _atomic_h5(path: Path):
-    """Open ``path``'s temporary sibling for writing; :func:`_commit` renames it into place."""
-    tmp = path.with_name(path.name + ".tmp")
-    return tmp, h5py.File(tmp, "w")
-
-
-def _commit(tmp: Path, path: Path):
-    os.replace(tmp, path)  # atomic on POSIX: readers see the old file or the new one
+    """An HDF5 file opened for writing under a temporary name, renamed to ``path`` when complete."""
+    with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
+        yield f
 
 
 class FrameWriter:
@@ -223,21 +222,21 @@ class FrameWriter:
                 shutil.rmtree(self.parts)
             self.parts.mkdir(parents=True)
             self._next = 0
-            tmp, f = _atomic_h5(self.parts / "boundary.h5")
-            with f:
+            with _atomic_h5(self.parts / "boundary.h5") as f:
                 g = f.create_group("Boundary")
                 if boundary_positions is not None:
                     for axis, name in enumerate("xyz"):
                         g.create_dataset(name, data=np.ascontiguousarray(boundary_positions[:, axis]))
                     g.create_dataset("volume", data=boundary_volumes)
-            _commit(tmp, self.parts / "boundary.h5")
         else:
             if not (self.parts / "boundary.h5").exists():
                 raise ParticleFileError(f"{self.path}: no interrupted run to resume ({self.parts} is missing)")
             self._next = int(resume_frames)
-            for stale in self.parts.glob("step_*.h5*"):  # frames past the checkpoint are rewritten
+            for stale in self.parts.glob("step_*.h5"):  # frames past the checkpoint are rewritten
                 if int(stale.name.split("_")[1].split(".")[0]) >= self._next:
                     stale.unlink()
+            for stale in self.parts.glob(".*.part.h5"):  # a write the kill interrupted
+                stale.unlink()
         self._write_index()
 
     @property
@@ -248,8 +247,7 @@ class FrameWriter:
         return self.parts / f"step_{k:06d}.h5"
 
     def _write_index(self):
-        tmp, f = _atomic_h5(self.path)
-        with f:
+        with _atomic_h5(self.path) as f:
             for k, v in self.attrs.items():
                 f.attrs[k] = v
             f.attrs["format"] = FORMAT
@@ -257,31 +255,27 @@ class FrameWriter:
             f["Boundary"] = h5py.ExternalLink(f"{rel}/boundary.h5", "/Boundary")
             for k in range(self._next):
                 f[f"Step#{k}"] = h5py.ExternalLink(f"{rel}/{self._part(k).name}", f"/Step#{k}")
-        _commit(tmp, self.path)
 
     def write(self, time: float, fields: dict) -> int:
         """Write one frame of 1-D ``fields`` (names as in the module docstring); returns its index."""
         k = self._next
-        tmp, f = _atomic_h5(self._part(k))
-        with f:
+        with _atomic_h5(self._part(k)) as f:
             g = f.create_group(f"Step#{k}")
             g.attrs["TimeValue"] = float(time)
             for name, arr in fields.items():
                 g.create_dataset(name, data=arr)
-        _commit(tmp, self._part(k))
         self._next += 1
         self._write_index()
         return k
 
     def finalize(self):
         """Copy every frame into one self-contained file (atomically) and remove the parts."""
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
-            for k, v in src.attrs.items():
-                dst.attrs[k] = v
-            for name in ["Boundary"] + [f"Step#{k}" for k in range(self._next)]:
-                src.copy(src[name], dst, name=name)  # follows the external link: copies the data
-        _commit(tmp, self.path)
+        with _atomic_h5(self.path) as dst:
+            with h5py.File(self.path, "r") as src:  # closed before the copy replaces it
+                for k, v in src.attrs.items():
+                    dst.attrs[k] = v
+                for name in ["Boundary"] + [f"Step#{k}" for k in range(self._next)]:
+                    src.copy(src[name], dst, name=name)  # follows the external link: copies the data
         shutil.rmtree(self.parts)
 
     def close(self):

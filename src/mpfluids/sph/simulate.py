@@ -14,7 +14,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time as _time
 from pathlib import Path
 from dataclasses import dataclass
@@ -23,6 +22,8 @@ import numba as nb
 import numpy as np
 
 from .. import __version__
+from ..io.atomic import atomic_file
+from ..io.h5part import FrameWriter
 from ..kernels import lattice_number_density
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
@@ -393,9 +394,8 @@ def checkpoint_path(out) -> Path:
 
 
 def _save_checkpoint(sim: Simulator, path: Path):
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **sim.checkpoint_state())
-    os.replace(tmp, path)
+    with atomic_file(path) as tmp:
+        np.savez(tmp, **sim.checkpoint_state())
 
 
 def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, resume: bool = False,
@@ -412,8 +412,6 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
     -------
     (Simulator, RunStats)
     """
-    from ..io.h5part import FrameWriter
-
     sim = Simulator(scene, density_model=density_model)
     ckpt = checkpoint_path(out)
     if resume:
