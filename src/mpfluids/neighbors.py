@@ -7,14 +7,24 @@ linear cell index is ``cx + nx * (cy + ny * cz)``.
 
 Particles outside the grid are clamped into its border cells; the grid is built with a
 margin so that this only happens to particles that have left the domain.
+
+The inlined ``@njit`` helpers are the one neighbour loop of every kernel (simulation and
+surfaces): :func:`point_cell` (a point's cell), :func:`row_count` / :func:`neighbour_row`
+(the rows of cells within ``reach``), :func:`offset` (x_i - y_j and its squared length),
+and the two sums built from them, :func:`kernel_sum` (sum_j w_j W_ij, Eq. 7's form) and
+:func:`kernel_gradient_sum` (sum_j w_j grad W_ij). They are not in ``__all__``: they take
+the cell-sorted arrays of :func:`counting_sort` and check nothing.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+
+from .kernels import cubic_dw, cubic_w
 
 __all__ = ["CellGrid", "assign_cells", "counting_sort", "neighbor_pairs"]
 
@@ -54,6 +64,7 @@ class CellGrid:
 
 @nb.njit(cache=True, inline="always")
 def cell_coord(value: float, origin: float, inv_cell: float, n: int) -> int:
+    """Cell index along one axis of a coordinate [m], clamped to 0 .. n - 1."""
     c = int(np.floor((value - origin) * inv_cell))
     if c < 0:
         return 0
@@ -63,16 +74,10 @@ def cell_coord(value: float, origin: float, inv_cell: float, n: int) -> int:
 
 
 @nb.njit(cache=True, inline="always")
-def row_range(cell_start, dims, cx, cy, cz):
-    """Index range [start, end) of the three cells (cx-1..cx+1, cy, cz), clipped to the grid."""
-    nx = dims[0]
-    ny = dims[1]
-    if cy < 0 or cy >= ny or cz < 0 or cz >= dims[2]:
-        return 0, 0
-    base = nx * (cy + ny * cz)
-    lo = cx - 1 if cx > 0 else 0
-    hi = cx + 1 if cx + 1 < nx else nx - 1
-    return cell_start[base + lo], cell_start[base + hi + 1]
+def point_cell(x0, x1, x2, origin, inv_cell, dims):
+    """Cell (cx, cy, cz) of the point (x0, x1, x2) [m], clamped into the grid."""
+    return (cell_coord(x0, origin[0], inv_cell, dims[0]), cell_coord(x1, origin[1], inv_cell, dims[1]),
+            cell_coord(x2, origin[2], inv_cell, dims[2]))
 
 
 @nb.njit(cache=True, inline="always")
@@ -90,6 +95,81 @@ def row_range_reach(cell_start, dims, cx, cy, cz, reach):
     lo = cx - reach if cx >= reach else 0
     hi = cx + reach if cx + reach < nx else nx - 1
     return cell_start[base + lo], cell_start[base + hi + 1]
+
+
+@nb.njit(cache=True, inline="always")
+def row_range(cell_start, dims, cx, cy, cz):
+    """Index range [start, end) of the three cells (cx-1..cx+1, cy, cz), clipped to the grid."""
+    return row_range_reach(cell_start, dims, cx, cy, cz, 1)
+
+
+@nb.njit(cache=True, inline="always")
+def row_count(reach):
+    """Number of rows, (2 reach + 1)^2, of the cells within ``reach`` of a cell (see :func:`neighbour_row`)."""
+    w = 2 * reach + 1
+    return w * w
+
+
+@nb.njit(cache=True, inline="always")
+def neighbour_row(cell_start, dims, cx, cy, cz, row, reach):
+    """Index range [start, end) of row ``row`` (0 .. row_count(reach) - 1) of the cells around (cx, cy, cz).
+
+    Rows run z slowest, then y; each is the 2 reach + 1 cells along x, one contiguous
+    range of the cell-sorted points. The one neighbour loop of every kernel::
+
+        for row in range(row_count(reach)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
+                ...
+    """
+    w = 2 * reach + 1
+    return row_range_reach(cell_start, dims, cx, cy + row % w - reach, cz + row // w - reach, reach)
+
+
+@nb.njit(cache=True, inline="always")
+def offset(xi0, xi1, xi2, y, j):
+    """Offset x_i - y_j [m] and its squared length [m^2], as (d0, d1, d2, r2)."""
+    d0 = xi0 - y[j, 0]
+    d1 = xi1 - y[j, 1]
+    d2 = xi2 - y[j, 2]
+    return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
+
+
+@nb.njit(cache=True, inline="always")
+def kernel_sum(xi0, xi1, xi2, y, weight, cell_start, dims, cx, cy, cz, reach, h):
+    """sum_j weight_j W(|x_i - y_j|, h) over the cell-sorted points y within h of x_i.
+
+    ``(cx, cy, cz)`` is x_i's cell on a grid of cells of h / reach that ``cell_start``
+    sorts ``y`` into; the terms are added in the order of the cell search.
+    """
+    h2 = h * h
+    acc = 0.0
+    for row in range(row_count(reach)):
+        for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
+            r2 = offset(xi0, xi1, xi2, y, j)[3]
+            if r2 < h2:
+                acc += weight[j] * cubic_w(math.sqrt(r2), h)
+    return acc
+
+
+@nb.njit(cache=True, inline="always")
+def kernel_gradient_sum(g0, g1, g2, xi0, xi1, xi2, y, weight, pre, post, cell_start, dims, cx, cy, cz, reach, h):
+    """(g0, g1, g2) plus sum_j (pre weight_j) post grad W(x_i - y_j, h) over y_j with 0 < |x_i - y_j| < h.
+
+    Added term by term to the given sums, in the order of the cell search (so a caller
+    that accumulated other terms first gets the bits of one combined loop).
+    """
+    h2 = h * h
+    for row in range(row_count(reach)):
+        for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
+            d0, d1, d2, r2 = offset(xi0, xi1, xi2, y, j)
+            if r2 >= h2 or r2 == 0.0:
+                continue
+            r = math.sqrt(r2)
+            c = pre * weight[j] * post * cubic_dw(r, h) / r
+            g0 += c * d0
+            g1 += c * d1
+            g2 += c * d2
+    return g0, g1, g2
 
 
 @nb.njit(cache=True, parallel=True)
@@ -152,43 +232,21 @@ def counting_sort(cell_of: np.ndarray, grid: CellGrid, *, n: int | None = None,
 
 
 @nb.njit(cache=True, parallel=True)
-def _count_pairs(xs, cell_start, origin, inv_cell, dims, radius, counts):
+def _pairs(xs, cell_start, origin, inv_cell, dims, radius, fill, offsets, nbr, counts):
+    # Two passes over the same search: count (fill False) into counts, then fill nbr from offsets.
     r2 = radius * radius
     for i in nb.prange(xs.shape[0]):
-        cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
-        c = 0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
-                for j in range(s, e):
-                    d0 = xs[i, 0] - xs[j, 0]
-                    d1 = xs[i, 1] - xs[j, 1]
-                    d2 = xs[i, 2] - xs[j, 2]
-                    if d0 * d0 + d1 * d1 + d2 * d2 <= r2:
-                        c += 1
-        counts[i] = c
-
-
-@nb.njit(cache=True, parallel=True)
-def _fill_pairs(xs, cell_start, origin, inv_cell, dims, radius, offsets, nbr):
-    r2 = radius * radius
-    for i in nb.prange(xs.shape[0]):
-        cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
-        k = offsets[i]
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
-                for j in range(s, e):
-                    d0 = xs[i, 0] - xs[j, 0]
-                    d1 = xs[i, 1] - xs[j, 1]
-                    d2 = xs[i, 2] - xs[j, 2]
-                    if d0 * d0 + d1 * d1 + d2 * d2 <= r2:
+        xi0, xi1, xi2 = xs[i, 0], xs[i, 1], xs[i, 2]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        k = offsets[i] if fill else 0
+        for row in range(row_count(1)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, 1)):
+                if offset(xi0, xi1, xi2, xs, j)[3] <= r2:
+                    if fill:
                         nbr[k] = j
-                        k += 1
+                    k += 1
+        if not fill:
+            counts[i] = k
 
 
 def neighbor_pairs(positions, radius: float):
@@ -221,11 +279,12 @@ def neighbor_pairs(positions, radius: float):
     order, cell_start = counting_sort(cell_of, grid)
     xs = x[order]
     counts = np.empty(n, dtype=np.int64)
-    _count_pairs(xs, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, radius, counts)
     offsets_sorted = np.zeros(n + 1, dtype=np.int64)
+    args = (xs, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius))
+    _pairs(*args, False, offsets_sorted, offsets_sorted, counts)  # nbr unused when counting
     np.cumsum(counts, out=offsets_sorted[1:])
     nbr_sorted = np.empty(offsets_sorted[-1], dtype=np.int64)
-    _fill_pairs(xs, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, radius, offsets_sorted, nbr_sorted)
+    _pairs(*args, True, offsets_sorted, nbr_sorted, counts)
     # Back to the caller's numbering.
     inverse = np.empty(n, dtype=np.int64)
     inverse[order] = np.arange(n)

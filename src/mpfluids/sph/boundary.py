@@ -28,9 +28,9 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_w, lattice_kernel_sum, lattice_number_density
+from ..kernels import lattice_kernel_sum, lattice_number_density
 from ..lattice import site_offsets
-from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 
 __all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside"]
 
@@ -41,14 +41,14 @@ def wall_volume_factor(particle_diameter: float, support_radius: float) -> float
     Parameters
     ----------
     particle_diameter : float
-        Lattice spacing d [m], positive.
+        Spacing d [m] of the wall sampling and of the fluid lattice.
     support_radius : float
-        Support radius h [m], positive.
+        Kernel support h [m].
 
     Returns
     -------
     float
-        gamma, dimensionless (0.70 for h = 2d).
+        gamma, dimensionless: 0.70 for h = 2d.
     """
     d, h = float(particle_diameter), float(support_radius)
     reach = int(math.ceil(h / d)) + 1
@@ -56,24 +56,10 @@ def wall_volume_factor(particle_diameter: float, support_radius: float) -> float
 
 
 @nb.njit(cache=True, parallel=True)
-def _volumes(xb, cell_start, origin, inv_cell, dims, h, gamma, out):
-    h2 = h * h
+def _volumes(xb, ones, cell_start, origin, inv_cell, dims, h, gamma, out):
     for i in nb.prange(xb.shape[0]):
-        cx = cell_coord(xb[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(xb[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(xb[i, 2], origin[2], inv_cell, dims[2])
-        s_w = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
-                for j in range(s, e):
-                    d0 = xb[i, 0] - xb[j, 0]
-                    d1 = xb[i, 1] - xb[j, 1]
-                    d2 = xb[i, 2] - xb[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < h2:
-                        s_w += cubic_w(math.sqrt(r2), h)
-        out[i] = gamma / s_w
+        cx, cy, cz = point_cell(xb[i, 0], xb[i, 1], xb[i, 2], origin, inv_cell, dims)
+        out[i] = gamma / kernel_sum(xb[i, 0], xb[i, 1], xb[i, 2], xb, ones, cell_start, dims, cx, cy, cz, 1, h)
 
 
 class BoundarySet:
@@ -107,7 +93,7 @@ def boundary_volumes(positions: np.ndarray, h: float, *, gamma: float = 1.0) -> 
     order, cell_start = counting_sort(cell_of, grid)
     xs = positions[order]
     vol_sorted = np.empty(len(xs))
-    _volumes(xs, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, h, float(gamma), vol_sorted)
+    _volumes(xs, np.ones(len(xs)), cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, h, float(gamma), vol_sorted)
     vol = np.empty_like(vol_sorted)
     vol[order] = vol_sorted
     return vol

@@ -19,7 +19,7 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_w
-from ..neighbors import cell_coord, row_range_reach
+from ..neighbors import kernel_sum, neighbour_row, offset, point_cell, row_count
 
 __all__ = ["density_pass", "densities_both"]
 
@@ -43,36 +43,21 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
-        cx = cell_coord(xi0, origin[0], inv_cell, dims[0])
-        cy = cell_coord(xi1, origin[1], inv_cell, dims[1])
-        cz = cell_coord(xi2, origin[2], inv_cell, dims[2])
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
         sum_w = 0.0
         sum_mw = 0.0
-        sum_bw = 0.0
         count = 0
-        for dz in range(-reach, reach + 1):
-            for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
-                for j in range(s, e):
-                    d0 = xi0 - x[j, 0]
-                    d1 = xi1 - x[j, 1]
-                    d2 = xi2 - x[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < h2:
-                        w = cubic_w(math.sqrt(r2), h)
-                        sum_w += w
-                        sum_mw += mass[phase[j]] * w
-                        if count < stride:
-                            nbr[i, count] = j
-                        count += 1
-                s, e = row_range_reach(bcell_start, dims, cx, cy + dy, cz + dz, reach)
-                for b in range(s, e):
-                    d0 = xi0 - bx[b, 0]
-                    d1 = xi1 - bx[b, 1]
-                    d2 = xi2 - bx[b, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < h2:
-                        sum_bw += bvol[b] * cubic_w(math.sqrt(r2), h)
+        for row in range(row_count(reach)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
+                r2 = offset(xi0, xi1, xi2, x, j)[3]
+                if r2 < h2:
+                    w = cubic_w(math.sqrt(r2), h)
+                    sum_w += w
+                    sum_mw += mass[phase[j]] * w
+                    if count < stride:
+                        nbr[i, count] = j
+                    count += 1
+        sum_bw = kernel_sum(xi0, xi1, xi2, bx, bvol, bcell_start, dims, cx, cy, cz, reach, h)
         nbr_count[i] = count
         k = phase[i]
         dl = sum_w + delta_lattice * sum_bw

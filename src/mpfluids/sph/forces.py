@@ -28,7 +28,7 @@ import math
 import numba as nb
 
 from ..kernels import cubic_dw, cubic_w
-from ..neighbors import cell_coord, row_range_reach
+from ..neighbors import kernel_gradient_sum, offset, point_cell
 
 __all__ = ["colour_pass", "normal_pass", "force_pass", "integrate", "squared_norms"]
 
@@ -52,10 +52,8 @@ def colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
         den = 0.0
         for a in range(nbr_count[i]):
             j = nbr[i, a]
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
-            vw = volume[j] * cubic_w(math.sqrt(d0 * d0 + d1 * d1 + d2 * d2), h)
+            r2 = offset(x[i, 0], x[i, 1], x[i, 2], x, j)[3]
+            vw = volume[j] * cubic_w(math.sqrt(r2), h)
             den += vw
             colour[i, phase[j]] += vw
         for k in range(n_phases):
@@ -79,10 +77,7 @@ def normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
             normal[i, k, 2] = 0.0
         for a in range(nbr_count[i]):
             j = nbr[i, a]
-            d0 = x[i, 0] - x[j, 0]
-            d1 = x[i, 1] - x[j, 1]
-            d2 = x[i, 2] - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = offset(x[i, 0], x[i, 1], x[i, 2], x, j)
             if r2 > 0.0:
                 r = math.sqrt(r2)
                 g = volume[j] * cubic_dw(r, h) / r
@@ -122,9 +117,7 @@ def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bv
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
-        cx = cell_coord(xi0, origin[0], inv_cell, dims[0])
-        cy = cell_coord(xi1, origin[1], inv_cell, dims[1])
-        cz = cell_coord(xi2, origin[2], inv_cell, dims[2])
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
         ki = phase[i]
         mi = mass[ki]
         vi = volume[i]
@@ -141,10 +134,7 @@ def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bv
                 curvature[i, k] = 0.0
         for a in range(nbr_count[i]):
             j = nbr[i, a]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
             if r2 == 0.0:  # i itself
                 continue
             r = math.sqrt(r2)
@@ -174,21 +164,8 @@ def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bv
                 kappa0 += vg * (nhat[j, 0, 0] * d0 + nhat[j, 0, 1] * d1 + nhat[j, 0, 2] * d2)
                 for k in range(1, n_phases):
                     curvature[i, k] += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
-        for dz in range(-reach, reach + 1):
-            for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(bcell_start, dims, cx, cy + dy, cz + dz, reach)
-                for b in range(s, e):
-                    d0 = xi0 - bx[b, 0]
-                    d1 = xi1 - bx[b, 1]
-                    d2 = xi2 - bx[b, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 >= h2 or r2 == 0.0:
-                        continue
-                    r = math.sqrt(r2)
-                    c = -delta_lattice * bvol[b] * 2.0 * pvi * cubic_dw(r, h) / r
-                    f0 += c * d0
-                    f1 += c * d1
-                    f2 += c * d2
+        f0, f1, f2 = kernel_gradient_sum(f0, f1, f2, xi0, xi1, xi2, bx, bvol, -delta_lattice, 2.0 * pvi,
+                                         bcell_start, dims, cx, cy, cz, reach, h)
         if tension:
             curvature[i, 0] = kappa0
             for k in range(n_phases):
