@@ -117,8 +117,10 @@ def test_resume_in_process_and_refusals(tmp_path):
     assert frame_count(out) == 5
     simulate_to_file(sc, out, resume=True)
     assert frames_equal(ref, out) == 21
-    with pytest.raises(SimulationError, match="nothing to resume"):
-        simulate_to_file(sc, out, resume=True)
+    # Finished: no checkpoint left, so a resume starts afresh (and says so).
+    sim, stats = simulate_to_file(sc, out, resume=True, end_time=0.04)
+    assert stats.note.startswith("no checkpoint in") and stats.note.endswith("starting from t = 0")
+    assert frame_count(out) == 3 and read_frame(out, 0).time == 0.0
     # A checkpoint of another scene is refused.
     other = scene_from_dict({**SCENE, "seed": 99, "jitter": 0.1}, source="other")
     with pytest.raises(KeyboardInterrupt):
@@ -129,6 +131,33 @@ def test_resume_in_process_and_refusals(tmp_path):
             S._save_checkpoint = original
     with pytest.raises(SimulationError, match="another scene"):
         simulate_to_file(other, out, resume=True)
+
+
+def test_resume_without_checkpoint_starts_from_zero(tmp_path, capsys):
+    sc = scene_from_dict(SCENE, source="fresh")
+    ref, out = tmp_path / "ref.h5", tmp_path / "never_started.h5"
+    _, plain = simulate_to_file(sc, ref, end_time=0.06)
+    assert plain.note == ""
+    _, stats = simulate_to_file(sc, out, resume=True, end_time=0.06)
+    where = str(tmp_path / "never_started.h5.parts")
+    assert stats.note == f"no checkpoint in {where}: starting from t = 0"
+    assert stats.note in capsys.readouterr().err
+    assert frames_equal(ref, out) == 4  # t = 0, 0.02, 0.04, 0.06: the run a plain start gives
+
+
+def test_set_threads_caps_at_numba_threads():
+    import numba
+
+    from mpfluids.sph.simulate import set_threads
+
+    before = numba.get_num_threads()
+    try:
+        assert set_threads(10**6) == numba.config.NUMBA_NUM_THREADS == numba.get_num_threads()
+        assert set_threads(1) == 1 == numba.get_num_threads()
+        with pytest.raises(ValueError, match="positive"):
+            set_threads(0)
+    finally:
+        numba.set_num_threads(before)
 
 
 @pytest.mark.parametrize("limits, message", [

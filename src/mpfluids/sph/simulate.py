@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import sys
 import time as _time
 from pathlib import Path
 from dataclasses import dataclass
@@ -33,7 +34,7 @@ from .emitter import Emitter
 from .forces import colour_pass, force_pass, integrate, normal_pass, squared_norms
 from .initial import fluid_particles
 
-__all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path"]
+__all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path", "set_threads"]
 
 
 #: Initial width of the per-particle neighbour list (int32 slots: 192 B per particle).
@@ -72,10 +73,24 @@ def _worst_density_error(n, density, phase, rest_density):
 
 @dataclass
 class RunStats:
+    """Counters of one :meth:`Simulator.run`.
+
+    Attributes
+    ----------
+    steps, particle_steps, frames : int
+        Time steps, particle updates (sum of n over steps) and frames of this run.
+    wall_seconds : float
+        Wall time [s].
+    note : str
+        What :func:`simulate_to_file` wants the user to know (e.g. a resume that found no
+        checkpoint and started from t = 0), or "".
+    """
+
     steps: int = 0
     particle_steps: int = 0
     wall_seconds: float = 0.0
     frames: int = 0
+    note: str = ""
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -404,7 +419,9 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
 
     Every frame is committed atomically with a checkpoint of the state (see
     :class:`mpfluids.io.h5part.FrameWriter`); ``resume=True`` continues an interrupted
-    run from its last complete frame, writing the same bits an uninterrupted run would.
+    run from its last complete frame, writing the same bits an uninterrupted run would;
+    with no checkpoint (never started, or finished) it starts from t = 0 and says so on
+    stderr and in ``RunStats.note``.
     On success the frames are gathered into one self-contained file. On failure (a
     :class:`SimulationError`, a kill) every frame completed before it stays readable.
 
@@ -414,9 +431,12 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
     """
     sim = Simulator(scene, density_model=density_model)
     ckpt = checkpoint_path(out)
+    note = ""
+    if resume and not ckpt.exists():  # never started, or finished (a finished run keeps none)
+        note = f"no checkpoint in {ckpt.parent}: starting from t = 0"
+        print(f"{out}: {note}", file=sys.stderr)
+        resume = False
     if resume:
-        if not ckpt.exists():
-            raise SimulationError(f"{out}: nothing to resume (no checkpoint at {ckpt}; a finished run has none)")
         with np.load(ckpt) as state:
             sim.restore_state(state, source=str(ckpt))
         writer = FrameWriter(out, attrs=sim.file_attributes(), resume_frames=sim.next_frame)
@@ -425,4 +445,26 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
                              boundary_volumes=sim.boundary.volumes)
     stats = sim.run(writer, end_time=end_time, progress=progress, on_frame=lambda s, k: _save_checkpoint(s, ckpt))
     writer.finalize()
+    stats.note = note
     return sim, stats
+
+
+def set_threads(n: int | None) -> int:
+    """Let the numba kernels use ``n`` threads, at most the ``NUMBA_NUM_THREADS`` numba started with.
+
+    Parameters
+    ----------
+    n : int or None
+        Threads wanted, >= 1; None: all of them.
+
+    Returns
+    -------
+    int
+        The thread count now in use (frames do not depend on it).
+    """
+    cap = int(nb.config.NUMBA_NUM_THREADS)
+    if n is not None and int(n) < 1:
+        raise ValueError(f"threads: {n!r} must be a positive integer (at most {cap} here)")
+    k = cap if n is None else min(int(n), cap)
+    nb.set_num_threads(k)
+    return k
