@@ -3,38 +3,13 @@
 import numpy as np
 import pytest
 
-from mpfluids.kernels import lattice_number_density
-from mpfluids.neighbors import CellGrid, assign_cells, counting_sort
-from mpfluids.sph.density import density_pass
-from mpfluids.sph.forces import colour_pass, force_pass, normal_pass
+from mpfluids.sph.forces import accelerations
 from mpfluids.sph.initial import lattice_block
 
 
 def forces(x, v, phase, rho0, nu, d, h, modified, sigma=0.0):
-    n, P = len(x), len(rho0)
-    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), h)
-    order, cs = counting_sort(assign_cells(x, grid), grid)
-    xs, vs, ps = x[order].copy(), v[order].copy(), phase[order].copy()
-    bx, bv, bcs = np.zeros((0, 3)), np.zeros(0), np.zeros(grid.n_cells + 1, np.int64)
-    dlat = lattice_number_density(d, h)
-    mass = rho0 / dlat
-    tait_b = rho0 * 30.0**2 / 7
-    delta, rho, vol, p = (np.empty(n) for _ in range(4))
-    nbr, count = np.empty((n, 128), np.int32), np.empty(n, np.int32)
-    density_pass(n, xs, ps, cs, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0, tait_b, 7.0, dlat,
-                 modified, delta, rho, vol, p, nbr, count)
-    assert count.max() <= nbr.shape[1]
-    colour, shep = np.zeros((n, P)), np.zeros(n)
-    normal, nhat, curv = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
-    if sigma > 0:
-        colour_pass(n, xs, ps, vol, nbr, count, h, colour, shep)
-        normal_pass(n, xs, vol, colour, nbr, count, h, normal, nhat)
-    a = np.empty((n, 3))
-    force_pass(n, xs, vs, ps, vol, rho, p, nbr, count, bx, bv, bcs, grid.origin, 1 / h, grid.dims, 1, h, mass, rho0 * nu, dlat,
-               modified, sigma, normal, nhat, shep, curv, np.zeros(3), a)
-    a_in, p_in = np.empty_like(a), np.empty_like(p)
-    a_in[order], p_in[order] = a, p
-    return a_in, mass[phase], p_in
+    return accelerations(x, v, phase, rho0, nu, particle_diameter=d, support_radius=h, speed_of_sound=30.0,
+                         density_model="modified" if modified else "standard", interfacial_tension=sigma)
 
 
 @pytest.mark.parametrize("modified", [True, False])
@@ -47,7 +22,7 @@ def test_pair_forces_sum_to_zero(rng, modified):
     phase = rng.integers(0, 3, len(x)).astype(np.int32)
     rho0 = np.array([1000.0, 200.0, 500.0])
     nu = np.array([0.01, 0.05, 0.002])
-    a, m, p = forces(x, v, phase, rho0, nu, d, h, modified)
+    a, p, m = forces(x, v, phase, rho0, nu, d, h, modified)
     assert np.count_nonzero(p) > len(x) // 2
     f = m[:, None] * a
     total = np.abs(f.sum(axis=0))
@@ -65,7 +40,7 @@ def test_viscosity_dissipates_kinetic_energy(rng):
     phase = np.zeros(len(x), np.int32)
     power = []
     for nu in (0.0, 0.05, 0.1):
-        a, m, _ = forces(x, v, phase, np.array([1000.0]), np.array([nu]), d, h, True)
+        a, _, m = forces(x, v, phase, np.array([1000.0]), np.array([nu]), d, h, True)
         power.append(np.sum(m * np.einsum("ij,ij->i", v, a)))
     assert power[0] == pytest.approx(0.0, abs=1e-9)  # pressure does no work on this shear flow
     assert power[1] < 0 and power[2] == pytest.approx(2 * power[1], rel=1e-9)
@@ -103,7 +78,7 @@ def test_tension_on_a_sphere_follows_laplace():
     x, centre, phase = _droplet(d, 1.4, R)
     v = np.zeros_like(x)
     rho0, nu = np.array([1000.0, 1000.0]), np.zeros(2)
-    a0, m, _ = forces(x, v, phase, rho0, nu, d, h, True, sigma=0.0)
+    a0, _, m = forces(x, v, phase, rho0, nu, d, h, True, sigma=0.0)
     a1, _, _ = forces(x, v, phase, rho0, nu, d, h, True, sigma=sigma)
     rhat = (x - centre) / np.linalg.norm(x - centre, axis=1)[:, None]
     pull = -np.sum(m * np.einsum("ij,ij->i", a1 - a0, rhat))

@@ -18,14 +18,14 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_w
-from ..neighbors import kernel_sum, neighbour_row, offset, point_cell, row_count
+from ..kernels import cubic_w, lattice_number_density
+from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, neighbour_row, offset, point_cell, row_count
 
-__all__ = ["density_pass", "densities_both"]
+__all__ = ["densities_both"]
 
 
 @nb.njit(cache=True, parallel=True)
-def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, reach, h,
+def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, reach, h,
                  mass, rest_density, tait_b, gamma, delta_lattice, modified,
                  delta, density, volume, pressure, nbr, nbr_count):
     """Fill delta, density (the model's), volume and clamped pressure of the first n particles,
@@ -72,48 +72,92 @@ def density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cel
         pressure[i] = p if p > 0.0 else 0.0
 
 
+def _check_particles(positions, phase, rest_density):
+    """Validated float64 (n, 3) positions, int32 (n,) phases in 0 .. n_phases - 1, positive densities."""
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    ph = np.asarray(phase)
+    rho0 = np.ascontiguousarray(rest_density, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3 or ph.shape != (x.shape[0],):
+        raise ValueError(f"positions must be (n, 3) and phase (n,), got {x.shape} and {ph.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("positions must be finite")
+    if rho0.ndim != 1 or rho0.size == 0 or not np.all(rho0 > 0):
+        raise ValueError(f"rest_density must list one positive density per phase [kg/m^3], got {rho0.tolist()}")
+    if ph.size and (not np.issubdtype(ph.dtype, np.integer) or ph.min() < 0 or ph.max() >= rho0.size):
+        raise ValueError(f"phase must hold integers in 0..{rho0.size - 1} (one per rest_density entry)")
+    return x, np.ascontiguousarray(ph, dtype=np.int32), rho0
+
+
+def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary_volumes, *, modified, tait_b,
+                      gamma, slots):
+    """Cell-sort checked particles (and boundary) on cells of h and run :func:`_density_pass`.
+
+    Returns a dict of the sorted state: ``order`` (sorted slot -> input index), ``x``,
+    ``phase``, ``grid``, ``bx``, ``bv``, ``bcs``, ``mass``, ``delta_lattice`` and the
+    pass's ``delta``, ``density``, ``volume``, ``pressure``, ``nbr``, ``nbr_count``.
+    """
+    bxp = np.zeros((0, 3)) if boundary_positions is None else np.ascontiguousarray(boundary_positions, float)
+    bv = np.zeros(0) if boundary_volumes is None else np.ascontiguousarray(boundary_volumes, float)
+    if bxp.ndim != 2 or bxp.shape[1] != 3 or bv.shape != (bxp.shape[0],):
+        raise ValueError(f"boundary_positions must be (nb, 3) and boundary_volumes (nb,), got {bxp.shape}, {bv.shape}")
+    allp = np.vstack([x, bxp]) if len(bxp) else x
+    grid = CellGrid.covering(allp.min(axis=0), allp.max(axis=0), h)
+    order, cs = counting_sort(assign_cells(x, grid), grid)
+    border, bcs = counting_sort(assign_cells(bxp, grid), grid) if len(bxp) else \
+        (np.zeros(0, np.int64), np.zeros(grid.n_cells + 1, np.int64))
+    dlat = lattice_number_density(d, h)
+    n = len(x)
+    st = dict(order=order, x=x[order], phase=phase[order], grid=grid, bx=bxp[border], bv=bv[border], bcs=bcs,
+              mass=rest_density / dlat, delta_lattice=dlat)
+    st.update((k, np.empty(n)) for k in ("delta", "density", "volume", "pressure"))
+    st["nbr_count"] = np.empty(n, np.int32)
+    while True:
+        st["nbr"] = np.empty((n, slots), np.int32)
+        _density_pass(n, st["x"], st["phase"], cs, st["bx"], st["bv"], bcs, grid.origin, 1.0 / h, grid.dims, 1, h,
+                      st["mass"], rest_density, tait_b, gamma, dlat, modified, st["delta"], st["density"],
+                      st["volume"], st["pressure"], st["nbr"], st["nbr_count"])
+        most = int(st["nbr_count"].max()) if n else 0
+        if slots == 0 or most <= slots:
+            return st
+        slots = most
+
+
 def densities_both(positions, phase, rest_density, *, particle_diameter, support_radius,
                    boundary_positions=None, boundary_volumes=None):
     """Modified (Eq. 8) and standard (Eq. 3) density of every particle, for Figure 2.
 
     Parameters
     ----------
-    positions : ndarray, shape (n, 3) [m]
-    phase : ndarray of int, shape (n,)
-    rest_density : ndarray, shape (n_phases,) [kg/m^3]
-    particle_diameter, support_radius : float [m], keyword-only
+    positions : array_like of float, shape (n, 3)
+        Particle centres [m].
+    phase : array_like of int, shape (n,)
+        Phase index of each particle, 0 .. n_phases - 1.
+    rest_density : array_like of float, shape (n_phases,)
+        rho0 of each phase [kg/m^3]; the masses are rho0 / delta_lattice (Eq. 7).
+    particle_diameter : float, keyword-only
+        Lattice spacing d [m].
+    support_radius : float, keyword-only
+        Kernel support h [m].
+    boundary_positions : array_like of float, shape (nb, 3), optional, keyword-only
+        Akinci boundary particles [m].
+    boundary_volumes : array_like of float, shape (nb,), optional, keyword-only
+        Their volumes V_b [m^3] (:func:`mpfluids.sph.boundary.boundary_volumes`).
 
     Returns
     -------
-    modified, standard : ndarray, shape (n,) [kg/m^3], in the input order.
+    modified, standard : ndarray of float64, shape (n,)
+        Densities [kg/m^3], in the input order.
     """
-    from ..kernels import lattice_number_density
-    from ..neighbors import CellGrid, assign_cells, counting_sort
-
-    x = np.ascontiguousarray(positions, dtype=np.float64)
-    phase = np.ascontiguousarray(phase, dtype=np.int32)
-    rest_density = np.asarray(rest_density, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3 or phase.shape != (x.shape[0],):
-        raise ValueError(f"positions must be (n, 3) and phase (n,), got {x.shape} and {phase.shape}")
+    x, phase, rest_density = _check_particles(positions, phase, rest_density)
     h, d = float(support_radius), float(particle_diameter)
-    bxp = np.zeros((0, 3)) if boundary_positions is None else np.ascontiguousarray(boundary_positions, float)
-    bv = np.zeros(0) if boundary_volumes is None else np.ascontiguousarray(boundary_volumes, float)
-    allp = np.vstack([x, bxp]) if len(bxp) else x
-    grid = CellGrid.covering(allp.min(axis=0), allp.max(axis=0), h)
-    order, cs = counting_sort(assign_cells(x, grid), grid)
-    border, bcs = counting_sort(assign_cells(bxp, grid), grid) if len(bxp) else (np.zeros(0, np.int64), np.zeros(grid.n_cells + 1, np.int64))
-    dlat = lattice_number_density(d, h)
-    mass = rest_density / dlat
-    tait_b = np.ones_like(rest_density)
+    if not (h > 0 and d > 0):
+        raise ValueError(f"particle_diameter and support_radius must be positive [m], got {d}, {h}")
+    tait_b = np.ones_like(rest_density)  # pressures are not wanted here
     out = {}
-    n = len(x)
-    nbr, nbr_count = np.empty((n, 0), np.int32), np.empty(n, np.int32)  # no list needed here
     for model, flag in (("modified", True), ("standard", False)):
-        delta, rho, vol, p = (np.empty(n) for _ in range(4))
-        density_pass(n, x[order], phase[order], cs, bxp[border], bv[border], bcs, grid.origin, 1.0 / h,
-                     grid.dims, 1, h, mass, rest_density, tait_b, 7.0, dlat, flag, delta, rho, vol, p,
-                     nbr, nbr_count)
-        res = np.empty(n)
-        res[order] = rho
+        st = _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary_volumes, modified=flag,
+                               tait_b=tait_b, gamma=7.0, slots=0)  # no neighbour list needed
+        res = np.empty(len(x))
+        res[st["order"]] = st["density"]
         out[model] = res
     return out["modified"], out["standard"]

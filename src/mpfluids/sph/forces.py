@@ -26,21 +26,23 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 from ..kernels import cubic_dw, cubic_w
 from ..neighbors import kernel_gradient_sum, offset, point_cell
+from .density import _check_particles, _sorted_densities
 
-__all__ = ["colour_pass", "normal_pass", "force_pass", "integrate", "squared_norms"]
+__all__ = ["accelerations"]
 
 
 @nb.njit(cache=True, inline="always")
-def independent_indicators(n_phases):
+def _independent_indicators(n_phases):
     """Indicators whose normals and curvatures are computed (two phases: one suffices)."""
     return 1 if n_phases == 2 else n_phases
 
 
 @nb.njit(cache=True, parallel=True)
-def colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
+def _colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
     """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij.
 
     ``nbr``/``nbr_count``: the step's fluid neighbour list (see ``density_pass``).
@@ -62,13 +64,13 @@ def colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
 
 
 @nb.njit(cache=True, parallel=True)
-def normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
+def _normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
     """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h).
 
     With two phases only phase 0's is computed: the Shepard-normalised indicators sum to
     one, so phase 1's normal is minus phase 0's.
     """
-    n_phases = independent_indicators(colour.shape[1])
+    n_phases = _independent_indicators(colour.shape[1])
     threshold = 0.1 / h
     for i in nb.prange(n):
         for k in range(n_phases):
@@ -95,7 +97,7 @@ def normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
 
 
 @nb.njit(cache=True, parallel=True)
-def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bvol, bcell_start,
+def _force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bvol, bcell_start,
                origin, inv_cell, dims, reach, h, mass, dyn_viscosity, delta_lattice, modified,
                sigma, normal, nhat, shepard, curvature, gravity, accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
@@ -110,7 +112,7 @@ def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bv
     eta2 = 0.01 * h2
     visc_factor = 2.0 * (3 + 2)
     tension = sigma > 0.0
-    n_phases = independent_indicators(curvature.shape[1])
+    n_phases = _independent_indicators(curvature.shape[1])
     # Two phases: the second indicator's half of the force equals the first's.
     sigma_k = sigma if curvature.shape[1] == 2 else 0.5 * sigma
     for i in nb.prange(n):
@@ -182,7 +184,7 @@ def force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bv
 
 
 @nb.njit(cache=True, parallel=True)
-def integrate(n, x, v, accel, dt):
+def _integrate(n, x, v, accel, dt):
     """Symplectic Euler: v += dt a, then x += dt v with the new v."""
     for i in nb.prange(n):
         for c in range(3):
@@ -192,8 +194,79 @@ def integrate(n, x, v, accel, dt):
 
 
 @nb.njit(cache=True, parallel=True)
-def squared_norms(n, v, accel, speed2, accel2):
+def _squared_norms(n, v, accel, speed2, accel2):
     """|v_i|^2 and |a_i|^2 into preallocated arrays (their maxima set the time step)."""
     for i in nb.prange(n):
         speed2[i] = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
         accel2[i] = accel[i, 0] ** 2 + accel[i, 1] ** 2 + accel[i, 2] ** 2
+
+
+def accelerations(positions, velocities, phase, rest_density, kinematic_viscosity, *, particle_diameter,
+                  support_radius, speed_of_sound, gamma=7.0, density_model="modified", interfacial_tension=0.0,
+                  gravity=(0.0, 0.0, 0.0)):
+    """Accelerations of free particles (no boundary) from one evaluation of a simulation step.
+
+    Density (Eq. 8 modified or Eq. 3 standard), Tait pressure (Eqs. 4, 10), pressure force
+    (Eq. 17 or Eq. 5), viscosity (Eq. 6), interfacial tension (Eqs. 18-21) and gravity, as
+    :class:`mpfluids.sph.simulate.Simulator` computes them.
+
+    Parameters
+    ----------
+    positions, velocities : array_like of float, shape (n, 3)
+        Particle centres [m] and velocities [m/s].
+    phase : array_like of int, shape (n,)
+        Phase index of each particle, 0 .. n_phases - 1.
+    rest_density, kinematic_viscosity : array_like of float, shape (n_phases,)
+        rho0 [kg/m^3] and nu [m^2/s] of each phase.
+    particle_diameter, support_radius : float, keyword-only
+        Lattice spacing d and kernel support h [m].
+    speed_of_sound : float, keyword-only
+        c_s [m/s] of the Tait equation, B = rho0 c_s^2 / gamma.
+    gamma : float, optional, keyword-only
+        Tait exponent.
+    density_model : {"modified", "standard"}, optional, keyword-only
+    interfacial_tension : float, optional, keyword-only
+        sigma [N/m]; 0 switches tension off.
+    gravity : array_like of float, shape (3,), optional, keyword-only
+        [m/s^2].
+
+    Returns
+    -------
+    acceleration : ndarray of float64, shape (n, 3)
+        [m/s^2], in the input order.
+    pressure : ndarray of float64, shape (n,)
+        Clamped Tait pressure [Pa].
+    mass : ndarray of float64, shape (n,)
+        Particle masses rho0 / delta_lattice [kg].
+    """
+    x, ph, rho0 = _check_particles(positions, phase, rest_density)
+    v = np.ascontiguousarray(velocities, dtype=np.float64)
+    nu = np.ascontiguousarray(kinematic_viscosity, dtype=np.float64)
+    g = np.ascontiguousarray(gravity, dtype=np.float64)
+    if v.shape != x.shape or nu.shape != rho0.shape or g.shape != (3,):
+        raise ValueError(f"velocities must be {x.shape}, kinematic_viscosity {rho0.shape} and gravity (3,), "
+                         f"got {v.shape}, {nu.shape}, {g.shape}")
+    if density_model not in ("modified", "standard"):
+        raise ValueError(f"density_model must be 'modified' or 'standard', got {density_model!r}")
+    d, h, sigma = float(particle_diameter), float(support_radius), float(interfacial_tension)
+    if not (d > 0 and h > 0 and speed_of_sound > 0 and sigma >= 0):
+        raise ValueError("particle_diameter, support_radius and speed_of_sound must be positive, "
+                         f"interfacial_tension >= 0; got {d}, {h}, {speed_of_sound}, {sigma}")
+    modified = density_model == "modified"
+    st = _sorted_densities(x, ph, rho0, d, h, None, None, modified=modified,
+                           tait_b=rho0 * float(speed_of_sound) ** 2 / gamma, gamma=float(gamma), slots=64)
+    n, P = len(x), len(rho0)
+    xs, ps, nbr, cnt = st["x"], st["phase"], st["nbr"], st["nbr_count"]
+    colour, shepard = np.zeros((n, P)), np.zeros(n)
+    normal, nhat, curvature = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
+    if sigma > 0:
+        _colour_pass(n, xs, ps, st["volume"], nbr, cnt, h, colour, shepard)
+        _normal_pass(n, xs, st["volume"], colour, nbr, cnt, h, normal, nhat)
+    a = np.empty((n, 3))
+    grid = st["grid"]
+    _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["density"], st["pressure"], nbr, cnt, st["bx"], st["bv"],
+                st["bcs"], grid.origin, 1.0 / h, grid.dims, 1, h, st["mass"], rho0 * nu, st["delta_lattice"], modified,
+                sigma, normal, nhat, shepard, curvature, g, a)
+    acc, p = np.empty_like(a), np.empty(n)
+    acc[st["order"]], p[st["order"]] = a, st["pressure"]
+    return acc, p, st["mass"][ph]

@@ -29,9 +29,9 @@ from ..kernels import lattice_number_density
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
-from .density import density_pass
+from .density import _density_pass
 from .emitter import Emitter
-from .forces import colour_pass, force_pass, integrate, normal_pass, squared_norms
+from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
 from .initial import fluid_particles
 
 __all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path", "set_threads"]
@@ -213,7 +213,7 @@ class Simulator:
     def _density(self):
         g, b, n = self.grid, self.boundary, self.n
         while True:
-            density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
+            _density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
                          g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density,
                          self.tait_b, self.scene.gamma, self.delta_lattice, self.modified,
                          self.delta, self.density, self.volume, self.pressure, self._nbr, self._nbr_count)
@@ -231,11 +231,11 @@ class Simulator:
         g, b, n = self.grid, self.boundary, self.n
         sigma = self.scene.interfacial_tension
         if self.tension:
-            colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self.h,
+            _colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self.h,
                         self.colour, self.shepard)
-            normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self.h,
+            _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self.h,
                         self.normal, self.nhat)
-        force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
+        _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
                    self._nbr, self._nbr_count,
                    b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass,
                    self.dyn_viscosity, self.delta_lattice, self.modified, sigma if self.tension else 0.0,
@@ -243,7 +243,7 @@ class Simulator:
 
     def _time_step(self, limit: float) -> float:
         n = self.n
-        squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
+        _squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
         vmax = math.sqrt(self._speed2[:n].max()) if n else 0.0
         amax = math.sqrt(self._accel2[:n].max()) if n else 0.0
         if not (math.isfinite(vmax) and math.isfinite(amax)):
@@ -285,7 +285,7 @@ class Simulator:
         """One time step after :meth:`prepare`; ``limit`` caps dt [s]. Returns dt."""
         self._forces()
         dt = self._time_step(limit)
-        integrate(self.n, self.x, self.v, self.accel, dt)
+        _integrate(self.n, self.x, self.v, self.accel, dt)
         keep_inside(self.scene.container, self.n, self.x, self.v, self.d)
         self.t += dt
         self.step_count += 1
