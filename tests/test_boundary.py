@@ -38,7 +38,7 @@ def test_keep_inside_puts_particles_back_and_stops_outward_motion(container, out
     d = 0.1
     x = np.array(outside, float)
     v = -3.0 * np.array(inward, float) + np.array([0.0, 0.0, 0.0])  # moving outwards
-    keep_inside(container, len(x), x, v, d)
+    keep_inside(container, len(x), x, v, particle_diameter=d)
     assert np.all(container.contains(x, tol=1e-9))
     assert np.all(np.einsum("ij,ij->i", v, -np.array(inward, float)) <= 1e-12)
 
@@ -49,5 +49,5 @@ def test_keep_inside_leaves_interior_and_spilled_particles_alone():
     x = np.array([[0.5, 0.0, 1.0], [3.0, 0.0, 1.0], [2.0, 0.0, 3.0]])  # inside, spilled, above the rim
     v = np.ones_like(x)
     x0, v0 = x.copy(), v.copy()
-    keep_inside(gob, len(x), x, v, d)
+    keep_inside(gob, len(x), x, v, particle_diameter=d)
     assert np.array_equal(x, x0) and np.array_equal(v, v0)

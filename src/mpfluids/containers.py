@@ -31,17 +31,43 @@ class Box:
     closed: bool = True
 
     def bounds(self):
+        """Lower and upper corner (3,) [m] of the container's bounding box."""
         return self.lower.copy(), self.upper.copy()
 
     def contains(self, p: np.ndarray, *, tol: float = 0.0) -> np.ndarray:
-        """Whether points (n, 3) lie inside, ``tol`` [m] beyond the walls still counting."""
+        """Whether points lie inside (above an open top counts as inside).
+
+        Parameters
+        ----------
+        p : ndarray of float, shape (n, 3)
+            Points [m].
+        tol : float, optional, keyword-only
+            Distance [m] beyond the walls that still counts as inside (negative: that far inside).
+
+        Returns
+        -------
+        ndarray of bool, shape (n,)
+        """
         inside = np.all((p >= self.lower - tol) & (p <= self.upper + tol), axis=1)
         if not self.closed:  # above an open top is not outside the container
             inside |= np.all((p[:, :2] >= self.lower[:2] - tol) & (p[:, :2] <= self.upper[:2] + tol), axis=1) & (
                 p[:, 2] > self.upper[2])
         return inside
 
-    def sample_wall(self, d: float) -> np.ndarray:
+    def sample_wall(self, particle_diameter: float) -> np.ndarray:
+        """Akinci boundary particles d/2 outside the walls, spaced about d (Akinci et al. 2012).
+
+        Parameters
+        ----------
+        particle_diameter : float
+            Sampling spacing d [m], the fluid's lattice spacing.
+
+        Returns
+        -------
+        ndarray of float64, shape (nb, 3)
+            Boundary particle centres [m].
+        """
+        d = float(particle_diameter)
         lo = self.lower - 0.5 * d
         hi = self.upper + 0.5 * d
         gx, gy, gz = (_grid_1d(lo[k], hi[k], d) for k in range(3))
@@ -74,18 +100,22 @@ class Cylinder:
     closed: bool = True
 
     def bounds(self):
+        """Lower and upper corner (3,) [m] of the bounding box."""
         c = self.center
         return (np.array([c[0] - self.radius, c[1] - self.radius, self.bottom]),
                 np.array([c[0] + self.radius, c[1] + self.radius, self.bottom + self.height]))
 
     def contains(self, p, *, tol: float = 0.0):
+        """Whether points (n, 3) [m] lie inside, as :meth:`Box.contains`; bool (n,)."""
         r = np.hypot(p[:, 0] - self.center[0], p[:, 1] - self.center[1])
         ok = (r <= self.radius + tol) & (p[:, 2] >= self.bottom - tol)
         if self.closed:
             ok &= p[:, 2] <= self.bottom + self.height + tol
         return ok
 
-    def sample_wall(self, d: float) -> np.ndarray:
+    def sample_wall(self, particle_diameter: float) -> np.ndarray:
+        """Boundary particles (nb, 3) [m] d/2 outside the wall; as :meth:`Box.sample_wall`."""
+        d = float(particle_diameter)
         R = self.radius + 0.5 * d
         z0, z1 = self.bottom - 0.5 * d, self.bottom + self.height + 0.5 * d
         n_theta = max(int(round(2 * math.pi * R / d)), 6)
@@ -123,6 +153,7 @@ class Goblet:
     center: np.ndarray
 
     def bounds(self):
+        """Lower and upper corner (3,) [m] of the bounding box."""
         rmax = float(self.profile[:, 0].max())
         c = self.center
         return (np.array([c[0] - rmax, c[1] - rmax, self.profile[0, 1]]),
@@ -136,13 +167,16 @@ class Goblet:
         return np.where(z < zp[0], 0.0, r)
 
     def contains(self, p, *, tol: float = 0.0):
+        """Whether points (n, 3) [m] lie inside, as :meth:`Box.contains`; bool (n,)."""
         r = np.hypot(p[:, 0] - self.center[0], p[:, 1] - self.center[1])
         z = p[:, 2]
         rim = self.profile[-1, 1]
         below_rim = (z >= self.profile[0, 1] - tol) & (r <= self.radius_at(np.minimum(z, rim)) + tol)
         return np.where(z > rim, True, below_rim)
 
-    def sample_wall(self, d: float) -> np.ndarray:
+    def sample_wall(self, particle_diameter: float) -> np.ndarray:
+        """Boundary particles (nb, 3) [m] d/2 outside the wall; as :meth:`Box.sample_wall`."""
+        d = float(particle_diameter)
         prof = self.profile
         seg = np.diff(prof, axis=0)
         lengths = np.hypot(seg[:, 0], seg[:, 1])
@@ -165,7 +199,17 @@ class Goblet:
 
 
 def make_container(spec: dict):
-    """Container from a validated scene-file mapping."""
+    """Container from a validated scene-file mapping.
+
+    Parameters
+    ----------
+    spec : dict
+        The scene's ``container`` mapping (``shape`` box, cylinder or goblet and its keys).
+
+    Returns
+    -------
+    Box, Cylinder or Goblet
+    """
     shape = spec["shape"]
     if shape == "box":
         return Box(np.asarray(spec["min"], float), np.asarray(spec["max"], float), bool(spec.get("closed", True)))

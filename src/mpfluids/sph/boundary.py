@@ -30,6 +30,7 @@ import numpy as np
 
 from ..kernels import lattice_kernel_sum, lattice_number_density
 from ..lattice import site_offsets
+from ..containers import Box, Cylinder, Goblet
 from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 
 __all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside"]
@@ -65,6 +66,15 @@ def _volumes(xb, ones, cell_start, origin, inv_cell, dims, h, gamma, out):
 class BoundarySet:
     """Static boundary particles sorted by the simulation's cell grid.
 
+    Parameters
+    ----------
+    positions : ndarray of float64, shape (nb, 3)
+        Boundary particle centres [m], any order.
+    volumes : ndarray of float64, shape (nb,)
+        Their volumes [m^3].
+    grid : CellGrid
+        The grid to sort them into.
+
     Attributes
     ----------
     positions : ndarray, shape (nb, 3) [m], cell-sorted
@@ -83,9 +93,29 @@ class BoundarySet:
         return self.positions.shape[0]
 
 
-def boundary_volumes(positions: np.ndarray, h: float, *, gamma: float = 1.0) -> np.ndarray:
-    """Akinci volumes V_b = gamma / sum_b' W(x_b - x_b', h) [m^3] of boundary particles (nb, 3)."""
+def boundary_volumes(positions, support_radius: float, *, gamma: float = 1.0) -> np.ndarray:
+    """Akinci volumes V_b = gamma / sum_b' W(x_b - x_b', h) of boundary particles (Akinci 2012, Eq. 4 there).
+
+    Parameters
+    ----------
+    positions : array_like of float, shape (nb, 3)
+        Boundary particle centres [m].
+    support_radius : float
+        Kernel support h [m], positive.
+    gamma : float, optional, keyword-only
+        Scale of the volumes (:func:`wall_volume_factor` makes a flat wall act as a lattice layer).
+
+    Returns
+    -------
+    ndarray of float64, shape (nb,)
+        V_b [m^3], in the input order.
+    """
     positions = np.ascontiguousarray(positions, dtype=np.float64)
+    h = float(support_radius)
+    if positions.ndim != 2 or positions.shape[1] != 3 or not np.all(np.isfinite(positions)):
+        raise ValueError(f"boundary positions must be finite, shape (nb, 3); got shape {positions.shape}")
+    if not (h > 0 and gamma > 0):
+        raise ValueError(f"support_radius and gamma must be positive, got {support_radius!r}, {gamma!r}")
     if positions.shape[0] == 0:
         return np.zeros(0)
     grid = CellGrid.covering(positions.min(axis=0), positions.max(axis=0), h)
@@ -99,8 +129,23 @@ def boundary_volumes(positions: np.ndarray, h: float, *, gamma: float = 1.0) -> 
     return vol
 
 
-def build_boundary(container, d: float, h: float, grid: CellGrid) -> BoundarySet:
-    """Sample the container's walls at spacing d, compute volumes and sort them into ``grid``."""
+def build_boundary(container, grid: CellGrid, *, particle_diameter: float, support_radius: float) -> BoundarySet:
+    """Sample the container's walls, give them Akinci volumes and sort them into ``grid``.
+
+    Parameters
+    ----------
+    container : Box, Cylinder or Goblet
+        The scene's container (:mod:`mpfluids.containers`).
+    grid : CellGrid
+        The simulation's cell grid.
+    particle_diameter, support_radius : float, keyword-only
+        Lattice spacing d (the wall sampling) and kernel support h [m].
+
+    Returns
+    -------
+    BoundarySet
+    """
+    d, h = float(particle_diameter), float(support_radius)
     pos = np.ascontiguousarray(container.sample_wall(d), dtype=np.float64)
     return BoundarySet(pos, boundary_volumes(pos, h, gamma=wall_volume_factor(d, h)), grid)
 
@@ -208,10 +253,27 @@ def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, shell):
             v[i, 2] -= vn * nz
 
 
-def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, d: float):
-    """Put particles that crossed the container surface back onto it (in place)."""
-    from ..containers import Box, Cylinder, Goblet
+def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, *, particle_diameter: float):
+    """Put the first ``n`` particles that crossed the container surface back onto it (in place).
 
+    The outward velocity of a particle put back is dropped (an inelastic wall; see the
+    module docstring); a goblet only catches particles within 2 d outside its wall.
+
+    Parameters
+    ----------
+    container : Box, Cylinder or Goblet
+    n : int
+        Active particles, 0 <= n <= len(x).
+    x, v : ndarray of float64, shape (cap, 3), C-contiguous
+        Positions [m] and velocities [m/s], changed in place.
+    particle_diameter : float, keyword-only
+        d [m].
+    """
+    if not (x.dtype == v.dtype == np.float64 and x.shape == v.shape and x.ndim == 2 and x.shape[1] == 3
+            and x.flags.c_contiguous and v.flags.c_contiguous and 0 <= n <= x.shape[0]):
+        raise ValueError(f"x and v must be C-contiguous float64 (cap, 3) arrays and 0 <= n <= cap; got "
+                         f"{x.dtype} {x.shape}, {v.dtype} {v.shape}, n = {n}")
+    d = float(particle_diameter)
     clearance = 0.0
     if isinstance(container, Box):
         _keep_in_box(n, x, v, container.lower, container.upper, container.closed, clearance)

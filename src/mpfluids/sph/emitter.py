@@ -18,8 +18,28 @@ from ..scene import EmitterSpec
 __all__ = ["Emitter", "disc_sites"]
 
 
-def disc_sites(center, normal, radius: float, d: float) -> np.ndarray:
-    """Square-lattice sites (n, 3) at spacing d on a disc, all within ``radius - d/2``."""
+def disc_sites(center, normal, radius: float, *, particle_diameter: float) -> np.ndarray:
+    """Square-lattice sites at spacing d on a disc, all within ``radius - d/2`` of its centre.
+
+    Parameters
+    ----------
+    center : array_like of float, shape (3,)
+        Disc centre [m] (a site).
+    normal : array_like of float, shape (3,)
+        Disc normal, any length > 0.
+    radius : float
+        Disc radius [m].
+    particle_diameter : float, keyword-only
+        Site spacing d [m], positive.
+
+    Returns
+    -------
+    ndarray of float64, shape (n, 3)
+        Sites [m].
+    """
+    d = float(particle_diameter)
+    if not (d > 0 and np.linalg.norm(normal) > 0):
+        raise ValueError(f"particle_diameter must be positive and normal non-zero, got {d}, {normal}")
     normal = np.asarray(normal, float) / np.linalg.norm(normal)
     helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(normal, helper)
@@ -45,26 +65,58 @@ class Emitter:
     next_time: float = 0.0
 
     @classmethod
-    def from_spec(cls, spec: EmitterSpec, d: float) -> "Emitter":
-        sites = disc_sites(spec.center, spec.normal, spec.radius, d)
+    def from_spec(cls, spec: EmitterSpec, *, particle_diameter: float) -> "Emitter":
+        """A source at the start of its run.
+
+        Parameters
+        ----------
+        spec : EmitterSpec
+            The scene's validated emitter.
+        particle_diameter : float, keyword-only
+            d [m]: site spacing and layer distance.
+
+        Returns
+        -------
+        Emitter
+        """
+        d = float(particle_diameter)
+        sites = disc_sites(spec.center, spec.normal, spec.radius, particle_diameter=d)
         interval = max(d / spec.speed, len(sites) / spec.rate)
         return cls(spec=spec, sites=sites, velocity=spec.speed * spec.normal, interval=interval, next_time=spec.start)
 
     def capacity(self, end_time: float) -> int:
-        """Largest number of particles this source can emit before ``end_time``."""
+        """Largest number of particles this source can emit up to ``end_time`` [s] (sizes the state arrays)."""
         stop = min(self.spec.stop, end_time)
         layers = int(math.floor(max(stop - self.spec.start, 0.0) / self.interval)) + 1
         return int(min(self.spec.max_particles, layers * len(self.sites)))
 
     def due(self, t: float) -> int:
-        """Number of particles to emit at time t (0 if no layer is due)."""
+        """Number of particles to emit at time t [s] (0 if no layer is due)."""
         if t + 1e-12 < self.next_time or t >= self.spec.stop or self.emitted >= self.spec.max_particles:
             return 0
         return int(min(len(self.sites), self.spec.max_particles - self.emitted))
 
     def emit_into(self, t: float, x: np.ndarray, v: np.ndarray, phase: np.ndarray, ids: np.ndarray,
                   start: int, next_id: int) -> int:
-        """Write the due layer into slots start.. of the state arrays; returns the count."""
+        """Write the layer due at t [s] into slots ``start ..`` of the state arrays (in place).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x, v : ndarray of float64, shape (cap, 3)
+            Positions [m] and velocities [m/s].
+        phase, ids : ndarray of int32, int64, shape (cap,)
+        start : int
+            First free slot.
+        next_id : int
+            Identity of the first new particle.
+
+        Returns
+        -------
+        int
+            Particles written (0 if none is due).
+        """
         k = self.due(t)
         if k == 0:
             return 0

@@ -48,22 +48,49 @@ def _block_sites(block: dict, d: float, anchor: np.ndarray):
     return k, x
 
 
-def lattice_block(block: dict, d: float, *, anchor=None) -> np.ndarray:
-    """Lattice sites (n, 3) [m] of one fluid block (a validated ``fluid`` mapping).
+def lattice_block(block: dict, particle_diameter: float, *, anchor=None) -> np.ndarray:
+    """Lattice sites of one fluid block.
 
-    ``anchor`` (3,) [m]: the lattice's origin, sites at anchor + (k + 1/2) d; by default
-    the block's own lower corner, so a block whose extent is a multiple of d gets its
-    sites d/2 inside every face.
+    Parameters
+    ----------
+    block : dict
+        A validated ``fluid`` mapping (box: ``min``, ``max``; cylinder: ``center``,
+        ``radius``, ``bottom``, ``height``).
+    particle_diameter : float
+        Lattice spacing d [m].
+    anchor : array_like of float, shape (3,), optional, keyword-only
+        The lattice's origin [m], sites at anchor + (k + 1/2) d; by default the block's own
+        lower corner, so a block whose extent is a multiple of d gets its sites d/2
+        inside every face.
+
+    Returns
+    -------
+    ndarray of float64, shape (n, 3)
+        Site centres [m], x slowest.
     """
+    d = float(particle_diameter)
+    if not d > 0:
+        raise ValueError(f"particle_diameter must be positive, got {particle_diameter!r}")
     anchor = _block_bounds(block)[0] if anchor is None else np.asarray(anchor, float)
     return _block_sites(block, d, anchor)[1]
 
 
 def fluid_particles(scene: Scene):
-    """Positions (n, 3) [m] and phase indices (n,) of all fluid blocks, jittered by the scene's seed.
+    """Initial particles of all fluid blocks, jittered by the scene's seed.
 
     Blocks are cut from one lattice (see the module docstring); where blocks overlap, the
     earlier block keeps the site.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    positions : ndarray of float64, shape (n, 3)
+        [m].
+    phase : ndarray of int32, shape (n,)
+        Phase index of each particle.
     """
     d = scene.particle_diameter
     if not scene.fluid:

@@ -123,7 +123,7 @@ class Simulator:
         self.density_model = model
 
         x0, ph0 = fluid_particles(scene)
-        self.emitters = [Emitter.from_spec(e, d) for e in scene.emitters]
+        self.emitters = [Emitter.from_spec(e, particle_diameter=d) for e in scene.emitters]
         cap = len(x0) + sum(e.capacity(scene.end_time) for e in self.emitters)
         self.capacity = cap
 
@@ -135,7 +135,7 @@ class Simulator:
         # Cells of h / 2 searched two cells deep: fewer candidate pairs than cells of h.
         self.reach = 2
         self.grid = CellGrid.covering(lo, hi, h / self.reach, margin_cells=2 * self.reach)
-        self.boundary = build_boundary(scene.container, d, h, self.grid)
+        self.boundary = build_boundary(scene.container, self.grid, particle_diameter=d, support_radius=h)
 
         rho0 = scene.rest_densities
         self.rest_density = rho0
@@ -286,7 +286,7 @@ class Simulator:
         self._forces()
         dt = self._time_step(limit)
         _integrate(self.n, self.x, self.v, self.accel, dt)
-        keep_inside(self.scene.container, self.n, self.x, self.v, self.d)
+        keep_inside(self.scene.container, self.n, self.x, self.v, particle_diameter=self.d)
         self.t += dt
         self.step_count += 1
         self.last_dt = dt
