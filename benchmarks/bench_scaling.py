@@ -34,13 +34,12 @@ def _rss_mb() -> float:
 
 
 def one(n_total: int, steps: int, extract: bool, threads: int) -> dict:
-    import numba
     import numpy as np
 
     from bench_sph import our_scene, step_times
-    from mpfluids.sph.simulate import Simulator
+    from mpfluids.sph.simulate import Simulator, set_threads
 
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    set_threads(threads)
     warm = Simulator(our_scene(2000, 0.5))  # compile / load caches, outside the measurement
     for _ in range(3):
         warm.step()

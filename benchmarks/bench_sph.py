@@ -99,9 +99,9 @@ def main(argv=None):
     ap.add_argument("--smoke", action="store_true", help="tiny run, no result file")
     ap.add_argument("--out", type=Path, default=HERE / "results" / "sph.json")
     a = ap.parse_args(argv)
-    import numba
+    from mpfluids.sph.simulate import set_threads
 
-    numba.set_num_threads(min(a.threads, numba.config.NUMBA_NUM_THREADS))
+    set_threads(a.threads)
     rows = []
     for n in a.sizes:
         row = {"n_requested": n}

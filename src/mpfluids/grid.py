@@ -56,6 +56,11 @@ class Grid:
         margin : float
             Extra distance on every side [m], non-negative; one kernel support, so that
             every non-zero field value lies on the grid.
+
+        Returns
+        -------
+        Grid
+            Origin snapped to a multiple of ``spacing``.
         """
         if not spacing > 0:
             raise ValueError(f"spacing (cell_size) must be positive [m], got {spacing!r}")

@@ -49,7 +49,21 @@ class CellGrid:
 
     @classmethod
     def covering(cls, lower, upper, cell_size: float, *, margin_cells: int = 1) -> "CellGrid":
-        """Grid covering the box [lower, upper] plus ``margin_cells`` cells on every side."""
+        """Grid covering the box [lower, upper] plus ``margin_cells`` cells on every side.
+
+        Parameters
+        ----------
+        lower, upper : array_like of float, shape (3,)
+            Corners of the box [m].
+        cell_size : float
+            Cell edge [m], positive: the neighbour radius divided by the loops' ``reach``.
+        margin_cells : int, optional, keyword-only
+            Cells added on every side.
+
+        Returns
+        -------
+        CellGrid
+        """
         if not cell_size > 0:
             raise ValueError(f"cell_size must be positive, got {cell_size!r}")
         lower = np.asarray(lower, dtype=np.float64) - margin_cells * cell_size
@@ -59,6 +73,7 @@ class CellGrid:
 
     @property
     def n_cells(self) -> int:
+        """Number of cells."""
         return int(np.prod(self.dims))
 
 
@@ -202,7 +217,22 @@ def _counting_sort(cell_of, n, cell_start, order):
 
 
 def assign_cells(positions: np.ndarray, grid: CellGrid, *, out: np.ndarray | None = None, n: int | None = None):
-    """Linear cell index of each of the first ``n`` particles (int64)."""
+    """Linear cell index ``cx + nx (cy + ny cz)`` of each of the first ``n`` particles.
+
+    Parameters
+    ----------
+    positions : array_like of float, shape (cap, 3)
+        Points [m]; outside the grid they are clamped into its border cells.
+    grid : CellGrid
+    out : ndarray of int64, shape (>= n,), optional, keyword-only
+        Preallocated result (the time loop's).
+    n : int, optional, keyword-only
+        Points to assign (default all).
+
+    Returns
+    -------
+    ndarray of int64, shape (n,) (``out`` if given)
+    """
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     n = positions.shape[0] if n is None else n
     if out is None:
@@ -214,6 +244,14 @@ def assign_cells(positions: np.ndarray, grid: CellGrid, *, out: np.ndarray | Non
 def counting_sort(cell_of: np.ndarray, grid: CellGrid, *, n: int | None = None,
                   cell_start: np.ndarray | None = None, order: np.ndarray | None = None):
     """Stable counting sort by cell.
+
+    Parameters
+    ----------
+    cell_of : ndarray of int64, shape (>= n,)
+        Cell of each point (:func:`assign_cells`).
+    grid : CellGrid
+    n, cell_start, order : optional, keyword-only
+        Points to sort (default all) and preallocated results.
 
     Returns
     -------

@@ -16,7 +16,23 @@ __all__ = ["save_fields", "load_fields"]
 
 
 def save_fields(path, inside, grid, *, method: str, time: float = 0.0) -> Path:
-    """Write the per-phase implicit functions and their grid (compressed)."""
+    """Write the per-phase implicit functions and their grid (compressed ``.npz``).
+
+    Parameters
+    ----------
+    path : str or Path
+    inside : array_like of float, shape (n_phases, nx, ny, nz)
+        Positive inside each phase; stored as float32.
+    grid : Grid
+    method : str, keyword-only
+        The extraction method's name.
+    time : float, optional, keyword-only
+        Frame time [s].
+
+    Returns
+    -------
+    Path
+    """
     path = Path(path)
     np.savez_compressed(path, inside=np.asarray(inside, dtype=np.float32), origin=grid.origin,
                         spacing=np.float64(grid.spacing), shape=np.asarray(grid.shape, dtype=np.int64),
@@ -25,7 +41,19 @@ def save_fields(path, inside, grid, *, method: str, time: float = 0.0) -> Path:
 
 
 def load_fields(path):
-    """Read ``fields.npz``: returns (inside, grid, meta dict with method and time)."""
+    """Read a file of :func:`save_fields`.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    inside : ndarray of float32, shape (n_phases, nx, ny, nz)
+    grid : Grid
+    meta : dict
+        ``method`` (str) and ``time`` (float, [s]).
+    """
     with np.load(path) as z:
         grid = Grid(z["origin"], float(z["spacing"]), tuple(int(s) for s in z["shape"]))
         return z["inside"], grid, dict(method=str(z["method"]), time=float(z["time"]))

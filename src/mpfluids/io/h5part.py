@@ -78,19 +78,29 @@ def _steps(f: h5py.File) -> list[int]:
 
 
 def frame_count(path) -> int:
-    """Number of ``Step#K`` groups in the file."""
+    """Number of frames (``Step#K`` groups) in the H5Part file at ``path`` (str or Path)."""
     with h5py.File(path, "r") as f:
         return len(_steps(f))
 
 
 def frame_times(path) -> np.ndarray:
-    """``TimeValue`` of every step, in step order [s]."""
+    """``TimeValue`` [s] of every frame of the H5Part file at ``path``, float64 (n_frames,), in step order."""
     with h5py.File(path, "r") as f:
         return np.array([float(f[f"Step#{k}"].attrs.get("TimeValue", 0.0)) for k in _steps(f)])
 
 
 def read_frame(path, frame: int | None = None) -> ParticleFrame:
-    """Read one frame; ``frame=None`` or a negative index counts from the end.
+    """Read one frame of an H5Part file (ours or another tool's, see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+    frame : int, optional
+        Frame index; None (the last) or negative counts from the end.
+
+    Returns
+    -------
+    ParticleFrame
 
     Raises
     ------
@@ -257,7 +267,20 @@ class FrameWriter:
                 f[f"Step#{k}"] = h5py.ExternalLink(f"{rel}/{self._part(k).name}", f"/Step#{k}")
 
     def write(self, time: float, fields: dict) -> int:
-        """Write one frame of 1-D ``fields`` (names as in the module docstring); returns its index."""
+        """Write one frame (atomically) and add it to the index.
+
+        Parameters
+        ----------
+        time : float
+            Frame time [s] (``TimeValue``).
+        fields : dict of str to ndarray, each shape (n,)
+            Datasets by name (see the module docstring).
+
+        Returns
+        -------
+        int
+            The frame's index K.
+        """
         k = self._next
         with _atomic_h5(self._part(k)) as f:
             g = f.create_group(f"Step#{k}")
@@ -279,7 +302,7 @@ class FrameWriter:
         shutil.rmtree(self.parts)
 
     def close(self):
-        pass
+        """Nothing to release (every write closes its file); for ``with`` blocks."""
 
     def __enter__(self):
         return self

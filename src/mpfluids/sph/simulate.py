@@ -282,7 +282,18 @@ class Simulator:
         self._density()
 
     def advance(self, limit: float = math.inf) -> float:
-        """One time step after :meth:`prepare`; ``limit`` caps dt [s]. Returns dt."""
+        """One time step after :meth:`prepare`: forces (Eqs. 5/17, 6, 18-21), dt (CFL), symplectic Euler.
+
+        Parameters
+        ----------
+        limit : float, optional
+            Largest dt [s] (to land on a frame time).
+
+        Returns
+        -------
+        float
+            The step's dt [s].
+        """
         self._forces()
         dt = self._time_step(limit)
         _integrate(self.n, self.x, self.v, self.accel, dt)
@@ -403,7 +414,18 @@ class Simulator:
 
 
 def checkpoint_path(out) -> Path:
-    """Where the checkpoint of a run writing ``out`` lives (beside its frame parts)."""
+    """Where the checkpoint of a run writing ``out`` lives (beside its frame parts).
+
+    Parameters
+    ----------
+    out : str or Path
+        The run's H5Part file.
+
+    Returns
+    -------
+    Path
+        ``OUT.parts/checkpoint.npz``.
+    """
     out = Path(out)
     return out.with_name(out.name + ".parts") / "checkpoint.npz"
 
@@ -425,9 +447,26 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
     On success the frames are gathered into one self-contained file. On failure (a
     :class:`SimulationError`, a kill) every frame completed before it stays readable.
 
+    Parameters
+    ----------
+    scene : Scene
+    out : str or Path
+        The H5Part file to write.
+    density_model : {"modified", "standard"}, optional, keyword-only
+        Overrides the scene's.
+    resume : bool, optional, keyword-only
+        Continue from the checkpoint beside ``out`` if there is one.
+    progress : bool, optional, keyword-only
+        A progress bar on stderr.
+    end_time : float, optional, keyword-only
+        Stop at this time [s] (default the scene's).
+
     Returns
     -------
-    (Simulator, RunStats)
+    sim : Simulator
+        At the end state.
+    stats : RunStats
+        Counters of this run (and ``note``).
     """
     sim = Simulator(scene, density_model=density_model)
     ckpt = checkpoint_path(out)
