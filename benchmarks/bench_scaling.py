@@ -34,6 +34,25 @@ def _rss_mb() -> float:
 
 
 def one(n_total: int, steps: int, extract: bool, threads: int) -> dict:
+    """Time per particle-step and memory per particle of one size (run in its own process).
+
+    Parameters
+    ----------
+    n_total : int
+        Particles.
+    steps : int
+        Timed steps.
+    extract : bool
+        Also time one surface extraction of the end state.
+    threads : int
+        numba threads.
+
+    Returns
+    -------
+    dict
+        ``n_particles``, ``seconds_per_step``, ``ns_per_particle_step``, RSS [MB],
+        ``bytes_per_particle`` and, with ``extract``, ``extract_us_per_particle``.
+    """
     import numpy as np
 
     from bench_sph import our_scene, step_times
@@ -71,6 +90,7 @@ def one(n_total: int, steps: int, extract: bool, threads: int) -> dict:
 
 
 def main(argv=None):
+    """Command line (``--help``): one subprocess per size; writes ``results/scaling.json``."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[10_000, 40_000, 160_000, 640_000])
     ap.add_argument("--steps", type=int, default=20)

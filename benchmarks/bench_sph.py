@@ -34,6 +34,19 @@ DT = 5e-4
 
 
 def our_scene(n_total: int, tension: float):
+    """The benchmark's two-block dam break (the peer's particles, :func:`block_dims`).
+
+    Parameters
+    ----------
+    n_total : int
+        Particles wanted, both blocks together.
+    tension : float
+        Interfacial tension sigma [N/m]; 0 switches it off.
+
+    Returns
+    -------
+    Scene
+    """
     from mpfluids.scene import scene_from_dict
 
     nx, ny, nz = block_dims(n_total // 2)  # peer's y (up) is our z
@@ -52,7 +65,13 @@ def our_scene(n_total: int, tension: float):
 
 
 def step_times(sim, steps: int) -> np.ndarray:
-    """Wall seconds of each of ``steps`` further steps of ``sim``."""
+    """Wall time of each of ``steps`` further steps of ``sim`` (a Simulator).
+
+    Returns
+    -------
+    ndarray of float64, shape (steps,)
+        Seconds per step.
+    """
     times = np.empty(steps)
     for k in range(steps):
         t0 = time.perf_counter()
@@ -62,6 +81,13 @@ def step_times(sim, steps: int) -> np.ndarray:
 
 
 def run_ours(n_total: int, steps: int, warmup: int, tension: float) -> dict:
+    """Time ``steps`` steps of :func:`our_scene` after ``warmup`` untimed ones.
+
+    Returns
+    -------
+    dict
+        ``n_particles``, ``dt`` [s], median and mean step [ms], ``particle_steps_per_s``.
+    """
     from mpfluids.sph.simulate import Simulator
 
     sim = Simulator(our_scene(n_total, tension))
@@ -75,6 +101,13 @@ def run_ours(n_total: int, steps: int, warmup: int, tension: float) -> dict:
 
 
 def run_peer(n_total: int, steps: int, warmup: int) -> dict | None:
+    """The same blocks in SPlisHSPlasH's WCSPH (``peers/splishsplash_wcsph.py``, a subprocess).
+
+    Returns
+    -------
+    dict or None
+        The peer's RESULT line plus ``particle_steps_per_s``; None if it did not run.
+    """
     script = HERE / "peers" / "splishsplash_wcsph.py"
     env = {**os.environ, "OMP_NUM_THREADS": "2", "LD_PRELOAD": "libGLdispatch.so.0"}
     cmd = [sys.executable, str(script), "--n", str(n_total), "--steps", str(steps), "--warmup", str(warmup),
@@ -90,6 +123,7 @@ def run_peer(n_total: int, steps: int, warmup: int) -> dict | None:
 
 
 def main(argv=None):
+    """Command line (``--help``); writes ``results/sph.json`` unless ``--smoke``; returns the rows (list of dict)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[20_000, 126_000, 252_000])
     ap.add_argument("--steps", type=int, default=100)

@@ -12,6 +12,7 @@ START, END = "<!-- results:start -->", "<!-- results:end -->"
 
 
 def sph_table(data: dict) -> str:
+    """Markdown table (str) of ``results/sph.json`` (``data``: its ``machine``, ``threads``, ``dt``, ``rows``)."""
     m = data["machine"]
     lines = [f"**Simulation** (`bench_sph.py`; {m['cpu']}, {data['threads']} threads, fixed dt {data['dt']} s)", "",
              "| particles | ours, tension off [M particle-steps/s] | ours, tension on | SPlisHSPlasH WCSPH | ratio off | ratio on |",
@@ -25,6 +26,7 @@ def sph_table(data: dict) -> str:
 
 
 def scaling_table(data: dict) -> str:
+    """Markdown table (str) of ``results/scaling.json`` (``data``: its ``threads`` and ``rows``)."""
     lines = [f"**Scaling** (`bench_scaling.py`; {data['threads']} threads, interfacial tension on)", "",
              "| particles | ns per particle-step | vs 40k | peak memory per particle [B] | extraction [us/particle] |",
              "|---:|---:|---:|---:|---:|"]
@@ -36,6 +38,7 @@ def scaling_table(data: dict) -> str:
 
 
 def surface_table(data: dict) -> str:
+    """Markdown table (str) of ``results/surface.json`` (``data``: its ``meta`` and ``results``)."""
     meta = data["meta"]
     lines = [f"**Surface extraction** (`bench_surface.py`; {meta['machine']['cpu']}, {meta['numba_threads']} threads, "
              f"{meta['statistic']} of {meta['reps']}; seconds, triangles summed over phases, peak memory growth [MiB])", "",
@@ -62,6 +65,7 @@ def surface_table(data: dict) -> str:
 
 
 def main():
+    """Write the tables of the result files that exist between the README's result markers."""
     parts = []
     for name, fn in (("sph.json", sph_table), ("surface.json", surface_table), ("scaling.json", scaling_table)):
         p = HERE / "results" / name

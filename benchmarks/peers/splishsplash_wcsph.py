@@ -42,6 +42,31 @@ D = 2 * R         # spacing
 
 def make_scene(n_total, boundary=2, kernel=None, viscosity=0.01, stiffness=50000.0,
                exponent=7.0, dt=5e-4, rho_heavy=1000.0, rho_light=200.0, gap=R):
+    """SPlisHSPlasH scene (dict for its JSON scene format) of the benchmark's two dam-break blocks.
+
+    Parameters
+    ----------
+    n_total : int
+        Fluid particles, both blocks (:func:`block_dims` per block).
+    boundary, kernel : int, optional
+        SPlisHSPlasH boundary handling and kernel method codes.
+    viscosity : float
+        Kinematic viscosity [m^2/s].
+    stiffness, exponent : float
+        WCSPH stiffness [Pa] and exponent.
+    dt : float
+        Fixed time step [s].
+    rho_heavy, rho_light : float
+        Rest densities [kg/m^3].
+    gap : float
+        Distance of the first particle from the wall [m].
+
+    Returns
+    -------
+    scene : dict
+    dims : tuple of 3 int
+        Particles per block along x, y (up), z.
+    """
     nx, ny, nz = block_dims(n_total // 2)
     # FluidBlocks place round(L/D)-1 particles per axis, first one at min + D.
     # Shift block min by gap-D so that the first particle sits `gap` from the wall.
@@ -94,6 +119,7 @@ def make_scene(n_total, boundary=2, kernel=None, viscosity=0.01, stiffness=50000
 
 
 def main():
+    """Command line (``--help``): time the scene's steps, print ``RESULT {json}``."""
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=20000, help="total fluid particles (2 blocks)")
     ap.add_argument("--steps", type=int, default=200, help="timed steps")
