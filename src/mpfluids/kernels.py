@@ -117,9 +117,9 @@ def kernel_value(r, support_radius: float) -> np.ndarray:
         W [1/m^3].
     """
     h = _check_support(support_radius)
-    r = np.ascontiguousarray(r, dtype=np.float64)
-    out = np.empty_like(r)
-    _w_of(r.reshape(-1), h, out.reshape(-1))
+    r = np.asarray(r, dtype=np.float64)
+    out = np.empty(r.shape)  # 0-d for a scalar r
+    _w_of(np.ascontiguousarray(r).reshape(-1), h, out.reshape(-1))
     return out
 
 

@@ -29,19 +29,34 @@ class SceneError(ValueError):
     """A scene file that cannot be simulated; the message names file, key and allowed values."""
 
 
-DEFAULT_COLORS = [(0.2, 0.4, 1.0), (1.0, 0.8, 0.1), (0.9, 0.15, 0.1), (0.2, 0.8, 0.3), (0.7, 0.3, 0.9)]
+DEFAULT_COLOURS = [(0.2, 0.4, 1.0), (1.0, 0.8, 0.1), (0.9, 0.15, 0.1), (0.2, 0.8, 0.3), (0.7, 0.3, 0.9)]
 
 
 @dataclass(frozen=True)
 class PhaseSpec:
+    """One fluid phase of a scene.
+
+    Attributes
+    ----------
+    name : str
+    rest_density : float
+        rho0 [kg/m^3].
+    viscosity : float
+        Kinematic artificial viscosity nu [m^2/s] (Eq. 6 uses mu = rho0 nu).
+    colour : tuple of 3 float
+        RGB in [0, 1] (the scene file's ``color`` key).
+    """
+
     name: str
-    rest_density: float  # kg/m^3
-    viscosity: float  # kinematic artificial viscosity, m^2/s
-    color: tuple
+    rest_density: float
+    viscosity: float
+    colour: tuple
 
 
 @dataclass(frozen=True)
 class EmitterSpec:
+    """One particle source of a scene (see :mod:`mpfluids.sph.emitter`); units in the comments."""
+
     phase: int
     center: np.ndarray  # m
     normal: np.ndarray  # unit
@@ -85,10 +100,12 @@ class Scene:
 
     @property
     def n_phases(self) -> int:
+        """Number of phases."""
         return len(self.phases)
 
     @property
     def rest_densities(self) -> np.ndarray:
+        """rho0 of each phase, float64 (n_phases,) [kg/m^3]."""
         return np.array([p.rest_density for p in self.phases])
 
 
@@ -136,6 +153,15 @@ def load_scene(path, *, overrides: dict | None = None) -> Scene:
     overrides : dict, optional
         Top-level keys replacing the file's (for example ``{"scale": 0.1}`` or
         ``{"time": {...}}``); validated like the file itself.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        Naming the file, the key and the allowed values or range.
     """
     path = Path(path)
     try:
@@ -154,7 +180,21 @@ def load_scene(path, *, overrides: dict | None = None) -> Scene:
 
 
 def scene_from_dict(data: dict, *, source: str = "<scene>", source_text: str | None = None) -> Scene:
-    """Validate a scene mapping (as read from YAML) and build the :class:`Scene`."""
+    """Validate a scene mapping (as read from YAML) and build the :class:`Scene`.
+
+    Parameters
+    ----------
+    data : dict
+        The scene's keys (see ``schemas/scene.schema.json``).
+    source : str, optional, keyword-only
+        Name used in error messages (a file name).
+    source_text : str, optional, keyword-only
+        The text the mapping came from (stored with the frames); default its YAML dump.
+
+    Returns
+    -------
+    Scene
+    """
     if not isinstance(data, dict):
         raise SceneError(f"{source}: a scene must be a mapping of keys, got {type(data).__name__}")
     data = _plain(data)
@@ -206,7 +246,17 @@ _BYTES_PER_PARTICLE, _BYTES_PER_BOUNDARY, _BYTES_PER_CELL = 600, 64, 8
 
 
 def estimate_memory(scene: "Scene") -> dict:
-    """Particle counts and bytes a simulation of ``scene`` would allocate, without allocating."""
+    """Particle counts and bytes a simulation of ``scene`` would allocate, without allocating.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    dict
+        ``fluid_particles``, ``boundary_particles``, ``cells`` (float counts) and ``bytes``.
+    """
     d, h = scene.particle_diameter, scene.support_radius
     n_fluid = 0.0
     for b in scene.fluid:
@@ -248,7 +298,7 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
         _require(names.index(name) == k, source, f"phases[{k}].name", f"{name!r} is used twice; phase names must be unique")
     phases = tuple(
         PhaseSpec(p["name"], float(p["rest_density"]), float(p.get("viscosity", 0.01)),
-                  tuple(float(c) for c in p.get("color", DEFAULT_COLORS[k % len(DEFAULT_COLORS)])))
+                  tuple(float(c) for c in p.get("color", DEFAULT_COLOURS[k % len(DEFAULT_COLOURS)])))
         for k, p in enumerate(data["phases"]))
 
     def phase_index(name, key):

@@ -324,7 +324,7 @@ class Simulator:
         return {
             "particle_diameter": sc.particle_diameter, "support_radius": sc.support_radius,
             "rest_density": sc.rest_densities, "phase_names": [p.name for p in sc.phases],
-            "phase_colors": np.array([p.color for p in sc.phases]), "scene": sc.source_text,
+            "phase_colors": np.array([p.colour for p in sc.phases]), "scene": sc.source_text,
             "scene_name": sc.name, "scale": sc.scale, "density_model": self.density_model,
             "mass": self.mass, "speed_of_sound": sc.speed_of_sound, "mpfluids_version": __version__,
         }
