@@ -18,7 +18,7 @@ attributes ``particle_diameter``, ``support_radius``, ``rest_density``.
 
 from __future__ import annotations
 
-import os
+import contextlib
 import re
 import shutil
 from dataclasses import dataclass
@@ -29,8 +29,10 @@ import numpy as np
 import yaml
 
 from ..containers import make_container
+from .atomic import atomic_file
 
-__all__ = ["ParticleFrame", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary", "read_container"]
+__all__ = ["ParticleFrame", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary",
+           "read_container"]
 
 _STEP = re.compile(r"^Step#(\d+)$")
 FORMAT = "H5Part/mpfluids-1"
@@ -79,19 +81,29 @@ def _steps(f: h5py.File) -> list[int]:
 
 
 def frame_count(path) -> int:
-    """Number of ``Step#K`` groups in the file."""
+    """Number of frames (``Step#K`` groups) in the H5Part file at ``path`` (str or Path)."""
     with h5py.File(path, "r") as f:
         return len(_steps(f))
 
 
 def frame_times(path) -> np.ndarray:
-    """``TimeValue`` of every step, in step order [s]."""
+    """``TimeValue`` [s] of every frame of the H5Part file at ``path``, float64 (n_frames,), in step order."""
     with h5py.File(path, "r") as f:
         return np.array([float(f[f"Step#{k}"].attrs.get("TimeValue", 0.0)) for k in _steps(f)])
 
 
 def read_frame(path, frame: int | None = None) -> ParticleFrame:
-    """Read one frame; ``frame=None`` or a negative index counts from the end.
+    """Read one frame of an H5Part file (ours or another tool's, see the module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+    frame : int, optional
+        Frame index; None (the last) or negative counts from the end.
+
+    Returns
+    -------
+    ParticleFrame
 
     Raises
     ------
@@ -204,14 +216,11 @@ def read_container(path):
     return make_container(yaml.safe_load(text)["container"])
 
 
+@contextlib.contextmanager
 def _atomic_h5(path: Path):
-    """Open ``path``'s temporary sibling for writing; :func:`_commit` renames it into place."""
-    tmp = path.with_name(path.name + ".tmp")
-    return tmp, h5py.File(tmp, "w")
-
-
-def _commit(tmp: Path, path: Path):
-    os.replace(tmp, path)  # atomic on POSIX: readers see the old file or the new one
+    """An HDF5 file opened for writing under a temporary name, renamed to ``path`` when complete."""
+    with atomic_file(path) as tmp, h5py.File(tmp, "w") as f:
+        yield f
 
 
 class FrameWriter:
@@ -243,21 +252,21 @@ class FrameWriter:
                 shutil.rmtree(self.parts)
             self.parts.mkdir(parents=True)
             self._next = 0
-            tmp, f = _atomic_h5(self.parts / "boundary.h5")
-            with f:
+            with _atomic_h5(self.parts / "boundary.h5") as f:
                 g = f.create_group("Boundary")
                 if boundary_positions is not None:
                     for axis, name in enumerate("xyz"):
                         g.create_dataset(name, data=np.ascontiguousarray(boundary_positions[:, axis]))
                     g.create_dataset("volume", data=boundary_volumes)
-            _commit(tmp, self.parts / "boundary.h5")
         else:
             if not (self.parts / "boundary.h5").exists():
                 raise ParticleFileError(f"{self.path}: no interrupted run to resume ({self.parts} is missing)")
             self._next = int(resume_frames)
-            for stale in self.parts.glob("step_*.h5*"):  # frames past the checkpoint are rewritten
+            for stale in self.parts.glob("step_*.h5"):  # frames past the checkpoint are rewritten
                 if int(stale.name.split("_")[1].split(".")[0]) >= self._next:
                     stale.unlink()
+            for stale in self.parts.glob(".*.part.h5"):  # a write the kill interrupted
+                stale.unlink()
         self._write_index()
 
     @property
@@ -268,8 +277,7 @@ class FrameWriter:
         return self.parts / f"step_{k:06d}.h5"
 
     def _write_index(self):
-        tmp, f = _atomic_h5(self.path)
-        with f:
+        with _atomic_h5(self.path) as f:
             for k, v in self.attrs.items():
                 f.attrs[k] = v
             f.attrs["format"] = FORMAT
@@ -277,35 +285,44 @@ class FrameWriter:
             f["Boundary"] = h5py.ExternalLink(f"{rel}/boundary.h5", "/Boundary")
             for k in range(self._next):
                 f[f"Step#{k}"] = h5py.ExternalLink(f"{rel}/{self._part(k).name}", f"/Step#{k}")
-        _commit(tmp, self.path)
 
     def write(self, time: float, fields: dict) -> int:
-        """Write one frame of 1-D ``fields`` (names as in the module docstring); returns its index."""
+        """Write one frame (atomically) and add it to the index.
+
+        Parameters
+        ----------
+        time : float
+            Frame time [s] (``TimeValue``).
+        fields : dict of str to ndarray, each shape (n,)
+            Datasets by name (see the module docstring).
+
+        Returns
+        -------
+        int
+            The frame's index K.
+        """
         k = self._next
-        tmp, f = _atomic_h5(self._part(k))
-        with f:
+        with _atomic_h5(self._part(k)) as f:
             g = f.create_group(f"Step#{k}")
             g.attrs["TimeValue"] = float(time)
             for name, arr in fields.items():
                 g.create_dataset(name, data=arr)
-        _commit(tmp, self._part(k))
         self._next += 1
         self._write_index()
         return k
 
     def finalize(self):
         """Copy every frame into one self-contained file (atomically) and remove the parts."""
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with h5py.File(self.path, "r") as src, h5py.File(tmp, "w") as dst:
-            for k, v in src.attrs.items():
-                dst.attrs[k] = v
-            for name in ["Boundary"] + [f"Step#{k}" for k in range(self._next)]:
-                src.copy(src[name], dst, name=name)  # follows the external link: copies the data
-        _commit(tmp, self.path)
+        with _atomic_h5(self.path) as dst:
+            with h5py.File(self.path, "r") as src:  # closed before the copy replaces it
+                for k, v in src.attrs.items():
+                    dst.attrs[k] = v
+                for name in ["Boundary"] + [f"Step#{k}" for k in range(self._next)]:
+                    src.copy(src[name], dst, name=name)  # follows the external link: copies the data
         shutil.rmtree(self.parts)
 
     def close(self):
-        pass
+        """Nothing to release (every write closes its file); for ``with`` blocks."""
 
     def __enter__(self):
         return self

@@ -28,44 +28,52 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_w, kernel_value, lattice_number_density
-from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+from ..kernels import lattice_kernel_sum, lattice_number_density
+from ..lattice import site_offsets
+from ..containers import Box, Cylinder, Goblet
+from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 
 __all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside"]
 
 
-def wall_volume_factor(d: float, h: float) -> float:
-    """gamma = (kernel sum over a square lattice plane) / (kernel sum over the cubic lattice)."""
-    n = int(math.ceil(h / d)) + 1
-    ax = np.arange(-n, n + 1) * d
-    gx, gy = np.meshgrid(ax, ax, indexing="ij")
-    plane = float(np.sum(kernel_value(np.sqrt(gx**2 + gy**2), h)))
-    return plane / lattice_number_density(d, h)
+def wall_volume_factor(particle_diameter: float, support_radius: float) -> float:
+    """Akinci's gamma made lattice-consistent: (kernel sum over a square lattice plane) / delta_lattice.
+
+    Parameters
+    ----------
+    particle_diameter : float
+        Spacing d [m] of the wall sampling and of the fluid lattice.
+    support_radius : float
+        Kernel support h [m].
+
+    Returns
+    -------
+    float
+        gamma, dimensionless: 0.70 for h = 2d.
+    """
+    d, h = float(particle_diameter), float(support_radius)
+    reach = int(math.ceil(h / d)) + 1
+    return lattice_kernel_sum(site_offsets(reach, d, plane=True), h) / lattice_number_density(d, h)
 
 
 @nb.njit(cache=True, parallel=True)
-def _volumes(xb, cell_start, origin, inv_cell, dims, h, gamma, out):
-    h2 = h * h
+def _volumes(xb, ones, cell_start, origin, inv_cell, dims, h, gamma, out):
     for i in nb.prange(xb.shape[0]):
-        cx = cell_coord(xb[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(xb[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(xb[i, 2], origin[2], inv_cell, dims[2])
-        s_w = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
-                for j in range(s, e):
-                    d0 = xb[i, 0] - xb[j, 0]
-                    d1 = xb[i, 1] - xb[j, 1]
-                    d2 = xb[i, 2] - xb[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < h2:
-                        s_w += cubic_w(math.sqrt(r2), h)
-        out[i] = gamma / s_w
+        cx, cy, cz = point_cell(xb[i, 0], xb[i, 1], xb[i, 2], origin, inv_cell, dims)
+        out[i] = gamma / kernel_sum(xb[i, 0], xb[i, 1], xb[i, 2], xb, ones, cell_start, dims, cx, cy, cz, 1, h)
 
 
 class BoundarySet:
     """Static boundary particles sorted by the simulation's cell grid.
+
+    Parameters
+    ----------
+    positions : ndarray of float64, shape (nb, 3)
+        Boundary particle centres [m], any order.
+    volumes : ndarray of float64, shape (nb,)
+        Their volumes [m^3].
+    grid : CellGrid
+        The grid to sort them into.
 
     Attributes
     ----------
@@ -85,9 +93,29 @@ class BoundarySet:
         return self.positions.shape[0]
 
 
-def boundary_volumes(positions: np.ndarray, h: float, *, gamma: float = 1.0) -> np.ndarray:
-    """Akinci volumes V_b = gamma / sum_b' W(x_b - x_b', h) [m^3] of boundary particles (nb, 3)."""
+def boundary_volumes(positions, support_radius: float, *, gamma: float = 1.0) -> np.ndarray:
+    """Akinci volumes V_b = gamma / sum_b' W(x_b - x_b', h) of boundary particles (Akinci 2012, Eq. 4 there).
+
+    Parameters
+    ----------
+    positions : array_like of float, shape (nb, 3)
+        Boundary particle centres [m].
+    support_radius : float
+        Kernel support h [m], positive.
+    gamma : float, optional, keyword-only
+        Scale of the volumes (:func:`wall_volume_factor` makes a flat wall act as a lattice layer).
+
+    Returns
+    -------
+    ndarray of float64, shape (nb,)
+        V_b [m^3], in the input order.
+    """
     positions = np.ascontiguousarray(positions, dtype=np.float64)
+    h = float(support_radius)
+    if positions.ndim != 2 or positions.shape[1] != 3 or not np.all(np.isfinite(positions)):
+        raise ValueError(f"boundary positions must be finite, shape (nb, 3); got shape {positions.shape}")
+    if not (h > 0 and gamma > 0):
+        raise ValueError(f"support_radius and gamma must be positive, got {support_radius!r}, {gamma!r}")
     if positions.shape[0] == 0:
         return np.zeros(0)
     grid = CellGrid.covering(positions.min(axis=0), positions.max(axis=0), h)
@@ -95,14 +123,29 @@ def boundary_volumes(positions: np.ndarray, h: float, *, gamma: float = 1.0) -> 
     order, cell_start = counting_sort(cell_of, grid)
     xs = positions[order]
     vol_sorted = np.empty(len(xs))
-    _volumes(xs, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, h, float(gamma), vol_sorted)
+    _volumes(xs, np.ones(len(xs)), cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, h, float(gamma), vol_sorted)
     vol = np.empty_like(vol_sorted)
     vol[order] = vol_sorted
     return vol
 
 
-def build_boundary(container, d: float, h: float, grid: CellGrid) -> BoundarySet:
-    """Sample the container's walls at spacing d, compute volumes and sort them into ``grid``."""
+def build_boundary(container, grid: CellGrid, *, particle_diameter: float, support_radius: float) -> BoundarySet:
+    """Sample the container's walls, give them Akinci volumes and sort them into ``grid``.
+
+    Parameters
+    ----------
+    container : Box, Cylinder or Goblet
+        The scene's container (:mod:`mpfluids.containers`).
+    grid : CellGrid
+        The simulation's cell grid.
+    particle_diameter, support_radius : float, keyword-only
+        Lattice spacing d (the wall sampling) and kernel support h [m].
+
+    Returns
+    -------
+    BoundarySet
+    """
+    d, h = float(particle_diameter), float(support_radius)
     pos = np.ascontiguousarray(container.sample_wall(d), dtype=np.float64)
     return BoundarySet(pos, boundary_volumes(pos, h, gamma=wall_volume_factor(d, h)), grid)
 
@@ -210,10 +253,27 @@ def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, shell):
             v[i, 2] -= vn * nz
 
 
-def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, d: float):
-    """Put particles that crossed the container surface back onto it (in place)."""
-    from ..containers import Box, Cylinder, Goblet
+def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, *, particle_diameter: float):
+    """Put the first ``n`` particles that crossed the container surface back onto it (in place).
 
+    The outward velocity of a particle put back is dropped (an inelastic wall; see the
+    module docstring); a goblet only catches particles within 2 d outside its wall.
+
+    Parameters
+    ----------
+    container : Box, Cylinder or Goblet
+    n : int
+        Active particles, 0 <= n <= len(x).
+    x, v : ndarray of float64, shape (cap, 3), C-contiguous
+        Positions [m] and velocities [m/s], changed in place.
+    particle_diameter : float, keyword-only
+        d [m].
+    """
+    if not (x.dtype == v.dtype == np.float64 and x.shape == v.shape and x.ndim == 2 and x.shape[1] == 3
+            and x.flags.c_contiguous and v.flags.c_contiguous and 0 <= n <= x.shape[0]):
+        raise ValueError(f"x and v must be C-contiguous float64 (cap, 3) arrays and 0 <= n <= cap; got "
+                         f"{x.dtype} {x.shape}, {v.dtype} {v.shape}, n = {n}")
+    d = float(particle_diameter)
     clearance = 0.0
     if isinstance(container, Box):
         _keep_in_box(n, x, v, container.lower, container.upper, container.closed, clearance)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..lattice import lattice_indices, lattice_sites
 from ..scene import Scene
 
 __all__ = ["lattice_block", "fluid_particles"]
@@ -38,10 +39,8 @@ def _block_sites(block: dict, d: float, anchor: np.ndarray):
     lo, hi = _block_bounds(block)
     k_lo = np.ceil((lo - anchor) / d - 0.5 - _EPS).astype(np.int64)
     k_hi = np.ceil((hi - anchor) / d - 0.5 - _EPS).astype(np.int64)  # exclusive
-    axes = [np.arange(k_lo[a], max(k_hi[a], k_lo[a])) for a in range(3)]
-    g = np.meshgrid(*axes, indexing="ij")
-    k = np.column_stack([a.ravel() for a in g])
-    x = anchor + (k + 0.5) * d
+    k = lattice_indices(np.maximum(k_hi - k_lo, 0), start=k_lo)
+    x = lattice_sites(k, d, anchor=anchor)
     if block["shape"] != "box":
         c, r = np.asarray(block["center"], float), float(block["radius"])
         keep = np.hypot(x[:, 0] - c[0], x[:, 1] - c[1]) <= r - 0.5 * d + _EPS * d
@@ -49,22 +48,49 @@ def _block_sites(block: dict, d: float, anchor: np.ndarray):
     return k, x
 
 
-def lattice_block(block: dict, d: float, *, anchor=None) -> np.ndarray:
-    """Lattice sites (n, 3) [m] of one fluid block (a validated ``fluid`` mapping).
+def lattice_block(block: dict, particle_diameter: float, *, anchor=None) -> np.ndarray:
+    """Lattice sites of one fluid block.
 
-    ``anchor`` (3,) [m]: the lattice's origin, sites at anchor + (k + 1/2) d; by default
-    the block's own lower corner, so a block whose extent is a multiple of d gets its
-    sites d/2 inside every face.
+    Parameters
+    ----------
+    block : dict
+        A validated ``fluid`` mapping (box: ``min``, ``max``; cylinder: ``center``,
+        ``radius``, ``bottom``, ``height``).
+    particle_diameter : float
+        Lattice spacing d [m].
+    anchor : array_like of float, shape (3,), optional, keyword-only
+        The lattice's origin [m], sites at anchor + (k + 1/2) d; by default the block's own
+        lower corner, so a block whose extent is a multiple of d gets its sites d/2
+        inside every face.
+
+    Returns
+    -------
+    ndarray of float64, shape (n, 3)
+        Site centres [m], x slowest.
     """
+    d = float(particle_diameter)
+    if not d > 0:
+        raise ValueError(f"particle_diameter must be positive, got {particle_diameter!r}")
     anchor = _block_bounds(block)[0] if anchor is None else np.asarray(anchor, float)
     return _block_sites(block, d, anchor)[1]
 
 
 def fluid_particles(scene: Scene):
-    """Positions (n, 3) [m] and phase indices (n,) of all fluid blocks, jittered by the scene's seed.
+    """Initial particles of all fluid blocks, jittered by the scene's seed.
 
     Blocks are cut from one lattice (see the module docstring); where blocks overlap, the
     earlier block keeps the site.
+
+    Parameters
+    ----------
+    scene : Scene
+
+    Returns
+    -------
+    positions : ndarray of float64, shape (n, 3)
+        [m].
+    phase : ndarray of int32, shape (n,)
+        Phase index of each particle.
     """
     d = scene.particle_diameter
     if not scene.fluid:

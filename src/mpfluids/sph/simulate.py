@@ -14,7 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
+import sys
 import time as _time
 from pathlib import Path
 from dataclasses import dataclass
@@ -23,16 +23,18 @@ import numba as nb
 import numpy as np
 
 from .. import __version__
+from ..io.atomic import atomic_file
+from ..io.h5part import FrameWriter
 from ..kernels import lattice_number_density
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
-from .density import density_pass
+from .density import _density_pass
 from .emitter import Emitter
-from .forces import colour_pass, force_pass, integrate, normal_pass, squared_norms
+from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
 from .initial import fluid_particles
 
-__all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path"]
+__all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path", "set_threads"]
 
 
 #: Initial width of the per-particle neighbour list (int32 slots: 192 B per particle).
@@ -71,10 +73,24 @@ def _worst_density_error(n, density, phase, rest_density):
 
 @dataclass
 class RunStats:
+    """Counters of one :meth:`Simulator.run`.
+
+    Attributes
+    ----------
+    steps, particle_steps, frames : int
+        Time steps, particle updates (sum of n over steps) and frames of this run.
+    wall_seconds : float
+        Wall time [s].
+    note : str
+        What :func:`simulate_to_file` wants the user to know (e.g. a resume that found no
+        checkpoint and started from t = 0), or "".
+    """
+
     steps: int = 0
     particle_steps: int = 0
     wall_seconds: float = 0.0
     frames: int = 0
+    note: str = ""
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -107,7 +123,7 @@ class Simulator:
         self.density_model = model
 
         x0, ph0 = fluid_particles(scene)
-        self.emitters = [Emitter.from_spec(e, d) for e in scene.emitters]
+        self.emitters = [Emitter.from_spec(e, particle_diameter=d) for e in scene.emitters]
         cap = len(x0) + sum(e.capacity(scene.end_time) for e in self.emitters)
         self.capacity = cap
 
@@ -119,7 +135,7 @@ class Simulator:
         # Cells of h / 2 searched two cells deep: fewer candidate pairs than cells of h.
         self.reach = 2
         self.grid = CellGrid.covering(lo, hi, h / self.reach, margin_cells=2 * self.reach)
-        self.boundary = build_boundary(scene.container, d, h, self.grid)
+        self.boundary = build_boundary(scene.container, self.grid, particle_diameter=d, support_radius=h)
 
         rho0 = scene.rest_densities
         self.rest_density = rho0
@@ -197,7 +213,7 @@ class Simulator:
     def _density(self):
         g, b, n = self.grid, self.boundary, self.n
         while True:
-            density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
+            _density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
                          g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density,
                          self.tait_b, self.scene.gamma, self.delta_lattice, self.modified,
                          self.delta, self.density, self.volume, self.pressure, self._nbr, self._nbr_count)
@@ -215,11 +231,11 @@ class Simulator:
         g, b, n = self.grid, self.boundary, self.n
         sigma = self.scene.interfacial_tension
         if self.tension:
-            colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self.h,
+            _colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self.h,
                         self.colour, self.shepard)
-            normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self.h,
+            _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self.h,
                         self.normal, self.nhat)
-        force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
+        _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
                    self._nbr, self._nbr_count,
                    b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass,
                    self.dyn_viscosity, self.delta_lattice, self.modified, sigma if self.tension else 0.0,
@@ -227,7 +243,7 @@ class Simulator:
 
     def _time_step(self, limit: float) -> float:
         n = self.n
-        squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
+        _squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
         vmax = math.sqrt(self._speed2[:n].max()) if n else 0.0
         amax = math.sqrt(self._accel2[:n].max()) if n else 0.0
         if not (math.isfinite(vmax) and math.isfinite(amax)):
@@ -266,11 +282,22 @@ class Simulator:
         self._density()
 
     def advance(self, limit: float = math.inf) -> float:
-        """One time step after :meth:`prepare`; ``limit`` caps dt [s]. Returns dt."""
+        """One time step after :meth:`prepare`: forces (Eqs. 5/17, 6, 18-21), dt (CFL), symplectic Euler.
+
+        Parameters
+        ----------
+        limit : float, optional
+            Largest dt [s] (to land on a frame time).
+
+        Returns
+        -------
+        float
+            The step's dt [s].
+        """
         self._forces()
         dt = self._time_step(limit)
-        integrate(self.n, self.x, self.v, self.accel, dt)
-        keep_inside(self.scene.container, self.n, self.x, self.v, self.d)
+        _integrate(self.n, self.x, self.v, self.accel, dt)
+        keep_inside(self.scene.container, self.n, self.x, self.v, particle_diameter=self.d)
         self.t += dt
         self.step_count += 1
         self.last_dt = dt
@@ -297,7 +324,7 @@ class Simulator:
         return {
             "particle_diameter": sc.particle_diameter, "support_radius": sc.support_radius,
             "rest_density": sc.rest_densities, "phase_names": [p.name for p in sc.phases],
-            "phase_colors": np.array([p.color for p in sc.phases]), "scene": sc.source_text,
+            "phase_colors": np.array([p.colour for p in sc.phases]), "scene": sc.source_text,
             "scene_name": sc.name, "scale": sc.scale, "density_model": self.density_model,
             "mass": self.mass, "speed_of_sound": sc.speed_of_sound, "mpfluids_version": __version__,
         }
@@ -387,15 +414,25 @@ class Simulator:
 
 
 def checkpoint_path(out) -> Path:
-    """Where the checkpoint of a run writing ``out`` lives (beside its frame parts)."""
+    """Where the checkpoint of a run writing ``out`` lives (beside its frame parts).
+
+    Parameters
+    ----------
+    out : str or Path
+        The run's H5Part file.
+
+    Returns
+    -------
+    Path
+        ``OUT.parts/checkpoint.npz``.
+    """
     out = Path(out)
     return out.with_name(out.name + ".parts") / "checkpoint.npz"
 
 
 def _save_checkpoint(sim: Simulator, path: Path):
-    tmp = path.with_name(path.name + ".tmp.npz")
-    np.savez(tmp, **sim.checkpoint_state())
-    os.replace(tmp, path)
+    with atomic_file(path) as tmp:
+        np.savez(tmp, **sim.checkpoint_state())
 
 
 def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, resume: bool = False,
@@ -404,21 +441,41 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
 
     Every frame is committed atomically with a checkpoint of the state (see
     :class:`mpfluids.io.h5part.FrameWriter`); ``resume=True`` continues an interrupted
-    run from its last complete frame, writing the same bits an uninterrupted run would.
+    run from its last complete frame, writing the same bits an uninterrupted run would;
+    with no checkpoint (never started, or finished) it starts from t = 0 and says so on
+    stderr and in ``RunStats.note``.
     On success the frames are gathered into one self-contained file. On failure (a
     :class:`SimulationError`, a kill) every frame completed before it stays readable.
 
+    Parameters
+    ----------
+    scene : Scene
+    out : str or Path
+        The H5Part file to write.
+    density_model : {"modified", "standard"}, optional, keyword-only
+        Overrides the scene's.
+    resume : bool, optional, keyword-only
+        Continue from the checkpoint beside ``out`` if there is one.
+    progress : bool, optional, keyword-only
+        A progress bar on stderr.
+    end_time : float, optional, keyword-only
+        Stop at this time [s] (default the scene's).
+
     Returns
     -------
-    (Simulator, RunStats)
+    sim : Simulator
+        At the end state.
+    stats : RunStats
+        Counters of this run (and ``note``).
     """
-    from ..io.h5part import FrameWriter
-
     sim = Simulator(scene, density_model=density_model)
     ckpt = checkpoint_path(out)
+    note = ""
+    if resume and not ckpt.exists():  # never started, or finished (a finished run keeps none)
+        note = f"no checkpoint in {ckpt.parent}: starting from t = 0"
+        print(f"{out}: {note}", file=sys.stderr)
+        resume = False
     if resume:
-        if not ckpt.exists():
-            raise SimulationError(f"{out}: nothing to resume (no checkpoint at {ckpt}; a finished run has none)")
         with np.load(ckpt) as state:
             sim.restore_state(state, source=str(ckpt))
         writer = FrameWriter(out, attrs=sim.file_attributes(), resume_frames=sim.next_frame)
@@ -427,4 +484,26 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
                              boundary_volumes=sim.boundary.volumes)
     stats = sim.run(writer, end_time=end_time, progress=progress, on_frame=lambda s, k: _save_checkpoint(s, ckpt))
     writer.finalize()
+    stats.note = note
     return sim, stats
+
+
+def set_threads(n: int | None) -> int:
+    """Let the numba kernels use ``n`` threads, at most the ``NUMBA_NUM_THREADS`` numba started with.
+
+    Parameters
+    ----------
+    n : int or None
+        Threads wanted, >= 1; None: all of them.
+
+    Returns
+    -------
+    int
+        The thread count now in use (frames do not depend on it).
+    """
+    cap = int(nb.config.NUMBA_NUM_THREADS)
+    if n is not None and int(n) < 1:
+        raise ValueError(f"threads: {n!r} must be a positive integer (at most {cap} here)")
+    k = cap if n is None else min(int(n), cap)
+    nb.set_num_threads(k)
+    return k
