@@ -152,7 +152,7 @@ def dam_break_splash_file() -> Path:
         from dataclasses import replace
 
         from mpfluids.scene import load_scene
-        from mpfluids.sph.simulate import simulate_to_file
+        from mpfluids.pipeline.simulate import simulate_to_file
 
         scene = load_scene(SPLASH_SCENE, overrides={"scale": SPLASH_SCALE})
         scene = replace(scene, end_time=SPLASH_TIME, frame_interval=SPLASH_TIME)

@@ -13,7 +13,9 @@ import yaml
 
 from mpfluids.io.h5part import frame_count, read_frame
 from mpfluids.scene import scene_from_dict
-from mpfluids.sph.simulate import SimulationError, Simulator, simulate_to_file
+import mpfluids.pipeline.simulate as S
+from mpfluids.pipeline.simulate import simulate_to_file
+from mpfluids.sph.simulate import SimulationError, Simulator
 
 from scene_cases import box_scene
 
@@ -99,7 +101,7 @@ def test_resume_in_process_and_refusals(tmp_path):
     simulate_to_file(sc, ref)
     # Interrupt after 5 frames by raising from the frame callback, as a crash would.
     out = tmp_path / "out.h5"
-    import mpfluids.sph.simulate as S
+    # the checkpoint writer of the stage, patched to crash (S is mpfluids.pipeline.simulate)
 
     original = S._save_checkpoint
 

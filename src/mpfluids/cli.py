@@ -10,13 +10,11 @@ __all__ = ["main"]
 
 
 def _cmd_simulate(args) -> int:
-    import numba
-
+    from .pipeline.simulate import simulate_to_file
     from .scene import SceneError, load_scene
-    from .sph.simulate import SimulationError, simulate_to_file
+    from .sph.simulate import SimulationError, set_threads
 
-    if args.threads:
-        numba.set_num_threads(args.threads)
+    threads = set_threads(args.threads or None)
     overrides = {}
     if args.scale is not None:
         overrides["scale"] = args.scale
@@ -32,7 +30,7 @@ def _cmd_simulate(args) -> int:
         return 2
     out = Path(args.out)
     print(f"{scene.name}: d = {scene.particle_diameter:.4g} m, h = {scene.support_radius:.4g} m, "
-          f"{numba.get_num_threads()} threads{', resuming' if args.resume else ''}", file=sys.stderr)
+          f"{threads} threads{', resuming if a checkpoint exists' if args.resume else ''}", file=sys.stderr)
     try:
         sim, stats = simulate_to_file(scene, out, density_model=args.density_model, resume=args.resume,
                                       progress=not args.quiet)

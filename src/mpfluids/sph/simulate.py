@@ -14,17 +14,13 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import sys
 import time as _time
-from pathlib import Path
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
 from .. import __version__
-from ..io.atomic import atomic_file
-from ..io.h5part import FrameWriter
 from ..kernels import lattice_number_density
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
@@ -34,7 +30,7 @@ from .emitter import Emitter
 from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
 from .initial import fluid_particles
 
-__all__ = ["Simulator", "SimulationError", "RunStats", "simulate_to_file", "checkpoint_path", "set_threads"]
+__all__ = ["Simulator", "SimulationError", "RunStats", "set_threads"]
 
 
 #: Initial width of the per-particle neighbour list (int32 slots: 192 B per particle).
@@ -411,81 +407,6 @@ class Simulator:
             self.stats.steps += self.step_count - steps0
             self.stats.wall_seconds += _time.perf_counter() - t_wall0
         return self.stats
-
-
-def checkpoint_path(out) -> Path:
-    """Where the checkpoint of a run writing ``out`` lives (beside its frame parts).
-
-    Parameters
-    ----------
-    out : str or Path
-        The run's H5Part file.
-
-    Returns
-    -------
-    Path
-        ``OUT.parts/checkpoint.npz``.
-    """
-    out = Path(out)
-    return out.with_name(out.name + ".parts") / "checkpoint.npz"
-
-
-def _save_checkpoint(sim: Simulator, path: Path):
-    with atomic_file(path) as tmp:
-        np.savez(tmp, **sim.checkpoint_state())
-
-
-def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, resume: bool = False,
-                     progress: bool = False, end_time: float | None = None):
-    """Run a scene into an H5Part file that survives interruption.
-
-    Every frame is committed atomically with a checkpoint of the state (see
-    :class:`mpfluids.io.h5part.FrameWriter`); ``resume=True`` continues an interrupted
-    run from its last complete frame, writing the same bits an uninterrupted run would;
-    with no checkpoint (never started, or finished) it starts from t = 0 and says so on
-    stderr and in ``RunStats.note``.
-    On success the frames are gathered into one self-contained file. On failure (a
-    :class:`SimulationError`, a kill) every frame completed before it stays readable.
-
-    Parameters
-    ----------
-    scene : Scene
-    out : str or Path
-        The H5Part file to write.
-    density_model : {"modified", "standard"}, optional, keyword-only
-        Overrides the scene's.
-    resume : bool, optional, keyword-only
-        Continue from the checkpoint beside ``out`` if there is one.
-    progress : bool, optional, keyword-only
-        A progress bar on stderr.
-    end_time : float, optional, keyword-only
-        Stop at this time [s] (default the scene's).
-
-    Returns
-    -------
-    sim : Simulator
-        At the end state.
-    stats : RunStats
-        Counters of this run (and ``note``).
-    """
-    sim = Simulator(scene, density_model=density_model)
-    ckpt = checkpoint_path(out)
-    note = ""
-    if resume and not ckpt.exists():  # never started, or finished (a finished run keeps none)
-        note = f"no checkpoint in {ckpt.parent}: starting from t = 0"
-        print(f"{out}: {note}", file=sys.stderr)
-        resume = False
-    if resume:
-        with np.load(ckpt) as state:
-            sim.restore_state(state, source=str(ckpt))
-        writer = FrameWriter(out, attrs=sim.file_attributes(), resume_frames=sim.next_frame)
-    else:
-        writer = FrameWriter(out, attrs=sim.file_attributes(), boundary_positions=sim.boundary.positions,
-                             boundary_volumes=sim.boundary.volumes)
-    stats = sim.run(writer, end_time=end_time, progress=progress, on_frame=lambda s, k: _save_checkpoint(s, ckpt))
-    writer.finalize()
-    stats.note = note
-    return sim, stats
 
 
 def set_threads(n: int | None) -> int:
