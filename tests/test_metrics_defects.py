@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from mpfluids.metrics.interface import interface_defects
-from mpfluids.metrics.surfaces import (LABEL_GAP, LABEL_OVERLAP, free_surface_displacement, normal_roughness,
-                                       pair_defects, section_labels)
 from mpfluids.grid import Grid
+from mpfluids.metrics.defects import (LABEL_GAP, LABEL_OVERLAP, free_surface_displacement, interface_defects,
+                                      phase_colour_fields, phase_volumes, reference_interface_areas, section_labels)
+from mpfluids.metrics.smoothness import normal_roughness
+from mpfluids.surface import Mesh
 from mpfluids.surface.marching import march
 
 S = 0.1  # grid spacing [m]
@@ -51,11 +52,10 @@ def test_gap_between_two_slabs_has_the_known_volume():
     inside = np.stack([a, b])
     expected = 4 * 30 * 30 * g.cell_volume
     res = interface_defects(inside, fluid(), g)
-    assert res["gap_volume"] == pytest.approx(expected, rel=EDGE)
-    assert res["overlap_volume"] == 0
-    pairs = pair_defects(inside, fluid(), g)
-    assert pairs["0-1"]["gap_volume"] == pytest.approx(res["gap_volume"])
-    assert pairs["0-1"]["overlap_volume"] == 0
+    assert res.gap_volume == pytest.approx(expected, rel=EDGE)
+    assert res.overlap_volume == 0
+    assert res.pair_gap_volume == {"0-1": res.gap_volume}
+    assert res.pair_overlap_volume == {"0-1": 0.0}
 
 
 def test_overlap_between_two_slabs_has_the_known_volume():
@@ -64,10 +64,10 @@ def test_overlap_between_two_slabs_has_the_known_volume():
     b = slab(1.65, 10.0)     # samples 17 .. 34 -> 17 .. 20 claimed twice
     inside = np.stack([a, b])
     expected = 4 * 30 * 30 * g.cell_volume
-    pairs = pair_defects(inside, fluid(), g)
-    assert pairs["0-1"]["overlap_volume"] == pytest.approx(expected, rel=EDGE)
-    assert pairs["0-1"]["gap_volume"] == pytest.approx(0.0, abs=EDGE * expected)
-    assert interface_defects(inside, fluid(), g)["overlap_volume"] == pytest.approx(pairs["0-1"]["overlap_volume"])
+    res = interface_defects(inside, fluid(), g)
+    assert res.pair_overlap_volume["0-1"] == pytest.approx(expected, rel=EDGE)
+    assert res.pair_gap_volume["0-1"] == pytest.approx(0.0, abs=EDGE * expected)
+    assert res.overlap_volume == pytest.approx(res.pair_overlap_volume["0-1"])
 
 
 def test_three_phases_attribute_each_gap_to_its_interface():
@@ -77,13 +77,13 @@ def test_three_phases_attribute_each_gap_to_its_interface():
     c = slab(2.55, 10.0)      # samples 26 .. 34 (gap 23 .. 25 with b: 3 layers)
     inside = np.stack([a, b, c])
     layer = 30 * 30 * g.cell_volume
-    pairs = pair_defects(inside, fluid(), g)
-    assert pairs["0-1"]["gap_volume"] == pytest.approx(2 * layer, rel=2 * EDGE)
-    assert pairs["1-2"]["gap_volume"] == pytest.approx(3 * layer, rel=2 * EDGE)
-    assert pairs["0-2"]["gap_volume"] == 0
-    total = interface_defects(inside, fluid(), g)["gap_volume"]
-    assert sum(p["gap_volume"] for p in pairs.values()) == pytest.approx(total)
-
+    res = interface_defects(inside, fluid(), g)
+    pairs = res.pair_gap_volume
+    assert pairs["0-1"] == pytest.approx(2 * layer, rel=2 * EDGE)
+    assert pairs["1-2"] == pytest.approx(3 * layer, rel=2 * EDGE)
+    assert pairs["0-2"] == 0
+    assert sum(pairs.values()) == pytest.approx(res.gap_volume)
+    assert res.gap_volume == pytest.approx(5 * layer, rel=2 * EDGE)
 
 
 def linear_phases(a_below: float, b_above: float):
@@ -100,18 +100,19 @@ def test_gap_between_samples_is_measured_at_its_width(a_below, b_above):
     g = grid()
     inside = linear_phases(a_below, b_above)
     true = (b_above - a_below) * 3.0 * 3.0
-    gap = interface_defects(inside, fluid(), g)["gap_volume"]
+    gap = interface_defects(inside, fluid(), g).gap_volume
     assert gap == pytest.approx(true, abs=0.25 * S * 9.0 + EDGE * true)
     claims = (inside > 0).sum(axis=0)
     whole = g.cell_volume * np.count_nonzero((claims == 0) & (fluid() > 0))
     assert abs(gap - true) < abs(whole - true)
 
+
 def test_free_surface_margin_excludes_the_shell_below_the_fluid_surface():
     g = grid()
     inside = np.stack([slab(-1.0, 10.0) * 0 - 1.0, slab(-1.0, 10.0) * 0 - 1.0])  # nothing claimed
-    all_gap = interface_defects(inside, fluid(), g)["gap_volume"]
+    all_gap = interface_defects(inside, fluid(), g).gap_volume
     assert all_gap == pytest.approx(30 ** 3 * g.cell_volume, rel=EDGE)
-    deep = pair_defects(inside, fluid(), g, free_surface_margin=0.5)["0-1"]["gap_volume"]
+    deep = interface_defects(inside, fluid(), g, free_surface_margin=0.5).pair_gap_volume["0-1"]
     # samples farther than 0.5 m (5 spacings) from the outside: a core of 30 - 2 * 5 = 20 per axis
     assert deep == pytest.approx(20 ** 3 * g.cell_volume)
 
@@ -152,17 +153,16 @@ def sphere_field(radius, noise=0.0, seed=0):
 def test_roughness_is_zero_for_a_plane_and_grows_with_noise():
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
     f = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
-    assert normal_roughness(v, f)[0] == pytest.approx(0.0, abs=1e-9)
+    assert normal_roughness(Mesh(v, f))[0] == pytest.approx(0.0, abs=1e-9)
     g, smooth = sphere_field(1.2)
     _, noisy = sphere_field(1.2, noise=0.05)
     m0, m1 = march(smooth, g), march(noisy, g)
-    r0, r1 = normal_roughness(m0.vertices, m0.faces)[0], normal_roughness(m1.vertices, m1.faces)[0]
+    r0, r1 = normal_roughness(m0)[0], normal_roughness(m1)[0]
     assert r0 < 6.0          # a sphere of 12 cells radius: a few degrees between neighbouring normals
     assert r1 > 1.5 * r0
 
 
 def test_reference_interface_area_of_two_stacked_blocks():
-    from mpfluids.metrics.surfaces import phase_colour_fields, reference_interface_areas
     from mpfluids.surface.calibration import ISO_SYMMETRIC, resting_lattice
 
     d, h = 1.0, 2.0
@@ -176,3 +176,24 @@ def test_reference_interface_area_of_two_stacked_blocks():
     g2 = Grid.covering(apart.min(axis=0), apart.max(axis=0), 0.25 * d, h + 0.25 * d)
     areas = reference_interface_areas(phase_colour_fields(apart, phase, 2, g2, support_radius=h), g2, iso=ISO_SYMMETRIC)
     assert areas["0-1"] == 0.0
+
+
+def test_section_labels_use_the_defects_region():
+    g = grid()
+    inside = np.stack([slab(-1.0, 10.0) * 0 - 1.0, slab(-1.0, 10.0) * 0 - 1.0])  # nothing claimed
+    res = interface_defects(inside, fluid(), g, free_surface_margin=0.5)
+    lab, _ = section_labels(inside, fluid(), g, axis=1, position=2.0, region=res.region)
+    # a 20 x 20 core deeper than 0.5 m is gap, the rest of the 30 x 30 fluid is the free shell
+    assert np.count_nonzero(lab == LABEL_GAP) == 20 * 20
+    assert np.count_nonzero(lab != 0) == 30 * 30
+
+
+def test_phase_volumes_of_a_cube_mesh():
+    # the unit cube, outward triangles: 1 m^3; 1000 particles of d = 0.1 m, m = rho0 d^3
+    v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    vol = phase_volumes([Mesh(v, f), Mesh.empty()], [1000, 0], [1.2, 0.3], [1200.0, 300.0])
+    assert vol["mesh_volume"] == pytest.approx([1.0, 0.0])
+    assert vol["particle_volume"] == pytest.approx([1.0, 0.0])
+    assert vol["volume_error"][0] == pytest.approx(0.0, abs=1e-12) and np.isnan(vol["volume_error"][1])

@@ -5,8 +5,8 @@ import pytest
 
 from mpfluids.containers import Box
 from mpfluids.metrics.density_contrast import contrast_summary, density_profile
-from mpfluids.metrics.simulation import (density_error, kinetic_energy, particles_lost, phase_mean_heights,
-                                         wrong_order_fraction)
+from mpfluids.metrics.health import (density_error, kinetic_energy, particles_lost, phase_mean_heights,
+                                     wrong_order_fraction)
 
 REST = np.array([200.0, 1000.0, 500.0])  # light, heavy, middle
 

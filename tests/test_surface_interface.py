@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import surface_cases as sc
-from mpfluids.metrics.interface import (fluid_inside, interface_area_from_meshes, interface_defects,
-                                        surface_heights)
+from mpfluids.metrics.defects import fluid_inside, interface_area_from_meshes, interface_defects, phase_volumes
+from mpfluids.metrics.interface import surface_heights
 from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.marching import march
 
@@ -25,13 +25,13 @@ def measure(case, method):
                            particle_diameter=case.d, support_radius=case.h)
     fluid = fluid_inside(case.positions, res.grid, particle_diameter=case.d, support_radius=case.h)
     margin = case.h
-    defects = interface_defects(res.inside, fluid, res.grid, interface_area=case.core_interface_area(margin),
-                                free_surface_margin=margin)
+    defects = interface_defects(res.inside, fluid, res.grid, free_surface_margin=margin)
+    area = case.core_interface_area(margin)
     w = 2 * case.h + case.d
     z = surface_heights(res.inside[case.top_phase], res.grid, xy_min=(w, w),
                         xy_max=(case.size[0] - w, case.size[1] - w))
-    return dict(res=res, fluid=fluid, gap=defects["gap_thickness"] / case.d,
-                overlap=defects["overlap_thickness"] / case.d, free_surface=(np.nanmean(z) - case.top) / case.d)
+    return dict(res=res, fluid=fluid, gap=defects.gap_volume / area / case.d,
+                overlap=defects.overlap_volume / area / case.d, free_surface=(np.nanmean(z) - case.top) / case.d)
 
 
 @pytest.fixture(scope="module")
@@ -70,9 +70,12 @@ def test_meshes_closed_and_per_phase_volumes(results, name):
         for k, m in enumerate(r[method]["res"].meshes):
             assert is_watertight(m), (method, k)
             assert mesh_volume(m) > 0, (method, k)
-    # The symmetric baseline at its calibrated iso holds each phase's particle volume.
-    for k, m in enumerate(r["symmetric"]["res"].meshes):
-        assert mesh_volume(m) == pytest.approx(case.particle_volume(k), rel=0.12), k
+    # The symmetric baseline at its calibrated iso holds each phase's particle volume
+    # (a lattice particle's volume is d^3: mass rho0 d^3).
+    counts = np.bincount(case.phase, minlength=case.n_phases)
+    rest = np.asarray(case.rest_density, float)
+    vol = phase_volumes(r["symmetric"]["res"].meshes, counts, rest * case.d ** 3, rest)
+    assert np.all(np.abs(vol["volume_error"]) < 0.12), vol["volume_error"]
 
 
 def test_phases_share_one_grid_and_fields_are_float32(results):
@@ -95,5 +98,5 @@ def test_literal_gap_counts_the_free_surface_shell(results):
     """Without the margin the anisotropic free-surface shrinkage shows up as gap."""
     case, r = results["flat"]
     res = r["multiphase"]["res"]
-    lit = interface_defects(res.inside, r["multiphase"]["fluid"], res.grid, interface_area=case.interface_area)
-    assert lit["gap_thickness"] / case.d > r["multiphase"]["gap"]
+    lit = interface_defects(res.inside, r["multiphase"]["fluid"], res.grid)
+    assert lit.gap_volume / case.interface_area / case.d > r["multiphase"]["gap"]

@@ -12,34 +12,52 @@ surfaces perturb it; the measure of smearing is the largest relative deviation
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
+
+from ..lattice import box_lattice
+from ..sph.density import densities_both
 
 __all__ = ["two_layer_lattice", "density_profile", "contrast_summary"]
 
 
-def two_layer_lattice(*, n_lateral: int = 12, n_layers: int = 16, d: float = 0.1):
+def two_layer_lattice(*, n_lateral: int = 12, n_layers: int = 16, particle_diameter: float = 0.1):
     """Lattice at ((i, j, k) + 1/2) d; phase 0 (heavy) in the lower half, phase 1 (light) above.
+
+    Parameters
+    ----------
+    n_lateral, n_layers : int
+        Sites per lateral axis and layers.
+    particle_diameter : float
+        d, the lattice spacing [m].
 
     Returns
     -------
-    positions : ndarray (n, 3) [m]; phase : ndarray (n,) int32; z_interface : float [m].
+    positions : float64 ndarray, shape (n, 3)
+        [m].
+    phase : int32 ndarray, shape (n,)
+    z_interface : float
+        [m].
     """
-    ax = (np.arange(n_lateral) + 0.5) * d
-    az = (np.arange(n_layers) + 0.5) * d
-    gx, gy, gz = np.meshgrid(ax, ax, az, indexing="ij")
-    x = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
-    z_interface = 0.5 * n_layers * d
+    x = box_lattice((n_lateral, n_lateral, n_layers), particle_diameter)
+    z_interface = 0.5 * n_layers * particle_diameter
     phase = (x[:, 2] > z_interface).astype(np.int32)
     return x, phase, z_interface
 
 
-def density_profile(*, rest_density=(1000.0, 200.0), d: float = 0.1, support_ratio: float = 2.0,
+def density_profile(*, rest_density=(1000.0, 200.0), particle_diameter: float = 0.1, support_ratio: float = 2.0,
                     n_lateral: int = 12, n_layers: int = 16):
     """Layer-mean standard and modified density across the interface.
 
     Parameters
     ----------
-    rest_density : (heavy, light) [kg/m^3], default (1000, 200) as in the paper's Figure 2.
-    d : float, particle spacing [m]; support_ratio : h / d.
+    rest_density : (float, float)
+        (heavy, light) [kg/m^3], default (1000, 200) as in the paper's Figure 2.
+    particle_diameter : float
+        d, the lattice spacing [m].
+    support_ratio : float
+        h / d [1].
+    n_lateral, n_layers : int
+        Lattice size (:func:`two_layer_lattice`).
 
     Returns
     -------
@@ -47,13 +65,10 @@ def density_profile(*, rest_density=(1000.0, 200.0), d: float = 0.1, support_rat
     from the interface in particle diameters), phase, rest_density, modified, standard
     [kg/m^3], modified_error, standard_error [1] (rho / rho0 - 1).
     """
-    import pandas as pd
-
-    from ..sph.density import densities_both
-
+    d = particle_diameter
     h = support_ratio * d
     rest = np.asarray(rest_density, dtype=np.float64)
-    x, phase, zi = two_layer_lattice(n_lateral=n_lateral, n_layers=n_layers, d=d)
+    x, phase, zi = two_layer_lattice(n_lateral=n_lateral, n_layers=n_layers, particle_diameter=d)
     mod, std = densities_both(x, phase, rest, particle_diameter=d, support_radius=h)
     lo, hi = h + d, n_lateral * d - h - d
     central = (x[:, 0] > lo) & (x[:, 0] < hi) & (x[:, 1] > lo) & (x[:, 1] < hi)
@@ -72,7 +87,17 @@ def density_profile(*, rest_density=(1000.0, 200.0), d: float = 0.1, support_rat
 def contrast_summary(profile, *, support_ratio: float = 2.0) -> dict:
     """Largest |rho/rho0 - 1| of the layers within h of the interface, per density model.
 
-    Returns dict(modified_max_error=..., standard_max_error=..., density_ratio=...).
+    Parameters
+    ----------
+    profile : pandas.DataFrame
+        :func:`density_profile`.
+    support_ratio : float
+        h / d [1] of the profile.
+
+    Returns
+    -------
+    dict
+        modified_max_error, standard_max_error [1], density_ratio (heavy / light) [1].
     """
     near = profile[np.abs(profile["z_rel"]) < support_ratio]
     rest = profile["rest_density"]

@@ -1,7 +1,7 @@
 """Simulation health over time: density error, particles lost, kinetic energy, phase separation.
 
-All functions take plain arrays; :func:`health_table` walks every frame of an H5Part
-file and returns one tidy row per (frame, phase).
+All functions take arrays (or one frame); :func:`frame_health` gives the rows of one
+frame, which :func:`mpfluids.pipeline.measure.health_table` collects over a file.
 
 Phase-separation measure
 ------------------------
@@ -18,10 +18,12 @@ It is computed exactly in O(n log n) by sorting heights (no pair loop).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-__all__ = ["density_error", "particles_lost", "keep_inside", "kinetic_energy", "wrong_order_fraction", "phase_mean_heights",
-           "health_table"]
+__all__ = ["density_error", "particles_lost", "drop_lost_particles", "kinetic_energy", "wrong_order_fraction", "phase_mean_heights",
+           "frame_health"]
 
 
 def density_error(density, phase, rest_density) -> dict:
@@ -51,23 +53,45 @@ def density_error(density, phase, rest_density) -> dict:
 
 
 def particles_lost(positions, container, *, tol: float) -> int:
-    """Number of particles outside ``container`` by more than ``tol`` [m] (must be zero)."""
+    """Number of particles outside ``container`` by more than ``tol`` [m] (must be zero).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        [m].
+    container : object with ``contains(points, tol=)``
+    tol : float
+        [m].
+
+    Returns
+    -------
+    int
+    """
     positions = np.asarray(positions, dtype=np.float64)
     if positions.shape[0] == 0:
         return 0
     return int(np.count_nonzero(~np.asarray(container.contains(positions, tol=tol))))
 
 
-def keep_inside(frame, container):
+def drop_lost_particles(frame, container):
     """The frame without its lost particles (outside ``container`` by more than d/2), and their count.
+
+    Parameters
+    ----------
+    frame : mpfluids.io.h5part.ParticleFrame
+    container : object with ``contains(points, tol=)`` and ``bounds()``
+
+    Returns
+    -------
+    frame : ParticleFrame
+        The same frame when nothing is lost, else a copy with the kept particles only.
+    n_lost : int
 
     The pipeline reconstructs surfaces only of particles in the container: a particle that
     leaked out would stretch the sampling grid to wherever it fell. The health table reports
     ``particles_lost`` (by ``container.contains`` alone); here also particles farther than a
     quarter of the container's size beyond its bounding box are dropped (above an open rim).
     """
-    from dataclasses import replace
-
     if frame.positions.shape[0] == 0:
         return frame, 0
     keep = np.asarray(container.contains(frame.positions, tol=0.5 * frame.particle_diameter))
@@ -93,6 +117,11 @@ def kinetic_energy(velocities, phase, mass) -> float:
     phase : array_like of int, shape (n,)
     mass : array_like, shape (n_phases,)
         Particle mass of each phase [kg].
+
+    Returns
+    -------
+    float
+        [J].
     """
     v = np.asarray(velocities, dtype=np.float64)
     m = np.atleast_1d(np.asarray(mass, dtype=np.float64))[np.asarray(phase)]
@@ -136,64 +165,56 @@ def wrong_order_fraction(z, phase, rest_density) -> float:
 
 
 def phase_mean_heights(z, phase, n_phases: int) -> np.ndarray:
-    """Mean height of each phase [m], nan for an empty phase."""
+    """Mean height of each phase [m], nan for an empty phase.
+
+    Parameters
+    ----------
+    z : array_like, shape (n,)
+        Heights [m].
+    phase : array_like of int, shape (n,)
+    n_phases : int
+
+    Returns
+    -------
+    float64 ndarray, shape (n_phases,)
+    """
     z = np.asarray(z, dtype=np.float64)
     phase = np.asarray(phase)
     return np.array([z[phase == k].mean() if np.any(phase == k) else np.nan for k in range(n_phases)])
 
 
-def health_table(path, container=None):
-    """Health of every frame of an H5Part file, one row per (frame, phase).
+def frame_health(frame, container, mass) -> list:
+    """Health rows of one frame, one per phase.
 
     Parameters
     ----------
-    path : path-like
-        H5Part file written by ``mpfluids simulate``.
-    container : object with ``contains(points, tol=)``, optional
-        Default: the container of the scene stored in the file.
+    frame : mpfluids.io.h5part.ParticleFrame
+        Positions (n, 3) [m], phase (n,), velocities (n, 3) [m/s] and density (n,)
+        [kg/m^3] (either may be None), rest_density (n_phases,) [kg/m^3].
+    container : object with ``contains(points, tol=)``
+        The scene's container.
+    mass : array_like, shape (n_phases,)
+        Particle mass of each phase [kg].
 
     Returns
     -------
-    pandas.DataFrame with columns frame, time [s], phase, phase_name, n_particles,
-    rest_density [kg/m^3], density_error_mean, density_error_max [1], particles_lost, kinetic_energy [J],
-    wrong_order_fraction [1], mean_height [m] (the per-frame columns repeat on each phase row).
+    list of dict
+        Keys time [s], phase, phase_name, rest_density [kg/m^3], n_particles,
+        density_error_mean, density_error_max [1], particles_lost, kinetic_energy [J],
+        wrong_order_fraction [1], mean_height [m] (the per-frame values repeat on each phase row).
     """
-    import h5py
-    import pandas as pd
-
-    from ..io.h5part import frame_count, read_frame
-
-    with h5py.File(path, "r") as f:
-        mass = np.atleast_1d(np.asarray(f.attrs["mass"], dtype=np.float64))
-        scene_text = f.attrs.get("scene")
-    if container is None:
-        import yaml
-
-        from ..containers import make_container
-
-        if isinstance(scene_text, bytes):
-            scene_text = scene_text.decode()
-        container = make_container(yaml.safe_load(scene_text)["container"])
-    rows = []
-    for k in range(frame_count(path)):
-        fr = read_frame(path, k)
-        n_ph = fr.n_phases
-        if fr.positions.shape[0] == 0:
-            errs = {p: (np.nan, np.nan) for p in range(n_ph)}
-            lost, ke, wo = 0, 0.0, np.nan
-            heights = np.full(n_ph, np.nan)
-        else:
-            errs = density_error(fr.density, fr.phase, fr.rest_density) if fr.density is not None else \
-                {p: (np.nan, np.nan) for p in range(n_ph)}
-            lost = particles_lost(fr.positions, container, tol=0.5 * fr.particle_diameter)
-            ke = kinetic_energy(fr.velocities, fr.phase, mass) if fr.velocities is not None else np.nan
-            wo = wrong_order_fraction(fr.positions[:, 2], fr.phase, fr.rest_density)
-            heights = phase_mean_heights(fr.positions[:, 2], fr.phase, n_ph)
-        for p in range(n_ph):
-            rows.append(dict(frame=k, time=fr.time, phase=p, phase_name=fr.phase_names[p],
-                             rest_density=float(fr.rest_density[p]),
-                             n_particles=int(np.count_nonzero(fr.phase == p)),
-                             density_error_mean=errs[p][0], density_error_max=errs[p][1],
-                             particles_lost=lost, kinetic_energy=ke, wrong_order_fraction=wo,
-                             mean_height=heights[p]))
-    return pd.DataFrame(rows)
+    n_ph = frame.n_phases
+    nan2 = {p: (np.nan, np.nan) for p in range(n_ph)}
+    if frame.positions.shape[0] == 0:
+        errs, lost, ke, wo = nan2, 0, 0.0, np.nan
+        heights = np.full(n_ph, np.nan)
+    else:
+        errs = density_error(frame.density, frame.phase, frame.rest_density) if frame.density is not None else nan2
+        lost = particles_lost(frame.positions, container, tol=0.5 * frame.particle_diameter)
+        ke = kinetic_energy(frame.velocities, frame.phase, mass) if frame.velocities is not None else np.nan
+        wo = wrong_order_fraction(frame.positions[:, 2], frame.phase, frame.rest_density)
+        heights = phase_mean_heights(frame.positions[:, 2], frame.phase, n_ph)
+    return [dict(time=frame.time, phase=p, phase_name=frame.phase_names[p], rest_density=float(frame.rest_density[p]),
+                 n_particles=int(np.count_nonzero(frame.phase == p)), density_error_mean=errs[p][0],
+                 density_error_max=errs[p][1], particles_lost=lost, kinetic_energy=ke, wrong_order_fraction=wo,
+                 mean_height=heights[p]) for p in range(n_ph)]

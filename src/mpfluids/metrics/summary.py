@@ -1,0 +1,149 @@
+"""Per-extraction measures -> tidy tables, the summary the report quotes, and a Dataset.
+
+Pure: rows and DataFrames in, DataFrames out; :mod:`mpfluids.pipeline.measure` reads the
+per-job files and writes the tables (``interface.csv`` per scene, method, frame, pair;
+``surfaces.csv`` per scene, method, frame; ``phases.csv`` per scene, method, frame, phase;
+``health.csv`` per scene, frame, phase; ``summary.csv``; ``metrics.nc``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from .density_contrast import contrast_summary
+
+__all__ = ["SUMMARY_QUANTITIES", "tidy_tables", "summarise", "metrics_dataset"]
+
+
+def tidy_tables(docs) -> dict:
+    """The tidy tables of a set of per-extraction measures.
+
+    Parameters
+    ----------
+    docs : iterable of dict
+        Per-extraction documents with ``surface`` (a row), ``pairs`` and ``phases``
+        (lists of rows), each row keyed by scene, method and frame.
+
+    Returns
+    -------
+    dict
+        ``interface``, ``phases``, ``surfaces``: pandas.DataFrame sorted by their keys.
+    """
+    pairs, phases, surfaces = [], [], []
+    for doc in docs:
+        pairs += doc["pairs"]
+        phases += doc["phases"]
+        surfaces.append(doc["surface"])
+
+    def table(rows, keys):
+        return pd.DataFrame(rows).sort_values(keys).reset_index(drop=True)
+
+    return dict(interface=table(pairs, ["scene", "method", "frame", "pair"]),
+                phases=table(phases, ["scene", "method", "frame", "phase"]),
+                surfaces=table(surfaces, ["scene", "method", "frame"]))
+
+
+#: (quantity, description) of summary.csv; the report quotes only these.
+SUMMARY_QUANTITIES = {
+    "gap_thickness_d": "mean over frames of the total gap volume / interface area [d]",
+    "overlap_thickness_d": "mean over frames of the total overlap volume / interface area [d]",
+    "gap_thickness_max_d": "largest gap thickness of any frame [d]",
+    "overlap_thickness_max_d": "largest overlap thickness of any frame [d]",
+    "roughness_deg": "mean over frames of the RMS vertex-normal angle across mesh edges [deg]",
+    "free_surface_median_d": "mean over frames of the median free-surface displacement vs the reference [d]",
+    "volume_error_max_abs": "largest abs(mesh volume / particle volume - 1) of any phase and frame [1]",
+    "particles_lost_max": "largest number of particles outside the container in any frame",
+    "wrong_order_final": "fraction of heavier-above-lighter particle pairs in the last frame [1]",
+    "wrong_order_initial": "the same in the first frame with two or more phases present [1]",
+    "layer_order_final": "1 if the phases' mean heights in the last frame are ordered by rest density, else 0",
+    "density_error_max": "largest per-phase max of rho/rho0 - 1 over all frames [1]",
+    "density_error_mean_final": "largest per-phase mean of rho/rho0 - 1 in the last frame [1]",
+    "kinetic_energy_final": "kinetic energy in the last frame [J]",
+    "kinetic_energy_max": "largest kinetic energy of any frame [J]",
+    "modified_max_error": "two-layer lattice 1000/200: largest abs(rho/rho0 - 1) within h of the interface, modified",
+    "standard_max_error": "the same with the standard density",
+}
+
+
+def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
+    """The summary quantities (:data:`SUMMARY_QUANTITIES`) per scene and method.
+
+    Parameters
+    ----------
+    surfaces, phases, health : pandas.DataFrame
+        The tidy tables of :func:`tidy_tables` and the health rows (a ``scene`` and a
+        ``frame`` column beside those of :func:`mpfluids.metrics.health.frame_health`).
+    contrast : pandas.DataFrame
+        :func:`mpfluids.metrics.density_contrast.density_profile`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Long table: scene, method ("" for per-scene quantities), quantity, value.
+    """
+    rows = []
+    for (scene, method), g in surfaces.groupby(["scene", "method"], sort=True):
+        for q in ("gap_thickness_d", "overlap_thickness_d", "roughness_deg", "free_surface_median_d"):
+            rows.append((scene, method, q, float(g[q].mean())))
+        rows.append((scene, method, "gap_thickness_max_d", float(g["gap_thickness_d"].max())))
+        rows.append((scene, method, "overlap_thickness_max_d", float(g["overlap_thickness_d"].max())))
+        p = phases[(phases.scene == scene) & (phases.method == method)]
+        rows.append((scene, method, "volume_error_max_abs", float(np.abs(p["volume_error"]).max())))
+    for scene, g in health.groupby("scene", sort=True):
+        per_frame = g.groupby("frame").first()
+        rows.append((scene, "", "particles_lost_max", float(per_frame["particles_lost"].max())))
+        last = per_frame.index.max()
+        rows.append((scene, "", "wrong_order_final", float(per_frame.loc[last, "wrong_order_fraction"])))
+        valid = per_frame["wrong_order_fraction"].dropna()
+        rows.append((scene, "", "wrong_order_initial", float(valid.iloc[0]) if len(valid) else float("nan")))
+        gl = g[g.frame == last].dropna(subset=["mean_height"])
+        # bottom to top: rest densities must decrease
+        order_ok = bool(np.all(np.diff(gl.sort_values("mean_height")["rest_density"].to_numpy()) < 0))
+        rows.append((scene, "", "layer_order_final", float(order_ok)))
+        rows.append((scene, "", "density_error_max", float(g["density_error_max"].max())))
+        rows.append((scene, "", "density_error_mean_final", float(g[g.frame == last]["density_error_mean"].max())))
+        rows.append((scene, "", "kinetic_energy_final", float(per_frame.loc[last, "kinetic_energy"])))
+        rows.append((scene, "", "kinetic_energy_max", float(per_frame["kinetic_energy"].max())))
+    cs = contrast_summary(contrast)
+    rows.append(("density_contrast", "", "modified_max_error", cs["modified_max_error"]))
+    rows.append(("density_contrast", "", "standard_max_error", cs["standard_max_error"]))
+    return pd.DataFrame(rows, columns=["scene", "method", "quantity", "value"])
+
+
+def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
+    """The tidy tables as one labelled Dataset (units in the variables' attributes).
+
+    Parameters
+    ----------
+    interface, surfaces, health : pandas.DataFrame
+        As in :func:`summarise`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions scene, method, frame, pair (interface defects; ``total_*`` over pairs)
+        and scene, step, phase (health).
+    """
+    pair_vars = ["gap_volume", "overlap_volume", "interface_area", "gap_thickness_d", "overlap_thickness_d"]
+    ds_pair = interface.set_index(["scene", "method", "frame", "pair"])[pair_vars].to_xarray()
+    surf_vars = ["time", "gap_volume", "overlap_volume", "gap_thickness_d", "overlap_thickness_d",
+                 "free_surface_median_d", "free_surface_mean_d", "roughness_deg"]
+    ds_surf = surfaces.set_index(["scene", "method", "frame"])[surf_vars].to_xarray()
+    ds_surf = ds_surf.rename({v: f"total_{v}" for v in surf_vars if v != "time"})
+    h = health.rename(columns={"frame": "step"})
+    ds_h = h.set_index(["scene", "step", "phase"])[["density_error_mean", "density_error_max", "n_particles",
+                                                     "mean_height"]].to_xarray()
+    hs = h.groupby(["scene", "step"]).first()[["time", "particles_lost", "kinetic_energy",
+                                                "wrong_order_fraction"]].to_xarray()
+    hs = hs.rename({"time": "step_time"})
+    ds = xr.merge([ds_pair, ds_surf, ds_h, hs], join="outer", compat="no_conflicts")
+    ds.attrs["description"] = "mpfluids metrics: interface defects per (scene, method, frame, pair); health per (scene, step, phase)"
+    for v, u in (("gap_volume", "m^3"), ("overlap_volume", "m^3"), ("interface_area", "m^2"),
+                 ("gap_thickness_d", "particle diameters"), ("overlap_thickness_d", "particle diameters"),
+                 ("kinetic_energy", "J"), ("step_time", "s"), ("time", "s"), ("roughness_deg", "deg")):
+        for name in (v, f"total_{v}"):
+            if name in ds:
+                ds[name].attrs["units"] = u
+    return ds
