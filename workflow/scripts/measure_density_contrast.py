@@ -1,6 +1,6 @@
 """Adapter: two-layer lattice -> standard vs modified density profile (Figure 2)."""
 
-from mpfluids.metrics.tables import write_density_contrast
+from mpfluids.pipeline.measure import write_density_contrast
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:

@@ -1,6 +1,6 @@
 """Adapter: H5Part frames -> health table (every frame)."""
 
-from mpfluids.metrics.tables import write_health
+from mpfluids.pipeline.measure import write_health
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from mpfluids.metrics.tables import combine
+from mpfluids.pipeline.measure import combine
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:

@@ -1,0 +1,293 @@
+"""The measure stage, file to file: particle frames, extraction directories -> measures, tables.
+
+Files (under ``results/measure/``):
+
+- ``frames/{scene}/{method}/{frame}.json`` and ``{frame}.section.npz``:
+  :func:`measure_frame_files` (one extraction; the cut-away labels);
+- ``health/{scene}.csv``: :func:`write_health`;
+- ``density_contrast.csv``: :func:`write_density_contrast`;
+- :func:`combine` -> ``interface.csv``, ``surfaces.csv``, ``phases.csv``, ``health.csv``,
+  ``summary.csv`` (the numbers the report quotes) and ``metrics.nc``
+  (:mod:`mpfluids.metrics.summary`).
+
+Every output is written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pandas as pd
+import yaml
+
+from ..containers import make_container
+from ..io.atomic import atomic_file
+from ..io.fields import load_fields
+from ..io.h5part import frame_count, read_frame
+from ..io.mesh import read_ply
+from ..kernels import lattice_number_density
+from ..metrics.defects import section_labels
+from ..metrics.density_contrast import density_profile
+from ..metrics.extraction import measure_extraction
+from ..metrics.health import frame_health, drop_lost_particles
+from ..metrics.params import MeasureParams
+from ..metrics.summary import metrics_dataset, summarise, tidy_tables
+from ..surface import Mesh
+
+__all__ = ["scene_container", "particle_masses", "read_frame_inside", "read_phase_meshes", "measure_frame_files",
+           "health_table", "write_health", "write_density_contrast", "combine"]
+
+
+def scene_container(h5path):
+    """The container of the scene stored in an H5Part file written by ``mpfluids simulate``.
+
+    Parameters
+    ----------
+    h5path : path-like
+
+    Returns
+    -------
+    mpfluids.containers container, or None for a particle file without a scene.
+    """
+    with h5py.File(h5path, "r") as f:
+        if "scene" not in f.attrs:
+            return None
+        text = f.attrs["scene"]
+    if isinstance(text, bytes):
+        text = text.decode()
+    return make_container(yaml.safe_load(text)["container"])
+
+
+def particle_masses(h5path, frame) -> np.ndarray:
+    """Particle mass of each phase [kg], float64 shape (n_phases,).
+
+    From the file's ``mass`` attribute; for a foreign file without one, the masses
+    ``mpfluids simulate`` would give (rho0 / lattice number density).
+
+    Parameters
+    ----------
+    h5path : path-like
+    frame : mpfluids.io.h5part.ParticleFrame
+        A frame of that file (rest densities, d and h).
+
+    Returns
+    -------
+    float64 ndarray, shape (n_phases,)
+        [kg].
+    """
+    with h5py.File(h5path, "r") as f:
+        mass = f.attrs.get("mass")
+    if mass is None:
+        mass = np.asarray(frame.rest_density, float) / lattice_number_density(frame.particle_diameter,
+                                                                              frame.support_radius)
+    return np.atleast_1d(np.asarray(mass, dtype=np.float64))
+
+
+def read_frame_inside(h5path, frame: int):
+    """One frame without the particles lost from the scene's container.
+
+    Parameters
+    ----------
+    h5path : path-like
+        H5Part file.
+    frame : int
+        Frame index.
+
+    Returns
+    -------
+    frame : mpfluids.io.h5part.ParticleFrame
+    n_lost : int
+        Particles left out (:func:`mpfluids.metrics.health.drop_lost_particles`); 0 without a scene.
+    container : container or None
+        The scene's (:func:`scene_container`).
+    """
+    container = scene_container(h5path)
+    fr = read_frame(h5path, frame)
+    if container is None:
+        return fr, 0, None
+    fr, n_lost = drop_lost_particles(fr, container)
+    return fr, n_lost, container
+
+
+def read_phase_meshes(extract_dir, n_phases: int) -> list:
+    """``phase_<k>.ply`` of an extraction directory, k = 0 .. n_phases - 1, as Meshes.
+
+    Parameters
+    ----------
+    extract_dir : path-like
+    n_phases : int
+
+    Returns
+    -------
+    list of mpfluids.surface.Mesh
+        Vertices float64 (m, 3) [m], faces int64 (f, 3).
+    """
+    out = []
+    for k in range(n_phases):
+        v, f = read_ply(Path(extract_dir) / f"phase_{k}.ply")
+        out.append(Mesh(np.asarray(v, dtype=np.float64), np.asarray(f, dtype=np.int64)))
+    return out
+
+
+def _clean(obj):
+    """JSON-ready: numpy scalars to Python, NaN and inf to None."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, (np.floating, float)):
+        return None if not math.isfinite(float(obj)) else float(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: str, method: str, frame: int,
+                        params: MeasureParams = MeasureParams()) -> dict:
+    """Measure one extraction directory (``phase_<k>.ply`` + ``fields.npz``) against its frame.
+
+    Particles lost from the container are left out, as the extract stage leaves them out.
+    The cut-away is the grid plane nearest the container's middle in y.
+
+    Parameters
+    ----------
+    h5path : path-like
+        The H5Part file the extraction came from.
+    extract_dir : path-like
+        The extraction directory.
+    out_json, out_section : path-like
+        Measures (JSON: ``key``, ``surface``, ``pairs``, ``phases``) and cut-away labels (.npz).
+    scene, method : str
+        Stored in every row.
+    frame : int
+        Frame index in ``h5path``.
+    params : MeasureParams
+
+    Returns
+    -------
+    dict
+        The JSON document.
+    """
+    fr, n_lost, container = read_frame_inside(h5path, frame)
+    mass = particle_masses(h5path, fr)
+    inside, grid, _ = load_fields(Path(extract_dir) / "fields.npz")
+    meshes = read_phase_meshes(extract_dir, fr.n_phases)
+    m = measure_extraction(fr, inside, grid, meshes, method=method, mass=mass, params=params)
+    m["surface"]["particles_dropped"] = n_lost
+    lo, hi = container.bounds() if container is not None else (fr.positions.min(axis=0), fr.positions.max(axis=0))
+    y_mid = 0.5 * (float(np.asarray(lo)[1]) + float(np.asarray(hi)[1]))
+    labels, extent = section_labels(inside, m["fluid"], grid, axis=1, position=y_mid, region=m["region"])
+    key = dict(scene=scene, method=method, frame=int(frame))
+    doc = dict(key=key, surface={**key, **m["surface"]},
+               pairs=[{**key, "time": fr.time, **r} for r in m["pairs"]],
+               phases=[{**key, "time": fr.time, **r} for r in m["phases"]])
+    with atomic_file(out_json) as tmp:
+        Path(tmp).write_text(json.dumps(_clean(doc), indent=1))
+    colours = fr.phase_colors if fr.phase_colors is not None else np.full((fr.n_phases, 3), 0.5)
+    with atomic_file(out_section) as tmp:
+        np.savez_compressed(tmp, labels=labels, extent=np.asarray(extent), y=np.float64(y_mid),
+                            colors=np.asarray(colours), names=np.asarray(fr.phase_names), time=np.float64(fr.time))
+    return doc
+
+
+def health_table(h5path, container=None) -> pd.DataFrame:
+    """Health of every frame of an H5Part file (:func:`mpfluids.metrics.health.frame_health`).
+
+    Parameters
+    ----------
+    h5path : path-like
+        H5Part file written by ``mpfluids simulate`` (with the ``mass`` attribute).
+    container : container, optional
+        Default: the scene's (:func:`scene_container`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        A row per (frame, phase): frame and the columns of ``frame_health``.
+    """
+    with h5py.File(h5path, "r") as f:
+        mass = np.atleast_1d(np.asarray(f.attrs["mass"], dtype=np.float64))
+    if container is None:
+        container = scene_container(h5path)
+    rows = [dict(frame=k, **r) for k in range(frame_count(h5path))
+            for r in frame_health(read_frame(h5path, k), container, mass)]
+    return pd.DataFrame(rows)
+
+
+def write_health(h5path, out_csv, *, scene: str) -> pd.DataFrame:
+    """:func:`health_table` with a ``scene`` column -> CSV.
+
+    Parameters
+    ----------
+    h5path, out_csv : path-like
+    scene : str
+        Stored in the first column.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table written.
+    """
+    df = health_table(h5path)
+    df.insert(0, "scene", scene)
+    with atomic_file(out_csv) as tmp:
+        df.to_csv(tmp, index=False)
+    return df
+
+
+def write_density_contrast(out_csv, *, rest_density=(1000.0, 200.0)) -> pd.DataFrame:
+    """The two-layer lattice's density profile (paper Figure 2) -> CSV; returns the table.
+
+    Parameters
+    ----------
+    out_csv : path-like
+    rest_density : (float, float)
+        (heavy, light) [kg/m^3].
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table written.
+    """
+    df = density_profile(rest_density=rest_density)
+    with atomic_file(out_csv) as tmp:
+        df.to_csv(tmp, index=False)
+    return df
+
+
+def combine(frame_jsons, health_csvs, contrast_csv, out_dir) -> dict:
+    """Tidy tables, summary and netCDF from the per-job files.
+
+    Parameters
+    ----------
+    frame_jsons : iterable of path-like
+        :func:`measure_frame_files` documents.
+    health_csvs : iterable of path-like
+        :func:`write_health` tables.
+    contrast_csv : path-like
+        :func:`write_density_contrast` table.
+    out_dir : path-like
+        Where ``{interface,phases,surfaces,health,summary}.csv`` and ``metrics.nc`` go.
+
+    Returns
+    -------
+    dict
+        Those tables as DataFrames, and ``dataset`` (xarray.Dataset).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    tables = tidy_tables(json.loads(Path(p).read_text()) for p in frame_jsons)
+    tables["health"] = pd.concat([pd.read_csv(p) for p in health_csvs], ignore_index=True)
+    tables["summary"] = summarise(tables["surfaces"], tables["phases"], tables["health"], pd.read_csv(contrast_csv))
+    for name, df in tables.items():
+        with atomic_file(out_dir / f"{name}.csv") as tmp:
+            df.to_csv(tmp, index=False)
+    ds = metrics_dataset(tables["interface"], tables["surfaces"], tables["health"])
+    with atomic_file(out_dir / "metrics.nc") as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+    tables["dataset"] = ds
+    return tables
