@@ -1,15 +1,9 @@
-"""Adapter: metrics tables -> matplotlib plots (written atomically)."""
+"""Adapter: metrics tables -> matplotlib plots."""
 
-import pandas as pd
-
-from mpfluids.io.atomic import atomic_file
-from mpfluids.render.figures import plot_defects, plot_density_contrast, plot_health
+from mpfluids.pipeline.render import render_plots
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:
-    for plot, table, out in ((plot_defects, sm.input.surfaces, sm.output.defects),
-                             (plot_health, sm.input.health, sm.output.health),
-                             (plot_density_contrast, sm.input.contrast, sm.output.contrast)):
-        with atomic_file(out) as tmp:
-            plot(pd.read_csv(table), tmp)
+    for out in render_plots(sm.input.surfaces, sm.input.health, sm.input.contrast, defects_png=sm.output.defects,
+                            health_png=sm.output.health, contrast_png=sm.output.contrast):
         print(out, file=log)

@@ -1,0 +1,206 @@
+"""The render stage, file to file: extraction directories, cut-away labels, tables -> PNG figures.
+
+Every output is written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from ..io.atomic import atomic_dir, atomic_file
+from ..io.h5part import frame_times, read_frame
+from ..render.plots import compose_grid, plot_defects, plot_density_contrast, plot_health, section_figure
+from ..render.scene import render_panel
+from .measure import read_phase_meshes, scene_container
+
+__all__ = ["save_figure", "save_image", "render_extraction", "render_scene_figure", "render_sections_figure",
+           "render_plots"]
+
+
+def save_figure(fig, out_png) -> Path:
+    """Write a matplotlib figure as a PNG (at the figure's dpi) and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    out_png : path-like
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    with atomic_file(out_png) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return Path(out_png)
+
+
+def save_image(image, out_png) -> Path:
+    """Write an RGB image as a PNG.
+
+    Parameters
+    ----------
+    image : uint8 ndarray, shape (height, width, 3)
+    out_png : path-like
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    with atomic_file(out_png) as tmp:
+        plt.imsave(tmp, np.asarray(image), format="png")
+    return Path(out_png)
+
+
+def _phase_colours(n_phases: int, colours=None) -> np.ndarray:
+    """The frame's phase colours, or tab10's when it has none (or too few)."""
+    if colours is not None and len(colours) >= n_phases:
+        return np.asarray(colours, dtype=float)
+    return np.array([matplotlib.colormaps["tab10"](k)[:3] for k in range(n_phases)])
+
+
+def render_extraction(extract_dir, out_png, *, frames=None, window_size=(640, 480), title: str | None = None) -> int:
+    """Render the phase meshes of one extraction directory to a PNG.
+
+    Parameters
+    ----------
+    extract_dir : path-like
+        Directory with ``phase_<k>.ply``.
+    out_png : path-like
+    frames : path-like, optional
+        The H5Part file the meshes came from: its phase colours and the scene's container
+        (outline, wall and camera); without it, tab10 colours and the meshes' bounds.
+    window_size : (int, int)
+        Width and height [pixels].
+    title : str, optional
+
+    Returns
+    -------
+    int
+        The number of phase meshes drawn.
+
+    Raises
+    ------
+    ValueError
+        No ``phase_<k>.ply`` in ``extract_dir``, or every mesh empty without a container.
+    mpfluids.io.h5part.ParticleFileError
+        ``frames`` cannot be read.
+    """
+    extract_dir = Path(extract_dir)
+    n = len(list(extract_dir.glob("phase_*.ply")))
+    if n == 0:
+        raise ValueError(f"no phase_<k>.ply in {extract_dir}")
+    meshes = read_phase_meshes(extract_dir, n)
+    colours = container = None
+    if frames is not None:
+        colours = read_frame(frames, 0).phase_colors
+        container = scene_container(frames)
+    if container is not None:
+        lower, upper = (np.asarray(b, float) for b in container.bounds())
+    else:
+        verts = [m.vertices for m in meshes if m.n_triangles]
+        if not verts:
+            raise ValueError(f"every mesh in {extract_dir} is empty")
+        allv = np.concatenate(verts)
+        lower, upper = allv.min(axis=0), allv.max(axis=0)
+    image = render_panel(meshes, _phase_colours(n, colours), lower=lower, upper=upper, window_size=window_size,
+                         title=title, container=container)
+    save_image(image, out_png)
+    return n
+
+
+def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: str, out_png, panels_dir,
+                        title: str) -> Path:
+    """All panels of one scene (same camera, the scene's phase colours) and their labelled grid.
+
+    Parameters
+    ----------
+    h5path : path-like
+        The scene's H5Part file (phase colours, container, frame times).
+    extract_dirs : dict
+        (method, frame) -> directory with ``phase_<k>.ply``.
+    methods, frames : sequence of str, sequence of int
+        The panels' methods and frame indices.
+    rows : str
+        "methods" (a row per method, a column per frame) or "frames" (a row per frame, a
+        column per method).
+    out_png : path-like
+        The labelled grid.
+    panels_dir : path-like
+        Directory for the panels, ``{method}_{frame}.png`` (replaced as a whole).
+    title : str
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_png``.
+    """
+    if rows not in ("methods", "frames"):
+        raise ValueError(f"rows must be 'methods' or 'frames', got {rows!r}")
+    with h5py.File(h5path, "r") as f:
+        colours = np.asarray(f.attrs["phase_colors"], dtype=float)
+    times = frame_times(h5path)
+    container = scene_container(h5path)
+    lower, upper = (np.asarray(b, float) for b in container.bounds())
+    img = {}
+    for m in methods:
+        for fr in frames:
+            meshes = read_phase_meshes(extract_dirs[(m, fr)], colours.shape[0])
+            img[(m, fr)] = render_panel(meshes, colours, lower=lower, upper=upper, container=container)
+    with atomic_dir(panels_dir) as tmp:
+        for (m, fr), image in img.items():
+            save_image(image, Path(tmp) / f"{m}_{fr}.png")
+    flabels = [f"t = {times[fr]:.2f} s" for fr in frames]
+    if rows == "methods":
+        grid = [[img[(m, fr)] for fr in frames] for m in methods]
+        row_labels, col_labels = list(methods), flabels
+    else:
+        grid = [[img[(m, fr)] for m in methods] for fr in frames]
+        row_labels, col_labels = flabels, list(methods)
+    return save_figure(compose_grid(grid, row_labels=row_labels, col_labels=col_labels, title=title), out_png)
+
+
+def render_sections_figure(sections: dict, *, methods, frames, out_png, title: str) -> Path:
+    """Cut-aways of one scene: a row per method, a column per frame.
+
+    Parameters
+    ----------
+    sections : dict
+        (method, frame) -> ``*.section.npz`` of :func:`mpfluids.pipeline.measure.measure_frame_files`.
+    methods, frames : sequence of str, sequence of int
+    out_png : path-like
+    title : str
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    data = {key: dict(np.load(path)) for key, path in sections.items()}
+    times = [float(data[(methods[0], fr)]["time"]) for fr in frames]
+    grid = [[data[(m, fr)] for fr in frames] for m in methods]
+    fig = section_figure(grid, row_labels=list(methods), col_labels=[f"t = {t:.2f} s" for t in times], title=title)
+    return save_figure(fig, out_png)
+
+
+def render_plots(surfaces_csv, health_csv, contrast_csv, *, defects_png, health_png, contrast_png) -> list:
+    """The metric plots: gap and overlap over time, simulation health, density contrast (Figure 2).
+
+    Parameters
+    ----------
+    surfaces_csv, health_csv, contrast_csv : path-like
+        ``surfaces.csv``, ``health.csv`` and ``density_contrast.csv`` of the measure stage.
+    defects_png, health_png, contrast_png : path-like
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
+    return [save_figure(plot(pd.read_csv(table)), out)
+            for plot, table, out in ((plot_defects, surfaces_csv, defects_png), (plot_health, health_csv, health_png),
+                                     (plot_density_contrast, contrast_csv, contrast_png))]
