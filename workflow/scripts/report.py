@@ -3,17 +3,16 @@
 import sys
 from pathlib import Path
 
-from mpfluids.report.build import build_report
+from mpfluids.pipeline.report import build_report
 
 sm = snakemake  # noqa: F821
 sys.path.insert(0, str(Path(sm.scriptdir).resolve()))
 from plan import Plan  # noqa: E402
 
-root = Path(sm.scriptdir).resolve().parents[1]
-plan = Plan(dict(sm.params.config), root=root)
+plan = Plan(dict(sm.params.config), root=Path(sm.scriptdir).resolve().parents[1])
 figures = {k: v for k, v in sm.input.items() if k.startswith(("figure_", "sections_", "plot_"))}
 with open(sm.log[0], "w") as log:
     out = build_report(Path(sm.input.summary).parent, figures, Path(sm.output.report).parent,
                        config=dict(sm.params.config), scenes={s: plan.scene_object(s) for s in sm.params.scenes},
-                       benchmark_dir=sm.params.benchmarks, root=root)
+                       benchmark_dir=sm.params.benchmarks)
     print(out, file=log)

@@ -1,25 +1,27 @@
-"""Tables and claims -> ``results/report/report.md`` (with its figures copied beside it).
+"""Tables and claims -> the report's markdown and its claims table.
 
 Every number in the report comes from the metrics tables (``summary.csv`` and the tidy
-tables of :mod:`mpfluids.metrics.tables`), the scene files, or the code's constants
+tables of :mod:`mpfluids.metrics.summary`), the scenes, or the code's constants
 (calibrated iso values, thresholds). The paper's own values (Tables 1 and 2) are the
-constants in :data:`PAPER_SCENES`. Each claim's verdict is decided by
-:func:`evaluate_claims` with the thresholds in :data:`THRESHOLDS`.
+constants in :data:`mpfluids.render.paper.PAPER_SCENES`. Each claim's verdict is decided
+by :func:`evaluate_claims` with the thresholds in :data:`THRESHOLDS`. Pure: tables in,
+text out; :func:`mpfluids.pipeline.report.build_report` reads and writes the files.
 """
 
 from __future__ import annotations
 
-import datetime as _dt
-import os
-import platform
-import shutil
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
+import pandas as pd
+import yaml
 
-__all__ = ["THRESHOLDS", "PAPER_SCENES", "Claim", "evaluate_claims", "fmt", "build_report", "machine_info",
-           "package_versions", "stage_runtimes"]
+from ..metrics.params import MeasureParams
+from ..metrics.summary import SUMMARY_QUANTITIES
+from ..render.paper import PAPER_SCENES
+from ..surface import calibration
+
+__all__ = ["THRESHOLDS", "STAGE_ORDER", "Claim", "evaluate_claims", "claims_table", "fmt", "report_markdown"]
 
 #: Verdict thresholds (thicknesses in particle diameters d).
 THRESHOLDS = dict(
@@ -31,22 +33,20 @@ THRESHOLDS = dict(
     layered=0.10,          # heavier-above-lighter pair fraction below 0.10 in the last frame: layered
 )
 
-#: The paper's scenes (Tables 1 and 2, section 7): particles per phase, densities, h, d, domain.
-PAPER_SCENES = {
-    "dam_break_2phase": dict(figure="7 / Table 1", particles={"blue": 126000, "yellow": 126000},
-                             densities={"blue": 200, "yellow": 1000}, h=0.2, d=0.1, domain="24 m cube"),
-    "cylinder_3phase": dict(figure="8 / Table 2", particles={"red": 13325, "blue": 13325, "yellow": 13325},
-                            densities={"red": 300, "blue": 900, "yellow": 100}, h=0.2, d=0.1,
-                            domain="cylinder (size not given)"),
-    "cocktail": dict(figure="9", particles={"yellow": 30005, "red": 109802}, densities={"yellow": 300, "red": 1000},
-                     h=0.2, d=0.1, domain="goblet (size not given)"),
-}
-
 CONFIRMED, PARTLY, NOT = "confirmed", "partly", "not confirmed"
 
 
 def fmt(x) -> str:
-    """The one number format of the report (3 significant digits)."""
+    """The one number format of the report: 3 significant digits, "n/a" for None and non-finite.
+
+    Parameters
+    ----------
+    x : float, int or None
+
+    Returns
+    -------
+    str
+    """
     if x is None or (isinstance(x, float) and not np.isfinite(x)):
         return "n/a"
     x = float(x)
@@ -58,6 +58,8 @@ def fmt(x) -> str:
 
 @dataclass
 class Claim:
+    """One of the paper's claims: what we measured, the verdict and the rule that gave it."""
+
     number: int
     text: str
     measured: str
@@ -76,9 +78,16 @@ def evaluate_claims(summary, scenes, methods) -> list:
 
     Parameters
     ----------
-    summary : DataFrame (scene, method, quantity, value), ``summary.csv``
-    scenes : scene names with two or more phases in the run
-    methods : methods in the run
+    summary : pandas.DataFrame
+        ``summary.csv``: scene, method, quantity, value.
+    scenes : sequence of str
+        Scene names with two or more phases in the run.
+    methods : sequence of str
+        Methods in the run.
+
+    Returns
+    -------
+    list of Claim
     """
     S = _lookup(summary)
     T = THRESHOLDS
@@ -171,63 +180,8 @@ def evaluate_claims(summary, scenes, methods) -> list:
 _QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "roughness_deg": "roughness [deg]"}
 
 
-def machine_info() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    mem = "unknown"
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemTotal"):
-                mem = f"{int(line.split()[1]) / 1024 ** 2:.1f} GiB"
-                break
-    except OSError:
-        pass
-    return dict(cpu=cpu, cores=os.cpu_count(), memory=mem, os=f"{platform.system()} {platform.release()}",
-                python=platform.python_version())
-
-
-def package_versions() -> dict:
-    from importlib import metadata
-
-    out = {}
-    for name in ("mpfluids", "numpy", "numba", "scipy", "scikit-image", "h5py", "xarray", "h5netcdf", "pandas",
-                 "pyvista", "vtk", "matplotlib", "snakemake"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def stage_runtimes(benchmark_dir):
-    """Per rule: jobs, total and largest wall time [s] from Snakemake's ``benchmark:`` files."""
-    import pandas as pd
-
-    rows = []
-    bdir = Path(benchmark_dir)
-    for p in sorted(bdir.rglob("*.tsv")):
-        rule = p.relative_to(bdir).parts[0]
-        try:
-            df = pd.read_csv(p, sep="\t")
-        except Exception:  # noqa: BLE001 - a malformed benchmark file is skipped, not fatal
-            continue
-        if len(df):
-            rows.append(dict(rule=rule, job=str(p.relative_to(bdir).with_suffix("")), seconds=float(df["s"].iloc[-1]),
-                             max_rss_mb=float(df["max_rss"].iloc[-1]) if "max_rss" in df else float("nan")))
-    df = pd.DataFrame(rows, columns=["rule", "job", "seconds", "max_rss_mb"])
-    if df.empty:
-        return df
-    return df.groupby("rule").agg(jobs=("seconds", "size"), total_s=("seconds", "sum"), max_s=("seconds", "max"),
-                                  max_rss_mb=("max_rss_mb", "max")).reset_index()
-
-
-_STAGE_ORDER = ["simulate", "extract", "measure_frame", "measure_health", "measure_density_contrast",
+#: Rules in pipeline order (the runtimes table).
+STAGE_ORDER = ["simulate", "extract", "measure_frame", "measure_health", "measure_density_contrast",
                 "measure_tables", "render_scene", "render_sections", "render_plots"]
 
 
@@ -237,50 +191,65 @@ def _table(header, rows) -> str:
     return "\n".join(lines)
 
 
-def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir,
-                 root=".") -> Path:
-    """Write ``report.md``, ``claims.csv`` and ``figures/*.png`` into ``out_dir``.
+def claims_table(claims) -> pd.DataFrame:
+    """The claims as the rows of ``claims.csv``.
 
     Parameters
     ----------
-    tables_dir : folder with summary.csv, interface.csv, surfaces.csv, phases.csv, health.csv,
-        density_contrast.csv
-    figures : dict name -> PNG path (copied to ``out_dir/figures/{name}.png``)
-    config : the pipeline config (shown in the report)
-    scenes : dict scene name -> mpfluids.scene.Scene as run (scale applied)
-    benchmark_dir : folder of the benchmark TSV files
+    claims : sequence of Claim
+
+    Returns
+    -------
+    pandas.DataFrame
+        claim, text, verdict, measured, rule, keys (``scene|method|quantity`` joined by ";").
     """
-    import pandas as pd
-    import yaml
+    return pd.DataFrame([dict(claim=c.number, text=c.text, verdict=c.verdict, measured=c.measured, rule=c.rule,
+                              keys=";".join(f"{k[0]}|{k[1]}|{k[2]}" for k in c.keys)) for c in claims])
 
-    from ..io.atomic import atomic_file
-    from ..metrics.tables import SUMMARY_QUANTITIES
-    from ..metrics.interface import SUBSAMPLES
-    from ..surface import calibration
 
-    tables_dir, out_dir = Path(tables_dir), Path(out_dir)
-    (out_dir / "figures").mkdir(parents=True, exist_ok=True)
-    summary = pd.read_csv(tables_dir / "summary.csv", keep_default_na=False, na_values=[""])
-    summary["method"] = summary["method"].fillna("")
-    interface = pd.read_csv(tables_dir / "interface.csv")
-    surfaces = pd.read_csv(tables_dir / "surfaces.csv")
-    health = pd.read_csv(tables_dir / "health.csv")
+def report_markdown(summary, interface, health, *, figures: dict, config: dict, scenes: dict, runtimes,
+                    measure: MeasureParams, machine: dict, packages: dict, generated: str) -> tuple[str, list]:
+    """The report's markdown and the claims it judges.
+
+    Parameters
+    ----------
+    summary, interface, health : pandas.DataFrame
+        ``summary.csv`` (method "" for per-scene quantities), ``interface.csv``, ``health.csv``.
+    figures : dict
+        Figure name (``figure_<scene>``, ``sections_<scene>``, ``plot_<name>``) -> path
+        relative to the report.
+    config : dict
+        The pipeline config (shown in the report).
+    scenes : dict
+        Scene name -> mpfluids.scene.Scene as run (scale applied).
+    runtimes : pandas.DataFrame
+        Per rule: rule, jobs, total_s, max_s [s], max_rss_mb [MB] (may be empty).
+    measure : mpfluids.metrics.params.MeasureParams
+        The measure stage's parameters (stated in the definitions).
+    machine : dict
+        :func:`mpfluids.report.machine.machine_info`.
+    packages : dict
+        :func:`mpfluids.report.machine.package_versions`.
+    generated : str
+        When the report was generated (shown).
+
+    Returns
+    -------
+    markdown : str
+    claims : list of Claim
+    """
     methods = list(config["methods"])
     multi = [s for s in scenes if scenes[s].n_phases >= 2]
     claims = evaluate_claims(summary, multi, methods)
     S = _lookup(summary)
-
-    figs = {}
-    for name, src in figures.items():
-        dst = out_dir / "figures" / f"{name}.png"
-        with atomic_file(dst) as tmp:
-            shutil.copyfile(src, tmp)
-        figs[name] = f"figures/{name}.png"
+    figs = figures
+    m = measure.free_surface_margin
+    margin = "one support radius h" if m == 1 else f"{fmt(m)} support radii h"
 
     md = []
     md.append("# mpfluids: measuring Wang et al. 2019 (Symmetry 11(6), 745)\n")
     md.append(f"Profile `{config.get('profile', '?')}`, results folder `{config['results']}`; generated "
-              f"{_dt.datetime.now(_dt.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} by `snakemake` "
+              f"{generated} by `snakemake` "
               "(rule `report`). Every number below is read from the metrics tables in "
               f"`{config['results']}/measure/` (`summary.csv` and the tidy tables); none is typed by hand.\n")
 
@@ -303,17 +272,18 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
     md.append(
         "- **Inside the fluid**: one reconstruction of all particles as a single phase (symmetric colour field, "
         f"Eq. 22, at the calibrated iso {calibration.ISO_SYMMETRIC}), on each extraction's own grid.\n"
-        "- **Gap (void)**: the part of the fluid more than one support radius h below the all-particle "
+        f"- **Gap (void)**: the part of the fluid more than {margin} below the all-particle "
         "free surface, that no phase claims; attributed to the pair of the two nearest phases. The free-surface "
-        "shrink (samples within h of the free surface) is not counted as gap; it is reported separately as the "
-        "free-surface displacement.\n"
+        f"shrink (samples within {margin} of the free surface) is not counted as gap; it is reported separately "
+        "as the free-surface displacement.\n"
         "- **Overlap**: the part claimed by two or more phases (per pair: both claim it).\n"
         "- **Claimed**: where a phase's implicit function, interpolated trilinearly between the grid samples (as "
         f"marching cubes interpolates it), is positive; each sample stands for its cube, split into "
-        f"{SUBSAMPLES}^3 points where its neighbours are claimed differently, so a gap thinner than one "
+        f"{measure.subsamples}^3 points where its neighbours are claimed differently, so a gap thinner than one "
         "cell is measured at its width rather than as 0 or a whole cell.\n"
         "- **Thickness** = volume / liquid-liquid interface area, in particle diameters d; the a-b interface area is "
-        "the part of the symmetric reference surface of a where b's colour field exceeds 0.2 (in contact), "
+        f"the part of the symmetric reference surface of a where b's colour field exceeds {fmt(measure.contact_level)} "
+        "(in contact), "
         "averaged with the same part of b's surface, on the same grid.\n"
         "- **Free-surface displacement**: per grid column, topmost crossing of the union of the method's phases "
         "minus that of the reference, median over columns, in d (negative: inside the reference).\n"
@@ -338,7 +308,8 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
         dom = f"{sc.raw['container']['shape']} [{', '.join(fmt(v) for v in lo)}] - [{', '.join(fmt(v) for v in hi)}] m"
         pc = ", ".join(f"{k} {v}" for k, v in paper.get("particles", {}).items())
         pd_ = ", ".join(f"{k} {v}" for k, v in paper.get("densities", {}).items())
-        rows.append((s, f"Fig. {paper.get('figure', '-')}", "particles (last frame)", counts, pc))
+        fig_ref = "-" if not paper else " / ".join(str(x) for x in (paper["figure"], paper["table"]) if x)
+        rows.append((s, f"Fig. {fig_ref}", "particles (last frame)", counts, pc))
         rows.append(("", "", "rest density [kg/m^3]", dens, pd_))
         rows.append(("", "", "d / h [m]", f"{fmt(sc.particle_diameter)} / {fmt(sc.support_radius)}",
                      f"{paper.get('d', '-')} / {paper.get('h', '-')}"))
@@ -392,29 +363,23 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
             md.append(f"### {title}\n\n![{title}]({figs[name]})\n")
 
     md.append("## Runtimes (Snakemake `benchmark:` files)\n")
-    rt = stage_runtimes(benchmark_dir)
+    rt = runtimes.copy()
     if len(rt):
-        rt["order"] = rt["rule"].map({r: i for i, r in enumerate(_STAGE_ORDER)}).fillna(99)
+        rt["order"] = rt["rule"].map({r: i for i, r in enumerate(STAGE_ORDER)}).fillna(99)
         rt = rt.sort_values("order")
         md.append(_table(["Rule", "jobs", "total [s]", "longest job [s]", "max RSS [MB]"],
                          [(r.rule, r.jobs, fmt(r.total_s), fmt(r.max_s), fmt(r.max_rss_mb)) for r in rt.itertuples()]))
         md.append(f"\nSum of all jobs: {fmt(rt.total_s.sum())} s (the wall time is shorter where jobs ran in "
                   "parallel). The report rule itself is not included. For the solver's and the surface stage's "
                   "performance see [benchmarks/README.md](../../benchmarks/README.md).\n")
-    mi = machine_info()
+    mi = machine
+    memory = f"{mi['memory_mb'] / 1024:.1f} GiB" if mi.get("memory_mb") else "unknown"
     md.append("## Machine, packages, config\n")
-    md.append(f"- CPU: {mi['cpu']}, {mi['cores']} cores; memory {mi['memory']}; {mi['os']}; Python {mi['python']}")
-    md.append("- Packages: " + ", ".join(f"{k} {v}" for k, v in package_versions().items()))
+    md.append(f"- CPU: {mi['cpu']}, {mi['cores']} cores; memory {memory}; {mi['os']}; Python {mi['python']}")
+    md.append("- Packages: " + ", ".join(f"{k} {v or 'not installed'}" for k, v in packages.items()))
     md.append("\nConfig used:\n\n```yaml\n" + yaml.safe_dump(config, sort_keys=False).rstrip() + "\n```\n")
     md.append("Summary quantities (`summary.csv`):\n")
     md.append(_table(["quantity", "meaning"], list(SUMMARY_QUANTITIES.items())))
     md.append("")
 
-    report = out_dir / "report.md"
-    with atomic_file(report) as tmp:
-        Path(tmp).write_text("\n".join(md) + "\n")
-    cl = pd.DataFrame([dict(claim=c.number, text=c.text, verdict=c.verdict, measured=c.measured, rule=c.rule,
-                            keys=";".join(f"{k[0]}|{k[1]}|{k[2]}" for k in c.keys)) for c in claims])
-    with atomic_file(out_dir / "claims.csv") as tmp:
-        cl.to_csv(tmp, index=False)
-    return report
+    return "\n".join(md) + "\n", claims

@@ -1,0 +1,94 @@
+"""The report stage, file to file: metrics tables, figures, benchmark files -> ``report.md`` and ``claims.csv``.
+
+Every output is written atomically.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import shutil
+from pathlib import Path
+
+import pandas as pd
+
+from ..io.atomic import atomic_file
+from ..metrics.params import MeasureParams
+from ..report.build import claims_table, report_markdown
+from ..report.machine import machine_info, package_versions
+
+__all__ = ["stage_runtimes", "build_report"]
+
+
+def stage_runtimes(benchmark_dir) -> pd.DataFrame:
+    """Per rule: jobs, total and largest wall time from Snakemake's ``benchmark:`` files.
+
+    Parameters
+    ----------
+    benchmark_dir : path-like
+        ``{rule}/.../{job}.tsv`` files; a malformed file is skipped.
+
+    Returns
+    -------
+    pandas.DataFrame
+        rule, jobs, total_s, max_s [s], max_rss_mb [MB]; empty without files.
+    """
+    rows = []
+    bdir = Path(benchmark_dir)
+    for p in sorted(bdir.rglob("*.tsv")):
+        rule = p.relative_to(bdir).parts[0]
+        try:
+            df = pd.read_csv(p, sep="\t")
+        except Exception:  # noqa: BLE001 - a malformed benchmark file is skipped, not fatal
+            continue
+        if len(df):
+            rows.append(dict(rule=rule, job=str(p.relative_to(bdir).with_suffix("")), seconds=float(df["s"].iloc[-1]),
+                             max_rss_mb=float(df["max_rss"].iloc[-1]) if "max_rss" in df else float("nan")))
+    df = pd.DataFrame(rows, columns=["rule", "job", "seconds", "max_rss_mb"])
+    if df.empty:
+        return pd.DataFrame(columns=["rule", "jobs", "total_s", "max_s", "max_rss_mb"])
+    return df.groupby("rule").agg(jobs=("seconds", "size"), total_s=("seconds", "sum"), max_s=("seconds", "max"),
+                                  max_rss_mb=("max_rss_mb", "max")).reset_index()
+
+
+def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir) -> Path:
+    """Write ``report.md``, ``claims.csv`` and ``figures/*.png`` into ``out_dir``.
+
+    Parameters
+    ----------
+    tables_dir : path-like
+        Folder with summary.csv, interface.csv and health.csv (:func:`mpfluids.pipeline.measure.combine`).
+    figures : dict
+        Name -> PNG path, copied to ``out_dir/figures/{name}.png``.
+    out_dir : path-like
+    config : dict
+        The pipeline config (shown in the report; its ``measure`` section gives the
+        measure parameters stated in the definitions).
+    scenes : dict
+        Scene name -> mpfluids.scene.Scene as run (scale applied).
+    benchmark_dir : path-like
+        Folder of the Snakemake benchmark TSV files (:func:`stage_runtimes`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_dir / "report.md"``.
+    """
+    tables_dir, out_dir = Path(tables_dir), Path(out_dir)
+    summary = pd.read_csv(tables_dir / "summary.csv", keep_default_na=False, na_values=[""])
+    summary["method"] = summary["method"].fillna("")
+    figs = {}
+    for name, src in figures.items():
+        with atomic_file(out_dir / "figures" / f"{name}.png") as tmp:
+            shutil.copyfile(src, tmp)
+        figs[name] = f"figures/{name}.png"
+    md, claims = report_markdown(
+        summary, pd.read_csv(tables_dir / "interface.csv"), pd.read_csv(tables_dir / "health.csv"), figures=figs,
+        config=config, scenes=scenes, runtimes=stage_runtimes(benchmark_dir),
+        measure=MeasureParams.from_mapping(config.get("measure"), where="config: measure"), machine=machine_info(),
+        packages=package_versions(), generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
+    report = out_dir / "report.md"
+    with atomic_file(report) as tmp:
+        Path(tmp).write_text(md)
+    with atomic_file(out_dir / "claims.csv") as tmp:
+        claims_table(claims).to_csv(tmp, index=False)
+    return report
