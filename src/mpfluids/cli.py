@@ -50,7 +50,8 @@ def _cmd_measure(args) -> int:
 
     from .io.fields import load_fields
     from .io.h5part import ParticleFileError, frame_times
-    from .metrics.tables import measure_frame_files
+    from .metrics.params import MeasureParams
+    from .pipeline.measure import measure_frame_files
 
     fields = Path(args.meshes) / "fields.npz"
     if not fields.exists():
@@ -75,7 +76,8 @@ def _cmd_measure(args) -> int:
     section = Path(args.section) if args.section else out.with_suffix(".section.npz")
     try:
         doc = measure_frame_files(args.frames, args.meshes, out, section, scene=args.scene or Path(args.frames).stem,
-                                  method=meta["method"], frame=frame, margin_factor=args.margin_factor)
+                                  method=meta["method"], frame=frame,
+                                  params=MeasureParams(free_surface_margin=args.margin_factor))
     except (ParticleFileError, ValueError) as exc:
         print(f"mpfluids measure: error: {exc}", file=sys.stderr)
         return 2
@@ -87,43 +89,16 @@ def _cmd_measure(args) -> int:
 
 
 def _cmd_render(args) -> int:
-    import numpy as np
+    from .io.h5part import ParticleFileError
+    from .pipeline.render import render_extraction
 
-    from .io.h5part import ParticleFileError, read_frame
-    from .io.mesh import read_ply
-    from .metrics.tables import scene_container
-    from .render.figures import render_panel
-
-    paths = sorted(Path(args.meshes).glob("phase_*.ply"), key=lambda q: int(q.stem.split("_")[1]))
-    if not paths:
-        print(f"mpfluids render: error: no phase_<k>.ply in {args.meshes}", file=sys.stderr)
+    try:
+        n = render_extraction(args.meshes, args.out, frames=args.frames, window_size=tuple(args.size),
+                              title=args.title)
+    except (ParticleFileError, ValueError) as exc:
+        print(f"mpfluids render: error: {exc}", file=sys.stderr)
         return 2
-    meshes = [read_ply(q) for q in paths]
-    colours = container = None
-    if args.frames:
-        try:
-            fr = read_frame(args.frames, 0)
-        except ParticleFileError as exc:
-            print(f"mpfluids render: error: {exc}", file=sys.stderr)
-            return 2
-        colours = fr.phase_colors
-        container = scene_container(args.frames)
-    if colours is None or len(colours) < len(meshes):
-        import matplotlib
-
-        colours = np.array([matplotlib.colormaps["tab10"](k)[:3] for k in range(len(meshes))])
-    verts = [v for v, f in meshes if len(f)]
-    if container is not None:
-        lower, upper = (np.asarray(b, float) for b in container.bounds())
-    elif verts:
-        allv = np.concatenate(verts)
-        lower, upper = allv.min(axis=0), allv.max(axis=0)
-    else:
-        print(f"mpfluids render: error: every mesh in {args.meshes} is empty", file=sys.stderr)
-        return 2
-    out = render_panel(meshes, colours, args.out, lower=lower, upper=upper, window_size=tuple(args.size),
-                       title=args.title, container=container)
-    print(f"{len(meshes)} phase meshes -> {out}")
+    print(f"{n} phase meshes -> {args.out}")
     return 0
 
 

@@ -6,15 +6,13 @@ metrics) are left out, so that a leak cannot stretch the grid.
 
 from mpfluids.io.atomic import atomic_dir
 from mpfluids.io.fields import save_fields
-from mpfluids.io.h5part import read_frame
 from mpfluids.io.mesh import write_ply
-from mpfluids.metrics.simulation import keep_inside
-from mpfluids.metrics.tables import scene_container
+from mpfluids.pipeline.measure import read_frame_inside
 from mpfluids.surface import extract_surfaces
 
 sm = snakemake  # noqa: F821
 with open(sm.log[0], "w") as log:
-    frame, n_lost = keep_inside(read_frame(sm.input[0], int(sm.wildcards.frame)), scene_container(sm.input[0]))
+    frame, n_lost, _ = read_frame_inside(sm.input[0], int(sm.wildcards.frame))
     method = sm.wildcards.method
     res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=method,
                            particle_diameter=frame.particle_diameter, support_radius=frame.support_radius,
