@@ -36,7 +36,7 @@ def save_figure(fig, out_png) -> Path:
     pathlib.Path
     """
     with atomic_file(out_png) as tmp:
-        fig.savefig(tmp, format="png")
+        fig.savefig(tmp, format="png", dpi=fig.dpi)  # "figure" would mean the dpi it was created with
     plt.close(fig)
     return Path(out_png)
 

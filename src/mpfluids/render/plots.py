@@ -35,8 +35,10 @@ def _label_grid(axes, row_labels, col_labels, *, fontsize: int, row_suffix: str 
         axes[i][0].set_ylabel(f"{lab}{row_suffix}", fontsize=fontsize)
 
 
-def _layout(fig, rect=None):
+def _layout(fig, dpi: int, rect=None):
+    """Lay out at matplotlib's default dpi, then set the dpi the figure is saved at."""
     fig.tight_layout(rect=rect)
+    fig.set_dpi(dpi)
     return fig
 
 
@@ -57,7 +59,7 @@ def compose_grid(images, *, row_labels, col_labels, title: str = "", dpi: int = 
     matplotlib.figure.Figure
     """
     nr, nc = len(images), len(images[0])
-    fig, axes = plt.subplots(nr, nc, figsize=(3.2 * nc, 2.5 * nr + 0.5), squeeze=False, dpi=dpi)
+    fig, axes = plt.subplots(nr, nc, figsize=(3.2 * nc, 2.5 * nr + 0.5), squeeze=False)
     for i, row in enumerate(images):
         for j, img in enumerate(row):
             ax = axes[i][j]
@@ -69,7 +71,7 @@ def compose_grid(images, *, row_labels, col_labels, title: str = "", dpi: int = 
     _label_grid(axes, row_labels, col_labels, fontsize=10)
     if title:
         fig.suptitle(title, fontsize=11)
-    return _layout(fig)
+    return _layout(fig, dpi)
 
 
 def _section_rgb(labels, colours):
@@ -103,7 +105,7 @@ def section_figure(sections, *, row_labels, col_labels, title: str = "", dpi: in
     x0, x1, z0, z1 = ext[:, 0].min(), ext[:, 1].max(), ext[:, 2].min(), ext[:, 3].max()
     aspect = (z1 - z0) / max(x1 - x0, 1e-9)
     height = nr * (3.4 * aspect + 0.45) + 1.1
-    fig, axes = plt.subplots(nr, nc, figsize=(3.4 * nc + 0.6, height), squeeze=False, dpi=dpi)
+    fig, axes = plt.subplots(nr, nc, figsize=(3.4 * nc + 0.6, height), squeeze=False)
     for i, row in enumerate(sections):
         for j, d in enumerate(row):
             ax = axes[i][j]
@@ -125,7 +127,7 @@ def section_figure(sections, *, row_labels, col_labels, title: str = "", dpi: in
     fig.legend(handles=handles, loc="lower center", ncol=min(len(handles), 3), fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
-    return _layout(fig, rect=(0, 0.65 / height, 1, 1 - 0.35 / height))
+    return _layout(fig, dpi, rect=(0, 0.65 / height, 1, 1 - 0.35 / height))
 
 
 def _time_axis(ax):
@@ -134,11 +136,10 @@ def _time_axis(ax):
     ax.tick_params(labelsize=7)
 
 
-def _scene_rows(table, ncols: int, *, width: float, row_height: float, dpi: int):
+def _scene_rows(table, ncols: int, *, width: float, row_height: float):
     """A figure with a row of ``ncols`` axes per scene of ``table``; yields its rows too."""
     scenes = sorted(table.scene.unique())
-    fig, axes = plt.subplots(len(scenes), ncols, figsize=(width, row_height * len(scenes) + 0.4), squeeze=False,
-                             dpi=dpi)
+    fig, axes = plt.subplots(len(scenes), ncols, figsize=(width, row_height * len(scenes) + 0.4), squeeze=False)
     return fig, axes, [(s, axes[i], table[table.scene == s]) for i, s in enumerate(scenes)]
 
 
@@ -156,7 +157,7 @@ def plot_defects(surfaces, *, dpi: int = 110):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes, rows = _scene_rows(surfaces, 2, width=9, row_height=2.6, dpi=dpi)
+    fig, axes, rows = _scene_rows(surfaces, 2, width=9, row_height=2.6)
     for s, row, g in rows:
         for ax, (q, lab) in zip(row, (("gap_thickness_d", "gap"), ("overlap_thickness_d", "overlap"))):
             for m, gm in g.groupby("method"):
@@ -168,7 +169,7 @@ def plot_defects(surfaces, *, dpi: int = 110):
             ax.set_ylabel(f"{lab} volume / interface area [d]", fontsize=8)
             ax.set_ylim(bottom=0)
     axes[0][0].legend(fontsize=8)
-    return _layout(fig)
+    return _layout(fig, dpi)
 
 
 def plot_health(health, *, dpi: int = 110):
@@ -186,7 +187,7 @@ def plot_health(health, *, dpi: int = 110):
     -------
     matplotlib.figure.Figure
     """
-    fig, _, rows = _scene_rows(health, 3, width=12, row_height=2.7, dpi=dpi)
+    fig, _, rows = _scene_rows(health, 3, width=12, row_height=2.7)
     for s, row, g in rows:
         ax = row[0]
         for _, gp in g.groupby("phase"):
@@ -204,7 +205,7 @@ def plot_health(health, *, dpi: int = 110):
         row[2].set_title(f"{s}: kinetic energy [J]", fontsize=9)
         for ax in row:
             _time_axis(ax)
-    return _layout(fig)
+    return _layout(fig, dpi)
 
 
 def plot_density_contrast(profile, *, dpi: int = 110):
@@ -221,7 +222,7 @@ def plot_density_contrast(profile, *, dpi: int = 110):
     -------
     matplotlib.figure.Figure
     """
-    fig, ax = plt.subplots(figsize=(6, 3.6), dpi=dpi)
+    fig, ax = plt.subplots(figsize=(6, 3.6))
     ax.step(profile["z_rel"], profile["rest_density"], where="mid", color="0.6", lw=3, alpha=0.6, label="rest density")
     for k, (_, g) in enumerate(profile.groupby("phase")):  # no line drawn across the interface
         ax.plot(g["z_rel"], g["standard"], "o-", color="tab:red", label="standard (Eq. 3)" if k == 0 else None)
@@ -233,4 +234,4 @@ def plot_density_contrast(profile, *, dpi: int = 110):
     ax.set_title("Density across a 1000/200 interface (lattice, h = 2d)", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    return _layout(fig)
+    return _layout(fig, dpi)

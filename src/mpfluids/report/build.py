@@ -244,7 +244,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
     S = _lookup(summary)
     figs = figures
     m = measure.free_surface_margin
-    margin = "one support radius h" if m == 1 else f"{fmt(m)} support radii h"
+    margin, shell = ("one support radius h", "h") if m == 1 else (f"{fmt(m)} support radii h", f"{fmt(m)} h")
 
     md = []
     md.append("# mpfluids: measuring Wang et al. 2019 (Symmetry 11(6), 745)\n")
@@ -274,7 +274,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         f"Eq. 22, at the calibrated iso {calibration.ISO_SYMMETRIC}), on each extraction's own grid.\n"
         f"- **Gap (void)**: the part of the fluid more than {margin} below the all-particle "
         "free surface, that no phase claims; attributed to the pair of the two nearest phases. The free-surface "
-        f"shrink (samples within {margin} of the free surface) is not counted as gap; it is reported separately "
+        f"shrink (samples within {shell} of the free surface) is not counted as gap; it is reported separately "
         "as the free-surface displacement.\n"
         "- **Overlap**: the part claimed by two or more phases (per pair: both claim it).\n"
         "- **Claimed**: where a phase's implicit function, interpolated trilinearly between the grid samples (as "
