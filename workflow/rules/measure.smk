@@ -10,7 +10,7 @@ rule measure_frame:
         json=f"{OUT}/measure/frames/{{scene}}/{{method}}/{{frame}}.json",
         section=f"{OUT}/measure/frames/{{scene}}/{{method}}/{{frame}}.section.npz",
     params:
-        margin_factor=lambda w: PLAN.measure_option("free_surface_margin", 1.0),
+        params=PLAN.measure_params,
     threads: 1
     resources:
         mem_mb=6000,

@@ -2,9 +2,11 @@
 
 from pathlib import Path
 
-from mpfluids.metrics.tables import combine
+from mpfluids.pipeline import set_threads
+from mpfluids.pipeline.measure import combine
 
 sm = snakemake  # noqa: F821
+set_threads(sm.threads)
 with open(sm.log[0], "w") as log:
     tables = combine(sm.input.frames, sm.input.health, sm.input.contrast, Path(sm.output.summary).parent)
     print(tables["summary"].to_string(), file=log)

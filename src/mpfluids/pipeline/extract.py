@@ -12,46 +12,14 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
-
 from ..io.atomic import atomic_dir
 from ..io.fields import save_fields
 from ..io.h5part import frame_count, read_container, read_frame
 from ..io.mesh import write_ply
+from ..metrics.health import drop_lost_particles
 from ..surface import ExtractParams, extract_surfaces
 
-__all__ = ["drop_lost", "surfaces_of_frame", "extract_frame_files", "ExtractSummary", "mesh_comment"]
-
-
-def drop_lost(frame, container):
-    """The frame without its lost particles, and how many were dropped.
-
-    Parameters
-    ----------
-    frame : mpfluids.io.h5part.ParticleFrame
-    container : mpfluids.containers.Container or None
-        ``None`` keeps every particle.
-
-    Returns
-    -------
-    frame : ParticleFrame
-        The same frame, or a copy without the particles outside ``container`` by more than
-        d/2 and without those farther than a quarter of the container's size beyond its
-        bounding box (an open container counts everything above its rim as inside).
-    n_lost : int
-    """
-    if container is None or frame.positions.shape[0] == 0:
-        return frame, 0
-    keep = np.asarray(container.contains(frame.positions, tol=0.5 * frame.particle_diameter))
-    lo, hi = (np.asarray(b, dtype=np.float64) for b in container.bounds())
-    grow = 0.25 * (hi - lo)
-    keep &= np.all((frame.positions >= lo - grow) & (frame.positions <= hi + grow), axis=1)
-    n_lost = int(np.count_nonzero(~keep))
-    if n_lost == 0:
-        return frame, 0
-    sub = {name: (getattr(frame, name)[keep] if getattr(frame, name) is not None else None)
-           for name in ("positions", "phase", "velocities", "density", "pressure", "ids")}
-    return replace(frame, **sub), n_lost
+__all__ = ["surfaces_of_frame", "extract_frame_files", "ExtractSummary", "mesh_comment"]
 
 
 def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None, container=None):
@@ -67,7 +35,7 @@ def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None
     params : ExtractParams, optional
         Extraction parameters (defaults when omitted).
     container : Container, optional
-        Particles lost from it are dropped first (see :func:`drop_lost`).
+        Particles lost from it are dropped first (see :func:`mpfluids.metrics.health.drop_lost_particles`).
 
     Returns
     -------
@@ -76,7 +44,7 @@ def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None
     frame : ParticleFrame
         The frame that was extracted (without the lost particles).
     """
-    frame, n_lost = drop_lost(frame, container)
+    frame, n_lost = drop_lost_particles(frame, container) if container is not None else (frame, 0)
     res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=method,
                            particle_diameter=frame.particle_diameter, support_radius=frame.support_radius,
                            params=params or ExtractParams())

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..metrics import MeasureParams
-from ..render import FIGURE_DEFAULTS
+from ..metrics.params import MeasureParams
+from ..render.paper import figure_layout
 from ..scene import load_scene
 from ..surface import METHODS, ExtractParams
 
@@ -84,9 +84,6 @@ class Plan:
 
     # --- measure / render / report -------------------------------------------------
 
-    def measure_option(self, key: str, default):
-        return (self.config.get("measure", {}) or {}).get(key, default)
-
     def measure_jsons(self, out: str) -> list[str]:
         return [f"{out}/measure/frames/{s}/{m}/{f}.json" for s in self._scenes for m in self.config["methods"]
                 for f in self.frames(s)]
@@ -104,7 +101,7 @@ class Plan:
 
     def figure(self, name: str) -> dict:
         """Panel layout of a scene's figure: the config's ``figure`` entry over the defaults per paper scene."""
-        defaults = FIGURE_DEFAULTS.get(name, dict(number=None, rows="methods"))
+        defaults = figure_layout(name)
         fig = {**defaults, **(self.scene(name).get("figure", {}) or {})}
         methods = [m for m in fig.get("methods") or self.config["methods"] if m in self.config["methods"]]
         number = fig.get("number")
