@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mpfluids.surface.anisotropic import anisotropic_kernels, default_k_s
+from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels, default_k_s
 from mpfluids.surface.calibration import resting_lattice
 
 D, H = 0.1, 0.2

@@ -41,9 +41,9 @@ def test_anisotropic_target_is_out_of_reach_so_the_floor_is_used():
 def test_non_reference_support_ratio_is_recalibrated(monkeypatch):
     calls = []
     monkeypatch.setattr(calibration, "calibrate_iso", lambda method, **kw: calls.append((method, kw)) or 0.5)
-    from mpfluids.surface import extract
+    from mpfluids.surface import iso
 
-    extract._calibrated_iso.cache_clear()
-    assert extract.default_iso("symmetric", particle_diameter=0.1, support_radius=0.3) == 0.5
+    iso._calibrated_iso.cache_clear()
+    assert iso.default_iso("symmetric", particle_diameter=0.1, support_radius=0.3) == 0.5
     assert calls and calls[0][1]["support_ratio"] == pytest.approx(3.0)
-    extract._calibrated_iso.cache_clear()
+    iso._calibrated_iso.cache_clear()

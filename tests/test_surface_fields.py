@@ -4,9 +4,11 @@ import numba
 import numpy as np
 import pytest
 
-from mpfluids.surface.anisotropic import anisotropic_kernels, default_k_s
-from mpfluids.surface.binary_tree import binary_tree_fields
-from mpfluids.surface.colour_field import number_density, splat, symmetric_colour_field
+from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels, default_k_s
+from mpfluids.surface.methods.wang2019 import binary_tree_fields
+from mpfluids.surface.colour_field import number_density
+from mpfluids.surface.methods.mueller2003 import symmetric_colour_field
+from mpfluids.surface.splat import splat
 from mpfluids.grid import Grid
 
 D, H = 0.1, 0.2

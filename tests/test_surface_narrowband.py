@@ -6,10 +6,12 @@ import pytest
 
 import surface_cases as sc
 from mpfluids.surface import Grid, extract_surfaces, is_watertight, mesh_volume
-from mpfluids.surface.binary_tree import SIGNED_FILL, binary_tree_fields
-from mpfluids.surface.colour_field import isotropic_kernels, particle_volumes, splat, splat_band
-from mpfluids.surface.extract import _grid_for, band_levels
-from mpfluids.surface.anisotropic import anisotropic_kernels
+from mpfluids.surface.methods.wang2019 import SIGNED_FILL, binary_tree_fields
+from mpfluids.surface.colour_field import band_levels, covering_grid, particle_volumes
+from mpfluids.surface.methods.mueller2003 import isotropic_kernels
+from mpfluids.surface.narrowband import splat_narrow
+from mpfluids.surface.splat import splat
+from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels
 from mpfluids.surface.marching import march
 
 METHODS = ["symmetric", "anisotropic", "multiphase"]
@@ -73,12 +75,12 @@ def test_band_samples_are_the_exact_sums_and_fills_have_the_right_sign():
     vol = particle_volumes(c.positions, c.h)
     cen, met, det, ext = isotropic_kernels(c.positions, c.h)
     sel = c.phase == 0
-    grid = _grid_for(c.positions, cen, ext, c.d / 4)
+    grid = covering_grid(c.positions, cen, ext, c.d / 4)
     args = (grid, cen[sel], met[sel], det[sel], ext[sel], vol[sel])
     iso = 0.58583
     exact = splat(*args)
     st = {}
-    nb_ = splat_band(*args, stats=st, **band_levels(iso))
+    nb_ = splat_narrow(*args, stats=st, **band_levels(iso))
     filled = nb_ == np.float32(1.0)
     zero = (nb_ == 0) & (exact != 0)
     assert filled.mean() > 0.05 and zero.mean() > 0.01 and st["zero"] > 0 and st["high"] > 0
@@ -88,7 +90,7 @@ def test_band_samples_are_the_exact_sums_and_fills_have_the_right_sign():
     near = np.abs(exact - iso) < 0.1
     assert near.any() and not np.any(near & (filled | zero))
     # The offset is subtracted everywhere.
-    off = splat_band(*args, offset=np.float32(iso), **band_levels(iso))
+    off = splat_narrow(*args, offset=np.float32(iso), **band_levels(iso))
     np.testing.assert_array_equal(off, nb_ - np.float32(iso))
 
 
@@ -96,7 +98,7 @@ def test_signed_tree_band_fills_and_signs():
     c = sc.three_layer(14, (5, 3, 4))
     vol = particle_volumes(c.positions, c.h)
     ak = anisotropic_kernels(c.positions, c.phase, support_radius=c.h, particle_diameter=c.d, neighbours="all_phases")
-    grid = _grid_for(c.positions, ak.centres, ak.extent, c.d / 4)
+    grid = covering_grid(c.positions, ak.centres, ak.extent, c.d / 4)
     args = (grid, c.phase, ak.centres, ak.metric, ak.det, ak.extent, vol)
     exact = binary_tree_fields(*args, order=[2, 1, 0], eps=0.01)
     st = {}

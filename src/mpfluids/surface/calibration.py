@@ -25,7 +25,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["ISO_FLOOR", "ISO_SYMMETRIC", "ISO_ANISOTROPIC", "resting_lattice", "calibrate_iso"]
+from .colour_field import covering_grid, particle_volumes
+from .marching import column_crossings
+from .methods import mueller2003, yu_turk2013
+from .methods.yu_turk2013 import default_k_s
+from .params import ExtractParams
+from .splat import splat_sparse
+
+__all__ = ["ISO_FLOOR", "ISO_SYMMETRIC", "ISO_ANISOTROPIC", "resting_lattice", "lattice_field", "calibrate_iso"]
 
 #: Smallest iso value the calibration returns: the level the paper's method uses at its
 #: free surface (eps = 0.01). Below it the surface sits on the last percent of the kernel
@@ -38,11 +45,60 @@ ISO_ANISOTROPIC = 0.01  # calibrate_iso("anisotropic") hits ISO_FLOOR (target un
 
 
 def resting_lattice(n_lateral: int = 24, n_layers: int = 10, d: float = 1.0) -> np.ndarray:
-    """Cubic lattice of n_lateral x n_lateral x n_layers particles at ((i, j, k) + 1/2) d, shape (n, 3) [m]."""
+    """Cubic lattice of particles at ((i, j, k) + 1/2) d.
+
+    Parameters
+    ----------
+    n_lateral, n_layers : int
+        Particles along x and y, and along z.
+    d : float
+        Spacing [m].
+
+    Returns
+    -------
+    ndarray, shape (n_lateral^2 n_layers, 3), float64 [m].
+    """
     ax = (np.arange(n_lateral) + 0.5) * d
     az = (np.arange(n_layers) + 0.5) * d
     gx, gy, gz = np.meshgrid(ax, ax, az, indexing="ij")
     return np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+
+
+def lattice_field(positions, method: str, *, particle_diameter: float, support_radius: float, cell_size: float,
+                  **aniso):
+    """The exact per-phase field of ``method`` for one phase of particles (no iso subtracted).
+
+    Parameters
+    ----------
+    positions : ndarray, shape (n, 3)
+        Particle positions [m], one phase.
+    method : {"symmetric", "anisotropic"}
+    particle_diameter, support_radius, cell_size : float
+        d, h and the grid spacing [m].
+    **aniso
+        lambda_, k_r, k_s [1/m^2], k_n, n_eps for ``anisotropic`` (see :class:`ExtractParams`).
+
+    Returns
+    -------
+    field : ndarray of float32, shape ``grid.shape`` [1], about 1 inside.
+    grid : Grid
+    """
+    if method not in ("symmetric", "anisotropic"):
+        raise ValueError(f"method must be 'symmetric' or 'anisotropic', got {method!r}")
+    params = ExtractParams.from_mapping(aniso, where="calibration")
+    unused = set(aniso) - {"lambda_", "k_r", "k_s", "k_n", "n_eps"}
+    if unused:
+        raise ValueError(f"calibration: only lambda_, k_r, k_s, k_n, n_eps apply, got {sorted(unused)}")
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    phase = np.zeros(len(x), dtype=np.int64)
+    k_s = default_k_s(particle_diameter, support_radius) if params.k_s is None else params.k_s
+    p = dict(support_radius=float(support_radius), lambda_=float(params.lambda_), k_r=float(params.k_r),
+             k_s=float(k_s), k_n=float(params.k_n), n_eps=int(params.n_eps))
+    model = mueller2003 if method == "symmetric" else yu_turk2013
+    centres, metric, det, extent = model.kernels(x, phase, p)
+    grid = covering_grid(x, centres, extent, float(cell_size))
+    volumes = particle_volumes(x, support_radius)
+    return splat_sparse(grid, centres, metric, det, extent, volumes).dense(), grid
 
 
 def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: float = 0.25, n_lateral: int = 24,
@@ -61,24 +117,18 @@ def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: flo
     tol : float
         Bisection tolerance on the iso value.
     **aniso
-        lambda_, k_r, k_s, k_n, n_eps for ``anisotropic`` (see ``extract_surfaces``).
+        lambda_, k_r, k_s [1/d^2], k_n, n_eps for ``anisotropic`` (see :class:`ExtractParams`).
 
     Returns
     -------
     float, the iso value [dimensionless].
     """
-    from ..metrics.interface import column_crossings
-    from .extract import extract_surfaces
-
     if method not in ("symmetric", "anisotropic"):
         raise ValueError(f"method must be 'symmetric' or 'anisotropic', got {method!r}")
     d = 1.0
     h = support_ratio * d
     x = resting_lattice(n_lateral, n_layers, d)
-    res = extract_surfaces(x, np.zeros(len(x), dtype=np.int32), [1000.0], method=method, particle_diameter=d,
-                           support_radius=h, cell_size=cell_fraction * d, iso=0.0, compute_meshes=False,
-                           narrow_band=False, **aniso)
-    g = res.grid
+    field, g = lattice_field(x, method, particle_diameter=d, support_radius=h, cell_size=cell_fraction * d, **aniso)
     wall = 2.0 * h + d
     if n_lateral * d - 2 * wall < d:
         raise ValueError(f"n_lateral={n_lateral} leaves no central column for h/d={support_ratio}")
@@ -87,7 +137,7 @@ def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: flo
     iy = np.nonzero((ys >= wall) & (ys <= n_lateral * d - wall))[0]
     # Only the upper half of the columns: the bottom free surface must not interfere.
     kz = np.nonzero(g.axis(2) >= 0.5 * n_layers * d)[0]
-    cols = res.inside[0][np.ix_(ix, iy, kz)].reshape(-1, kz.size).astype(np.float64)
+    cols = field[np.ix_(ix, iy, kz)].reshape(-1, kz.size).astype(np.float64)
     z = g.axis(2)[kz]
     target = n_layers * d  # top centres at (n_layers - 1/2) d, plus d/2
     def mean_height(iso):

@@ -13,8 +13,8 @@ as outside, as a one-sample padding of -1 would). Each block of cells writes onl
 vertices and triangles, at offsets from a prefix sum: the mesh is the same for any number
 of threads.
 
-:func:`march_skimage` is scikit-image's ``marching_cubes`` on the dense field: the
-reference the tests compare :func:`march` with.
+:func:`column_crossings` places the topmost crossing along grid columns the way
+:func:`march` places its vertices (linear interpolation of the two samples).
 """
 
 from __future__ import annotations
@@ -23,13 +23,12 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
-from skimage.measure import marching_cubes
 
 from . import mc_tables
 from ..grid import Grid
 from .sparse import SparseField
 
-__all__ = ["Mesh", "march", "march_skimage", "mesh_volume", "mesh_area", "is_watertight"]
+__all__ = ["Mesh", "march", "column_crossings", "mesh_volume", "mesh_area", "is_watertight"]
 
 
 @dataclass
@@ -53,36 +52,6 @@ class Mesh:
     @classmethod
     def empty(cls) -> "Mesh":
         return cls(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
-
-
-def _border_negative(f) -> bool:
-    return bool(all(np.all(np.take(f, [0, -1], axis=a) < 0) for a in range(3)))
-
-
-def march_skimage(inside: np.ndarray, grid: Grid) -> Mesh:
-    """The surface ``inside = 0`` by scikit-image's ``marching_cubes`` (Lewiner): the reference
-    :func:`march` is tested against (same geometry; the triangles differ where a cube face is
-    ambiguous and in how each cube's polygon is cut into triangles).
-
-    Where the phase touches the grid's border the field is padded by one sample of
-    "outside" on every side, so the mesh is closed (watertight) there too.
-    """
-    inside = np.asarray(inside)
-    if inside.shape != grid.shape:
-        raise ValueError(f"inside must have the grid's shape {grid.shape}, got {inside.shape}")
-    f = np.ascontiguousarray(inside, dtype=np.float32)
-    if not np.any(f > 0):
-        return Mesh.empty()
-    if _border_negative(f) and min(f.shape) >= 2:
-        offset = grid.origin
-    else:
-        f = np.pad(f, 1, mode="constant", constant_values=-1.0)
-        offset = grid.origin - grid.spacing  # undo the padding
-    # "ascent": values grow towards the inside, which makes skimage's triangles face outwards.
-    verts, faces, _, _ = marching_cubes(f, level=0.0, spacing=(grid.spacing,) * 3,
-                                        gradient_direction="ascent", allow_degenerate=False)
-    verts = verts.astype(np.float64) + offset
-    return Mesh(verts, faces.astype(np.int64))
 
 
 _TRI_COUNT = mc_tables.TRI_COUNT.astype(np.int32)
@@ -350,8 +319,47 @@ def march(inside, grid: Grid | None = None, *, use_mask: bool = True) -> Mesh:
     return _march_sparse(field)
 
 
+def column_crossings(columns, z) -> np.ndarray:
+    """Height of the topmost zero crossing of each column of an implicit function [m].
+
+    Parameters
+    ----------
+    columns : ndarray, shape (m, nz)
+        Implicit function along z, positive inside.
+    z : ndarray, shape (nz,)
+        Sample heights [m].
+
+    Returns
+    -------
+    ndarray, shape (m,), float64: linear interpolation between the topmost inside sample and
+    the one above it, as marching cubes places its vertices; NaN for columns with no inside sample.
+    """
+    columns = np.asarray(columns, dtype=np.float64)
+    inside = columns > 0
+    has = inside.any(axis=1)
+    nz = columns.shape[1]
+    top = nz - 1 - np.argmax(inside[:, ::-1], axis=1)
+    above = np.minimum(top + 1, nz - 1)
+    r = np.arange(columns.shape[0])
+    f0, f1 = columns[r, top], columns[r, above]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(above > top, f0 / (f0 - f1), 0.0)
+    out = z[top] + t * (z[above] - z[top])
+    return np.where(has, out, np.nan)
+
+
 def mesh_volume(mesh: Mesh) -> float:
-    """Enclosed volume by the divergence theorem [m^3]; positive for outward-facing triangles."""
+    """Enclosed volume by the divergence theorem.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Closed triangle mesh, vertices [m].
+
+    Returns
+    -------
+    float [m^3]; positive for outward-facing triangles.
+    """
     v = mesh.vertices
     if mesh.faces.shape[0] == 0:
         return 0.0
@@ -361,7 +369,17 @@ def mesh_volume(mesh: Mesh) -> float:
 
 
 def mesh_area(mesh: Mesh) -> float:
-    """Surface area [m^2]."""
+    """Surface area of a triangle mesh.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Vertices [m].
+
+    Returns
+    -------
+    float [m^2].
+    """
     v = mesh.vertices
     if mesh.faces.shape[0] == 0:
         return 0.0
@@ -370,7 +388,16 @@ def mesh_area(mesh: Mesh) -> float:
 
 
 def is_watertight(mesh: Mesh) -> bool:
-    """True if every edge is shared by exactly two triangles, once in each direction."""
+    """Whether a mesh is closed and consistently oriented.
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    bool: True if every edge is shared by exactly two triangles, once in each direction.
+    """
     f = mesh.faces
     if f.shape[0] == 0:
         return True

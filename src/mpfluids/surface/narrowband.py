@@ -1,6 +1,6 @@
 """Narrow-band splatting: evaluate the kernel sum only in blocks of the grid that can hold the surface.
 
-:func:`splat_narrow` returns the field of :func:`~mpfluids.surface.colour_field.splat`
+:func:`splat_narrow` returns the field of :func:`~mpfluids.surface.splat.splat`
 in every sample of a *band* block (bitwise: the same particles summed in the same order
 by the same arithmetic), and a fill value of the right sign elsewhere:
 
@@ -38,14 +38,13 @@ are stored, every other block is one constant (its class's fill value), so no st
 touches the grid sample by sample outside the band (steps 2 to 4 work on the coarse grid
 of blocks). Time and memory follow the surface: a splash frame whose droplets are spread
 over a big box costs what its surfaces cost, not what its box holds.
-:func:`splat_narrow` (``sparse=False``) and
-:func:`~mpfluids.surface.colour_field.splat_band` also give the dense array.
+:func:`splat_narrow` (``sparse=False``) also gives the dense array.
 
-The exact sums (:func:`splat_blocks`) run per block: the kernels are sorted by the block
-their centre lies in, and each band block gathers the kernels of the nearby blocks in
+The exact sums (the block kernel of :mod:`mpfluids.surface.splat`) run per block: the
+kernels are sorted by the block their centre lies in, and each band block gathers the kernels of the nearby blocks in
 that fixed order and evaluates them on its samples, 16 (y, z) lanes at a time. A sample's
 value is therefore the same whichever blocks are evaluated: the band samples equal those of
-:func:`~mpfluids.surface.colour_field.splat` bit for bit.
+:func:`~mpfluids.surface.splat.splat` bit for bit.
 
 Parallel kernels run over blocks (or x-slabs of the coarse grid), each thread writing only
 its own blocks with the kernels in a fixed order: bitwise deterministic for any thread count.
@@ -58,33 +57,14 @@ import math
 import numba as nb
 import numpy as np
 
-from .anisotropic import _jacobi3
-from .colour_field import _K1, _splat
 from ..grid import Grid
+from .eigen3 import jacobi_eigen3
 from .sparse import SparseField
+from .splat import DEFAULT_BLOCK, BlockSplatter, check_kernels, spline_unit, splat_corners, touched_blocks
 
-__all__ = ["splat_narrow", "splat_exact_sparse", "splat_blocks", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO", "DEFAULT_BLOCK"]
+__all__ = ["splat_narrow", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO"]
 
 UNTOUCHED, HIGH, LOW, BAND, ZERO = 0, 1, 2, 3, 4
-DEFAULT_BLOCK = 4
-
-
-@nb.njit(cache=True)
-def _touch(c, ext, origin, s, B, n0, n1, n2, touched):
-    """Mark every block that the support box of a kernel (widened by one sample) reaches."""
-    for p in range(c.shape[0]):
-        i0 = max(0, int(math.ceil((c[p, 0] - ext[p, 0] - origin[0]) / s)) - 1)
-        i1 = min(n0 - 1, int(math.floor((c[p, 0] + ext[p, 0] - origin[0]) / s)) + 1)
-        j0 = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) / s)) - 1)
-        j1 = min(n1 - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) / s)) + 1)
-        k0 = max(0, int(math.ceil((c[p, 2] - ext[p, 2] - origin[2]) / s)) - 1)
-        k1 = min(n2 - 1, int(math.floor((c[p, 2] + ext[p, 2] - origin[2]) / s)) + 1)
-        if i0 > i1 or j0 > j1 or k0 > k1:
-            continue
-        for bx in range(i0 // B, i1 // B + 1):
-            for by in range(j0 // B, j1 // B + 1):
-                for bz in range(k0 // B, k1 // B + 1):
-                    touched[bx, by, bz] = 1
 
 
 @nb.njit(cache=True, parallel=True)
@@ -102,7 +82,7 @@ def _largest_semi_axis(m, out):
         a[1, 0] = a[0, 1]
         a[2, 0] = a[0, 2]
         a[2, 1] = a[1, 2]
-        _jacobi3(a, v)
+        jacobi_eigen3(a, v)
         lam = min(a[0, 0], min(a[1, 1], a[2, 2]))
         # 1e-6 relative slack: Jacobi's eigenvalue is accurate to rounding, the bound must hold.
         out[p] = (1.0 + 1e-6) / math.sqrt(lam) if lam > 0.0 else np.inf
@@ -115,7 +95,7 @@ def _upper_bounds_blocks(c, wk, ext, amax, cell_start, R, origin, s, B, n0, n1, 
     |G r| >= |r| / a_max and P decreases, so the positive (negative) weights' sum bounds the
     field from above (below) on the whole block (the kernels whose support box misses the
     block's samples add nothing there). The kernels sorted by block as for
-    :func:`splat_blocks`, gathered from the cells within ``R``: deterministic.
+    :func:`mpfluids.surface.splat.splat_sparse`, gathered from the cells within ``R``: deterministic.
     """
     nbx = (n0 + B - 1) // B
     nby = (n1 + B - 1) // B
@@ -146,12 +126,7 @@ def _upper_bounds_blocks(c, wk, ext, amax, cell_start, R, origin, s, B, n0, n1, 
                     q = math.sqrt(dx * dx + dy * dy + dz * dz) / amax[p]
                     if q >= 1.0:
                         continue
-                    if q <= 0.5:
-                        w = 6.0 * q * q * (q - 1.0) + 1.0
-                    else:
-                        f = 1.0 - q
-                        w = 2.0 * f * f * f
-                    v = wk[p] * w
+                    v = wk[p] * spline_unit(q)
                     if v > 0.0:
                         up += v
                     else:
@@ -207,97 +182,6 @@ def _demote_mixed(cls, out):
                                 bad = True
                 if bad:
                     out[bx, by, bz] = 3
-
-
-@nb.njit(cache=True, parallel=True)
-def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, data):
-    """The kernel of :func:`splat_blocks` for blocks of 4^3 samples (16 lanes known at compile time)."""
-    B = 4
-    nbx = (n0 + B - 1) // B
-    nby = (n1 + B - 1) // B
-    nbz = (n2 + B - 1) // B
-    inv_s = 1.0 / s
-    for t in nb.prange(blocks.shape[0]):
-        bx = blocks[t, 0]
-        by = blocks[t, 1]
-        bz = blocks[t, 2]
-        i0 = bx * B
-        j0 = by * B
-        k0 = bz * B
-        i1 = min(n0, i0 + B) - 1
-        j1 = min(n1, j0 + B) - 1
-        k1 = min(n2, k0 + B) - 1
-        acc = np.zeros(64)
-        # Per kernel, the (y, z) part of q^2 on the B x B lanes of an x-slice of the block.
-        T = np.empty(16)
-        U = np.empty(16)
-        czlo = max(0, bz - R)
-        czhi = min(nbz - 1, bz + R)
-        for cx in range(max(0, bx - R), min(nbx, bx + R + 1)):
-            for cy in range(max(0, by - R), min(nby, by + R + 1)):
-                row = (cx * nby + cy) * nbz
-                for p in range(cell_start[row + czlo], cell_start[row + czhi + 1]):
-                    cpx = c[p, 0]
-                    cpy = c[p, 1]
-                    cpz = c[p, 2]
-                    ilo = max(i0, int(math.ceil((cpx - ext[p, 0] - origin[0]) * inv_s)))
-                    ihi = min(i1, int(math.floor((cpx + ext[p, 0] - origin[0]) * inv_s)))
-                    if ilo > ihi:
-                        continue
-                    if int(math.ceil((cpy - ext[p, 1] - origin[1]) * inv_s)) > j1 or \
-                            int(math.floor((cpy + ext[p, 1] - origin[1]) * inv_s)) < j0:
-                        continue
-                    if int(math.ceil((cpz - ext[p, 2] - origin[2]) * inv_s)) > k1 or \
-                            int(math.floor((cpz + ext[p, 2] - origin[2]) * inv_s)) < k0:
-                        continue
-                    m00 = m[p, 0]
-                    m01 = m[p, 1]
-                    m02 = m[p, 2]
-                    m11 = m[p, 3]
-                    m12 = m[p, 4]
-                    m22 = m[p, 5]
-                    w = wk[p]
-                    for l in range(16):
-                        ry = origin[1] + (j0 + (l >> 2)) * s - cpy
-                        rz = origin[2] + (k0 + (l & 3)) * s - cpz
-                        T[l] = m11 * ry * ry + 2.0 * m12 * ry * rz + m22 * rz * rz
-                        U[l] = 2.0 * (m01 * ry + m02 * rz)
-                    for i in range(ilo, ihi + 1):
-                        rx = origin[0] + i * s - cpx
-                        A = m00 * rx * rx
-                        base = np.uint64((i - i0) * 16)
-                        # Every lane, in or out of the support (q clamped to 1 adds exactly 0):
-                        # branch-free over unsigned indices, so LLVM vectorises it.
-                        for l in range(np.uint64(16)):
-                            q2 = A + rx * U[l] + T[l]
-                            q = math.sqrt(min(max(q2, 0.0), 1.0))
-                            f = 1.0 - q
-                            w1 = 6.0 * q * q * (q - 1.0) + 1.0
-                            w2 = 2.0 * f * f * f
-                            acc[base + l] += w * (w1 if q <= 0.5 else w2)
-        for a in range(64):
-            data[t, a >> 4, (a >> 2) & 3, a & 3] = acc[a]
-
-
-def splat_blocks(c, m, wk, ext, cell_start, R, origin, s, B, n0, n1, n2, blocks, data):
-    """data[t] = the kernel sum at every sample of block blocks[t] (the whole field's sums).
-
-    Particles come sorted by the block (cell of B samples per axis) their centre lies in,
-    C order, with ``cell_start`` the start of each cell's particles: a block gathers the
-    particles of the cells within ``R`` cells (``R`` at least the largest support extent
-    over the cell size) and adds each one's contributions to the samples inside its
-    support box, in that fixed order, into a float64 accumulator rounded once to float32.
-    So a sample's value does not depend on which other blocks are evaluated, nor on the
-    thread count (each block is written by one thread).
-
-    ``wk`` is w det(G) 8/pi; q^2 = r^T M r with r = sample - centre; P~ as in
-    :func:`mpfluids.surface.colour_field._accumulate_row` (q clamped to 1). For a kernel
-    whose support box meets the block, every x-slice within that box is evaluated on all
-    B^2 (y, z) lanes at once (vectorised; lanes outside the support add exactly 0).
-    """
-    if B != 4:
-        raise ValueError(f"block must be 4 samples per axis (the vectorised splat's 16 lanes), got {B}")
-    _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, data)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -358,83 +242,17 @@ def _verify(cls, sel, index, data, B, n0, n1, n2, hi_level, lo_level, has_lo, ba
                     bad[bx, by, bz] = 1
 
 
-def _by_block(c, origin, cs, nbs):
-    """Stable order of the kernels by the block their centre lies in (C order), and each block's start."""
-    cell = np.floor((c - origin) / cs).astype(np.int64)
-    for a in range(3):
-        np.clip(cell[:, a], 0, nbs[a] - 1, out=cell[:, a])
-    key = (cell[:, 0] * nbs[1] + cell[:, 1]) * nbs[2] + cell[:, 2]
-    order = np.argsort(key, kind="stable")  # stable: fixed summation order per sample
-    cell_start = np.zeros(int(np.prod(nbs)) + 1, dtype=np.int64)
-    np.cumsum(np.bincount(key, minlength=int(np.prod(nbs))), out=cell_start[1:])
-    return order, cell_start
-
-
-class _BlockSplatter:
-    """The kernels sorted by block, ready to evaluate the exact field on any list of blocks."""
-
-    def __init__(self, grid, c, metric, wdet, extent, B):
-        self.grid = grid
-        self.B = B
-        self.nbs = tuple((n + B - 1) // B for n in grid.shape)
-        cs = B * float(grid.spacing)
-        order, self.cell_start = _by_block(c, grid.origin, cs, self.nbs)
-        self.c = np.ascontiguousarray(c[order])
-        self.m = np.ascontiguousarray(metric[order])
-        self.wk = np.ascontiguousarray(wdet[order] * _K1)
-        self.ext = np.ascontiguousarray(extent[order])
-        # A centre in cell b + R + 1 is more than R cs - (B - 1) s >= the largest extent away from
-        # block b (up to rounding at exactly the support radius, where the kernel is 0).
-        self.R = int(math.ceil(float(extent.max()) / cs - 1e-9)) if c.shape[0] else 0
-
-    def __call__(self, blocks):
-        B = self.B
-        data = np.empty((blocks.shape[0], B, B, B), dtype=np.float32)
-        if blocks.shape[0]:
-            n0, n1, n2 = self.grid.shape
-            splat_blocks(self.c, self.m, self.wk, self.ext, self.cell_start, self.R, self.grid.origin,
-                         float(self.grid.spacing), B, n0, n1, n2, blocks, data)
-        return data
-
-
-def splat_exact_sparse(grid: Grid, centres, metric, det, extent, weights, *, block: int = DEFAULT_BLOCK,
-                       offset: float = 0.0) -> SparseField:
-    """The exact field of :func:`~mpfluids.surface.colour_field.splat` as a :class:`SparseField`:
-    every block a support reaches stored, the others (exactly 0) constant; minus ``offset``."""
-    B = int(block)
-    nbs = tuple((n + B - 1) // B for n in grid.shape)
-    c = centres
-    if c.shape[0] == 0:
-        return SparseField.constant(grid, B, np.float32(0.0) - np.float32(offset))
-    s = float(grid.spacing)
-    touched = np.zeros(nbs, dtype=np.uint8)
-    _touch(c, extent, grid.origin, s, B, *grid.shape, touched)
-    blocks = np.argwhere(touched).astype(np.int64)
-    data = _BlockSplatter(grid, c, metric, weights * det, extent, B)(blocks)
-    index = np.full(nbs, -1, dtype=np.int32)
-    index[tuple(blocks.T)] = np.arange(blocks.shape[0], dtype=np.int32)
-    if offset != 0.0:
-        data -= np.float32(offset)
-    return SparseField(grid, B, index, np.full(nbs, np.float32(0.0) - np.float32(offset), dtype=np.float32), data)
-
-
-def _slabs(c, origin0, s, n0):
-    slab = np.clip(np.floor((c[:, 0] - origin0) / s), 0, n0 - 1).astype(np.int64)
-    order = np.argsort(slab, kind="stable")  # stable: fixed summation order per sample
-    slab_start = np.searchsorted(slab[order], np.arange(n0 + 1)).astype(np.int64)
-    return order, slab_start
-
-
 def splat_narrow(grid: Grid, centres, metric, det, extent, weights, *, hi_level: float, hi_thr: float,
                  hi_fill: float, lo_level: float | None = None, lo_thr: float | None = None,
                  lo_fill: float | None = None, block: int = DEFAULT_BLOCK, offset: float = 0.0, out=None,
                  sparse: bool = False, stats: dict | None = None):
-    """The field of :func:`~mpfluids.surface.colour_field.splat`, exact only where a level can be crossed.
+    """The field of :func:`~mpfluids.surface.splat.splat`, exact only where a level can be crossed.
 
     Parameters
     ----------
     grid, centres, metric, det, extent, weights
-        As for :func:`~mpfluids.surface.colour_field.splat` (already validated arrays).
+        Kernel data as for :func:`mpfluids.surface.splat.splat`: shapes (n, 3), (n, 6), (n,),
+        (n, 3), (n,) [m, 1/m^2, 1/m^3, m, m^3].
     hi_level : float
         Largest level whose crossings must be exact (the iso value; +eps for the signed field).
     hi_thr, hi_fill : float
@@ -459,7 +277,7 @@ def splat_narrow(grid: Grid, centres, metric, det, extent, weights, *, hi_level:
     ndarray of float32, shape ``grid.shape`` (or SparseField): exact in band blocks, the
     fill values elsewhere (see the module docstring).
     """
-    c, metric, det, extent, weights = centres, metric, det, extent, weights
+    c, metric, det, extent, weights = check_kernels(centres, metric, det, extent, weights)
     B = int(block)
     if B < 1:
         raise ValueError(f"block must be a positive number of samples, got {block!r}")
@@ -490,18 +308,12 @@ def _band(grid, c, metric, det, extent, weights, B, hi_level, hi_thr, hi_fill, l
     wdet = weights * det
     work = float(np.sum((4.0 * math.pi / 3.0) / (det * s**3))) / grid.n_cells  # support samples per grid sample
     # 1. Blocks the supports reach.
-    touched = np.zeros(nbs, dtype=np.uint8)
-    _touch(c, extent, grid.origin, s, B, n0, n1, n2, touched)
+    touched = touched_blocks(grid, c, extent, block=B)
     # 2. The exact field on the block corners (a coarse grid of spacing B s).
-    cs = B * s
-    cshape = tuple(n + 1 for n in nbs)
-    coarse = np.zeros(cshape, dtype=np.float32)
-    order, slab_start = _slabs(c, grid.origin[0], cs, cshape[0])
-    reach_c = int(math.ceil(extent[:, 0].max() / cs)) + 1
-    _splat(c[order], metric[order], wdet[order], extent[order], slab_start, reach_c, grid.origin, cs, coarse)
+    coarse = splat_corners(grid, c, metric, wdet, extent, block=B)
     # 3. The classes from the corners; then, for the blocks left as band, rigorous bounds
     #    over the block (for the zero class).
-    splatter = _BlockSplatter(grid, c, metric, wdet, extent, B)
+    splatter = BlockSplatter(grid, c, metric, wdet, extent, B)
     # Margin for the rounding of the float32 sums.
     zero_hi = float(hi_level) - 1e-4 * abs(float(hi_level)) - 1e-6
     zero_lo = (float(lo_level) + 1e-4 * abs(float(lo_level)) + 1e-6) if has_lo else -np.inf

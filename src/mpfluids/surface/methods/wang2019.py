@@ -1,4 +1,8 @@
-"""Binary-tree signed colour field (the paper's section 6.2).
+"""Wang et al. 2019: all-phase anisotropic kernels (Eqs. 33 to 36) and the binary-tree signed colour field (section 6.2).
+
+The kernels are Yu & Turk's (:mod:`.yu_turk2013`) with every sum over neighbours of all
+phases, so a particle at a liquid-liquid interface is an interior particle with a round
+kernel.
 
 Phases are split off one at a time in ``order``. At each node the split-off phase's
 particles carry colour +1 and the particles of the phases still remaining -1, and
@@ -17,10 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .colour_field import _check_kernels, splat_sparse
-from ..grid import Grid
+from ...grid import Grid
+from ..narrowband import splat_narrow
+from ..sparse import SparseField
+from ..splat import DEFAULT_BLOCK, splat_sparse
+from . import yu_turk2013
 
-__all__ = ["binary_tree_fields"]
+__all__ = ["SIGNED_FILL", "signed_band_levels", "binary_tree_fields", "kernels", "fields"]
 
 
 #: Fill value of S in the narrow band's filled blocks. S is about +-1 in the bulk (up to
@@ -48,7 +55,7 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
     phase : array_like of int, shape (n,)
         Phase index of each particle.
     centres, metric, det, extent : arrays, shapes (n, 3), (n, 6), (n,), (n, 3)
-        Kernel data of every particle (see :func:`mpfluids.surface.colour_field.splat`);
+        Kernel data of every particle (see :func:`mpfluids.surface.splat.splat`);
         the paper uses the all-phase anisotropic kernels (Eqs. 33 to 36).
     volumes : array_like, shape (n,)
         m_j / rho_j = 1 / delta_j [m^3].
@@ -74,8 +81,6 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
     dict {phase index: ndarray float32 of ``grid.shape`` (or SparseField)}
         f_k, positive inside phase k, zero on its surface.
     """
-    from .narrowband import splat_narrow
-
     if not 0.0 < eps <= 0.1:
         raise ValueError(f"eps must lie in (0, 0.1] (the paper: 0 < eps < 0.1), got {eps!r}")
     order = [int(k) for k in order]
@@ -86,9 +91,9 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
 
     def field(sel, weights, levels, node):
         if narrow_band:
-            c, m, d_, e, w = _check_kernels(centres[sel], metric[sel], det[sel], extent[sel], weights)
             st = {}
-            f = splat_narrow(grid, c, m, d_, e, w, stats=st, sparse=True, **levels)
+            f = splat_narrow(grid, centres[sel], metric[sel], det[sel], extent[sel], weights, stats=st, sparse=True,
+                             **levels)
             if stats is not None:
                 stats[f"node_{node}"] = st
             return f
@@ -123,3 +128,17 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
     if not sparse:
         out = {k: v.dense() for k, v in out.items()}
     return out
+
+
+def kernels(positions, phase, p: dict):
+    """All-phase anisotropic kernels of every particle (Eqs. 33 to 36)."""
+    return yu_turk2013.kernels(positions, phase, p, neighbours="all_phases")
+
+
+def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: dict) -> list:
+    """Every phase's inside function from the binary tree (section 6.2, Eq. 37); an absent phase is all -1."""
+    centres, metric, det, extent = kernels
+    f = binary_tree_fields(grid, phase, centres, metric, det, extent, volumes, order=p["phase_order"],
+                           eps=p["eps"], narrow_band=p["narrow_band"], stats=stats, sparse=True)
+    B = next(iter(f.values())).block if f else DEFAULT_BLOCK
+    return [f.pop(k) if k in f else SparseField.constant(grid, B, -1.0) for k in range(n_phases)]

@@ -1,4 +1,4 @@
-"""Anisotropic kernels (Yu & Turk 2013; the paper's Eqs. 24 to 36).
+"""Yu & Turk 2013: anisotropic kernels (the paper's Eqs. 24 to 32; with all-phase neighbours, 33 to 36).
 
 For every particle i, with neighbour radius l = 2h and weights
 w_ij = 1 - (|x_i - x_j| / l)^3 inside l (Eq. 28):
@@ -31,9 +31,12 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range_reach
+from ...grid import Grid
+from ...neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range_reach
+from ..colour_field import check_positions, per_phase_fields
+from ..eigen3 import jacobi_eigen3
 
-__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS"]
+__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS", "kernels", "fields"]
 
 NEIGHBOURS = ("same_phase", "all_phases")
 
@@ -94,47 +97,6 @@ class AnisotropicKernels:
     det: np.ndarray
     extent: np.ndarray
     n_neighbours: np.ndarray
-
-
-@nb.njit(cache=True)
-def _jacobi3(a, v):
-    """Eigen-decomposition of a symmetric 3x3 ``a`` in place: diag(a) = eigenvalues, columns of v = vectors."""
-    for p in range(3):
-        for q in range(3):
-            v[p, q] = 1.0 if p == q else 0.0
-    for _sweep in range(50):
-        off = a[0, 1] ** 2 + a[0, 2] ** 2 + a[1, 2] ** 2
-        scale = a[0, 0] ** 2 + a[1, 1] ** 2 + a[2, 2] ** 2
-        if off <= 1e-30 * scale or off == 0.0:
-            break
-        for pq in range(3):
-            p = 0 if pq < 2 else 1
-            q = 2 if pq > 0 else 1
-            apq = a[p, q]
-            if apq == 0.0:
-                continue
-            theta = (a[q, q] - a[p, p]) / (2.0 * apq)
-            if abs(theta) > 1e150:
-                t = 0.5 / theta
-            else:
-                t = (1.0 if theta >= 0 else -1.0) / (abs(theta) + math.sqrt(theta * theta + 1.0))
-            c = 1.0 / math.sqrt(t * t + 1.0)
-            s = t * c
-            for k in range(3):
-                akp = a[k, p]
-                akq = a[k, q]
-                a[k, p] = c * akp - s * akq
-                a[k, q] = s * akp + c * akq
-            for k in range(3):
-                apk = a[p, k]
-                aqk = a[q, k]
-                a[p, k] = c * apk - s * aqk
-                a[q, k] = s * apk + c * aqk
-            for k in range(3):
-                vkp = v[k, p]
-                vkq = v[k, q]
-                v[k, p] = c * vkp - s * vkq
-                v[k, q] = s * vkp + c * vkq
 
 
 @nb.njit(cache=True, parallel=True)
@@ -200,7 +162,7 @@ def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, reach, h, l
         a[2, 0] = a[0, 2]
         a[2, 1] = a[1, 2]
         r = rot[i]
-        _jacobi3(a, r)  # Eq. 29
+        jacobi_eigen3(a, r)  # Eq. 29
         # Order the eigenpairs so that sigma_1 >= sigma_2 >= sigma_3.
         i0, i1, i2 = 0, 1, 2
         if a[i0, i0] < a[i1, i1]:
@@ -270,9 +232,7 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
     -------
     AnisotropicKernels
     """
-    x = np.ascontiguousarray(positions, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3:
-        raise ValueError(f"positions must have shape (n, 3), got {x.shape}")
+    x = check_positions(positions)
     ph = np.ascontiguousarray(phase, dtype=np.int64)
     if ph.shape != (x.shape[0],):
         raise ValueError(f"phase must have shape ({x.shape[0]},), got {ph.shape}")
@@ -312,3 +272,16 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
     for name in ("centres", "G", "metric", "det", "extent", "n_neighbours"):
         getattr(out, name)[order] = getattr(sorted_out, name)
     return out
+
+
+def kernels(positions, phase, p: dict, *, neighbours: str = "same_phase"):
+    """Kernel data (centres, metric, det, extent) of every particle for the resolved parameters ``p``."""
+    ak = anisotropic_kernels(positions, phase, support_radius=p["support_radius"], neighbours=neighbours,
+                             lambda_=p["lambda_"], k_r=p["k_r"], k_s=p["k_s"], k_n=p["k_n"], n_eps=p["n_eps"])
+    return ak.centres, ak.metric, ak.det, ak.extent
+
+
+def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: dict) -> list:
+    """One colour field per phase from its own anisotropic kernels, minus ``p["iso"]`` (Eq. 25)."""
+    return per_phase_fields(grid, phase, *kernels, volumes, n_phases=n_phases, iso=p["iso"],
+                            narrow_band=p["narrow_band"], stats=stats)

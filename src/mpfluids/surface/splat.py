@@ -1,0 +1,429 @@
+"""The one splatting kernel: a sum of (anisotropic) cubic-spline kernels on the shared grid.
+
+Every field of every method is
+
+    phi(x) = sum_j w_j det(G_j) P(|G_j (x - c_j)|)                     (Eqs. 22, 25, 37)
+
+at the grid samples, with P the cubic spline of unit support (``cubic_w(q, 1)``). The
+symmetric colour field (Eq. 22) is the special case G_j = I/h, c_j = x_j, for which
+``det(G) P(|G r|) = W(|r|, h)`` exactly; the anisotropic and signed fields pass their
+own G_j, smoothed centres and signed weights. So the methods differ only in what they
+feed it (:mod:`mpfluids.surface.methods`).
+
+Kernel data, the same for every caller: ``centres`` (n, 3) [m], ``metric`` (n, 6) the
+upper triangle (M00, M01, M02, M11, M12, M22) of M = G^T G [1/m^2], ``det`` (n,) det(G)
+[1/m^3], ``extent`` (n, 3) the half extents of the support ellipsoid |G r| <= 1 [m],
+``weights`` (n,) w_j [m^3]. :func:`check_kernels` validates them once.
+
+Evaluation is block by block (:func:`splat_sparse`, blocks of 4^3 samples that a support
+reaches; the others are exactly 0): the kernels are sorted by the block their centre
+lies in, each block gathers the kernels of the nearby blocks in that fixed order and sums
+them into a float64 accumulator, 16 (y, z) lanes at a time, each block written by one
+thread. A sample's value is therefore the same whichever other blocks are evaluated and
+whatever the number of threads: bitwise deterministic, race-free, no atomics. The inner
+loop is branch-free over unsigned offsets, so LLVM vectorises it (no fast-math: each SIMD
+lane computes what the scalar loop would).
+
+:func:`splat_corners` evaluates the same sum on a coarse grid (the block corners of the
+narrow band's classification, :mod:`mpfluids.surface.narrowband`), x-slab by x-slab with
+z-rows cut to the support's chord.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..grid import Grid
+from .sparse import SparseField
+
+__all__ = ["DEFAULT_BLOCK", "check_kernels", "splat", "splat_sparse", "splat_corners", "touched_blocks",
+           "BlockSplatter", "spline_unit"]
+
+#: Block edge in samples of the block-sparse fields (one particle spacing at cell size d/4).
+DEFAULT_BLOCK = 4
+
+_K1 = 8.0 / math.pi  # cubic spline normalisation of unit support, cubic_w(q, 1) = _K1 P~(q)
+
+
+@nb.njit(cache=True, inline="always")
+def spline_unit(q):
+    """P~(q) for 0 <= q <= 1: the cubic spline of unit support without its constant 8/pi.
+
+    6 q^3 - 6 q^2 + 1 for q <= 1/2, 2 (1 - q)^3 up to q = 1 (both evaluated, one chosen:
+    branch-free, so that the callers' loops vectorise).
+    """
+    f = 1.0 - q
+    w1 = 6.0 * q * q * (q - 1.0) + 1.0
+    w2 = 2.0 * f * f * f
+    return w1 if q <= 0.5 else w2
+
+
+@nb.njit(cache=True, inline="always")
+def _spline_q2(q2):
+    """P~(sqrt(q2)), with q clamped to [0, 1] (exactly 0 beyond the support)."""
+    return spline_unit(math.sqrt(min(max(q2, 0.0), 1.0)))
+
+
+@nb.njit(cache=True, inline="always")
+def _accumulate_row(flat, base, klo, k0, k1, z_lo, s, a, b, cc, wk):
+    """flat[base + k] += wk P~(q) for k in k0..k1, q^2 = a rz^2 + 2 b rz + cc, rz = z_lo + (k - klo) s.
+
+    ``flat`` is the field raveled (C order), ``base`` the flat index of sample (i, j, 0);
+    wk carries 8/pi. Branch-free over unsigned offsets so that LLVM vectorises it.
+    """
+    start = np.uint64(base + klo)
+    for kk in range(np.uint64(k0 - klo), np.uint64(k1 + 1 - klo)):
+        rz = z_lo + np.float64(kk) * s
+        flat[start + kk] += wk * _spline_q2(a * rz * rz + 2.0 * b * rz + cc)
+
+
+@nb.njit(cache=True, inline="always")
+def _row_chord(rx, ry, cz, m00, m01, m02, m11, m12, m22, inv_a, oz, inv_s, nz):
+    """Samples klo..khi of the z-row at offset (rx, ry) inside a particle's support.
+
+    |G r|^2 = r^T M r <= 1 is a quadratic in rz along the row, a rz^2 + 2 b rz + cc <= 1;
+    only the chord inside the support is visited. Returns (a, b, cc, klo, khi), with
+    klo > khi when the row misses the support.
+    """
+    a = m22
+    b = m02 * rx + m12 * ry
+    cc = m00 * rx * rx + 2.0 * m01 * rx * ry + m11 * ry * ry
+    disc = b * b - a * (cc - 1.0)
+    if disc <= 0.0:
+        return a, b, cc, 1, 0
+    sq = math.sqrt(disc)
+    zlo = cz + (-b - sq) * inv_a
+    zhi = cz + (-b + sq) * inv_a
+    klo = max(0, int(math.ceil((zlo - oz) * inv_s)))
+    khi = min(nz - 1, int(math.floor((zhi - oz) * inv_s)))
+    return a, b, cc, klo, khi
+
+
+@nb.njit(cache=True, inline="always")
+def _metric(m, p):
+    return m[p, 0], m[p, 1], m[p, 2], m[p, 3], m[p, 4], m[p, 5]
+
+
+@nb.njit(cache=True, parallel=True)
+def _splat_slabs(c, m, wdet, ext, slab_start, reach, origin, s, field):
+    nx, ny, nz = field.shape
+    flat = field.reshape(nx * ny * nz)
+    inv_s = 1.0 / s
+    for i in nb.prange(nx):
+        px = origin[0] + i * s
+        lo = max(0, i - reach)
+        hi = min(nx - 1, i + reach)
+        for p in range(slab_start[lo], slab_start[hi + 1]):
+            rx = px - c[p, 0]
+            if abs(rx) > ext[p, 0]:
+                continue
+            jlo = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) * inv_s)))
+            jhi = min(ny - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) * inv_s)))
+            m00, m01, m02, m11, m12, m22 = _metric(m, p)
+            inv_a = 1.0 / m22
+            wk = wdet[p] * _K1
+            for j in range(jlo, jhi + 1):
+                ry = origin[1] + j * s - c[p, 1]
+                a, b, cc, klo, khi = _row_chord(rx, ry, c[p, 2], m00, m01, m02, m11, m12, m22, inv_a,
+                                                origin[2], inv_s, nz)
+                if klo > khi:
+                    continue
+                _accumulate_row(flat, (i * ny + j) * nz, klo, klo, khi, origin[2] + klo * s - c[p, 2], s, a, b, cc, wk)
+
+
+@nb.njit(cache=True)
+def _touch(c, ext, origin, s, B, n0, n1, n2, touched):
+    """Mark every block that the support box of a kernel (widened by one sample) reaches."""
+    for p in range(c.shape[0]):
+        i0 = max(0, int(math.ceil((c[p, 0] - ext[p, 0] - origin[0]) / s)) - 1)
+        i1 = min(n0 - 1, int(math.floor((c[p, 0] + ext[p, 0] - origin[0]) / s)) + 1)
+        j0 = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) / s)) - 1)
+        j1 = min(n1 - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) / s)) + 1)
+        k0 = max(0, int(math.ceil((c[p, 2] - ext[p, 2] - origin[2]) / s)) - 1)
+        k1 = min(n2 - 1, int(math.floor((c[p, 2] + ext[p, 2] - origin[2]) / s)) + 1)
+        if i0 > i1 or j0 > j1 or k0 > k1:
+            continue
+        for bx in range(i0 // B, i1 // B + 1):
+            for by in range(j0 // B, j1 // B + 1):
+                for bz in range(k0 // B, k1 // B + 1):
+                    touched[bx, by, bz] = 1
+
+
+@nb.njit(cache=True, parallel=True)
+def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, data):
+    """data[t] = the kernel sum at every sample of block blocks[t] (blocks of 4^3 samples, 16 lanes
+    known at compile time).
+
+    Kernels come sorted by the block (cell of 4 samples per axis) their centre lies in, C
+    order, with ``cell_start`` the start of each cell's kernels: a block gathers the kernels
+    of the cells within ``R`` cells (``R`` at least the largest support extent over the cell
+    size) and adds each one's contributions in that fixed order into a float64 accumulator
+    rounded once to float32. ``wk`` is w det(G) 8/pi; q^2 = r^T M r with r = sample - centre.
+    For a kernel whose support box meets the block, every x-slice within that box is
+    evaluated on all 16 (y, z) lanes at once (lanes outside the support add exactly 0).
+    """
+    B = 4
+    nbx = (n0 + B - 1) // B
+    nby = (n1 + B - 1) // B
+    nbz = (n2 + B - 1) // B
+    inv_s = 1.0 / s
+    for t in nb.prange(blocks.shape[0]):
+        bx = blocks[t, 0]
+        by = blocks[t, 1]
+        bz = blocks[t, 2]
+        i0 = bx * B
+        j0 = by * B
+        k0 = bz * B
+        i1 = min(n0, i0 + B) - 1
+        j1 = min(n1, j0 + B) - 1
+        k1 = min(n2, k0 + B) - 1
+        acc = np.zeros(64)
+        # Per kernel, the (y, z) part of q^2 on the B x B lanes of an x-slice of the block.
+        T = np.empty(16)
+        U = np.empty(16)
+        czlo = max(0, bz - R)
+        czhi = min(nbz - 1, bz + R)
+        for cx in range(max(0, bx - R), min(nbx, bx + R + 1)):
+            for cy in range(max(0, by - R), min(nby, by + R + 1)):
+                row = (cx * nby + cy) * nbz
+                for p in range(cell_start[row + czlo], cell_start[row + czhi + 1]):
+                    cpx = c[p, 0]
+                    cpy = c[p, 1]
+                    cpz = c[p, 2]
+                    ilo = max(i0, int(math.ceil((cpx - ext[p, 0] - origin[0]) * inv_s)))
+                    ihi = min(i1, int(math.floor((cpx + ext[p, 0] - origin[0]) * inv_s)))
+                    if ilo > ihi:
+                        continue
+                    if int(math.ceil((cpy - ext[p, 1] - origin[1]) * inv_s)) > j1 or \
+                            int(math.floor((cpy + ext[p, 1] - origin[1]) * inv_s)) < j0:
+                        continue
+                    if int(math.ceil((cpz - ext[p, 2] - origin[2]) * inv_s)) > k1 or \
+                            int(math.floor((cpz + ext[p, 2] - origin[2]) * inv_s)) < k0:
+                        continue
+                    m00, m01, m02, m11, m12, m22 = _metric(m, p)
+                    w = wk[p]
+                    for l in range(16):
+                        ry = origin[1] + (j0 + (l >> 2)) * s - cpy
+                        rz = origin[2] + (k0 + (l & 3)) * s - cpz
+                        T[l] = m11 * ry * ry + 2.0 * m12 * ry * rz + m22 * rz * rz
+                        U[l] = 2.0 * (m01 * ry + m02 * rz)
+                    for i in range(ilo, ihi + 1):
+                        rx = origin[0] + i * s - cpx
+                        A = m00 * rx * rx
+                        base = np.uint64((i - i0) * 16)
+                        # Every lane, in or out of the support (q clamped to 1 adds exactly 0):
+                        # branch-free over unsigned indices, so LLVM vectorises it.
+                        for l in range(np.uint64(16)):
+                            acc[base + l] += w * _spline_q2(A + rx * U[l] + T[l])
+        for a in range(64):
+            data[t, a >> 4, (a >> 2) & 3, a & 3] = acc[a]
+
+
+def _by_block(c, origin, cs, nbs):
+    """Stable order of the kernels by the block their centre lies in (C order), and each block's start."""
+    cell = np.floor((c - origin) / cs).astype(np.int64)
+    for a in range(3):
+        np.clip(cell[:, a], 0, nbs[a] - 1, out=cell[:, a])
+    key = (cell[:, 0] * nbs[1] + cell[:, 1]) * nbs[2] + cell[:, 2]
+    order = np.argsort(key, kind="stable")  # stable: fixed summation order per sample
+    cell_start = np.zeros(int(np.prod(nbs)) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(key, minlength=int(np.prod(nbs))), out=cell_start[1:])
+    return order, cell_start
+
+
+class BlockSplatter:
+    """The kernels sorted by block, ready to evaluate the exact field on any list of blocks.
+
+    ``BlockSplatter(grid, centres, metric, wdet, extent, B)`` takes checked kernel data
+    (:func:`check_kernels`; ``wdet`` = w det(G), shape (n,)) and ``B = 4``; calling it with
+    ``blocks`` (int64, shape (m, 3), block coordinates) returns the exact sums, float32 of
+    shape (m, 4, 4, 4).
+    """
+
+    def __init__(self, grid, c, metric, wdet, extent, B):
+        if B != 4:
+            raise ValueError(f"block must be 4 samples per axis (the vectorised splat's 16 lanes), got {B}")
+        self.grid = grid
+        self.B = B
+        self.nbs = tuple((n + B - 1) // B for n in grid.shape)
+        cs = B * float(grid.spacing)
+        order, self.cell_start = _by_block(c, grid.origin, cs, self.nbs)
+        self.c = np.ascontiguousarray(c[order])
+        self.m = np.ascontiguousarray(metric[order])
+        self.wk = np.ascontiguousarray(wdet[order] * _K1)
+        self.ext = np.ascontiguousarray(extent[order])
+        # A centre in cell b + R + 1 is more than R cs - (B - 1) s >= the largest extent away from
+        # block b (up to rounding at exactly the support radius, where the kernel is 0).
+        self.R = int(math.ceil(float(extent.max()) / cs - 1e-9)) if c.shape[0] else 0
+
+    def __call__(self, blocks):
+        B = self.B
+        data = np.empty((blocks.shape[0], B, B, B), dtype=np.float32)
+        if blocks.shape[0]:
+            n0, n1, n2 = self.grid.shape
+            _splat_blocks4(self.c, self.m, self.wk, self.ext, self.cell_start, self.R, self.grid.origin,
+                           float(self.grid.spacing), n0, n1, n2, blocks, data)
+        return data
+
+
+def check_kernels(centres, metric, det, extent, weights):
+    """Validate kernel data once; returns C-contiguous float64 copies (views where possible).
+
+    Parameters
+    ----------
+    centres : array_like, shape (n, 3)
+        Kernel centres c_j [m], finite.
+    metric : array_like, shape (n, 6)
+        Upper triangle (M00, M01, M02, M11, M12, M22) of M_j = G_j^T G_j [1/m^2].
+    det : array_like, shape (n,)
+        det(G_j) [1/m^3].
+    extent : array_like, shape (n, 3)
+        Half extent of each support along x, y, z [m], non-negative.
+    weights : array_like, shape (n,)
+        w_j [m^3].
+
+    Returns
+    -------
+    tuple of ndarray (centres, metric, det, extent, weights), float64.
+    """
+    c = np.ascontiguousarray(centres, dtype=np.float64)
+    if c.ndim != 2 or c.shape[1] != 3:
+        raise ValueError(f"centres must have shape (n, 3), got {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("centres must be finite")
+    n = c.shape[0]
+    metric = np.ascontiguousarray(metric, dtype=np.float64)
+    det = np.ascontiguousarray(det, dtype=np.float64)
+    extent = np.ascontiguousarray(extent, dtype=np.float64)
+    weights = np.ascontiguousarray(weights, dtype=np.float64)
+    if metric.shape != (n, 6):
+        raise ValueError(f"metric must have shape ({n}, 6), got {metric.shape}")
+    if det.shape != (n,) or weights.shape != (n,):
+        raise ValueError(f"det and weights must have shape ({n},), got {det.shape} and {weights.shape}")
+    if extent.shape != (n, 3) or np.any(extent < 0):
+        raise ValueError(f"extent must have shape ({n}, 3) and be non-negative, got {extent.shape}")
+    return c, metric, det, extent, weights
+
+
+def touched_blocks(grid: Grid, centres, extent, *, block: int = DEFAULT_BLOCK) -> np.ndarray:
+    """Blocks of ``block``^3 samples that some support box (widened by one sample) reaches.
+
+    Parameters
+    ----------
+    grid : Grid
+    centres, extent : ndarray, shape (n, 3), float64 [m]
+        Checked kernel data (:func:`check_kernels`).
+    block : int
+        Block edge in samples.
+
+    Returns
+    -------
+    ndarray of uint8, shape (ceil(nx / block), ceil(ny / block), ceil(nz / block)): 1 touched, 0 not.
+    """
+    B = int(block)
+    touched = np.zeros(tuple((n + B - 1) // B for n in grid.shape), dtype=np.uint8)
+    _touch(centres, extent, grid.origin, float(grid.spacing), B, *grid.shape, touched)
+    return touched
+
+
+def splat_sparse(grid: Grid, centres, metric, det, extent, weights, *, offset: float = 0.0,
+                 block: int = DEFAULT_BLOCK) -> SparseField:
+    """:func:`splat` as a :class:`~mpfluids.surface.sparse.SparseField`, minus ``offset``.
+
+    The blocks the supports reach are stored exactly, the others are constant (0 - ``offset``).
+
+    Parameters
+    ----------
+    grid : Grid
+    centres, metric, det, extent, weights : array_like
+        Kernel data, shapes (n, 3), (n, 6), (n,), (n, 3), (n,) (see the module docstring).
+    offset : float
+        Subtracted from every sample [1] (e.g. the iso value).
+    block : int
+        Block edge in samples (4, the vectorised kernel's 16 lanes).
+
+    Returns
+    -------
+    SparseField, float32 [1].
+    """
+    c, metric, det, extent, weights = check_kernels(centres, metric, det, extent, weights)
+    B = int(block)
+    nbs = tuple((n + B - 1) // B for n in grid.shape)
+    if c.shape[0] == 0:
+        return SparseField.constant(grid, B, np.float32(0.0) - np.float32(offset))
+    blocks = np.argwhere(touched_blocks(grid, c, extent, block=B)).astype(np.int64)
+    data = BlockSplatter(grid, c, metric, weights * det, extent, B)(blocks)
+    index = np.full(nbs, -1, dtype=np.int32)
+    index[tuple(blocks.T)] = np.arange(blocks.shape[0], dtype=np.int32)
+    if offset != 0.0:
+        data -= np.float32(offset)
+    return SparseField(grid, B, index, np.full(nbs, np.float32(0.0) - np.float32(offset), dtype=np.float32), data)
+
+
+def splat(grid: Grid, centres, metric, det, extent, weights, *, out=None) -> np.ndarray:
+    """Evaluate phi(x) = sum_j w_j det(G_j) P(|G_j (x - c_j)|) on every grid sample (Eqs. 22, 25, 37).
+
+    Parameters
+    ----------
+    grid : Grid
+        Sampling grid.
+    centres : array_like, shape (n, 3)
+        Kernel centres c_j [m] (original or smoothed positions).
+    metric : array_like, shape (n, 6)
+        Upper triangle (M00, M01, M02, M11, M12, M22) of M_j = G_j^T G_j [1/m^2].
+    det : array_like, shape (n,)
+        det(G_j) [1/m^3], positive.
+    extent : array_like, shape (n, 3)
+        Half extent of each kernel's support along x, y, z [m]; the kernel is zero
+        beyond it (a bounding box of the ellipsoid |G r| <= 1).
+    weights : array_like, shape (n,)
+        w_j [m^3], e.g. the particle volume 1/delta_j, signed by the colour in the
+        binary tree.
+    out : ndarray of float32, shape ``grid.shape``, optional
+        Field to add into (zeroed if not given).
+
+    Returns
+    -------
+    ndarray of float32, shape ``grid.shape`` [1].
+    """
+    if out is not None and (out.shape != grid.shape or out.dtype != np.float32 or not out.flags.c_contiguous):
+        raise ValueError(f"out must be a C-contiguous float32 array of shape {grid.shape}")
+    field = splat_sparse(grid, centres, metric, det, extent, weights)
+    if out is None:
+        return field.dense()
+    out += field.dense()
+    return out
+
+
+def splat_corners(grid: Grid, centres, metric, wdet, extent, *, block: int = DEFAULT_BLOCK) -> np.ndarray:
+    """The kernel sum on the corners of the blocks of ``grid`` (a coarse grid of spacing ``block`` cells).
+
+    Parameters
+    ----------
+    grid : Grid
+    centres, metric, extent : ndarray, shapes (n, 3), (n, 6), (n, 3), float64
+        Checked kernel data (:func:`check_kernels`), n >= 1.
+    wdet : ndarray, shape (n,), float64
+        w_j det(G_j) [1/m^3 m^3 = 1].
+    block : int
+        Block edge in samples.
+
+    Returns
+    -------
+    ndarray of float32, shape (ceil(nx / block) + 1, ...) [1]: sample (a, b, c) at
+    ``grid.origin + block * spacing * (a, b, c)``.
+    """
+    B = int(block)
+    cs = B * float(grid.spacing)
+    cshape = tuple((n + B - 1) // B + 1 for n in grid.shape)
+    coarse = np.zeros(cshape, dtype=np.float32)
+    slab = np.clip(np.floor((centres[:, 0] - grid.origin[0]) / cs), 0, cshape[0] - 1).astype(np.int64)
+    order = np.argsort(slab, kind="stable")  # stable: fixed summation order per sample
+    slab_start = np.searchsorted(slab[order], np.arange(cshape[0] + 1)).astype(np.int64)
+    reach = int(math.ceil(extent[:, 0].max() / cs)) + 1
+    _splat_slabs(centres[order], metric[order], wdet[order], extent[order], slab_start, reach, grid.origin, cs,
+                 coarse)
+    return coarse
