@@ -7,7 +7,7 @@ import pytest
 from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels, default_k_s
 from mpfluids.surface.methods.wang2019 import binary_tree_fields
 from mpfluids.surface.colour_field import number_density
-from mpfluids.surface.methods.mueller2003 import symmetric_colour_field
+from mpfluids.surface.colour_field import symmetric_colour_field
 from mpfluids.surface.splat import splat
 from mpfluids.grid import Grid
 

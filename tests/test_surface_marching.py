@@ -9,7 +9,7 @@ import surface_cases as sc
 from mpfluids.kernels import cubic_w
 from mpfluids.surface import Grid, extract_surfaces, is_watertight, mesh_area, mesh_volume
 from mpfluids.surface import mc_tables
-from mpfluids.surface.methods.mueller2003 import isotropic_kernels
+from mpfluids.surface.colour_field import isotropic_kernels
 from mpfluids.surface.splat import splat, splat_sparse
 from mpfluids.surface.marching import march
 from reference_surface import march_skimage

@@ -8,7 +8,7 @@ import surface_cases as sc
 from mpfluids.surface import Grid, extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.methods.wang2019 import SIGNED_FILL, binary_tree_fields
 from mpfluids.surface.colour_field import band_levels, covering_grid, particle_volumes
-from mpfluids.surface.methods.mueller2003 import isotropic_kernels
+from mpfluids.surface.colour_field import isotropic_kernels
 from mpfluids.surface.narrowband import splat_narrow
 from mpfluids.surface.splat import splat
 from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels

@@ -15,11 +15,10 @@ registry and the orchestration).
 
 from ..grid import Grid
 from .calibration import ISO_ANISOTROPIC, ISO_FLOOR, ISO_SYMMETRIC
-from .colour_field import particle_volumes
+from .colour_field import particle_volumes, symmetric_colour_field
 from .extract import METHODS, Method, SurfaceResult, default_phase_order, extract_surfaces
 from .iso import default_iso
 from .marching import Mesh, column_crossings, is_watertight, march, mesh_area, mesh_volume
-from .methods.mueller2003 import symmetric_colour_field
 from .methods.yu_turk2013 import default_k_s
 from .params import PARAM_SPECS, ExtractParams
 from .sparse import SparseField

@@ -2,7 +2,9 @@
 
 :func:`particle_volumes` gives every particle's volume 1/delta_i from the number density
 over all phases (the modified density model, Eqs. 7 and 9). :func:`covering_grid` is the
-one grid all phases share. :func:`per_phase_fields` splats one colour field per phase from
+one grid all phases share. :func:`isotropic_kernels` are the kernels W(r, h) of the
+symmetric colour field (Eq. 22, Mueller et al. 2003; :func:`symmetric_colour_field`), in
+the terms of :mod:`mpfluids.surface.splat`. :func:`per_phase_fields` splats one colour field per phase from
 that phase's kernels alone (the symmetric and anisotropic baselines, Eqs. 22 and 25) minus
 the iso value, with the narrow band (:mod:`mpfluids.surface.narrowband`) or exactly.
 """
@@ -18,9 +20,10 @@ from ..grid import Grid
 from ..kernels import cubic_w
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 from .narrowband import splat_narrow
-from .splat import splat_sparse
+from .splat import splat, splat_sparse
 
-__all__ = ["check_positions", "number_density", "particle_volumes", "covering_grid", "band_levels", "per_phase_fields"]
+__all__ = ["check_positions", "number_density", "particle_volumes", "isotropic_kernels", "symmetric_colour_field",
+           "covering_grid", "band_levels", "per_phase_fields"]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -45,7 +48,17 @@ def _number_density(xs, cell_start, origin, inv_cell, dims, h, out):
 
 
 def check_positions(positions) -> np.ndarray:
-    """``positions`` as a C-contiguous float64 array of shape (n, 3) [m]; ValueError if not that shape or not finite."""
+    """Validated particle positions.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Positions [m], finite.
+
+    Returns
+    -------
+    ndarray, shape (n, 3), float64, C-contiguous [m]. ValueError if not that shape or not finite.
+    """
     x = np.ascontiguousarray(positions, dtype=np.float64)
     if x.ndim != 2 or x.shape[1] != 3:
         raise ValueError(f"positions must have shape (n, 3), got {x.shape}")
@@ -100,6 +113,57 @@ def particle_volumes(positions, support_radius: float) -> np.ndarray:
     return 1.0 / number_density(positions, support_radius)
 
 
+def isotropic_kernels(positions, support_radius: float):
+    """Kernel data (centres, metric M = G^T G, det G, half extents) of W(r, h), for :func:`~mpfluids.surface.splat.splat`.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions [m].
+    support_radius : float
+        Kernel support radius h [m].
+
+    Returns
+    -------
+    centres : ndarray, shape (n, 3), float64 [m]
+    metric : ndarray, shape (n, 6), float64, (M00, M01, M02, M11, M12, M22) [1/m^2]
+    det : ndarray, shape (n,), float64 [1/m^3]
+    extent : ndarray, shape (n, 3), float64, half extent of the support along x, y, z [m]
+    """
+    x = check_positions(positions)
+    n = x.shape[0]
+    h = float(support_radius)
+    metric = np.zeros((n, 6))
+    metric[:, [0, 3, 5]] = 1.0 / (h * h)
+    return x, metric, np.full(n, 1.0 / h**3), np.full((n, 3), h)
+
+
+def symmetric_colour_field(grid: Grid, positions, volumes, support_radius: float, *, out=None) -> np.ndarray:
+    """Symmetric colour field phi(x) = sum_j V_j W(|x - x_j|, h) on the grid (Eq. 22, Mueller et al. 2003).
+
+    Parameters
+    ----------
+    grid : Grid
+    positions : array_like, shape (n, 3)
+        Positions of the particles that make up this field (one phase) [m].
+    volumes : array_like, shape (n,)
+        m_j / rho_j = 1 / delta_j [m^3], delta over all phases (see
+        :func:`particle_volumes`).
+    support_radius : float
+        h [m], positive.
+    out : ndarray of float32, shape ``grid.shape``, optional
+        Field to add into.
+
+    Returns
+    -------
+    ndarray of float32, shape ``grid.shape`` [1]; about 1 inside the fluid, 0 outside.
+    """
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    c, m, det, ext = isotropic_kernels(positions, support_radius)
+    return splat(grid, c, m, det, ext, volumes, out=out)
+
+
 def covering_grid(positions, centres, extent, cell_size: float) -> Grid:
     """The shared grid over particles and kernel supports.
 
@@ -124,7 +188,15 @@ def covering_grid(positions, centres, extent, cell_size: float) -> Grid:
 def band_levels(iso: float) -> dict:
     """Narrow-band settings of a per-phase field (about 1 inside, >= 0) with surface at ``iso``.
 
-    Blocks whose corners all reach iso + 0.65 (1 - iso) are filled with 1 (inside).
+    Parameters
+    ----------
+    iso : float
+        Surface level [1].
+
+    Returns
+    -------
+    dict of keyword arguments of :func:`~mpfluids.surface.narrowband.splat_narrow`: blocks
+    whose corners all reach iso + 0.65 (1 - iso) are filled with 1 (inside).
     """
     return dict(hi_level=float(iso), hi_thr=float(iso) + 0.65 * (1.0 - float(iso)), hi_fill=1.0)
 

@@ -24,6 +24,10 @@ def jacobi_eigen3(a, v):
         Symmetric matrix; overwritten, its diagonal holds the eigenvalues on return (unordered).
     v : ndarray, shape (3, 3), float64
         Output: the eigenvectors as columns (orthonormal).
+
+    Returns
+    -------
+    None (in place).
     """
     for p in range(3):
         for q in range(3):

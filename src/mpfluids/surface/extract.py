@@ -97,7 +97,17 @@ class SurfaceResult:
 
 
 def default_phase_order(rest_density) -> list:
-    """Binary-tree order: phases by ascending rest density, ties by index (lightest split off first)."""
+    """Binary-tree order of ``multiphase``: lightest phase split off first.
+
+    Parameters
+    ----------
+    rest_density : array_like, shape (n_phases,)
+        Rest densities [kg/m^3].
+
+    Returns
+    -------
+    list of int: phase indices by ascending rest density, ties by index.
+    """
     rest_density = np.asarray(rest_density, dtype=np.float64)
     return [int(k) for k in np.lexsort((np.arange(rest_density.shape[0]), rest_density))]
 

@@ -60,7 +60,7 @@ import numpy as np
 from ..grid import Grid
 from .eigen3 import jacobi_eigen3
 from .sparse import SparseField
-from .splat import DEFAULT_BLOCK, BlockSplatter, check_kernels, spline_unit, splat_corners, touched_blocks
+from .splat import DEFAULT_BLOCK, BlockSplatter, block_reach, block_samples, check_kernels, spline_unit, splat_corners, touched_blocks
 
 __all__ = ["splat_narrow", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO"]
 
@@ -97,25 +97,23 @@ def _upper_bounds_blocks(c, wk, ext, amax, cell_start, R, origin, s, B, n0, n1, 
     block's samples add nothing there). The kernels sorted by block as for
     :func:`mpfluids.surface.splat.splat_sparse`, gathered from the cells within ``R``: deterministic.
     """
-    nbx = (n0 + B - 1) // B
-    nby = (n1 + B - 1) // B
-    nbz = (n2 + B - 1) // B
+    nbx, nby, nbz = (n0 + B - 1) // B, (n1 + B - 1) // B, (n2 + B - 1) // B
     for t in nb.prange(blocks.shape[0]):
         bx = blocks[t, 0]
         by = blocks[t, 1]
         bz = blocks[t, 2]
-        x0 = origin[0] + bx * B * s
-        x1 = origin[0] + min(n0 - 1, bx * B + B - 1) * s
-        y0 = origin[1] + by * B * s
-        y1 = origin[1] + min(n1 - 1, by * B + B - 1) * s
-        z0 = origin[2] + bz * B * s
-        z1 = origin[2] + min(n2 - 1, bz * B + B - 1) * s
+        i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
+        x0 = origin[0] + i0 * s
+        x1 = origin[0] + i1 * s
+        y0 = origin[1] + j0 * s
+        y1 = origin[1] + j1 * s
+        z0 = origin[2] + k0 * s
+        z1 = origin[2] + k1 * s
         up = 0.0
         un = 0.0
-        czlo = max(0, bz - R)
-        czhi = min(nbz - 1, bz + R)
-        for cx in range(max(0, bx - R), min(nbx, bx + R + 1)):
-            for cy in range(max(0, by - R), min(nby, by + R + 1)):
+        x_lo, x_hi, y_lo, y_hi, czlo, czhi = block_reach(bx, by, bz, R, nbx, nby, nbz)
+        for cx in range(x_lo, x_hi):
+            for cy in range(y_lo, y_hi):
                 row = (cx * nby + cy) * nbz
                 for p in range(cell_start[row + czlo], cell_start[row + czhi + 1]):
                     dx = max(0.0, max(x0 - c[p, 0], c[p, 0] - x1))
@@ -207,12 +205,7 @@ def _verify(cls, sel, index, data, B, n0, n1, n2, hi_level, lo_level, has_lo, ba
                                 near_band = True
                 if not near_band:
                     continue
-                i0 = bx * B
-                j0 = by * B
-                k0 = bz * B
-                i1 = min(n0, i0 + B) - 1
-                j1 = min(n1, j0 + B) - 1
-                k1 = min(n2, k0 + B) - 1
+                i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
                 fail = False
                 # The one-sample shell of the block, visited per band neighbour: the face,
                 # edge or corner of the shell that lies in that neighbour.

@@ -103,7 +103,18 @@ class ExtractParams:
         self.validate()
 
     def validate(self, *, where: str = "ExtractParams") -> None:
-        """Check every field's type and range; raise ValueError naming ``where``, the key, its value and the range."""
+        """Check every field's type and range.
+
+        Parameters
+        ----------
+        where : str
+            What is checked, for the message.
+
+        Raises
+        ------
+        ValueError
+            Naming ``where``, the key, its value and the allowed range.
+        """
         for f in dataclasses.fields(self):
             _check(f, getattr(self, f.name), where)
 
@@ -123,6 +134,10 @@ class ExtractParams:
         ValueError
             Naming ``where``, the bad key and the allowed keys (unknown key), or the key,
             its value and the allowed range (wrong type, out of range).
+
+        Returns
+        -------
+        ExtractParams
         """
         mapping = dict(mapping or {})
         names = [f.name for f in dataclasses.fields(cls)]
@@ -142,16 +157,36 @@ class ExtractParams:
 
     @classmethod
     def describe(cls) -> list:
-        """One row per field: (name, type, default, unit, range text, help)."""
+        """The parameters as a table, for CLI help and documentation.
+
+        Returns
+        -------
+        list of tuple (name, type, default, unit, range text, help), one per field, in field order.
+        """
         return [(f.name, _type_name(f), f.default, f.metadata["unit"], _range_text(f), f.metadata["help"])
                 for f in dataclasses.fields(cls)]
 
     def replace(self, **changes) -> "ExtractParams":
-        """A copy with ``changes``, checked like :meth:`from_mapping`."""
+        """A copy with some fields changed.
+
+        Parameters
+        ----------
+        **changes
+            Field names and new values, checked like :meth:`from_mapping`.
+
+        Returns
+        -------
+        ExtractParams
+        """
         return type(self).from_mapping({**self.as_dict(), **changes}, where="ExtractParams")
 
     def as_dict(self) -> dict:
-        """Field name -> value (``phase_order`` as a tuple or None)."""
+        """The fields as a dict.
+
+        Returns
+        -------
+        dict: field name -> value (``phase_order`` as a tuple or None).
+        """
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 

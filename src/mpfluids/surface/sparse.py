@@ -155,7 +155,17 @@ class SparseField:
         return int(self.index.nbytes + self.fill.nbytes + self.data.nbytes)
 
     def dense(self, out=None) -> np.ndarray:
-        """The field as a C-ordered float32 array of ``grid.shape`` (written into ``out`` if given)."""
+        """The field as a dense array.
+
+        Parameters
+        ----------
+        out : ndarray of float32, shape ``grid.shape``, C-contiguous, optional
+            Written in place if given.
+
+        Returns
+        -------
+        ndarray of float32, shape ``grid.shape``, C order.
+        """
         if out is None:
             out = np.empty(self.grid.shape, dtype=np.float32)
         _densify(self.index, self.fill, self.data, self.block, out)
@@ -163,13 +173,40 @@ class SparseField:
 
     @classmethod
     def constant(cls, grid: Grid, block: int, value: float) -> "SparseField":
+        """A field of one value everywhere (no stored block).
+
+        Parameters
+        ----------
+        grid : Grid
+        block : int
+            Block edge in samples.
+        value : float
+            The value of every sample.
+
+        Returns
+        -------
+        SparseField
+        """
         nbs = tuple((n + block - 1) // block for n in grid.shape)
         return cls(grid, block, np.full(nbs, -1, dtype=np.int32), np.full(nbs, value, dtype=np.float32),
                    np.zeros((0, block, block, block), dtype=np.float32))
 
     @classmethod
     def from_dense(cls, f, grid: Grid, block: int = 4) -> "SparseField":
-        """Every block stored (exact); see :meth:`for_marching` for a lighter view."""
+        """Every block stored (exact); see :meth:`for_marching` for a lighter view.
+
+        Parameters
+        ----------
+        f : array_like, shape ``grid.shape``
+            Dense field (converted to float32).
+        grid : Grid
+        block : int
+            Block edge in samples.
+
+        Returns
+        -------
+        SparseField
+        """
         f = np.ascontiguousarray(f, dtype=np.float32)
         nbs = tuple((n + block - 1) // block for n in grid.shape)
         blocks = np.argwhere(np.ones(nbs, dtype=bool)).astype(np.int64)
@@ -182,7 +219,20 @@ class SparseField:
     def for_marching(cls, f, grid: Grid, block: int = 4) -> "SparseField":
         """The blocks that (with a one-sample shell) hold both signs, stored; the others
         filled with +1 or -1. Same signs everywhere and the same values at both ends of every
-        edge that changes sign: marching cubes gives the same mesh as on ``f``."""
+        edge that changes sign: marching cubes gives the same mesh as on ``f``.
+
+        Parameters
+        ----------
+        f : array_like, shape ``grid.shape``
+            Dense implicit function, positive inside (converted to float32).
+        grid : Grid
+        block : int
+            Block edge in samples.
+
+        Returns
+        -------
+        SparseField
+        """
         f = np.ascontiguousarray(f, dtype=np.float32)
         nbs = tuple((n + block - 1) // block for n in grid.shape)
         sg = np.empty(nbs, dtype=np.uint8)
@@ -208,7 +258,17 @@ class SparseField:
         return SparseField(self.grid, self.block, self.index.copy(), -self.fill, -self.data)
 
     def minimum(self, other: "SparseField") -> "SparseField":
-        """Sample-wise minimum (stored where either is stored)."""
+        """Sample-wise minimum (the intersection of two inside functions).
+
+        Parameters
+        ----------
+        other : SparseField
+            On the same grid and blocks.
+
+        Returns
+        -------
+        SparseField, stored where either is stored.
+        """
         if other.block != self.block or other.grid.shape != self.grid.shape:
             raise ValueError("fields on different grids")
         union = (self.index >= 0) | (other.index >= 0)

@@ -40,7 +40,7 @@ from ..grid import Grid
 from .sparse import SparseField
 
 __all__ = ["DEFAULT_BLOCK", "check_kernels", "splat", "splat_sparse", "splat_corners", "touched_blocks",
-           "BlockSplatter", "spline_unit"]
+           "BlockSplatter", "spline_unit", "block_reach", "block_samples"]
 
 #: Block edge in samples of the block-sparse fields (one particle spacing at cell size d/4).
 DEFAULT_BLOCK = 4
@@ -50,10 +50,17 @@ _K1 = 8.0 / math.pi  # cubic spline normalisation of unit support, cubic_w(q, 1)
 
 @nb.njit(cache=True, inline="always")
 def spline_unit(q):
-    """P~(q) for 0 <= q <= 1: the cubic spline of unit support without its constant 8/pi.
+    """P~(q): the cubic spline of unit support without its constant 8/pi (a numba device function).
 
-    6 q^3 - 6 q^2 + 1 for q <= 1/2, 2 (1 - q)^3 up to q = 1 (both evaluated, one chosen:
-    branch-free, so that the callers' loops vectorise).
+    Parameters
+    ----------
+    q : float
+        Scaled distance |G r|, in [0, 1].
+
+    Returns
+    -------
+    float: 6 q^3 - 6 q^2 + 1 for q <= 1/2, 2 (1 - q)^3 up to q = 1 (both evaluated, one
+    chosen: branch-free, so that the callers' loops vectorise).
     """
     f = 1.0 - q
     w1 = 6.0 * q * q * (q - 1.0) + 1.0
@@ -152,6 +159,51 @@ def _touch(c, ext, origin, s, B, n0, n1, n2, touched):
                     touched[bx, by, bz] = 1
 
 
+@nb.njit(cache=True, inline="always")
+def block_samples(bx, by, bz, B, n0, n1, n2):
+    """The samples of one block (a numba device function).
+
+    Parameters
+    ----------
+    bx, by, bz : int
+        Block coordinates.
+    B : int
+        Block edge in samples.
+    n0, n1, n2 : int
+        Grid shape in samples.
+
+    Returns
+    -------
+    (i0, i1, j0, j1, k0, k1) : int, first and last sample per axis, cut at the grid's end.
+    """
+    i0 = bx * B
+    j0 = by * B
+    k0 = bz * B
+    return i0, min(n0, i0 + B) - 1, j0, min(n1, j0 + B) - 1, k0, min(n2, k0 + B) - 1
+
+
+@nb.njit(cache=True, inline="always")
+def block_reach(bx, by, bz, R, nbx, nby, nbz):
+    """The block cells whose kernels a block gathers (a numba device function).
+
+    Parameters
+    ----------
+    bx, by, bz : int
+        Block coordinates.
+    R : int
+        Reach in blocks (at least the largest support extent over the block size).
+    nbx, nby, nbz : int
+        Number of blocks per axis.
+
+    Returns
+    -------
+    (x0, x1, y0, y1, czlo, czhi) : int, cells cx in [x0, x1), cy in [y0, y1), and the
+    ``cell_start`` rows ``(cx * nby + cy) * nbz + czlo .. czhi`` (:class:`BlockSplatter`'s order).
+    """
+    return (max(0, bx - R), min(nbx, bx + R + 1), max(0, by - R), min(nby, by + R + 1), max(0, bz - R),
+            min(nbz - 1, bz + R))
+
+
 @nb.njit(cache=True, parallel=True)
 def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, data):
     """data[t] = the kernel sum at every sample of block blocks[t] (blocks of 4^3 samples, 16 lanes
@@ -166,28 +218,20 @@ def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, 
     evaluated on all 16 (y, z) lanes at once (lanes outside the support add exactly 0).
     """
     B = 4
-    nbx = (n0 + B - 1) // B
-    nby = (n1 + B - 1) // B
-    nbz = (n2 + B - 1) // B
+    nbx, nby, nbz = (n0 + B - 1) // B, (n1 + B - 1) // B, (n2 + B - 1) // B
     inv_s = 1.0 / s
     for t in nb.prange(blocks.shape[0]):
         bx = blocks[t, 0]
         by = blocks[t, 1]
         bz = blocks[t, 2]
-        i0 = bx * B
-        j0 = by * B
-        k0 = bz * B
-        i1 = min(n0, i0 + B) - 1
-        j1 = min(n1, j0 + B) - 1
-        k1 = min(n2, k0 + B) - 1
+        i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
         acc = np.zeros(64)
         # Per kernel, the (y, z) part of q^2 on the B x B lanes of an x-slice of the block.
         T = np.empty(16)
         U = np.empty(16)
-        czlo = max(0, bz - R)
-        czhi = min(nbz - 1, bz + R)
-        for cx in range(max(0, bx - R), min(nbx, bx + R + 1)):
-            for cy in range(max(0, by - R), min(nby, by + R + 1)):
+        x_lo, x_hi, y_lo, y_hi, czlo, czhi = block_reach(bx, by, bz, R, nbx, nby, nbz)
+        for cx in range(x_lo, x_hi):
+            for cy in range(y_lo, y_hi):
                 row = (cx * nby + cy) * nbz
                 for p in range(cell_start[row + czlo], cell_start[row + czhi + 1]):
                     cpx = c[p, 0]

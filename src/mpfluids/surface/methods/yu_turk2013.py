@@ -44,6 +44,17 @@ NEIGHBOURS = ("same_phase", "all_phases")
 def default_k_s(particle_diameter: float, support_radius: float) -> float:
     """k_s [1/m^2] such that k_s sigma_1 = 1 for a fully surrounded particle of a cubic lattice.
 
+    Parameters
+    ----------
+    particle_diameter : float
+        Lattice spacing d [m], positive.
+    support_radius : float
+        h [m], positive; the neighbour radius is l = 2h.
+
+    Returns
+    -------
+    float [1/m^2].
+
     sigma_1 is the largest eigenvalue of the weighted covariance (Eq. 26) of a particle
     of a cubic lattice of spacing ``particle_diameter`` with neighbour radius
     l = 2 ``support_radius``; by symmetry all three eigenvalues are equal. With this
@@ -275,13 +286,50 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
 
 
 def kernels(positions, phase, p: dict, *, neighbours: str = "same_phase"):
-    """Kernel data (centres, metric, det, extent) of every particle for the resolved parameters ``p``."""
+    """Anisotropic kernel data of every particle (Eqs. 24 to 32; ``neighbours="all_phases"``: 33 to 36).
+
+    Parameters
+    ----------
+    positions : ndarray, shape (n, 3), float64
+        Particle positions [m].
+    phase : ndarray of int64, shape (n,)
+        Phase of each particle.
+    p : dict
+        Resolved parameters (``SurfaceResult.params``): support_radius [m], lambda_, k_r, k_s [1/m^2], k_n, n_eps.
+
+    neighbours : {"same_phase", "all_phases"}
+        Which neighbours enter the sums (see :func:`anisotropic_kernels`).
+
+    Returns
+    -------
+    centres, metric, det, extent : ndarray, shapes (n, 3), (n, 6), (n,), (n, 3), float64
+        Kernel data for :mod:`mpfluids.surface.splat` [m, 1/m^2, 1/m^3, m].
+    """
     ak = anisotropic_kernels(positions, phase, support_radius=p["support_radius"], neighbours=neighbours,
                              lambda_=p["lambda_"], k_r=p["k_r"], k_s=p["k_s"], k_n=p["k_n"], n_eps=p["n_eps"])
     return ak.centres, ak.metric, ak.det, ak.extent
 
 
 def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: dict) -> list:
-    """One colour field per phase from its own anisotropic kernels, minus ``p["iso"]`` (Eq. 25)."""
+    """One colour field per phase from its own anisotropic kernels, minus ``p["iso"]`` (Eq. 25).
+
+    Parameters
+    ----------
+    grid : Grid
+    phase : ndarray of int64, shape (n,)
+    kernels : tuple (centres, metric, det, extent)
+        From :func:`kernels`.
+    volumes : ndarray, shape (n,)
+        Particle volumes 1/delta_j [m^3].
+    n_phases : int
+    p : dict
+        Resolved parameters: iso, narrow_band.
+    stats : dict
+        Filled with the narrow band's block fractions.
+
+    Returns
+    -------
+    list of SparseField, one per phase, float32 [1], positive inside.
+    """
     return per_phase_fields(grid, phase, *kernels, volumes, n_phases=n_phases, iso=p["iso"],
                             narrow_band=p["narrow_band"], stats=stats)
