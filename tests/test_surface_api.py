@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import surface_cases as sc
-from mpfluids.surface import METHODS, default_phase_order, extract_surfaces
+from mpfluids.surface import METHODS, default_phase_order, extract_surfaces, iso
 from mpfluids.surface.calibration import ISO_ANISOTROPIC, ISO_SYMMETRIC
 
 
@@ -65,10 +65,8 @@ def test_two_phase_tree_does_not_depend_on_the_order(case):
 
 
 def test_non_default_k_s_recalibrates_the_anisotropic_iso(monkeypatch):
-    from mpfluids.surface import calibration, iso
-
     calls = []
-    monkeypatch.setattr(calibration, "calibrate_iso", lambda method, **kw: calls.append(kw) or 0.2)
+    monkeypatch.setattr(iso, "calibrate_iso", lambda method, **kw: calls.append(kw) or 0.2)
     iso._calibrated_iso.cache_clear()
     assert iso.default_iso("anisotropic", particle_diameter=0.1, support_radius=0.2, k_s=50.0) == 0.2
     assert calls[0]["k_s"] == pytest.approx(0.5)  # in units of 1/d^2

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mpfluids.metrics.interface import surface_heights
-from mpfluids.surface import calibration, extract_surfaces
+from mpfluids.surface import extract_surfaces, iso
 from mpfluids.surface.calibration import ISO_ANISOTROPIC, ISO_FLOOR, ISO_SYMMETRIC, calibrate_iso, resting_lattice
 
 
@@ -40,9 +40,7 @@ def test_anisotropic_target_is_out_of_reach_so_the_floor_is_used():
 
 def test_non_reference_support_ratio_is_recalibrated(monkeypatch):
     calls = []
-    monkeypatch.setattr(calibration, "calibrate_iso", lambda method, **kw: calls.append((method, kw)) or 0.5)
-    from mpfluids.surface import iso
-
+    monkeypatch.setattr(iso, "calibrate_iso", lambda method, **kw: calls.append((method, kw)) or 0.5)
     iso._calibrated_iso.cache_clear()
     assert iso.default_iso("symmetric", particle_diameter=0.1, support_radius=0.3) == 0.5
     assert calls and calls[0][1]["support_ratio"] == pytest.approx(3.0)

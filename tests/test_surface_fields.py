@@ -10,43 +10,9 @@ from mpfluids.surface.colour_field import number_density
 from mpfluids.surface.colour_field import symmetric_colour_field
 from mpfluids.surface.splat import splat
 from mpfluids.grid import Grid
+from reference_surface import naive_field, naive_kernels, naive_w
 
 D, H = 0.1, 0.2
-
-
-def naive_w(r, h):
-    """Cubic spline, support h (METHOD-NOTES "Kernel"), written out independently."""
-    q = np.asarray(r, dtype=np.float64) / h
-    k = 8.0 / (np.pi * h**3)
-    return np.where(q <= 0.5, k * (6 * q**3 - 6 * q**2 + 1), np.where(q <= 1.0, 2 * k * (1 - q) ** 3, 0.0))
-
-
-def naive_kernels(x, phase, *, same_phase, h=H, lam=0.9, k_r=4.0, k_s, k_n=0.5, n_eps=25):
-    """Eqs. 24 to 32 by dense matrices over all pairs."""
-    dx = x[None, :, :] - x[:, None, :]
-    r = np.linalg.norm(dx, axis=2)
-    l = 2 * h
-    mask = r < l
-    if same_phase:
-        mask &= phase[None, :] == phase[:, None]
-    w = np.where(mask, 1 - (r / l) ** 3, 0.0)
-    sw = w.sum(1)
-    xw = (w[..., None] * x[None]).sum(1) / sw[:, None]
-    e = x[None, :, :] - xw[:, None, :]
-    c = np.einsum("ij,ija,ijb->iab", w, e, e) / sw[:, None, None]
-    ev, rot = np.linalg.eigh(c)
-    ev, rot = ev[:, ::-1], rot[:, :, ::-1]
-    s1 = ev[:, 0]
-    sig = k_s * np.stack([s1, np.maximum(ev[:, 1], s1 / k_r), np.maximum(ev[:, 2], s1 / k_r)], axis=1)
-    sig[mask.sum(1) <= n_eps] = k_n
-    g = np.einsum("iak,ik,ibk->iab", rot, 1 / sig, rot) / h
-    return (1 - lam) * x + lam * xw, g
-
-
-def naive_field(points, centres, g, weights):
-    r = points[:, None, :] - centres[None]
-    q = np.linalg.norm(np.einsum("jab,pjb->pja", g, r), axis=2)
-    return (np.linalg.det(g)[None] * naive_w(q, 1.0) * weights[None]).sum(1)
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +50,7 @@ def test_anisotropic_kernels_and_field_match_naive(blob, neighbours):
     x, phase, grid, pts_idx, pts = blob
     k_s = default_k_s(D, H)
     ak = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours=neighbours)
-    c_ref, g_ref = naive_kernels(x, phase, same_phase=neighbours == "same_phase", k_s=k_s)
+    c_ref, g_ref = naive_kernels(x, phase, same_phase=neighbours == "same_phase", h=H, k_s=k_s)
     np.testing.assert_allclose(ak.centres, c_ref, rtol=0, atol=1e-12)
     np.testing.assert_allclose(ak.G, g_ref, rtol=1e-9, atol=1e-9 / H)
     np.testing.assert_allclose(ak.det, np.linalg.det(g_ref), rtol=1e-9)

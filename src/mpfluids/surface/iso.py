@@ -11,8 +11,7 @@ from __future__ import annotations
 import functools
 import math
 
-from . import calibration
-from .calibration import ISO_ANISOTROPIC, ISO_FLOOR, ISO_SYMMETRIC
+from .calibration import ISO_ANISOTROPIC, ISO_FLOOR, ISO_SYMMETRIC, calibrate_iso
 from .params import ExtractParams
 
 __all__ = ["ISO_FLOOR", "ISO_SYMMETRIC", "ISO_ANISOTROPIC", "default_iso"]
@@ -24,7 +23,7 @@ _ANISO_DEFAULTS = dict(lambda_=_DEFAULTS.lambda_, k_r=_DEFAULTS.k_r, k_n=_DEFAUL
 
 @functools.lru_cache(maxsize=32)
 def _calibrated_iso(method: str, ratio: float, cell_fraction: float, aniso: tuple) -> float:
-    return calibration.calibrate_iso(method, support_ratio=ratio, cell_fraction=cell_fraction, **dict(aniso))
+    return calibrate_iso(method, support_ratio=ratio, cell_fraction=cell_fraction, **dict(aniso))
 
 
 def default_iso(method: str, *, particle_diameter: float, support_radius: float, cell_size: float | None = None,

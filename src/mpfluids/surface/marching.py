@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from . import mc_tables
+from .mc_tables import EDGE_AXIS, EDGE_ORIGIN, TRI_COUNT, TRI_EDGES
 from ..grid import Grid
 from .sparse import SparseField
 
@@ -54,10 +54,10 @@ class Mesh:
         return cls(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
 
 
-_TRI_COUNT = mc_tables.TRI_COUNT.astype(np.int32)
-_TRI_EDGES = mc_tables.TRI_EDGES.astype(np.int32)
-_EDGE_ORIGIN = mc_tables.EDGE_ORIGIN.astype(np.int32)
-_EDGE_AXIS = mc_tables.EDGE_AXIS.astype(np.int32)
+_TRI_COUNT = TRI_COUNT.astype(np.int32)
+_TRI_EDGES = TRI_EDGES.astype(np.int32)
+_EDGE_ORIGIN = EDGE_ORIGIN.astype(np.int32)
+_EDGE_AXIS = EDGE_AXIS.astype(np.int32)
 
 
 @nb.njit(cache=True, inline="always")
