@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..lattice import box_lattice
 from .colour_field import covering_grid, particle_volumes
 from .marching import column_crossings
 from .methods import mueller2003, yu_turk2013
@@ -44,24 +45,21 @@ ISO_SYMMETRIC = 0.58583  # calibrate_iso("symmetric") = 0.585834
 ISO_ANISOTROPIC = 0.01  # calibrate_iso("anisotropic") hits ISO_FLOOR (target unreachable)
 
 
-def resting_lattice(n_lateral: int = 24, n_layers: int = 10, d: float = 1.0) -> np.ndarray:
-    """Cubic lattice of particles at ((i, j, k) + 1/2) d.
+def resting_lattice(n_lateral: int = 24, n_layers: int = 10, particle_diameter: float = 1.0) -> np.ndarray:
+    """Cubic lattice of particles at ((i, j, k) + 1/2) d (:func:`mpfluids.lattice.box_lattice`).
 
     Parameters
     ----------
     n_lateral, n_layers : int
         Particles along x and y, and along z.
-    d : float
-        Spacing [m].
+    particle_diameter : float
+        Spacing d [m].
 
     Returns
     -------
     ndarray, shape (n_lateral^2 n_layers, 3), float64 [m].
     """
-    ax = (np.arange(n_lateral) + 0.5) * d
-    az = (np.arange(n_layers) + 0.5) * d
-    gx, gy, gz = np.meshgrid(ax, ax, az, indexing="ij")
-    return np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1)
+    return box_lattice((n_lateral, n_lateral, n_layers), particle_diameter)
 
 
 def lattice_field(positions, method: str, *, particle_diameter: float, support_radius: float, cell_size: float,

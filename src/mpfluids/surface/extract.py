@@ -144,7 +144,7 @@ METHODS = {m.name: m for m in (
     Method("anisotropic", "one colour field per phase from anisotropic kernels over its own particles "
            "(Eqs. 24 to 32), surface at iso",
            "Yu & Turk 2013, Reconstructing surfaces of particle-based fluids using anisotropic kernels",
-           yu_turk2013.kernels, yu_turk2013.fields),
+           yu_turk2013.kernels, mueller2003.fields),
     Method("multiphase", "all-phase anisotropic kernels (Eqs. 33 to 36) and the binary-tree signed colour field "
            "(section 6.2), surfaces at +-eps",
            "Wang et al. 2019, A unified multiple-phase fluids framework using asymmetric surface extraction and the modified density model (Symmetry)",

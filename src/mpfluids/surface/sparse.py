@@ -220,18 +220,7 @@ class SparseField:
         """The blocks that (with a one-sample shell) hold both signs, stored; the others
         filled with +1 or -1. Same signs everywhere and the same values at both ends of every
         edge that changes sign: marching cubes gives the same mesh as on ``f``.
-
-        Parameters
-        ----------
-        f : array_like, shape ``grid.shape``
-            Dense implicit function, positive inside (converted to float32).
-        grid : Grid
-        block : int
-            Block edge in samples.
-
-        Returns
-        -------
-        SparseField
+        Arguments as for :meth:`from_dense` (``f`` positive inside); returns a SparseField.
         """
         f = np.ascontiguousarray(f, dtype=np.float32)
         nbs = tuple((n + block - 1) // block for n in grid.shape)

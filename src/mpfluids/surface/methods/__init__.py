@@ -6,7 +6,9 @@
   binary-tree signed colour field (section 6.2).
 
 Each module provides ``kernels(positions, phase, p)`` (the kernel data of
-:mod:`mpfluids.surface.splat` for the resolved parameters ``p``) and ``fields(grid, phase,
-kernels, volumes, n_phases, p, stats)`` (one implicit function per phase, positive
-inside); :data:`mpfluids.surface.METHODS` registers them.
+:mod:`mpfluids.surface.splat` for the resolved parameters ``p``); ``fields(grid, phase,
+kernels, volumes, n_phases, p, stats)`` (one implicit function per phase, positive inside)
+is :func:`.mueller2003.fields` for both per-phase methods (Yu & Turk's field, Eq. 25, is
+Eq. 22 with their kernels) and :func:`.wang2019.fields` for the binary tree;
+:data:`mpfluids.surface.METHODS` registers them.
 """

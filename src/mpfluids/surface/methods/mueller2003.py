@@ -15,45 +15,32 @@ __all__ = ["kernels", "fields"]
 
 
 def kernels(positions, phase, p: dict):
-    """Kernel data of every particle: W(r, h) at its own position.
+    """Kernel data of every particle: W(r, h) at its own position (Eq. 22).
 
     Parameters
     ----------
     positions : ndarray, shape (n, 3), float64
         Particle positions [m].
     phase : ndarray of int64, shape (n,)
-        Phase of each particle.
+        Unused: the symmetric kernel is the same for every phase.
     p : dict
-        Resolved parameters (``SurfaceResult.params``): support_radius [m].
+        Resolved parameters; uses ``support_radius`` [m].
 
     Returns
     -------
-    centres, metric, det, extent : ndarray, shapes (n, 3), (n, 6), (n,), (n, 3), float64
-        Kernel data for :mod:`mpfluids.surface.splat` [m, 1/m^2, 1/m^3, m].
+    tuple (centres, metric, det, extent), see
+    :func:`~mpfluids.surface.colour_field.isotropic_kernels`.
     """
     return isotropic_kernels(positions, p["support_radius"])
 
 
 def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: dict) -> list:
-    """One colour field per phase minus ``p["iso"]`` (Eq. 22).
+    """One colour field per phase minus ``p["iso"]`` (Eq. 22; with other kernels, Eq. 25).
 
-    Parameters
-    ----------
-    grid : Grid
-    phase : ndarray of int64, shape (n,)
-    kernels : tuple (centres, metric, det, extent)
-        From :func:`kernels`.
-    volumes : ndarray, shape (n,)
-        Particle volumes 1/delta_j [m^3].
-    n_phases : int
-    p : dict
-        Resolved parameters: iso, narrow_band.
-    stats : dict
-        Filled with the narrow band's block fractions.
-
-    Returns
-    -------
-    list of SparseField, one per phase, float32 [1], positive inside.
+    The registry's ``fields`` step of both per-phase methods (the fields differ only in
+    their kernels). Parameters and result: :func:`~mpfluids.surface.colour_field.per_phase_fields`
+    with ``kernels`` = (centres, metric, det, extent), ``p`` the resolved parameters (uses
+    ``iso`` and ``narrow_band``) and ``stats`` filled per phase.
     """
     return per_phase_fields(grid, phase, *kernels, volumes, n_phases=n_phases, iso=p["iso"],
                             narrow_band=p["narrow_band"], stats=stats)

@@ -143,43 +143,17 @@ def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes,
 def kernels(positions, phase, p: dict):
     """All-phase anisotropic kernels of every particle (Eqs. 33 to 36).
 
-    Parameters
-    ----------
-    positions : ndarray, shape (n, 3), float64
-        Particle positions [m].
-    phase : ndarray of int64, shape (n,)
-        Phase of each particle.
-    p : dict
-        Resolved parameters (``SurfaceResult.params``): support_radius [m], lambda_, k_r, k_s [1/m^2], k_n, n_eps.
-
-    Returns
-    -------
-    centres, metric, det, extent : ndarray, shapes (n, 3), (n, 6), (n,), (n, 3), float64
-        Kernel data for :mod:`mpfluids.surface.splat` [m, 1/m^2, 1/m^3, m].
+    :func:`.yu_turk2013.kernels` (same arguments and result) with ``neighbours="all_phases"``.
     """
     return yu_turk2013.kernels(positions, phase, p, neighbours="all_phases")
 
 
 def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: dict) -> list:
-    """Every phase's inside function from the binary tree (section 6.2, Eq. 37); an absent phase is all -1.
+    """Every phase's inside function from the binary tree (section 6.2, Eq. 37).
 
-    Parameters
-    ----------
-    grid : Grid
-    phase : ndarray of int64, shape (n,)
-    kernels : tuple (centres, metric, det, extent)
-        From :func:`kernels`.
-    volumes : ndarray, shape (n,)
-        Particle volumes 1/delta_j [m^3].
-    n_phases : int
-    p : dict
-        Resolved parameters: phase_order, eps, narrow_band.
-    stats : dict
-        Filled with the narrow band's block fractions.
-
-    Returns
-    -------
-    list of SparseField, one per phase, float32 [1], positive inside.
+    The registry's ``fields`` step: :func:`binary_tree_fields` on ``kernels`` = (centres,
+    metric, det, extent) with ``p["phase_order"]``, ``p["eps"]`` and ``p["narrow_band"]``;
+    returns a list of SparseField, one per phase (a phase outside the order is all -1).
     """
     centres, metric, det, extent = kernels
     f = binary_tree_fields(grid, phase, centres, metric, det, extent, volumes, order=p["phase_order"],

@@ -21,6 +21,9 @@ count N includes the particle itself; the smoothing of Eq. 24 is applied to ever
 particle, isolated or not; and the default k_s is the reciprocal of sigma_1 of a fully
 surrounded particle of a cubic lattice (:func:`default_k_s`), which makes G = I/h in the
 bulk (the paper's k_s = 1400 is that constant in its own, unstated, units).
+
+The per-phase field from these kernels (Eq. 25) is the colour field of
+:func:`mpfluids.surface.methods.mueller2003.fields` with G_j in place of I/h.
 """
 
 from __future__ import annotations
@@ -31,12 +34,11 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ...grid import Grid
 from ...neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range_reach
-from ..colour_field import check_positions, per_phase_fields
+from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
 
-__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS", "kernels", "fields"]
+__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS", "kernels"]
 
 NEIGHBOURS = ("same_phase", "all_phases")
 
@@ -295,8 +297,7 @@ def kernels(positions, phase, p: dict, *, neighbours: str = "same_phase"):
     phase : ndarray of int64, shape (n,)
         Phase of each particle.
     p : dict
-        Resolved parameters (``SurfaceResult.params``): support_radius [m], lambda_, k_r, k_s [1/m^2], k_n, n_eps.
-
+        Resolved parameters: support_radius [m], lambda_, k_r, k_s [1/m^2], k_n, n_eps.
     neighbours : {"same_phase", "all_phases"}
         Which neighbours enter the sums (see :func:`anisotropic_kernels`).
 
@@ -308,28 +309,3 @@ def kernels(positions, phase, p: dict, *, neighbours: str = "same_phase"):
     ak = anisotropic_kernels(positions, phase, support_radius=p["support_radius"], neighbours=neighbours,
                              lambda_=p["lambda_"], k_r=p["k_r"], k_s=p["k_s"], k_n=p["k_n"], n_eps=p["n_eps"])
     return ak.centres, ak.metric, ak.det, ak.extent
-
-
-def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: dict) -> list:
-    """One colour field per phase from its own anisotropic kernels, minus ``p["iso"]`` (Eq. 25).
-
-    Parameters
-    ----------
-    grid : Grid
-    phase : ndarray of int64, shape (n,)
-    kernels : tuple (centres, metric, det, extent)
-        From :func:`kernels`.
-    volumes : ndarray, shape (n,)
-        Particle volumes 1/delta_j [m^3].
-    n_phases : int
-    p : dict
-        Resolved parameters: iso, narrow_band.
-    stats : dict
-        Filled with the narrow band's block fractions.
-
-    Returns
-    -------
-    list of SparseField, one per phase, float32 [1], positive inside.
-    """
-    return per_phase_fields(grid, phase, *kernels, volumes, n_phases=n_phases, iso=p["iso"],
-                            narrow_band=p["narrow_band"], stats=stats)
