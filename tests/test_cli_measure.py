@@ -9,7 +9,7 @@ import pytest
 
 import surface_cases as sc
 from mpfluids.cli import main
-from test_surface_command import write_foreign
+from test_cli_extract import write_foreign
 
 
 @pytest.fixture(scope="module")

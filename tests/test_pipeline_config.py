@@ -10,7 +10,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 from mpfluids.pipeline.plan import Plan  # noqa: E402
 from mpfluids.surface import METHODS, ExtractParams  # noqa: E402
-from mpfluids.metrics import MeasureParams  # noqa: E402
+from mpfluids.metrics.params import MeasureParams  # noqa: E402
 
 
 def smoke():

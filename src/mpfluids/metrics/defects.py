@@ -35,11 +35,8 @@ import numpy as np
 from scipy.ndimage import distance_transform_edt, map_coordinates
 
 from ..grid import Grid
-from ..surface import Mesh, default_iso, mesh_area, mesh_volume
-# After surface/ exports them (helper B1): one import line, ``from ..surface import ...``.
-from ..surface.colour_field import particle_volumes, symmetric_colour_field
-from ..surface.marching import march
-from .interface import column_crossings
+from ..surface import (Mesh, column_crossings, default_iso, march, mesh_area, mesh_volume, particle_volumes,
+                       symmetric_colour_field)
 
 __all__ = ["SUBSAMPLES", "LABEL_OUTSIDE", "LABEL_GAP", "LABEL_OVERLAP", "LABEL_FREE_SHELL", "pair_label",
            "fluid_inside", "phase_colour_fields", "reference_interface_areas", "deep_region", "InterfaceDefects",

@@ -1,45 +1,13 @@
-"""Topmost zero crossings of an implicit function along z: free-surface heights.
-
-Kept here until the surface stage exports :func:`column_crossings` (its calibration uses
-it); then :mod:`mpfluids.metrics.defects` imports it from :mod:`mpfluids.surface`.
-"""
+"""Free-surface heights of an implicit function: the topmost zero crossing of each grid column."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ..grid import Grid
+from ..surface import column_crossings
 
-__all__ = ["column_crossings", "surface_heights"]
-
-
-def column_crossings(columns, z) -> np.ndarray:
-    """Height of the topmost zero crossing of each column of an implicit function [m].
-
-    Parameters
-    ----------
-    columns : ndarray, shape (m, nz)
-        Implicit function along z, positive inside.
-    z : ndarray, shape (nz,)
-        Sample heights [m].
-
-    Returns
-    -------
-    ndarray, shape (m,): linear interpolation between the topmost inside sample and the
-    one above it, as marching cubes places its vertices; NaN for columns with no inside sample.
-    """
-    columns = np.asarray(columns, dtype=np.float64)
-    inside = columns > 0
-    has = inside.any(axis=1)
-    nz = columns.shape[1]
-    top = nz - 1 - np.argmax(inside[:, ::-1], axis=1)
-    above = np.minimum(top + 1, nz - 1)
-    r = np.arange(columns.shape[0])
-    f0, f1 = columns[r, top], columns[r, above]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = np.where(above > top, f0 / (f0 - f1), 0.0)
-    out = z[top] + t * (z[above] - z[top])
-    return np.where(has, out, np.nan)
+__all__ = ["surface_heights"]
 
 
 def surface_heights(inside, grid: Grid, *, xy_min, xy_max) -> np.ndarray:
