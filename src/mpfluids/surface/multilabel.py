@@ -1,0 +1,395 @@
+"""Multi-label marching tetrahedra: one closed mesh per label, interfaces shared exactly.
+
+Every grid sample carries a label (a phase, or air = ``n_phases``). Each grid cell is cut
+into the six Kuhn tetrahedra around its main diagonal (the same cut in every cell, so the
+cube faces are split alike from both sides). Inside a tetrahedron the labels of its four
+corners partition it, with no ambiguous case:
+
+- on every edge whose end labels differ, one crossing point (computed once per grid edge,
+  by a rule the caller gives through the crossing values, symmetric in the two labels);
+- on every triangle with three different corner labels, one *face point* (the mean of
+  its three edge points): a triple line passes through it;
+- in a tetrahedron with four different labels, one *tet point* (the mean of its four face
+  points): a quadruple point.
+
+The interface between two labels inside a tetrahedron is the polygon of those points
+(:data:`PATTERN_TRIANGLES`, built once from the 15 label patterns). Every point has a
+global key (its grid edge, grid triangle or tetrahedron), so the meshes of both sides of
+an interface use the same vertices, and a triple line is one polyline of all three
+meshes. Each label's mesh is closed (every edge of it lies on two of its triangles, once
+in each direction) and its triangles face out of the label.
+
+The kernels run in parallel over blocks of cells; each block writes its triangles at an
+offset from a prefix sum, so the result is the same for any number of threads.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numba as nb
+import numpy as np
+
+__all__ = ["PATTERN_TRIANGLES", "multilabel_triangles", "weld"]
+
+_EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
+_FACE_TYPES = [(a, b) for a in range(1, 8) for b in range(1, 8) if a & b == 0 and (a | b) <= 7]  # 12
+_CODE_FACE = 7
+_CODE_TET = _CODE_FACE + len(_FACE_TYPES)  # 19; keys are sample * 32 + code
+KEY_STRIDE = 32
+
+
+def _corner_xyz(c):
+    return np.array([c & 1, (c >> 1) & 1, (c >> 2) & 1], dtype=np.float64)
+
+
+def _kuhn_tables():
+    """Corners (cube corner ids, bit 0 = x) of the six positively oriented Kuhn tetrahedra,
+    and for each local edge / face the key code and the cube corner the key is based on."""
+    corners = []
+    for perm in itertools.permutations(range(3)):
+        c = [0]
+        for ax in perm:
+            c.append(c[-1] | (1 << ax))
+        p = [_corner_xyz(v) for v in c]
+        if np.linalg.det(np.stack([p[1] - p[0], p[2] - p[0], p[3] - p[0]])) < 0:
+            c[1], c[2] = c[2], c[1]
+        corners.append(c)
+    corners = np.array(corners, dtype=np.int64)
+    edge_lo = np.empty((6, 6), dtype=np.int64)
+    edge_hi = np.empty((6, 6), dtype=np.int64)
+    edge_code = np.empty((6, 6), dtype=np.int64)
+    face_code = np.empty((6, 4), dtype=np.int64)
+    face_base = np.empty((6, 4), dtype=np.int64)
+    face_edges = np.empty((6, 4, 3), dtype=np.int64)
+    for t in range(6):
+        for e, (i, j) in enumerate(_EDGES):
+            a, b = corners[t, i], corners[t, j]
+            lo, hi = (a, b) if (a & b) == a else (b, a)  # the corners of a tetrahedron form a chain
+            edge_lo[t, e], edge_hi[t, e], edge_code[t, e] = lo, hi, (hi ^ lo) - 1
+        for m in range(4):
+            vs = sorted((corners[t, v] for v in range(4) if v != m), key=lambda c: bin(c).count("1"))
+            face_base[t, m] = vs[0]
+            face_code[t, m] = _CODE_FACE + _FACE_TYPES.index((vs[1] ^ vs[0], vs[2] ^ vs[1]))
+            es = [e for e, (i, j) in enumerate(_EDGES) if m not in (i, j)]
+            # A fixed order (by key) so both tetrahedra of a face sum its edge points alike.
+            face_edges[t, m] = sorted(es, key=lambda e: (edge_lo[t, e], edge_code[t, e]))
+    return corners, edge_lo, edge_hi, edge_code, face_code, face_base, face_edges
+
+
+def _pattern_tables():
+    """Triangles of every label pattern of a positively oriented tetrahedron.
+
+    Pattern = classes (c1, c2, c3) of corners 1..3 (corner 0 in class 0, classes numbered
+    by first appearance), index c1 * 16 + c2 * 4 + c3. A triangle: three point codes
+    (0..5 edge points, 6 + m the face point of the face opposite corner m, 10 the tet
+    point) and two corners (va, vb): it separates label(va) from label(vb), its normal
+    pointing from va's side to vb's side.
+    """
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
+    edge_pt = [0.5 * (V[i] + V[j]) for i, j in _EDGES]
+    face_pt = [np.mean([V[v] for v in range(4) if v != m], axis=0) for m in range(4)]
+    ref = edge_pt + face_pt + [V.mean(axis=0)]
+    ntri = np.zeros(64, dtype=np.int64)
+    tri = np.zeros((64, 12, 3), dtype=np.int64)
+    side = np.zeros((64, 12, 2), dtype=np.int64)
+    for c1, c2, c3 in itertools.product(range(4), repeat=3):
+        c = (0, c1, c2, c3)
+        if any(c[i] > max(c[:i]) + 1 for i in range(1, 4)):
+            continue
+        p = c1 * 16 + c2 * 4 + c3
+        n_cls = max(c) + 1
+        out = []
+        for A, B in itertools.combinations(range(n_cls), 2):
+            pts = [e for e, (i, j) in enumerate(_EDGES) if {c[i], c[j]} == {A, B}]
+            for m in range(4):
+                cls = {c[v] for v in range(4) if v != m}
+                if len(cls) == 3 and A in cls and B in cls:
+                    pts.append(6 + m)
+            if n_cls == 4:
+                pts.append(10)
+            va, vb = c.index(A), c.index(B)
+            nrm = V[[v for v in range(4) if c[v] == B]].mean(axis=0) - V[[v for v in range(4) if c[v] == A]].mean(axis=0)
+            P = np.array([ref[q] for q in pts])
+            ctr = P.mean(axis=0)
+            u = np.cross(nrm, [1.0, 0.3, 0.1])
+            u /= np.linalg.norm(u)
+            w = np.cross(nrm / np.linalg.norm(nrm), u)
+            ang = np.arctan2((P - ctr) @ w, (P - ctr) @ u)
+            pts = [pts[k] for k in np.argsort(ang, kind="stable")]
+            for k in range(1, len(pts) - 1):
+                t3 = [pts[0], pts[k], pts[k + 1]]
+                a, b, d = (ref[q] for q in t3)
+                if np.dot(np.cross(b - a, d - a), nrm) < 0:
+                    t3 = [t3[0], t3[2], t3[1]]
+                out.append((t3, (va, vb)))
+        ntri[p] = len(out)
+        for k, (t3, s) in enumerate(out):
+            tri[p, k] = t3
+            side[p, k] = s
+    return ntri, tri, side
+
+
+(_TET_CORNER, _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES) = _kuhn_tables()
+_PAT_NTRI, _PAT_TRI, _PAT_SIDE = _pattern_tables()
+#: (n_triangles, triangles, sides) of the 64 pattern slots (see :func:`_pattern_tables`).
+PATTERN_TRIANGLES = (_PAT_NTRI, _PAT_TRI, _PAT_SIDE)
+
+
+@nb.njit(cache=True, inline="always")
+def _pattern(l0, l1, l2, l3):
+    c1 = 0 if l1 == l0 else 1
+    n = 1 + c1
+    if l2 == l0:
+        c2 = 0
+    elif l2 == l1:
+        c2 = c1
+    else:
+        c2 = n
+        n += 1
+    if l3 == l0:
+        c3 = 0
+    elif l3 == l1:
+        c3 = c1
+    elif l3 == l2:
+        c3 = c2
+    else:
+        c3 = n
+    return c1 * 16 + c2 * 4 + c3
+
+
+@nb.njit(cache=True)
+def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab):
+    """Values of every phase, their sum F and the label of the (B+1)^3 samples from (i0, j0, k0).
+
+    Label: air where F < iso (or beyond the grid), else the phase of largest value (the
+    lowest index on ties).
+    """
+    n_ph = index.shape[0]
+    nbx, nby, nbz = index.shape[1], index.shape[2], index.shape[3]
+    for a in range(B + 1):
+        i = i0 + a
+        for b in range(B + 1):
+            j = j0 + b
+            for c in range(B + 1):
+                k = k0 + c
+                if i >= n0 or j >= n1 or k >= n2:
+                    for q in range(n_ph):
+                        vals[q, a, b, c] = 0.0
+                    F[a, b, c] = 0.0
+                    lab[a, b, c] = air
+                    continue
+                bx, by, bz = i // B, j // B, k // B
+                s = 0.0
+                best = -1.0
+                arg = 0
+                for q in range(n_ph):
+                    if bx >= nbx or by >= nby or bz >= nbz:
+                        v = 0.0
+                    else:
+                        t = index[q, bx, by, bz]
+                        v = fill[q, bx, by, bz] if t < 0 else data[t, i - bx * B, j - by * B, k - bz * B]
+                    vals[q, a, b, c] = v
+                    s += v
+                    if v > best:
+                        best = v
+                        arg = q
+                F[a, b, c] = s
+                lab[a, b, c] = air if s < iso else arg
+
+
+@nb.njit(cache=True)
+def _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb):
+    """Fraction along the edge from sample a to sample b of its one crossing point:
+    the zero of phi_la - phi_lb between two phases, of F - iso between a phase and air."""
+    la = lab[ia, ja, ka]
+    lb = lab[ib, jb, kb]
+    if la == air or lb == air:
+        fa = F[ia, ja, ka] - iso
+        fb = F[ib, jb, kb] - iso
+    else:
+        fa = np.float64(vals[la, ia, ja, ka]) - np.float64(vals[lb, ia, ja, ka])
+        fb = np.float64(vals[la, ib, jb, kb]) - np.float64(vals[lb, ib, jb, kb])
+    if fa == fb:
+        return 0.5
+    t = fa / (fa - fb)
+    return min(1.0, max(0.0, t))
+
+
+@nb.njit(cache=True, parallel=True)
+def _mt(index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_lo, edge_hi, edge_code,
+        face_code, face_base, face_edges, pat_ntri, pat_tri, pat_side, count_only, tri_off, counts, keys, coords,
+        pairs):
+    n_ph = index.shape[0]
+    air = n_ph
+    for t in nb.prange(vis.shape[0]):
+        if not count_only and tri_off[t + 1] == tri_off[t]:
+            continue
+        vals = np.empty((n_ph, B + 1, B + 1, B + 1), dtype=np.float32)
+        F = np.empty((B + 1, B + 1, B + 1), dtype=np.float64)
+        lab = np.empty((B + 1, B + 1, B + 1), dtype=np.int64)
+        i0 = vis[t, 0] * B
+        j0 = vis[t, 1] * B
+        k0 = vis[t, 2] * B
+        _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab)
+        cl = np.empty(8, dtype=np.int64)
+        ep = np.empty((6, 3))
+        fp = np.empty((4, 3))
+        tp = np.empty(3)
+        pts = np.empty((11, 3))
+        pkey = np.empty(11, dtype=np.int64)
+        n = 0 if count_only else tri_off[t]
+        for a in range(B):
+            if i0 + a > n0 - 2:
+                break
+            for b in range(B):
+                if j0 + b > n1 - 2:
+                    break
+                for c in range(B):
+                    if k0 + c > n2 - 2:
+                        break
+                    same = True
+                    for q in range(8):
+                        cl[q] = lab[a + (q & 1), b + ((q >> 1) & 1), c + ((q >> 2) & 1)]
+                        if cl[q] != cl[0]:
+                            same = False
+                    if same:
+                        continue
+                    for tt in range(6):
+                        c0 = tet_corner[tt, 0]
+                        c1 = tet_corner[tt, 1]
+                        c2 = tet_corner[tt, 2]
+                        c3 = tet_corner[tt, 3]
+                        p = _pattern(cl[c0], cl[c1], cl[c2], cl[c3])
+                        nt = pat_ntri[p]
+                        if nt == 0:
+                            continue
+                        if count_only:
+                            n += nt
+                            continue
+                        # The points of this tetrahedron: edge points, face points, tet point.
+                        for e in range(6):
+                            lo = edge_lo[tt, e]
+                            hi = edge_hi[tt, e]
+                            ia, ja, ka = a + (lo & 1), b + ((lo >> 1) & 1), c + ((lo >> 2) & 1)
+                            ib, jb, kb = a + (hi & 1), b + ((hi >> 1) & 1), c + ((hi >> 2) & 1)
+                            if lab[ia, ja, ka] == lab[ib, jb, kb]:
+                                continue
+                            f = _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb)
+                            ep[e, 0] = origin[0] + (i0 + ia + f * (ib - ia)) * s
+                            ep[e, 1] = origin[1] + (j0 + ja + f * (jb - ja)) * s
+                            ep[e, 2] = origin[2] + (k0 + ka + f * (kb - ka)) * s
+                            pkey[e] = ((np.int64(i0 + ia) * n1 + (j0 + ja)) * n2 + (k0 + ka)) * 32 + edge_code[tt, e]
+                        nf = 0
+                        for m in range(4):
+                            e0 = face_edges[tt, m, 0]
+                            e1 = face_edges[tt, m, 1]
+                            e2 = face_edges[tt, m, 2]
+                            # A face point only where the face has three labels (all three edges cross).
+                            la_ = cl[tet_corner[tt, 1 if m == 0 else 0]]
+                            lb_ = cl[tet_corner[tt, 2 if m <= 1 else 1]]
+                            lc_ = cl[tet_corner[tt, 2 if m == 3 else 3]]
+                            if la_ == lb_ or la_ == lc_ or lb_ == lc_:
+                                continue
+                            for x in range(3):
+                                fp[m, x] = (ep[e0, x] + ep[e1, x] + ep[e2, x]) / 3.0
+                            fb = face_base[tt, m]
+                            pkey[6 + m] = ((np.int64(i0 + a + (fb & 1)) * n1 + (j0 + b + ((fb >> 1) & 1))) * n2
+                                           + (k0 + c + ((fb >> 2) & 1))) * 32 + face_code[tt, m]
+                            nf += 1
+                        if nf == 4:
+                            for x in range(3):
+                                tp[x] = 0.25 * (fp[0, x] + fp[1, x] + fp[2, x] + fp[3, x])
+                            pkey[10] = ((np.int64(i0 + a) * n1 + (j0 + b)) * n2 + (k0 + c)) * 32 + 19 + tt
+                        for q in range(nt):
+                            for r in range(3):
+                                code = pat_tri[p, q, r]
+                                keys[n, r] = pkey[code]
+                                for x in range(3):
+                                    if code < 6:
+                                        coords[n, r, x] = ep[code, x]
+                                    elif code < 10:
+                                        coords[n, r, x] = fp[code - 6, x]
+                                    else:
+                                        coords[n, r, x] = tp[x]
+                            pairs[n, 0] = cl[tet_corner[tt, pat_side[p, q, 0]]]
+                            pairs[n, 1] = cl[tet_corner[tt, pat_side[p, q, 1]]]
+                            n += 1
+        if count_only:
+            counts[t] = n
+
+
+def multilabel_triangles(fields, *, iso: float):
+    """Interface triangles of the partition of the grid by the largest of per-phase fields.
+
+    Parameters
+    ----------
+    fields : list of SparseField, one per phase, on one grid with one block size
+        Per-phase colour fields phi_k (>= 0, about 1 inside phase k) [dimensionless].
+    iso : float
+        Level of the all-phase field F = sum_k phi_k where the fluid ends (air below it).
+
+    Returns
+    -------
+    keys : ndarray int64, shape (T, 3)
+        Global key of each triangle corner (equal keys = the same point).
+    coords : ndarray float64, shape (T, 3, 3)
+        Corner positions [m].
+    pairs : ndarray int64, shape (T, 2)
+        Labels (a, b) each triangle separates (air = n_phases), its normal pointing from a to b.
+    """
+    if len(fields) == 0:
+        raise ValueError("at least one phase field is needed")
+    grid = fields[0].grid
+    B = fields[0].block
+    for f in fields:
+        if f.block != B or tuple(f.grid.shape) != tuple(grid.shape):
+            raise ValueError("the phase fields must share one grid and one block size")
+    n0, n1, n2 = grid.shape
+    index = np.stack([f.index for f in fields]).astype(np.int64)
+    offs = np.cumsum([0] + [f.n_stored for f in fields])
+    for q in range(len(fields)):
+        index[q][index[q] >= 0] += offs[q]
+    fill = np.stack([f.fill for f in fields])
+    data = np.concatenate([f.data for f in fields]) if offs[-1] else np.zeros((1, B, B, B), dtype=np.float32)
+    stored = (index >= 0).any(axis=0)
+    # A cell block uses the samples of blocks c and c + 1 per axis: visit it if any is stored.
+    p = np.pad(stored, ((1, 0), (1, 0), (1, 0)))
+    vis_mask = np.zeros(stored.shape, dtype=bool)
+    for dx in (0, 1):
+        for dy in (0, 1):
+            for dz in (0, 1):
+                vis_mask |= p[1 - dx:1 - dx + stored.shape[0], 1 - dy:1 - dy + stored.shape[1],
+                              1 - dz:1 - dz + stored.shape[2]]
+    vis = np.argwhere(vis_mask).astype(np.int64)
+    nvis = vis.shape[0]
+    counts = np.zeros(nvis, dtype=np.int64)
+    tri_off = np.zeros(nvis + 1, dtype=np.int64)
+    dummy_k = np.zeros((0, 3), dtype=np.int64)
+    dummy_c = np.zeros((0, 3, 3))
+    dummy_p = np.zeros((0, 2), dtype=np.int64)
+    args = (index, fill, data, B, n0, n1, n2, vis, float(iso), grid.origin, float(grid.spacing), _TET_CORNER,
+            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, _PAT_NTRI, _PAT_TRI, _PAT_SIDE)
+    _mt(*args, True, tri_off, counts, dummy_k, dummy_c, dummy_p)
+    np.cumsum(counts, out=tri_off[1:])
+    T = int(tri_off[-1])
+    keys = np.empty((T, 3), dtype=np.int64)
+    coords = np.empty((T, 3, 3))
+    pairs = np.empty((T, 2), dtype=np.int64)
+    if T:
+        _mt(*args, False, tri_off, counts, keys, coords, pairs)
+    return keys, coords, pairs
+
+
+def weld(keys, coords):
+    """Vertices (one per distinct key, at its first occurrence) and faces indexing them.
+
+    Returns
+    -------
+    vertices : ndarray float64, shape (m, 3) [m]; faces : ndarray int64, shape (T, 3)
+    """
+    flat = keys.reshape(-1)
+    if flat.size == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    _, first, inv = np.unique(flat, return_index=True, return_inverse=True)
+    return coords.reshape(-1, 3)[first], inv.reshape(-1, 3).astype(np.int64)

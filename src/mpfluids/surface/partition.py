@@ -1,0 +1,305 @@
+"""The ``partition`` method: per-phase meshes that partition the fluid.
+
+Not in the paper; it is this project's answer to what the paper's figures ask for (no
+voids and no overlaps at the interfaces, a free surface where the particles end).
+
+1. **Fields.** phi_k(x) = sum_{j in phase k} V_j W(|x - x_j|, h), the symmetric colour
+   field of each phase (Eq. 22, volumes V_j = 1/delta_j of the modified density, Eq. 9,
+   over all phases), and the all-phase field F = sum_k phi_k: the symmetric colour field
+   of every particle. Round kernels at the original positions (no centre smoothing, the
+   cause of the anisotropic methods' free-surface shrink).
+2. **Labels.** Each grid sample is air where F < iso, else the phase of largest phi_k.
+   iso is the symmetric method's calibrated value (:mod:`mpfluids.surface.calibration`:
+   F is exactly that method's field of all particles as one phase), so a flat free
+   surface sits half a spacing beyond the outermost centres.
+3. **Contouring.** Multi-label marching tetrahedra (:mod:`mpfluids.surface.multilabel`):
+   on an edge between two phases a and b, the one crossing point is the zero of
+   phi_a - phi_b (linear along the edge); between a phase and air, the zero of F - iso.
+   Both sides of every interface, and all three phases at a triple line, use the same
+   vertices: no gap and no overlap by construction.
+4. **Smoothing.** Taubin lambda/mu steps on the union of all meshes, each shared vertex
+   moved once, interface vertices within their interface and triple lines along
+   themselves (:mod:`mpfluids.surface.smoothing`): removes the particle-scale noise and
+   the tetrahedra's facets without shrinking, and keeps every interface shared.
+
+The fields are evaluated in a narrow band (:func:`~mpfluids.surface.colour_field.splat_band`):
+exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
+provably below ``BAND_LOW`` hold 0 (they can neither win the arg-max nor decide F near
+iso by more than BAND_LOW), blocks with all corners at or above ``BAND_HIGH`` hold 1
+(that phase wins there: the others sum to about 1 - BAND_HIGH). Label changes and every
+crossing point then fall in exact samples (the narrow band's assumption: a field does
+not dip between block corners one particle spacing apart).
+
+The per-phase implicit functions returned, psi_k = min(F - iso, phi_k - max_{j != k} phi_j),
+are positive exactly on the samples labelled k; between two phases psi_b = -psi_a, so
+their trilinear interpolations (what the gap and overlap metrics use) partition the cells
+as well.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+
+import numba as nb
+import numpy as np
+
+from . import calibration
+from .colour_field import isotropic_kernels, particle_volumes, splat_band
+from .marching import Mesh
+from .multilabel import multilabel_triangles, weld
+from .smoothing import label_masks, taubin_smooth
+from .sparse import SparseField
+from ..grid import Grid
+
+__all__ = ["PartitionResult", "partition_surfaces", "BAND_LOW", "BAND_HIGH"]
+
+#: Narrow-band levels of every phase field (see the module docstring).
+BAND_LOW = 0.005
+BAND_HIGH = 0.8
+
+
+@dataclass
+class PartitionResult:
+    """Meshes and fields of one ``partition`` extraction (the attributes of ``SurfaceResult``).
+
+    Attributes
+    ----------
+    method : str
+        "partition".
+    grid : Grid
+    fields : list of SparseField, one per phase
+        psi_k on ``grid``, positive exactly where the sample's label is k [dimensionless].
+    meshes : list of Mesh, one per phase
+        Closed, triangles facing out of the phase; adjacent phases' meshes have the same
+        vertex coordinates on their common interface.
+    params : dict
+        Every parameter value used, defaults resolved.
+    timings : dict
+        Wall-clock seconds: "volumes", "kernels", "fields", "marching" (labels and
+        contouring), "smoothing", "total".
+    stats : dict
+        Narrow-band block fractions per phase field; the union mesh's size.
+    colour_fields : list of SparseField
+        The per-phase colour fields phi_k (band values exact, see the module docstring).
+    """
+
+    method: str
+    grid: Grid
+    fields: list
+    meshes: list
+    params: dict
+    timings: dict = field(default_factory=dict)
+    stats: dict = field(default_factory=dict)
+    colour_fields: list = field(default_factory=list)
+    _inside: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def inside(self) -> np.ndarray:
+        """``fields`` as one dense float32 array, shape (n_phases, nx, ny, nz)."""
+        if self._inside is None:
+            inside = np.empty((len(self.fields),) + self.grid.shape, dtype=np.float32)
+            for k, f in enumerate(self.fields):
+                f.dense(out=inside[k])
+            self._inside = inside
+        return self._inside
+
+    @property
+    def n_phases(self) -> int:
+        return len(self.fields)
+
+
+@nb.njit(cache=True, parallel=True)
+def _psi_blocks(index, fill, data, B, blocks, iso, out):
+    """out[k, t] = psi_k on the samples of block blocks[t] (from each phase's value there)."""
+    n_ph = index.shape[0]
+    for t in nb.prange(blocks.shape[0]):
+        bx, by, bz = blocks[t, 0], blocks[t, 1], blocks[t, 2]
+        v = np.empty(n_ph)
+        for a in range(B):
+            for b in range(B):
+                for c in range(B):
+                    s = 0.0
+                    for q in range(n_ph):
+                        r = index[q, bx, by, bz]
+                        v[q] = fill[q, bx, by, bz] if r < 0 else data[r, a, b, c]
+                        s += v[q]
+                    for k in range(n_ph):
+                        second = 0.0
+                        for q in range(n_ph):
+                            if q != k and v[q] > second:
+                                second = v[q]
+                        out[k, t, a, b, c] = min(s - iso, v[k] - second)
+
+
+def _psi_fields(phi, iso: float) -> list:
+    grid, B = phi[0].grid, phi[0].block
+    index = np.stack([f.index for f in phi]).astype(np.int64)
+    offs = np.cumsum([0] + [f.n_stored for f in phi])
+    for q in range(len(phi)):
+        index[q][index[q] >= 0] += offs[q]
+    fill = np.stack([f.fill for f in phi])
+    data = np.concatenate([f.data for f in phi]) if offs[-1] else np.zeros((1, B, B, B), dtype=np.float32)
+    stored = (index >= 0).any(axis=0)
+    blocks = np.argwhere(stored).astype(np.int64)
+    out = np.empty((len(phi), blocks.shape[0], B, B, B), dtype=np.float32)
+    _psi_blocks(index, fill, data, B, blocks, float(iso), out)
+    # Blocks no phase stores: psi from the fill values (one pass over the coarse grid of blocks).
+    s = fill.sum(axis=0, dtype=np.float64)
+    idx = np.full(stored.shape, -1, dtype=np.int32)
+    idx[stored] = np.arange(blocks.shape[0], dtype=np.int32)
+    fields = []
+    for k in range(len(phi)):
+        others = np.delete(fill, k, axis=0)
+        second = np.maximum(others.max(axis=0), 0.0) if others.shape[0] else np.zeros(stored.shape)
+        f_k = np.minimum(s - iso, fill[k] - second).astype(np.float32)
+        fields.append(SparseField(grid, B, idx, f_k, out[k]))
+    return fields
+
+
+def phase_meshes(vertices, faces, pairs, n_phases: int) -> list:
+    """One mesh per phase from the union mesh: the triangles that border phase k, facing out of it.
+
+    Parameters
+    ----------
+    vertices : ndarray float64, shape (m, 3) [m]
+    faces : ndarray int64, shape (T, 3)
+    pairs : ndarray int64, shape (T, 2)
+        Labels each triangle separates (normal from pairs[:, 0] to pairs[:, 1]; air = n_phases).
+
+    Returns
+    -------
+    list of Mesh; the vertex coordinates are copies of the shared ones (bitwise equal).
+    """
+    out = []
+    for k in range(n_phases):
+        sel = (pairs[:, 0] == k) | (pairs[:, 1] == k)
+        f = faces[sel]
+        flip = pairs[sel, 1] == k
+        f[flip] = f[flip][:, [0, 2, 1]]
+        if f.shape[0] == 0:
+            out.append(Mesh.empty())
+            continue
+        used = np.zeros(vertices.shape[0], dtype=bool)
+        used[f.ravel()] = True
+        new = np.cumsum(used) - 1
+        out.append(Mesh(vertices[used].copy(), new[f].astype(np.int64)))
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _calibrated(ratio: float, cell_fraction: float) -> float:
+    return calibration.calibrate_iso("symmetric", support_ratio=ratio, cell_fraction=cell_fraction)
+
+
+def _default_iso(particle_diameter: float, support_radius: float, cell_size: float) -> float:
+    """The symmetric method's calibrated iso (F is that method's field of all particles)."""
+    ratio = support_radius / particle_diameter
+    cell_fraction = cell_size / particle_diameter
+    if math.isclose(ratio, 2.0, rel_tol=1e-9) and math.isclose(cell_fraction, 0.25, rel_tol=1e-9):
+        return calibration.ISO_SYMMETRIC
+    return _calibrated(round(ratio, 12), round(cell_fraction, 12))
+
+
+def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
+                       cell_size: float | None = None, iso: float | None = None, smoothing_iterations: int = 10,
+                       smoothing_lambda: float = 0.5, smoothing_mu: float = -0.53,
+                       compute_meshes: bool = True) -> PartitionResult:
+    """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions [m].
+    phase : array_like of int, shape (n,)
+        Phase of each particle, in ``0 .. len(rest_density) - 1``.
+    rest_density : array_like, shape (n_phases,)
+        Rest density per phase [kg/m^3]; sets the number of phases (the method does not use
+        the values).
+    particle_diameter : float
+        Particle spacing d [m], positive.
+    support_radius : float
+        Kernel support radius h [m], positive.
+    cell_size : float, optional
+        Grid spacing [m]; default d/4.
+    iso : float in (0, 1), optional
+        Level of the all-phase colour field F where the fluid ends [dimensionless]; default
+        the symmetric method's calibrated value (a flat free surface at the outermost
+        centres + d/2).
+    smoothing_iterations : int >= 0
+        Taubin lambda/mu pairs on the union mesh, default 10; 0 leaves the contour.
+    smoothing_lambda, smoothing_mu : float
+        Taubin's step sizes, 0 < lambda < 1 and mu < -lambda; default 0.5 and -0.53.
+    compute_meshes : bool
+        Contour the labels (default); False returns the fields only.
+
+    Returns
+    -------
+    PartitionResult
+        ``grid``, ``fields`` (psi_k, positive inside phase k), ``meshes`` (one closed,
+        outward-facing mesh per phase, interface vertices shared), ``params``, ``timings``.
+    """
+    t0 = time.perf_counter()
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] == 0:
+        raise ValueError(f"positions must have shape (n, 3) with n >= 1, got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("positions must be finite")
+    n_phases = np.atleast_1d(np.asarray(rest_density, dtype=np.float64)).shape[0]
+    ph = np.asarray(phase)
+    if ph.shape != (x.shape[0],) or not np.issubdtype(ph.dtype, np.integer):
+        raise ValueError(f"phase must be an integer array of shape ({x.shape[0]},), got {ph.dtype} {ph.shape}")
+    if ph.min() < 0 or ph.max() >= n_phases:
+        raise ValueError(f"phase values must lie in [0, {n_phases - 1}] (one per rest_density), "
+                         f"got [{ph.min()}, {ph.max()}]")
+    if not particle_diameter > 0:
+        raise ValueError(f"particle_diameter must be positive [m], got {particle_diameter!r}")
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    cell_size = 0.25 * particle_diameter if cell_size is None else cell_size
+    if not cell_size > 0:
+        raise ValueError(f"cell_size must be positive [m], got {cell_size!r}")
+    if iso is None:
+        iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size))
+    if not 0.0 < iso < 1.0:
+        raise ValueError(f"iso must lie in (0, 1) (F is about 1 inside the fluid), got {iso!r}")
+    params = dict(method="partition", particle_diameter=float(particle_diameter),
+                  support_radius=float(support_radius), cell_size=float(cell_size), iso=float(iso),
+                  smoothing_iterations=int(smoothing_iterations), smoothing_lambda=float(smoothing_lambda),
+                  smoothing_mu=float(smoothing_mu), band_low=BAND_LOW, band_high=BAND_HIGH)
+    timings, stats = {}, {}
+    t = time.perf_counter()
+    volumes = particle_volumes(x, support_radius)
+    timings["volumes"] = time.perf_counter() - t
+    c, metric, det, extent = isotropic_kernels(x, support_radius)
+    timings["kernels"] = time.perf_counter() - t
+    t = time.perf_counter()
+    grid = Grid.covering(x.min(axis=0), x.max(axis=0), float(cell_size), float(support_radius) + float(cell_size))
+    phi = []
+    for k in range(n_phases):
+        sel = ph == k
+        st = {}
+        phi.append(splat_band(grid, c[sel], metric[sel], det[sel], extent[sel], volumes[sel], hi_level=BAND_LOW,
+                              hi_thr=BAND_HIGH, hi_fill=1.0, sparse=True, stats=st))
+        stats[f"phase_{k}"] = st
+    fields = _psi_fields(phi, float(iso))
+    timings["fields"] = time.perf_counter() - t
+    meshes = []
+    if compute_meshes:
+        t = time.perf_counter()
+        keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
+        vertices, faces = weld(keys, coords)
+        del keys, coords
+        timings["marching"] = time.perf_counter() - t
+        t = time.perf_counter()
+        if smoothing_iterations:
+            vertices = taubin_smooth(vertices, faces, label_masks(faces, pairs, vertices.shape[0]),
+                                     iterations=smoothing_iterations, lambda_=smoothing_lambda, mu=smoothing_mu)
+        meshes = phase_meshes(vertices, faces, pairs, n_phases)
+        timings["smoothing"] = time.perf_counter() - t
+        stats["union_mesh"] = dict(vertices=int(vertices.shape[0]), triangles=int(faces.shape[0]))
+    timings["total"] = time.perf_counter() - t0
+    return PartitionResult(method="partition", grid=grid, fields=fields, meshes=meshes, params=params,
+                           timings=timings, stats=stats, colour_fields=phi)
