@@ -17,10 +17,11 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    phi_a - phi_b (linear along the edge); between a phase and air, the zero of F - iso.
    Both sides of every interface, and all three phases at a triple line, use the same
    vertices: no gap and no overlap by construction.
-4. **Smoothing.** Taubin lambda/mu steps on the union of all meshes, each shared vertex
-   moved once, interface vertices within their interface and triple lines along
-   themselves (:mod:`mpfluids.surface.smoothing`): removes the particle-scale noise and
-   the tetrahedra's facets without shrinking, and keeps every interface shared.
+4. **Smoothing.** Laplacian steps on the union of all meshes, each shared vertex moved
+   once, interface vertices within their interface and triple lines along themselves,
+   then every phase's volume restored by moving each interface along its normal
+   (:mod:`mpfluids.surface.smoothing`): removes the particle-scale noise, the lattice
+   terraces and the tetrahedra's facets without shrinking, and keeps every interface shared.
 
 The fields are evaluated in a narrow band (:func:`~mpfluids.surface.colour_field.splat_band`):
 exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
@@ -50,15 +51,15 @@ from . import calibration
 from .colour_field import isotropic_kernels, particle_volumes, splat_band
 from .marching import Mesh
 from .multilabel import multilabel_triangles, weld
-from .smoothing import label_masks, taubin_smooth
+from .smoothing import smooth_partition
 from .sparse import SparseField
 from ..grid import Grid
 
 __all__ = ["PartitionResult", "partition_surfaces", "BAND_LOW", "BAND_HIGH"]
 
 #: Narrow-band levels of every phase field (see the module docstring).
-BAND_LOW = 0.005
-BAND_HIGH = 0.8
+BAND_LOW = 0.02
+BAND_HIGH = 0.7
 
 
 @dataclass
@@ -79,7 +80,7 @@ class PartitionResult:
         Every parameter value used, defaults resolved.
     timings : dict
         Wall-clock seconds: "volumes", "kernels", "fields", "marching" (labels and
-        contouring), "smoothing", "total".
+        contouring), "smoothing" (with the volume restoration), "meshes" (split per phase), "total".
     stats : dict
         Narrow-band block fractions per phase field; the union mesh's size.
     colour_fields : list of SparseField
@@ -204,9 +205,8 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
 
 
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
-                       cell_size: float | None = None, iso: float | None = None, smoothing_iterations: int = 10,
-                       smoothing_lambda: float = 0.5, smoothing_mu: float = -0.53,
-                       compute_meshes: bool = True) -> PartitionResult:
+                       cell_size: float | None = None, iso: float | None = None, smoothing_iterations: int = 40,
+                       smoothing_weight: float = 0.5, compute_meshes: bool = True) -> PartitionResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
     Parameters
@@ -229,9 +229,11 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         the symmetric method's calibrated value (a flat free surface at the outermost
         centres + d/2).
     smoothing_iterations : int >= 0
-        Taubin lambda/mu pairs on the union mesh, default 10; 0 leaves the contour.
-    smoothing_lambda, smoothing_mu : float
-        Taubin's step sizes, 0 < lambda < 1 and mu < -lambda; default 0.5 and -0.53.
+        Laplacian steps on the union mesh, each phase's volume restored after them
+        (:func:`~mpfluids.surface.smoothing.smooth_partition`); default 40, which at the
+        default cell size d/4 smooths out wavelengths up to about 3 d; 0 leaves the contour.
+    smoothing_weight : float in (0, 1]
+        Step size of the Laplacian steps, default 0.5.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.
 
@@ -267,8 +269,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         raise ValueError(f"iso must lie in (0, 1) (F is about 1 inside the fluid), got {iso!r}")
     params = dict(method="partition", particle_diameter=float(particle_diameter),
                   support_radius=float(support_radius), cell_size=float(cell_size), iso=float(iso),
-                  smoothing_iterations=int(smoothing_iterations), smoothing_lambda=float(smoothing_lambda),
-                  smoothing_mu=float(smoothing_mu), band_low=BAND_LOW, band_high=BAND_HIGH)
+                  smoothing_iterations=int(smoothing_iterations), smoothing_weight=float(smoothing_weight),
+                  band_low=BAND_LOW, band_high=BAND_HIGH)
     timings, stats = {}, {}
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
@@ -294,11 +296,12 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         del keys, coords
         timings["marching"] = time.perf_counter() - t
         t = time.perf_counter()
-        if smoothing_iterations:
-            vertices = taubin_smooth(vertices, faces, label_masks(faces, pairs, vertices.shape[0]),
-                                     iterations=smoothing_iterations, lambda_=smoothing_lambda, mu=smoothing_mu)
-        meshes = phase_meshes(vertices, faces, pairs, n_phases)
+        vertices = smooth_partition(vertices, faces, pairs, n_phases, iterations=smoothing_iterations,
+                                    weight=smoothing_weight)
         timings["smoothing"] = time.perf_counter() - t
+        t = time.perf_counter()
+        meshes = phase_meshes(vertices, faces, pairs, n_phases)
+        timings["meshes"] = time.perf_counter() - t
         stats["union_mesh"] = dict(vertices=int(vertices.shape[0]), triangles=int(faces.shape[0]))
     timings["total"] = time.perf_counter() - t0
     return PartitionResult(method="partition", grid=grid, fields=fields, meshes=meshes, params=params,

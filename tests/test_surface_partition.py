@@ -1,0 +1,234 @@
+"""The ``partition`` method on jittered lattices of known geometry (issue 11, part 1).
+
+Known answers: the interface and free-surface geometry each case is built from (flat,
+tilted, wavy, droplet, three layers), each phase's particle volume n_k d^3, a lone
+particle's volume d^3. Gap and overlap use the project's metric
+(:func:`mpfluids.metrics.interface.interface_defects`, "inside the fluid" = the symmetric
+reconstruction of all particles, gap counted farther than h from its surface); the normal
+error compares mesh normals with the analytic interface normal, against ``symmetric``'s.
+"""
+
+import numpy as np
+import pytest
+
+import surface_cases as sc
+from mpfluids.metrics.interface import fluid_inside, interface_defects, surface_heights
+from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
+from mpfluids.surface.partition import partition_surfaces
+
+D, H = sc.D, sc.H
+THETA = np.radians(20.0)  # tilt of the tilted interface about the y axis
+WAVE_A, WAVE_L = 1.5 * D, 12 * D  # amplitude and wavelength of the wavy interface [m]
+
+
+def tilted(n=(24, 24, 16)):
+    """Two phases split by the plane through the box centre with normal (sin 20deg, 0, cos 20deg)."""
+    pos, idx = sc.lattice(n, D, 0.1, seed=5)
+    c = 0.5 * np.asarray(n) * D
+    nrm = np.array([np.sin(THETA), 0.0, np.cos(THETA)])
+    phase = (((idx + 0.5) * D - c) @ nrm > 0).astype(np.int32)
+    area = n[0] * D / np.cos(THETA) * n[1] * D
+    return sc.Case("tilted", pos, phase, np.array([1000.0, 300.0]), D, H, area, n[2] * D, np.asarray(n) * D)
+
+
+def wavy(n=(24, 24, 16)):
+    """Two phases split by z = n_z d / 2 + A sin(2 pi x / L)."""
+    pos, idx = sc.lattice(n, D, 0.1, seed=6)
+    p = (idx + 0.5) * D
+    phase = (p[:, 2] > _wave(p[:, 0], n)).astype(np.int32)
+    x = np.linspace(0.0, n[0] * D, 4001)
+    slope = WAVE_A * 2 * np.pi / WAVE_L * np.cos(2 * np.pi * x / WAVE_L)
+    area = np.trapezoid(np.sqrt(1 + slope**2), x) * n[1] * D
+    return sc.Case("wavy", pos, phase, np.array([1000.0, 300.0]), D, H, area, n[2] * D, np.asarray(n) * D)
+
+
+def _wave(x, n):
+    return 0.5 * n[2] * D + WAVE_A * np.sin(2 * np.pi * x / WAVE_L)
+
+
+def true_interface(case, p):
+    """Signed distance-like offset of points p from the case's (first) interface [m] and its unit
+    normal there (out of phase 0)."""
+    if case.name == "droplet":
+        c = 0.5 * case.size
+        r = p - c
+        rn = np.linalg.norm(r, axis=1)
+        r_eq = np.sqrt(case.interface_area / (4 * np.pi))
+        return rn - r_eq, r / rn[:, None]
+    if case.name == "tilted":
+        nrm = np.array([np.sin(THETA), 0.0, np.cos(THETA)])
+        return (p - 0.5 * case.size) @ nrm, np.broadcast_to(nrm, p.shape)
+    if case.name == "wavy":
+        n = np.round(case.size / D).astype(int)
+        k = 2 * np.pi / WAVE_L
+        nrm = np.stack([-WAVE_A * k * np.cos(k * p[:, 0]), np.zeros(len(p)), np.ones(len(p))], axis=1)
+        nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+        return (p[:, 2] - _wave(p[:, 0], n)) * nrm[:, 2], nrm
+    z_if = {"flat": 0.5 * case.size[2], "three_layer": 8 * D}[case.name]
+    return p[:, 2] - z_if, np.broadcast_to([0.0, 0.0, 1.0], p.shape)
+
+
+def normal_error(case, mesh) -> float:
+    """Area-weighted RMS angle [deg] between phase 0's triangle normals and the true interface
+    normal, over the triangles within d of the interface and away from the walls and free surface."""
+    v, f = mesh.vertices, mesh.faces
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    cr = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(cr, axis=1)
+    ok = area > 0
+    cen = (a + b + c)[ok] / 3.0
+    nrm = cr[ok] / (2 * area[ok])[:, None]
+    off, truth = true_interface(case, cen)
+    sel = np.abs(off) < case.d
+    if case.name != "droplet":
+        w = 2 * case.h + case.d
+        sel &= np.all((cen[:, :2] > w) & (cen[:, :2] < case.size[:2] - w), axis=1)
+    ang = np.arccos(np.clip(np.einsum("ij,ij->i", nrm[sel], truth[sel]), -1.0, 1.0))
+    return float(np.degrees(np.sqrt(np.average(ang**2, weights=area[ok][sel]))))
+
+
+def defects(case, res):
+    """Gap and overlap thickness [d] by the project's metric, top free-surface offset [d]."""
+    fluid = fluid_inside(case.positions, res.grid, particle_diameter=case.d, support_radius=case.h)
+    margin = case.h
+    w = 2 * case.h + case.d
+    if case.name in ("tilted", "wavy"):
+        core = case.interface_area * (1 - 2 * margin / case.size[0]) * (1 - 2 * margin / case.size[1])
+    else:
+        core = case.core_interface_area(margin)
+    d = interface_defects(res.inside, fluid, res.grid, interface_area=core, free_surface_margin=margin)
+    z = surface_heights(res.inside[case.top_phase], res.grid, xy_min=(w, w),
+                        xy_max=(case.size[0] - w, case.size[1] - w))
+    return dict(gap=d["gap_thickness"] / case.d, overlap=d["overlap_thickness"] / case.d,
+                free_surface=(np.nanmean(z) - case.top) / case.d)
+
+
+def partition(case, **kw):
+    return partition_surfaces(case.positions, case.phase, case.rest_density, particle_diameter=case.d,
+                              support_radius=case.h, **kw)
+
+
+CASES = {"flat": sc.flat_interface, "tilted": tilted, "wavy": wavy, "droplet": sc.droplet,
+         "three_layer": sc.three_layer}
+
+
+@pytest.fixture(scope="module")
+def results():
+    out = {}
+    for name, make in CASES.items():
+        case = make()
+        out[name] = (case, partition(case))
+    return out
+
+
+def _vertex_set(mesh):
+    return {tuple(p) for p in mesh.vertices}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(CASES))
+def test_no_gap_no_overlap_and_free_surface_where_the_particles_end(results, name):
+    case, res = results[name]
+    m = defects(case, res)
+    assert m["gap"] + m["overlap"] <= 0.005, m
+    if name in ("flat", "three_layer", "tilted", "wavy"):
+        # The top layer is a flat lattice plane: outermost centres + d/2.
+        assert abs(m["free_surface"]) <= 0.1, m
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(CASES))
+def test_closed_outward_meshes_keep_each_phase_volume(results, name):
+    case, res = results[name]
+    assert len(res.meshes) == case.n_phases
+    for k, mesh in enumerate(res.meshes):
+        assert is_watertight(mesh), k
+        assert mesh_volume(mesh) == pytest.approx(case.particle_volume(k), rel=0.03), k
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["flat", "droplet", "three_layer"])
+def test_adjacent_phases_share_their_interface_vertices(results, name):
+    """Phase a's triangles made only of phase b's vertex positions cover the whole a|b interface."""
+    case, res = results[name]
+    pairs = [(0, 1), (1, 2)] if name == "three_layer" else [(0, 1)]
+    areas = [case.interface_area / len(pairs)] * len(pairs)
+    for (a, b), area in zip(pairs, areas):
+        ma, vb = res.meshes[a], _vertex_set(res.meshes[b])
+        on_b = np.array([tuple(p) in vb for p in ma.vertices])
+        f = ma.faces[on_b[ma.faces].all(axis=1)]
+        v = ma.vertices
+        shared = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1).sum()
+        assert shared == pytest.approx(area, rel=0.1), (a, b)
+    if name == "three_layer":
+        # Phases 0 and 2 never touch (the middle layer is 3 d thick); at the sides the
+        # triple lines 0|1|air and 1|2|air are vertices of both phases' meshes and of the free surface.
+        assert not (_vertex_set(res.meshes[0]) & _vertex_set(res.meshes[2]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["droplet", "wavy"])
+def test_normals_closer_to_the_truth_than_symmetric(results, name):
+    case, res = results[name]
+    sym = extract_surfaces(case.positions, case.phase, case.rest_density, method="symmetric",
+                           particle_diameter=case.d, support_radius=case.h)
+    e_part, e_sym = normal_error(case, res.meshes[0]), normal_error(case, sym.meshes[0])
+    assert e_part <= 0.7 * e_sym, (e_part, e_sym)
+
+
+def test_lone_particle_encloses_about_its_volume():
+    res = partition_surfaces(np.array([[0.3, 0.2, 0.1]]), np.zeros(1, dtype=np.int32), [1000.0],
+                             particle_diameter=D, support_radius=H)
+    assert is_watertight(res.meshes[0])
+    assert 0.5 * D**3 <= mesh_volume(res.meshes[0]) <= 2.0 * D**3
+
+
+def test_fields_are_positive_exactly_where_the_meshes_are():
+    """psi_k > 0 inside phase k's mesh only: a point deep in each layer is claimed by its phase alone."""
+    case = sc.flat_interface((10, 10, 12))
+    res = partition(case)
+    g = res.grid
+    for k, z in ((0, 3 * D), (1, 9 * D)):
+        idx = tuple(int(round((p - o) / g.spacing)) for p, o in zip((0.5, 0.5, z), g.origin))
+        vals = res.inside[(slice(None),) + idx]
+        assert vals[k] > 0 and np.all(np.delete(vals, k) < 0)
+    above = tuple(int(round((p - o) / g.spacing)) for p, o in zip((0.5, 0.5, 12 * D + 2 * D), g.origin))
+    assert np.all(res.inside[(slice(None),) + above] < 0)
+
+
+def test_deterministic():
+    case = sc.three_layer(8, (3, 2, 3))
+    a, b = partition(case), partition(case)
+    for ma, mb in zip(a.meshes, b.meshes):
+        assert np.array_equal(ma.vertices, mb.vertices) and np.array_equal(ma.faces, mb.faces)
+    assert np.array_equal(a.inside, b.inside)
+
+
+def test_three_phase_triple_line_is_shared():
+    """Three columns side by side meet along two lines; a fourth, air, on top: every vertex of the
+    middle phase's mesh off the free surface is a vertex of a neighbour's mesh."""
+    pos, idx = sc.lattice((12, 6, 6), D, 0.1, seed=7)
+    phase = np.minimum(idx[:, 0] // 4, 2).astype(np.int32)
+    res = partition_surfaces(pos, phase, [1.0, 2.0, 3.0], particle_diameter=D, support_radius=H)
+    for m in res.meshes:
+        assert is_watertight(m) and mesh_volume(m) > 0
+    v0, v1, v2 = (_vertex_set(m) for m in res.meshes)
+    # Triple lines (phases 0, 1 and air; 1, 2 and air) exist and are vertices of both phases.
+    assert len(v0 & v1) > 0 and len(v1 & v2) > 0
+    # The interfaces at x = 4 d and 8 d: mesh 1's vertices there are all shared.
+    v = res.meshes[1].vertices
+    for x_if, other in ((4 * D, v0), (8 * D, v2)):
+        near = v[np.abs(v[:, 0] - x_if) < 0.2 * D]
+        inner = near[(near[:, 1] > 1.5 * D) & (near[:, 1] < 4.5 * D) & (near[:, 2] > 1.5 * D) & (near[:, 2] < 4.5 * D)]
+        assert len(inner) > 0 and all(tuple(p) in other for p in inner)
+
+
+def test_bad_input_names_the_argument():
+    x = np.zeros((3, 3))
+    with pytest.raises(ValueError, match="phase values"):
+        partition_surfaces(x, np.array([0, 1, 2]), [1.0, 2.0], particle_diameter=D, support_radius=H)
+    with pytest.raises(ValueError, match="iso"):
+        partition_surfaces(x, np.zeros(3, dtype=int), [1.0], particle_diameter=D, support_radius=H, iso=1.5)
+    with pytest.raises(ValueError, match="iterations"):
+        partition_surfaces(x, np.zeros(3, dtype=int), [1.0], particle_diameter=D, support_radius=H,
+                           smoothing_iterations=-1)
