@@ -31,7 +31,7 @@ iso by more than BAND_LOW), blocks with all corners at or above ``BAND_HIGH`` ho
 crossing point then fall in exact samples (the narrow band's assumption: a field does
 not dip between block corners one particle spacing apart).
 
-The per-phase implicit functions returned, psi_k = min(F - iso, phi_k - max_{j != k} phi_j),
+The per-phase implicit functions returned, psi_k = min(4 (F - iso), phi_k - max_{j != k} phi_j),
 are positive exactly on the samples labelled k; between two phases psi_b = -psi_a, so
 their trilinear interpolations (what the gap and overlap metrics use) partition the cells
 as well.
@@ -55,8 +55,16 @@ from .smoothing import smooth_partition
 from .sparse import SparseField
 from ..grid import Grid
 
-__all__ = ["PartitionResult", "partition_surfaces", "BAND_LOW", "BAND_HIGH"]
+__all__ = ["PartitionResult", "partition_surfaces", "phase_meshes", "BAND_LOW", "BAND_HIGH", "ISO_HALF_CELL"]
 
+#: Calibrated iso of F at the default cell size d/2 (h = 2d):
+#: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
+ISO_HALF_CELL = 0.58599
+#: Iterations of the smoothing at cell size d/2; scaled by (d / 2 / cell_size)^2 otherwise.
+SMOOTHING_ITERATIONS_HALF_CELL = 12
+#: Factor on F - iso in psi_k: inside the fluid (F - iso about 0.4) the air term then never
+#: undercuts phi_k - phi_j (at most about 1), so psi_b = -psi_a across every interface.
+AIR_SCALE = 4.0
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
 BAND_HIGH = 0.7
@@ -132,7 +140,7 @@ def _psi_blocks(index, fill, data, B, blocks, iso, out):
                         for q in range(n_ph):
                             if q != k and v[q] > second:
                                 second = v[q]
-                        out[k, t, a, b, c] = min(s - iso, v[k] - second)
+                        out[k, t, a, b, c] = min(AIR_SCALE * (s - iso), v[k] - second)
 
 
 def _psi_fields(phi, iso: float) -> list:
@@ -155,7 +163,7 @@ def _psi_fields(phi, iso: float) -> list:
     for k in range(len(phi)):
         others = np.delete(fill, k, axis=0)
         second = np.maximum(others.max(axis=0), 0.0) if others.shape[0] else np.zeros(stored.shape)
-        f_k = np.minimum(s - iso, fill[k] - second).astype(np.float32)
+        f_k = np.minimum(AIR_SCALE * (s - iso), fill[k] - second).astype(np.float32)
         fields.append(SparseField(grid, B, idx, f_k, out[k]))
     return fields
 
@@ -199,14 +207,18 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
     """The symmetric method's calibrated iso (F is that method's field of all particles)."""
     ratio = support_radius / particle_diameter
     cell_fraction = cell_size / particle_diameter
-    if math.isclose(ratio, 2.0, rel_tol=1e-9) and math.isclose(cell_fraction, 0.25, rel_tol=1e-9):
-        return calibration.ISO_SYMMETRIC
+    if math.isclose(ratio, 2.0, rel_tol=1e-9):
+        if math.isclose(cell_fraction, 0.25, rel_tol=1e-9):
+            return calibration.ISO_SYMMETRIC
+        if math.isclose(cell_fraction, 0.5, rel_tol=1e-9):
+            return ISO_HALF_CELL
     return _calibrated(round(ratio, 12), round(cell_fraction, 12))
 
 
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
-                       cell_size: float | None = None, iso: float | None = None, smoothing_iterations: int = 40,
-                       smoothing_weight: float = 0.5, compute_meshes: bool = True) -> PartitionResult:
+                       cell_size: float | None = None, iso: float | None = None,
+                       smoothing_iterations: int | None = None, smoothing_weight: float = 0.75,
+                       compute_meshes: bool = True) -> PartitionResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
     Parameters
@@ -223,17 +235,23 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     support_radius : float
         Kernel support radius h [m], positive.
     cell_size : float, optional
-        Grid spacing [m]; default d/4.
+        Grid spacing [m]; default d/2: the tetrahedra give about 3.5 times the triangles of
+        marching cubes at the same spacing, so d/2 meshes about as finely as the other
+        methods' d/4, and the volume, free-surface and normal accuracy hold there
+        (tests/test_surface_partition.py).
     iso : float in (0, 1), optional
         Level of the all-phase colour field F where the fluid ends [dimensionless]; default
         the symmetric method's calibrated value (a flat free surface at the outermost
         centres + d/2).
-    smoothing_iterations : int >= 0
+    smoothing_iterations : int >= 0, optional
         Laplacian steps on the union mesh, each phase's volume restored after them
-        (:func:`~mpfluids.surface.smoothing.smooth_partition`); default 40, which at the
-        default cell size d/4 smooths out wavelengths up to about 3 d; 0 leaves the contour.
+        (:func:`~mpfluids.surface.smoothing.smooth_partition`); 0 leaves the contour.
+        Default 12 (d / 2 / cell_size)^2, the same smoothing length (it grows as
+        sqrt(iterations * weight) cells) at every cell size: with the default weight it damps
+        wavelengths up to about 3 d (the lattice terraces) and flattens a wave of 12 d by
+        about 20%.
     smoothing_weight : float in (0, 1]
-        Step size of the Laplacian steps, default 0.5.
+        Step size of the Laplacian steps, default 0.75.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.
 
@@ -260,9 +278,11 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         raise ValueError(f"particle_diameter must be positive [m], got {particle_diameter!r}")
     if not support_radius > 0:
         raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
-    cell_size = 0.25 * particle_diameter if cell_size is None else cell_size
+    cell_size = 0.5 * particle_diameter if cell_size is None else cell_size
     if not cell_size > 0:
         raise ValueError(f"cell_size must be positive [m], got {cell_size!r}")
+    if smoothing_iterations is None:
+        smoothing_iterations = int(round(SMOOTHING_ITERATIONS_HALF_CELL * (0.5 * particle_diameter / cell_size) ** 2))
     if iso is None:
         iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size))
     if not 0.0 < iso < 1.0:
