@@ -13,7 +13,7 @@ import pytest
 
 import surface_cases as sc
 from mpfluids.metrics.interface import fluid_inside, interface_defects, surface_heights
-from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
+from mpfluids.surface import SurfaceResult, extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.partition import partition_surfaces
 
 D, H = sc.D, sc.H
@@ -104,8 +104,11 @@ def defects(case, res):
 
 
 def partition(case, **kw):
-    return partition_surfaces(case.positions, case.phase, case.rest_density, particle_diameter=case.d,
-                              support_radius=case.h, **kw)
+    """The extraction wrapped as the library's SurfaceResult (dense ``inside`` for the metrics)."""
+    r = partition_surfaces(case.positions, case.phase, case.rest_density, particle_diameter=case.d,
+                           support_radius=case.h, **kw)
+    return SurfaceResult(method=r.method, grid=r.grid, fields=r.fields, meshes=r.meshes, params=r.params,
+                         timings=r.timings, stats=r.stats)
 
 
 CASES = {"flat": sc.flat_interface, "tilted": tilted, "wavy": wavy, "droplet": sc.droplet,
@@ -210,6 +213,7 @@ def test_three_phase_triple_line_is_shared():
     pos, idx = sc.lattice((12, 6, 6), D, 0.1, seed=7)
     phase = np.minimum(idx[:, 0] // 4, 2).astype(np.int32)
     res = partition_surfaces(pos, phase, [1.0, 2.0, 3.0], particle_diameter=D, support_radius=H)
+    assert res.method == "partition" and len(res.fields) == 3
     for m in res.meshes:
         assert is_watertight(m) and mesh_volume(m) > 0
     v0, v1, v2 = (_vertex_set(m) for m in res.meshes)
@@ -232,3 +236,26 @@ def test_bad_input_names_the_argument():
     with pytest.raises(ValueError, match="iterations"):
         partition_surfaces(x, np.zeros(3, dtype=int), [1.0], particle_diameter=D, support_radius=H,
                            smoothing_iterations=-1)
+
+
+@pytest.mark.slow
+def test_stored_half_cell_iso_is_the_calibration():
+    """F is the symmetric field of all particles: its calibrated iso at cell d/2 is the stored one."""
+    from mpfluids.surface.calibration import calibrate_iso
+    from mpfluids.surface.partition import ISO_HALF_CELL
+
+    assert calibrate_iso("symmetric", cell_fraction=0.5) == pytest.approx(ISO_HALF_CELL, abs=1e-5)
+
+
+@pytest.mark.slow
+def test_finer_cell_keeps_the_acceptance():
+    """At the other methods' cell size d/4 (smoothing iterations scaled): still no gap, flat free
+    surface at the target, volumes kept."""
+    case = sc.flat_interface()
+    res = partition(case, cell_size=case.d / 4)
+    assert res.params["smoothing_iterations"] == 48
+    m = defects(case, res)
+    assert m["gap"] + m["overlap"] <= 0.005 and abs(m["free_surface"]) <= 0.1, m
+    for k, mesh in enumerate(res.meshes):
+        assert is_watertight(mesh)
+        assert mesh_volume(mesh) == pytest.approx(case.particle_volume(k), rel=0.03)

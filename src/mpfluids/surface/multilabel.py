@@ -29,8 +29,9 @@ import itertools
 
 import numba as nb
 import numpy as np
+from scipy.ndimage import binary_dilation
 
-__all__ = ["PATTERN_TRIANGLES", "multilabel_triangles", "weld"]
+__all__ = ["PATTERN_TRIANGLES", "multilabel_triangles", "stack_fields", "weld"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _FACE_TYPES = [(a, b) for a in range(1, 8) for b in range(1, 8) if a & b == 0 and (a | b) <= 7]  # 12
@@ -319,6 +320,29 @@ def _mt(index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_
             counts[t] = n
 
 
+def stack_fields(fields):
+    """The per-phase SparseFields (one grid, one block size) as one set of arrays for the kernels.
+
+    Returns
+    -------
+    index : ndarray int64, shape (n_phases, nbx, nby, nbz)
+        Row of ``data`` of every phase's block, or -1 for a constant block.
+    fill : ndarray float32, shape (n_phases, nbx, nby, nbz)
+    data : ndarray float32, shape (n_stored_total, B, B, B)
+    """
+    B = fields[0].block
+    for f in fields:
+        if f.block != B or tuple(f.grid.shape) != tuple(fields[0].grid.shape):
+            raise ValueError("the phase fields must share one grid and one block size")
+    index = np.stack([f.index for f in fields]).astype(np.int64)
+    offs = np.cumsum([0] + [f.n_stored for f in fields])
+    for q in range(len(fields)):
+        index[q][index[q] >= 0] += offs[q]
+    fill = np.stack([f.fill for f in fields])
+    data = np.concatenate([f.data for f in fields]) if offs[-1] else np.zeros((1, B, B, B), dtype=np.float32)
+    return index, fill, data
+
+
 def multilabel_triangles(fields, *, iso: float):
     """Interface triangles of the partition of the grid by the largest of per-phase fields.
 
@@ -342,25 +366,12 @@ def multilabel_triangles(fields, *, iso: float):
         raise ValueError("at least one phase field is needed")
     grid = fields[0].grid
     B = fields[0].block
-    for f in fields:
-        if f.block != B or tuple(f.grid.shape) != tuple(grid.shape):
-            raise ValueError("the phase fields must share one grid and one block size")
     n0, n1, n2 = grid.shape
-    index = np.stack([f.index for f in fields]).astype(np.int64)
-    offs = np.cumsum([0] + [f.n_stored for f in fields])
-    for q in range(len(fields)):
-        index[q][index[q] >= 0] += offs[q]
-    fill = np.stack([f.fill for f in fields])
-    data = np.concatenate([f.data for f in fields]) if offs[-1] else np.zeros((1, B, B, B), dtype=np.float32)
+    index, fill, data = stack_fields(fields)
     stored = (index >= 0).any(axis=0)
-    # A cell block uses the samples of blocks c and c + 1 per axis: visit it if any is stored.
-    p = np.pad(stored, ((1, 0), (1, 0), (1, 0)))
-    vis_mask = np.zeros(stored.shape, dtype=bool)
-    for dx in (0, 1):
-        for dy in (0, 1):
-            for dz in (0, 1):
-                vis_mask |= p[1 - dx:1 - dx + stored.shape[0], 1 - dy:1 - dy + stored.shape[1],
-                              1 - dz:1 - dz + stored.shape[2]]
+    # A cell block uses the samples of blocks c and c + 1 per axis; visit every block next to
+    # a stored one (both sides: a label combines several phases' band decisions).
+    vis_mask = binary_dilation(stored, structure=np.ones((3, 3, 3), dtype=bool))
     vis = np.argwhere(vis_mask).astype(np.int64)
     nvis = vis.shape[0]
     counts = np.zeros(nvis, dtype=np.int64)

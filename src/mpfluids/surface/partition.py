@@ -50,7 +50,7 @@ import numpy as np
 from . import calibration
 from .colour_field import isotropic_kernels, particle_volumes, splat_band
 from .marching import Mesh
-from .multilabel import multilabel_triangles, weld
+from .multilabel import multilabel_triangles, stack_fields, weld
 from .smoothing import smooth_partition
 from .sparse import SparseField
 from ..grid import Grid
@@ -72,7 +72,11 @@ BAND_HIGH = 0.7
 
 @dataclass
 class PartitionResult:
-    """Meshes and fields of one ``partition`` extraction (the attributes of ``SurfaceResult``).
+    """Meshes and fields of one ``partition`` extraction.
+
+    The attributes ``method`` to ``stats`` are those of
+    :class:`~mpfluids.surface.extract.SurfaceResult`, which wraps them as they are (and
+    gives the dense ``inside``); ``colour_fields`` is extra.
 
     Attributes
     ----------
@@ -103,21 +107,6 @@ class PartitionResult:
     timings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
     colour_fields: list = field(default_factory=list)
-    _inside: np.ndarray | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def inside(self) -> np.ndarray:
-        """``fields`` as one dense float32 array, shape (n_phases, nx, ny, nz)."""
-        if self._inside is None:
-            inside = np.empty((len(self.fields),) + self.grid.shape, dtype=np.float32)
-            for k, f in enumerate(self.fields):
-                f.dense(out=inside[k])
-            self._inside = inside
-        return self._inside
-
-    @property
-    def n_phases(self) -> int:
-        return len(self.fields)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -145,12 +134,7 @@ def _psi_blocks(index, fill, data, B, blocks, iso, out):
 
 def _psi_fields(phi, iso: float) -> list:
     grid, B = phi[0].grid, phi[0].block
-    index = np.stack([f.index for f in phi]).astype(np.int64)
-    offs = np.cumsum([0] + [f.n_stored for f in phi])
-    for q in range(len(phi)):
-        index[q][index[q] >= 0] += offs[q]
-    fill = np.stack([f.fill for f in phi])
-    data = np.concatenate([f.data for f in phi]) if offs[-1] else np.zeros((1, B, B, B), dtype=np.float32)
+    index, fill, data = stack_fields(phi)
     stored = (index >= 0).any(axis=0)
     blocks = np.argwhere(stored).astype(np.int64)
     out = np.empty((len(phi), blocks.shape[0], B, B, B), dtype=np.float32)
