@@ -259,3 +259,27 @@ def test_finer_cell_keeps_the_acceptance():
     for k, mesh in enumerate(res.meshes):
         assert is_watertight(mesh)
         assert mesh_volume(mesh) == pytest.approx(case.particle_volume(k), rel=0.03)
+
+
+def test_four_phases_meet_along_a_line_closed_and_shared():
+    """Four square columns meet along the vertical axis (tetrahedra with four labels there, five
+    with the air at the top): every mesh stays closed and keeps its volume."""
+    pos, idx = sc.lattice((8, 8, 5), D, 0.1, seed=8)
+    phase = (2 * (idx[:, 0] >= 4) + (idx[:, 1] >= 4)).astype(np.int32)
+    res = partition_surfaces(pos, phase, [1.0, 2.0, 3.0, 4.0], particle_diameter=D, support_radius=H)
+    sets = [_vertex_set(m) for m in res.meshes]
+    for k, m in enumerate(res.meshes):
+        assert is_watertight(m), k
+        assert mesh_volume(m) == pytest.approx(np.count_nonzero(phase == k) * D**3, rel=0.06), k
+    # Diagonal phases (0 and 3) touch only near the axis (the jitter opens short segments of
+    # a 0|3 interface there): they share vertices there only.
+    common = np.array(sorted(sets[0] & sets[3]))
+    assert len(common) > 0 and np.allclose(common[:, :2], 4 * D, atol=0.6 * D)
+
+
+def test_phase_without_particles_has_an_empty_mesh():
+    pos, _ = sc.lattice((6, 6, 6), D, 0.1, seed=9)
+    res = partition_surfaces(pos, np.zeros(len(pos), dtype=np.int32), [1000.0, 500.0], particle_diameter=D,
+                             support_radius=H)
+    assert res.meshes[1].n_triangles == 0 and is_watertight(res.meshes[0])
+    assert mesh_volume(res.meshes[0]) == pytest.approx(len(pos) * D**3, rel=0.06)

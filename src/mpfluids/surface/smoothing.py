@@ -15,8 +15,9 @@ once keeps every interface shared.
 - **Volume.** Every phase gets back the volume it enclosed before smoothing: each label
   pair (a, b), air included, moves along its normal by delta_ab = p_a - p_b (p_air = 0),
   the p_k solving the phases' volume equations (a weighted graph Laplacian, one equation
-  per phase; least squares where a group of phases touches no air), repeated a few times
-  for the linearisation. Moving an interface gives one phase what it takes from the other.
+  per phase; least squares where a group of phases touches no air), repeated until the
+  volumes agree to 1e-5 (the linearisation; a tiny mesh that the Laplacian collapsed
+  needs several rounds). Moving an interface gives one phase what it takes from the other.
 
 Every step reads the old positions and writes new ones, in parallel over vertices, the
 sums over triangles run in a fixed order: deterministic.
@@ -207,10 +208,12 @@ def _neighbours(n, faces, masks):
     return nstart, nbr
 
 
-def _restore(x, faces, pairs, n_phases, target, rounds):
+def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-5):
     L = n_phases + 1
     for _ in range(rounds):
         vol, area = phase_volumes(x, faces, pairs, n_phases)
+        if np.all(np.abs(target - vol) <= tol * np.abs(target)):
+            break
         # Volume equations: sum over pairs (k, l) of area_kl (p_k - p_l) = target_k - vol_k, p_air = 0.
         A = area + area.T
         M = np.diag(A.sum(axis=1)) - A
@@ -226,7 +229,7 @@ def _restore(x, faces, pairs, n_phases, target, rounds):
 
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float = 0.5,
-                     volume_rounds: int = 3):
+                     volume_rounds: int = 8):
     """Smoothed vertex positions of a union mesh, each phase keeping its enclosed volume.
 
     Parameters
@@ -242,7 +245,8 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     weight : float in (0, 1]
         Step size w.
     volume_rounds : int >= 0
-        Rounds of the volume restoration (0: none).
+        Most rounds of the volume restoration (0: none); it stops once every phase is within
+        1e-5 of its volume (one to three rounds on the lattice cases).
 
     Returns
     -------
