@@ -16,7 +16,7 @@ once keeps every interface shared.
   pair (a, b), air included, moves along its normal by delta_ab = p_a - p_b (p_air = 0),
   the p_k solving the phases' volume equations (a weighted graph Laplacian, one equation
   per phase; least squares where a group of phases touches no air), repeated until the
-  volumes agree to 1e-5 (the linearisation; a tiny mesh that the Laplacian collapsed
+  volumes agree to 1e-4 (the linearisation; a tiny mesh that the Laplacian collapsed
   needs several rounds). Moving an interface gives one phase what it takes from the other.
 
 Every step reads the old positions and writes new ones, in parallel over vertices, the
@@ -101,28 +101,33 @@ def _incidence(faces, n, start, tris):
 def _ring(faces, masks, vstart, tris, count_only, nstart, nbr, ncount):
     """The distinct neighbours u of every vertex v with masks[u] containing masks[v]."""
     n = vstart.shape[0] - 1
-    for v in nb.prange(n):
-        loc = np.empty(2 * (vstart[v + 1] - vstart[v]), dtype=np.int64)
-        k = 0
-        for q in range(vstart[v], vstart[v + 1]):
-            t = tris[q]
-            for r in range(3):
-                u = faces[t, r]
-                if u == v or (masks[u] & masks[v]) != masks[v]:
-                    continue
-                dup = False
+    chunk = 4096
+    for ch in nb.prange((n + chunk - 1) // chunk):
+        big = 0
+        for v in range(ch * chunk, min(n, ch * chunk + chunk)):
+            big = max(big, vstart[v + 1] - vstart[v])
+        loc = np.empty(2 * big + 1, dtype=np.int64)  # one buffer per chunk of vertices
+        for v in range(ch * chunk, min(n, ch * chunk + chunk)):
+            k = 0
+            for q in range(vstart[v], vstart[v + 1]):
+                t = tris[q]
+                for r in range(3):
+                    u = faces[t, r]
+                    if u == v or (masks[u] & masks[v]) != masks[v]:
+                        continue
+                    dup = False
+                    for z in range(k):
+                        if loc[z] == u:
+                            dup = True
+                            break
+                    if not dup:
+                        loc[k] = u
+                        k += 1
+            if count_only:
+                ncount[v] = k
+            else:
                 for z in range(k):
-                    if loc[z] == u:
-                        dup = True
-                        break
-                if not dup:
-                    loc[k] = u
-                    k += 1
-        if count_only:
-            ncount[v] = k
-        else:
-            for z in range(k):
-                nbr[nstart[v] + z] = loc[z]
+                    nbr[nstart[v] + z] = loc[z]
 
 
 @nb.njit(cache=True, inline="always")
@@ -208,7 +213,7 @@ def _neighbours(n, faces, masks):
     return nstart, nbr
 
 
-def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-5):
+def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-4):
     L = n_phases + 1
     for _ in range(rounds):
         vol, area = phase_volumes(x, faces, pairs, n_phases)
@@ -223,13 +228,13 @@ def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-5):
         acc = np.zeros_like(x)
         wsum = np.zeros(x.shape[0])
         _offsets(x, faces, pairs, delta, L, acc, wsum)
-        ok = wsum > 0
-        x[ok] += acc[ok] / wsum[ok, None]
+        # (wsum is 0 only at a vertex whose triangles are all degenerate: it stays.)
+        x += np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
     return x
 
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float = 0.5,
-                     volume_rounds: int = 8):
+                     volume_rounds: int = 4):
     """Smoothed vertex positions of a union mesh, each phase keeping its enclosed volume.
 
     Parameters
@@ -246,7 +251,7 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         Step size w.
     volume_rounds : int >= 0
         Most rounds of the volume restoration (0: none); it stops once every phase is within
-        1e-5 of its volume (one to three rounds on the lattice cases).
+        1e-4 of its volume (one to three rounds on the lattice cases).
 
     Returns
     -------
