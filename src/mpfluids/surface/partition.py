@@ -301,7 +301,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         timings["marching"] = time.perf_counter() - t
         t = time.perf_counter()
         vertices = smooth_partition(vertices, faces, pairs, n_phases, iterations=smoothing_iterations,
-                                    weight=smoothing_weight)
+                                    weight=smoothing_weight, max_step=0.25 * float(cell_size))
         timings["smoothing"] = time.perf_counter() - t
         t = time.perf_counter()
         meshes = phase_meshes(vertices, faces, pairs, n_phases)

@@ -213,7 +213,7 @@ def _neighbours(n, faces, masks):
     return nstart, nbr
 
 
-def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-4):
+def _restore(x, faces, pairs, n_phases, target, rounds, max_step, tol=1e-4):
     L = n_phases + 1
     for _ in range(rounds):
         vol, area = phase_volumes(x, faces, pairs, n_phases)
@@ -224,7 +224,8 @@ def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-4):
         M = np.diag(A.sum(axis=1)) - A
         p = np.zeros(L)
         p[:n_phases] = np.linalg.lstsq(M[:n_phases, :n_phases], target - vol, rcond=None)[0]
-        delta = (p[:, None] - p[None, :]).ravel()
+        # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
+        delta = np.clip(p[:, None] - p[None, :], -max_step, max_step).ravel()
         acc = np.zeros_like(x)
         wsum = np.zeros(x.shape[0])
         _offsets(x, faces, pairs, delta, L, acc, wsum)
@@ -234,7 +235,7 @@ def _restore(x, faces, pairs, n_phases, target, rounds, tol=1e-4):
 
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float = 0.5,
-                     volume_rounds: int = 4):
+                     volume_rounds: int = 8, max_step: float = np.inf):
     """Smoothed vertex positions of a union mesh, each phase keeping its enclosed volume.
 
     Parameters
@@ -252,6 +253,9 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     volume_rounds : int >= 0
         Most rounds of the volume restoration (0: none); it stops once every phase is within
         1e-4 of its volume (one to three rounds on the lattice cases).
+    max_step : float
+        Largest move of an interface per round [m] (default unbounded; ``partition`` uses a
+        quarter of the cell size).
 
     Returns
     -------
@@ -273,4 +277,4 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     for _ in range(iterations):
         _laplace(x, start, nbr, float(weight), y)
         x, y = y, x
-    return _restore(x, faces, pairs, n_phases, target, int(volume_rounds))
+    return _restore(x, faces, pairs, n_phases, target, int(volume_rounds), float(max_step))
