@@ -110,7 +110,9 @@ def _pattern_tables():
             if n_cls == 4:
                 pts.append(10)
             va, vb = c.index(A), c.index(B)
-            nrm = V[[v for v in range(4) if c[v] == B]].mean(axis=0) - V[[v for v in range(4) if c[v] == A]].mean(axis=0)
+            # Reference normal: from class A's corners to class B's.
+            nrm = (V[[v for v in range(4) if c[v] == B]].mean(axis=0)
+                   - V[[v for v in range(4) if c[v] == A]].mean(axis=0))
             P = np.array([ref[q] for q in pts])
             ctr = P.mean(axis=0)
             u = np.cross(nrm, [1.0, 0.3, 0.1])
@@ -280,7 +282,8 @@ def _mt(index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_
                             ep[e, 0] = origin[0] + (i0 + ia + f * (ib - ia)) * s
                             ep[e, 1] = origin[1] + (j0 + ja + f * (jb - ja)) * s
                             ep[e, 2] = origin[2] + (k0 + ka + f * (kb - ka)) * s
-                            pkey[e] = ((np.int64(i0 + ia) * n1 + (j0 + ja)) * n2 + (k0 + ka)) * 32 + edge_code[tt, e]
+                            pkey[e] = (((np.int64(i0 + ia) * n1 + (j0 + ja)) * n2 + (k0 + ka)) * KEY_STRIDE
+                                       + edge_code[tt, e])
                         nf = 0
                         for m in range(4):
                             e0 = face_edges[tt, m, 0]
@@ -296,12 +299,13 @@ def _mt(index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_
                                 fp[m, x] = (ep[e0, x] + ep[e1, x] + ep[e2, x]) / 3.0
                             fb = face_base[tt, m]
                             pkey[6 + m] = ((np.int64(i0 + a + (fb & 1)) * n1 + (j0 + b + ((fb >> 1) & 1))) * n2
-                                           + (k0 + c + ((fb >> 2) & 1))) * 32 + face_code[tt, m]
+                                           + (k0 + c + ((fb >> 2) & 1))) * KEY_STRIDE + face_code[tt, m]
                             nf += 1
                         if nf == 4:
                             for x in range(3):
                                 tp[x] = 0.25 * (fp[0, x] + fp[1, x] + fp[2, x] + fp[3, x])
-                            pkey[10] = ((np.int64(i0 + a) * n1 + (j0 + b)) * n2 + (k0 + c)) * 32 + 19 + tt
+                            pkey[10] = (((np.int64(i0 + a) * n1 + (j0 + b)) * n2 + (k0 + c)) * KEY_STRIDE
+                                        + _CODE_TET + tt)
                         for q in range(nt):
                             for r in range(3):
                                 code = pat_tri[p, q, r]
