@@ -20,7 +20,6 @@ def call(case, **kw):
 
 
 def test_registry_and_defaults(case):
-    assert set(METHODS) == {"symmetric", "anisotropic", "multiphase"}
     assert call(case, method="symmetric", compute_meshes=False).params["iso"] == ISO_SYMMETRIC
     res = call(case, method="anisotropic", compute_meshes=False)
     assert res.params["iso"] == ISO_ANISOTROPIC
@@ -28,6 +27,8 @@ def test_registry_and_defaults(case):
     assert res.grid.spacing == pytest.approx(case.d / 4)
     assert res.params["k_s"] == pytest.approx(0.4151 / case.d**2, rel=1e-3)
     assert default_phase_order([1000.0, 200.0, 500.0]) == [1, 2, 0]
+    part = call(case, method="partition", compute_meshes=False)
+    assert part.grid.spacing == pytest.approx(case.d / 2) and part.params["cell_size"] == pytest.approx(case.d / 2)
 
 
 @pytest.mark.parametrize("kw, name", [

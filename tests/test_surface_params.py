@@ -52,7 +52,7 @@ def test_every_field_is_documented_with_unit_range_methods_and_flag():
 
 
 def test_registry_names_a_paper_and_a_description_per_method():
-    assert set(METHODS) == {"symmetric", "anisotropic", "multiphase"}
+    assert set(METHODS) == {"symmetric", "anisotropic", "multiphase", "partition"}
     for name, m in METHODS.items():
         assert m.name == name and m.description and m.paper
     assert "2003" in METHODS["symmetric"].paper and "2013" in METHODS["anisotropic"].paper

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import surface_cases as sc
-from mpfluids.metrics.interface import fluid_inside, interface_defects, surface_heights
-from mpfluids.surface import SurfaceResult, extract_surfaces, is_watertight, mesh_volume
+from mpfluids.metrics.defects import fluid_inside, interface_defects
+from mpfluids.metrics.interface import surface_heights
+from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.partition import partition_surfaces
 
 D, H = sc.D, sc.H
@@ -96,19 +97,17 @@ def defects(case, res):
         core = case.interface_area * (1 - 2 * margin / case.size[0]) * (1 - 2 * margin / case.size[1])
     else:
         core = case.core_interface_area(margin)
-    d = interface_defects(res.inside, fluid, res.grid, interface_area=core, free_surface_margin=margin)
+    d = interface_defects(res.inside, fluid, res.grid, free_surface_margin=margin)
     z = surface_heights(res.inside[case.top_phase], res.grid, xy_min=(w, w),
                         xy_max=(case.size[0] - w, case.size[1] - w))
-    return dict(gap=d["gap_thickness"] / case.d, overlap=d["overlap_thickness"] / case.d,
+    return dict(gap=d.gap_volume / core / case.d, overlap=d.overlap_volume / core / case.d,
                 free_surface=(np.nanmean(z) - case.top) / case.d)
 
 
 def partition(case, **kw):
-    """The extraction wrapped as the library's SurfaceResult (dense ``inside`` for the metrics)."""
-    r = partition_surfaces(case.positions, case.phase, case.rest_density, particle_diameter=case.d,
-                           support_radius=case.h, **kw)
-    return SurfaceResult(method=r.method, grid=r.grid, fields=r.fields, meshes=r.meshes, params=r.params,
-                         timings=r.timings, stats=r.stats)
+    """The extraction through the library's entry point, as the CLI and the pipeline run it."""
+    return extract_surfaces(case.positions, case.phase, case.rest_density, method="partition",
+                            particle_diameter=case.d, support_radius=case.h, **kw)
 
 
 CASES = {"flat": sc.flat_interface, "tilted": tilted, "wavy": wavy, "droplet": sc.droplet,

@@ -13,6 +13,9 @@ in the kernels and the field they splat:
 - ``"multiphase"``: the paper's method; the same kernels with neighbours of all phases
   (Eqs. 33 to 36) and the binary-tree signed colour field (section 6.2), surfaces at
   +eps / -eps.
+- ``"partition"``: this project's method (:mod:`mpfluids.surface.partition`): the phases
+  partition the fluid, adjacent meshes share their interface vertices, the free surface
+  sits where the particles' volume ends. It contours its own labels.
 
 Every parameter is a field of :class:`~mpfluids.surface.params.ExtractParams`.
 """
@@ -26,74 +29,16 @@ from typing import Callable
 
 import numpy as np
 
-from ..grid import Grid
 from .colour_field import covering_grid, particle_volumes
 from .iso import default_iso
 from .marching import march
 from .methods import mueller2003, wang2019, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
 from .params import ExtractParams
+from .partition import partition_surfaces
+from .result import SurfaceResult
 
 __all__ = ["SurfaceResult", "Method", "METHODS", "extract_surfaces", "default_phase_order"]
-
-
-@dataclass
-class SurfaceResult:
-    """Meshes and fields of one extraction.
-
-    Attributes
-    ----------
-    method : str
-    grid : Grid
-        The shared sampling grid.
-    fields : list of SparseField, one per phase
-        Per-phase implicit function on ``grid`` (:class:`~mpfluids.surface.sparse.SparseField`:
-        blocks of 4^3 samples, stored where the function is exact, constant elsewhere),
-        positive inside the phase, zero on its surface (``field - iso`` for the per-phase
-        methods, the intersected signed field minus eps for ``multiphase``). A phase without
-        particles is all negative.
-        With ``narrow_band`` (the default) the values are exact only in the blocks that
-        can hold a surface (and where no kernel reaches); elsewhere they are fill values
-        of the right sign, so every sample is on the correct side and every surface
-        crossing, hence every mesh, is that of the exact field.
-    inside : ndarray, shape (n_phases, nx, ny, nz), float32
-        ``fields`` as one dense array (built on first access, then kept).
-    meshes : list of Mesh, one per phase (empty if ``compute_meshes=False``)
-    params : dict
-        Every parameter value used, defaults resolved.
-    timings : dict
-        Wall-clock seconds per stage: "volumes" (particle volumes, Eq. 9), "kernels"
-        (volumes plus the kernel setup of the method), "fields" (splatting, the
-        binary-tree combination), "marching", "total".
-    stats : dict
-        Per field, the narrow band's block fractions (see
-        :func:`mpfluids.surface.narrowband.splat_narrow`); empty with ``narrow_band=False``.
-    """
-
-    method: str
-    grid: Grid
-    fields: list
-    meshes: list
-    params: dict
-    timings: dict = field(default_factory=dict)
-    stats: dict = field(default_factory=dict)
-    _inside: np.ndarray | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def inside(self) -> np.ndarray:
-        if self._inside is None:
-            inside = np.empty((len(self.fields),) + self.grid.shape, dtype=np.float32)
-            for k, f in enumerate(self.fields):
-                f.dense(out=inside[k])
-            self._inside = inside
-        return self._inside
-
-    @property
-    def n_phases(self) -> int:
-        return len(self.fields)
-
-    def triangle_counts(self) -> list:
-        return [m.n_triangles for m in self.meshes]
 
 
 def default_phase_order(rest_density) -> list:
@@ -127,13 +72,27 @@ class Method:
         Kernel data of every particle for the resolved parameters ``p`` (a dict).
     fields : callable (grid, phase, kernels, volumes, n_phases, p, stats) -> list of SparseField
         One implicit function per phase, positive inside.
+    extract : callable, optional
+        A method with its own contouring (``partition``): (positions, phase, rest_density,
+        p, compute_meshes) -> SurfaceResult; ``kernels`` and ``fields`` are then unused.
+    cell_fraction : float
+        Default cell size / particle diameter.
     """
 
     name: str
     description: str
     paper: str
-    kernels: Callable = field(repr=False)
-    fields: Callable = field(repr=False)
+    kernels: Callable | None = field(default=None, repr=False)
+    fields: Callable | None = field(default=None, repr=False)
+    extract: Callable | None = field(default=None, repr=False)
+    cell_fraction: float = 0.25
+
+
+def _partition(x, ph, rest, p, compute_meshes):
+    return partition_surfaces(x, ph, rest, particle_diameter=p["particle_diameter"],
+                              support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],
+                              smoothing_iterations=p["smoothing_iterations"], smoothing_weight=p["smoothing_weight"],
+                              compute_meshes=compute_meshes)
 
 
 #: The one registry of method names: config schema enum, CLI choices and test parametrisation.
@@ -149,6 +108,9 @@ METHODS = {m.name: m for m in (
            "(section 6.2), surfaces at +-eps",
            "Wang et al. 2019, A unified multiple-phase fluids framework using asymmetric surface extraction and the modified density model (Symmetry)",
            wang2019.kernels, wang2019.fields),
+    Method("partition", "the phases partition the fluid: arg-max labels of the per-phase colour fields inside the "
+           "all-phase surface, multi-label contouring with shared interface vertices, volume-preserving smoothing",
+           "this project (mpfluids); fields of Mueller et al. 2003", extract=_partition, cell_fraction=0.5),
 )}
 
 
@@ -246,12 +208,17 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
         raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
     p = _resolve(params, method, float(particle_diameter), float(support_radius), rest)
     _check_grid_budget(x, n_phases, p["cell_size"], support_radius, params.memory_budget_gib)
+    model = METHODS[method]
+    if model.extract is not None:
+        res = model.extract(x, ph, rest, p, compute_meshes)
+        res.params = {**p, **res.params}
+        _warn_empty(res.meshes, np.bincount(ph, minlength=n_phases))
+        return res
     timings = {}
     stats = {}
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
     timings["volumes"] = time.perf_counter() - t
-    model = METHODS[method]
     kernels = model.kernels(x, ph, p)
     timings["kernels"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -262,21 +229,24 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     meshes = [march(f) for f in phase_fields] if compute_meshes else []
     timings["marching"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
-    counts = np.bincount(ph, minlength=n_phases)
-    for k, mesh in enumerate(meshes):
-        if counts[k] == 0:
-            warnings.warn(f"phase {k} has no particles: its mesh is empty", stacklevel=2)
-        elif mesh.n_triangles == 0:
-            warnings.warn(f"phase {k} has {counts[k]} particles but no surface at this iso level (too few, or "
-                          "packed within a fraction of a kernel support): its mesh is empty", stacklevel=2)
+    _warn_empty(meshes, np.bincount(ph, minlength=n_phases))
     return SurfaceResult(method=method, grid=grid, fields=phase_fields, meshes=meshes, params=p, timings=timings,
                          stats=stats)
+
+
+def _warn_empty(meshes, counts):
+    for k, mesh in enumerate(meshes):
+        if counts[k] == 0:
+            warnings.warn(f"phase {k} has no particles: its mesh is empty", stacklevel=3)
+        elif mesh.n_triangles == 0:
+            warnings.warn(f"phase {k} has {counts[k]} particles but no surface at this iso level (too few, or "
+                          "packed within a fraction of a kernel support): its mesh is empty", stacklevel=3)
 
 
 def _resolve(params: ExtractParams, method: str, d: float, h: float, rest) -> dict:
     """Every parameter's value for this extraction, defaults resolved (``SurfaceResult.params``)."""
     n_phases = rest.shape[0]
-    cell_size = 0.25 * d if params.cell_size is None else float(params.cell_size)
+    cell_size = METHODS[method].cell_fraction * d if params.cell_size is None else float(params.cell_size)
     k_s = default_k_s(d, h) if params.k_s is None else float(params.k_s)
     if params.phase_order is None:
         phase_order = default_phase_order(rest)
@@ -292,4 +262,5 @@ def _resolve(params: ExtractParams, method: str, d: float, h: float, rest) -> di
     return dict(method=method, particle_diameter=d, support_radius=h, cell_size=cell_size,
                 iso=None if iso is None else float(iso), lambda_=float(params.lambda_), k_r=float(params.k_r),
                 k_s=k_s, k_n=float(params.k_n), n_eps=int(params.n_eps), eps=float(params.eps),
-                phase_order=phase_order, narrow_band=bool(params.narrow_band))
+                phase_order=phase_order, narrow_band=bool(params.narrow_band),
+                smoothing_iterations=params.smoothing_iterations, smoothing_weight=float(params.smoothing_weight))

@@ -20,7 +20,7 @@ import numpy as np
 
 __all__ = ["ExtractParams", "PARAM_SPECS"]
 
-_ALL = ("symmetric", "anisotropic", "multiphase")
+_ALL = ("symmetric", "anisotropic", "multiphase", "partition")
 _PER_PHASE = ("symmetric", "anisotropic")
 _ANISO = ("anisotropic", "multiphase")
 
@@ -39,7 +39,7 @@ class ExtractParams:
     Attributes
     ----------
     cell_size : float or None
-        Marching-cubes cell size [m], > 0; None: particle_diameter / 4.
+        Grid cell size [m], > 0; None: particle_diameter / 4 (``partition``: / 2).
     iso : float or None
         Iso value of the per-phase colour fields [1], 0 <= iso < 1 (the field is about 1
         inside); None: the value calibrated per method (:mod:`mpfluids.surface.iso`).
@@ -62,16 +62,21 @@ class ExtractParams:
         None: by ascending rest density.
     narrow_band : bool
         Evaluate the kernel sums only in blocks that can hold a surface (same meshes).
+    smoothing_iterations : int or None
+        Laplacian smoothing steps of ``partition``, >= 0; None: 12 at cell size d/2.
+    smoothing_weight : float
+        Step size of ``partition``'s smoothing [1], in (0, 1].
     memory_budget_gib : float
         Refuse, before allocating, a grid needing more memory [GiB], > 0.
     """
 
     cell_size: float | None = _spec(
         None, unit="m", minimum=0.0, exclusive_minimum=True, optional=True, cli="--cell-size",
-        help="marching-cubes cell size (default: particle_diameter / 4)")
+        help="grid cell size (default: particle_diameter / 4; partition: / 2)")
     iso: float | None = _spec(
         None, unit="1", minimum=0.0, maximum=1.0, exclusive_maximum=True, optional=True, cli="--iso",
-        methods=_PER_PHASE, help="iso value of the per-phase colour fields (default: calibrated per method)")
+        methods=_PER_PHASE + ("partition",),
+        help="iso value of the per-phase colour fields; for partition, of the all-phase field (default: calibrated)")
     lambda_: float = _spec(0.9, unit="1", minimum=0.0, maximum=1.0, methods=_ANISO, cli="--lambda",
                            help="kernel-centre smoothing weight, Eq. 24")
     k_r: float = _spec(4.0, unit="1", minimum=1.0, methods=_ANISO, cli="--k-r",
@@ -90,6 +95,13 @@ class ExtractParams:
         help="binary-tree order, a permutation of the phase indices (default: ascending rest density)")
     narrow_band: bool = _spec(True, unit="", cli="--narrow-band",
                               help="evaluate the fields only in blocks that can hold a surface (same meshes)")
+    smoothing_iterations: int | None = _spec(
+        None, unit="1", minimum=0, optional=True, methods=("partition",), cli="--smoothing-iterations",
+        help="Laplacian steps on the union mesh, volumes restored after them (default: 12 at cell d/2, "
+             "scaled with (d / 2 / cell)^2)")
+    smoothing_weight: float = _spec(
+        0.75, unit="1", minimum=0.0, maximum=1.0, exclusive_minimum=True, methods=("partition",),
+        cli="--smoothing-weight", help="step size of the Laplacian smoothing")
     memory_budget_gib: float = _spec(8.0, unit="GiB", minimum=0.0, exclusive_minimum=True,
                                      cli="--memory-budget-gib",
                                      help="refuse a grid needing more memory, before allocating it")

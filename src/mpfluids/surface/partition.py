@@ -23,7 +23,7 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    (:mod:`mpfluids.surface.smoothing`): removes the particle-scale noise, the lattice
    terraces and the tetrahedra's facets without shrinking, and keeps every interface shared.
 
-The fields are evaluated in a narrow band (:func:`~mpfluids.surface.colour_field.splat_band`):
+The fields are evaluated in a narrow band (:func:`~mpfluids.surface.narrowband.splat_narrow`):
 exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
 provably below ``BAND_LOW`` hold 0 (they can neither win the arg-max nor decide F near
 iso by more than BAND_LOW), blocks with all corners at or above ``BAND_HIGH`` hold 1
@@ -42,20 +42,21 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
 
 from . import calibration
-from .colour_field import isotropic_kernels, particle_volumes, splat_band
+from .colour_field import isotropic_kernels, particle_volumes
 from .marching import Mesh
+from .narrowband import splat_narrow
 from .multilabel import multilabel_triangles, stack_fields, weld
 from .smoothing import smooth_partition
+from .result import SurfaceResult
 from .sparse import SparseField
 from ..grid import Grid
 
-__all__ = ["PartitionResult", "partition_surfaces", "phase_meshes", "BAND_LOW", "BAND_HIGH", "ISO_HALF_CELL"]
+__all__ = ["partition_surfaces", "phase_meshes", "BAND_LOW", "BAND_HIGH", "ISO_HALF_CELL"]
 
 #: Calibrated iso of F at the default cell size d/2 (h = 2d):
 #: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
@@ -68,45 +69,6 @@ AIR_SCALE = 4.0
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
 BAND_HIGH = 0.7
-
-
-@dataclass
-class PartitionResult:
-    """Meshes and fields of one ``partition`` extraction.
-
-    The attributes ``method`` to ``stats`` are those of
-    :class:`~mpfluids.surface.extract.SurfaceResult`, which wraps them as they are (and
-    gives the dense ``inside``); ``colour_fields`` is extra.
-
-    Attributes
-    ----------
-    method : str
-        "partition".
-    grid : Grid
-    fields : list of SparseField, one per phase
-        psi_k on ``grid``, positive exactly where the sample's label is k [dimensionless].
-    meshes : list of Mesh, one per phase
-        Closed, triangles facing out of the phase; adjacent phases' meshes have the same
-        vertex coordinates on their common interface.
-    params : dict
-        Every parameter value used, defaults resolved.
-    timings : dict
-        Wall-clock seconds: "volumes", "kernels", "fields", "marching" (labels and
-        contouring), "smoothing" (with the volume restoration), "meshes" (split per phase), "total".
-    stats : dict
-        Narrow-band block fractions per phase field; the union mesh's size.
-    colour_fields : list of SparseField
-        The per-phase colour fields phi_k (band values exact, see the module docstring).
-    """
-
-    method: str
-    grid: Grid
-    fields: list
-    meshes: list
-    params: dict
-    timings: dict = field(default_factory=dict)
-    stats: dict = field(default_factory=dict)
-    colour_fields: list = field(default_factory=list)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -202,7 +164,7 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float = 0.75,
-                       compute_meshes: bool = True) -> PartitionResult:
+                       compute_meshes: bool = True) -> SurfaceResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
     Parameters
@@ -241,7 +203,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
 
     Returns
     -------
-    PartitionResult
+    SurfaceResult
         ``grid``, ``fields`` (psi_k, positive inside phase k), ``meshes`` (one closed,
         outward-facing mesh per phase, interface vertices shared), ``params``, ``timings``.
     """
@@ -287,7 +249,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     for k in range(n_phases):
         sel = ph == k
         st = {}
-        phi.append(splat_band(grid, c[sel], metric[sel], det[sel], extent[sel], volumes[sel], hi_level=BAND_LOW,
+        phi.append(splat_narrow(grid, c[sel], metric[sel], det[sel], extent[sel], volumes[sel], hi_level=BAND_LOW,
                               hi_thr=BAND_HIGH, hi_fill=1.0, sparse=True, stats=st))
         stats[f"phase_{k}"] = st
     fields = _psi_fields(phi, float(iso))
@@ -308,5 +270,5 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         timings["meshes"] = time.perf_counter() - t
         stats["union_mesh"] = dict(vertices=int(vertices.shape[0]), triangles=int(faces.shape[0]))
     timings["total"] = time.perf_counter() - t0
-    return PartitionResult(method="partition", grid=grid, fields=fields, meshes=meshes, params=params,
-                           timings=timings, stats=stats, colour_fields=phi)
+    return SurfaceResult(method="partition", grid=grid, fields=fields, meshes=meshes, params=params,
+                         timings=timings, stats=stats)
