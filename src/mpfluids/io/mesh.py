@@ -348,13 +348,32 @@ def _read_obj(path: Path) -> MeshData:
     return MeshData(vertices, f, normals, {})
 
 
+def _read_vtk_any(path: Path) -> MeshData:
+    import pyvista as pv  # VTK's own readers for its formats; heavy, so only when needed
+
+    try:
+        m = pv.read(path)
+    except Exception as exc:  # VTK raises assorted types for unreadable files
+        raise MeshFileError(f"{path}: VTK cannot read it ({exc})") from None
+    faces = np.asarray(m.faces).reshape(-1, 4) if m.n_cells else np.zeros((0, 4), dtype=np.int64)
+    if faces.size and np.any(faces[:, 0] != 3):
+        raise MeshFileError(f"{path}: only triangles are supported")
+    pd = m.point_data
+    normals = np.asarray(pd["Normals"], dtype=np.float32) if "Normals" in pd else None
+    attrs = {k: np.asarray(pd[k], dtype=np.float32) for k in pd.keys() if k != "Normals"}
+    return MeshData(np.asarray(m.points, dtype=np.float32).reshape(-1, 3), faces[:, 1:].astype(np.int32), normals,
+                    attrs)
+
+
 def read_mesh(path) -> MeshData:
-    """Read a mesh written by :func:`write_ply` or :func:`write_obj` (normals and attributes included).
+    """Read a triangle mesh written by :func:`write_mesh` (normals and attributes included).
+
+    PLY and OBJ by this module's readers, VTK and VTP by VTK's (through PyVista).
 
     Raises
     ------
     MeshFileError
-        For another suffix (VTK and VTP: read them with PyVista) or layout.
+        For another suffix or layout.
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -362,4 +381,6 @@ def read_mesh(path) -> MeshData:
         return _read_ply_full(path)
     if suffix == ".obj":
         return _read_obj(path)
-    raise MeshFileError(f"{path}: read_mesh reads .ply and .obj, got {suffix!r}")
+    if suffix in (".vtk", ".vtp"):
+        return _read_vtk_any(path)
+    raise MeshFileError(f"{path}: read_mesh reads {', '.join(MESH_FORMATS)}, got {suffix!r}")

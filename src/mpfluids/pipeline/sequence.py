@@ -1,0 +1,340 @@
+"""Stage ``extract`` over a sequence: particle frames in, one mesh file per phase and frame out.
+
+:func:`extract_sequence` is what ``mpfluids extract`` runs over many frames: for each
+selected frame number it builds the :class:`~mpfluids.io.h5part.ParticleFrame` (from an
+H5Part file, :class:`H5PartFrames`, or from one file per phase, :class:`PatternFrames`),
+extracts every phase's surface with :func:`mpfluids.pipeline.extract.surfaces_of_frame`,
+optionally smooths, decimates, computes normals and interpolates particle attributes, and
+writes ``<out>/<phase>_<frame:04d>.<fmt>`` per phase (names Blender and ParaView import
+as sequences), each file atomically. A frame whose files all exist is skipped, so a killed
+run continues where it stopped. Frames run one after the other, each with all of numba's
+threads. An optional USD file holding every phase as a time-sampled mesh is written at the
+end from the mesh files.
+
+Meshes are written in the input's axes: with ``up="y"`` the z-up meshes (and their
+normals and vector attributes) are rotated back by :func:`mpfluids.io.particles.from_z_up`,
+so that they overlay the particle files in the user's tool.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ..io.h5part import ParticleFileError, frame_count, frame_times, read_frame
+from ..io.mesh import MESH_FORMATS, read_mesh, write_mesh
+from ..io.particles import build_frame, common_frames, from_z_up, select_frames
+from ..io.usd import write_usd_sequence
+from ..surface.attributes import field_normals, interpolate_attribute
+from ..surface.colour_field import particle_volumes
+from ..surface.postprocess import decimate_mesh, smooth_mesh
+from .extract import surfaces_of_frame
+
+__all__ = ["H5PartFrames", "PatternFrames", "SequenceSummary", "extract_sequence", "mesh_path",
+           "kernels_cached", "ATTRIBUTES"]
+
+#: Particle quantities that can be interpolated onto the vertices, and the ParticleFrame field holding them.
+ATTRIBUTES = {"velocity": "velocities", "density": "density", "pressure": "pressure"}
+
+
+class H5PartFrames:
+    """The frames of an H5Part file; frame number = step index.
+
+    Parameters
+    ----------
+    path : path of the H5Part file
+    particle_diameter, support_radius : float, optional
+        Override the file's values [m].
+    """
+
+    up = "z"
+
+    def __init__(self, path, *, particle_diameter: float | None = None, support_radius: float | None = None):
+        self.path = Path(path)
+        self.numbers = list(range(frame_count(self.path)))
+        if not self.numbers:
+            raise ParticleFileError(f"{self.path}: no frames")
+        self._d, self._h = particle_diameter, support_radius
+        t = frame_times(self.path)
+        dt = np.diff(t)
+        self.frame_interval = float(np.median(dt)) if dt.size and np.median(dt) > 0 else None
+
+    def read(self, number: int):
+        fr = read_frame(self.path, number)
+        if self._d is not None:
+            fr.particle_diameter = float(self._d)
+        if self._h is not None:
+            fr.support_radius = float(self._h)
+        return fr
+
+    def describe(self) -> str:
+        return str(self.path)
+
+
+class PatternFrames:
+    """Frames built from one file (or ``{}`` sequence) per phase; see :func:`mpfluids.io.particles.build_frame`.
+
+    Parameters
+    ----------
+    sources : sequence of PhaseSource
+    up : {"z", "y"}
+    frame_interval : float, optional
+        Seconds between consecutive frame numbers (times and the USD frame rate).
+    **options
+        ``particle_radius`` or ``particle_diameter``, ``support_radius`` or ``smoothing_length``,
+        ``rest_density`` (passed to ``build_frame``).
+    """
+
+    def __init__(self, sources, *, up: str = "z", frame_interval: float | None = None, **options):
+        self.sources = list(sources)
+        self.numbers = common_frames(self.sources)
+        self.up = up
+        self.frame_interval = frame_interval
+        self._options = options
+        self.read(self.numbers[0])  # fail early on bad options or a bad first file
+
+    def read(self, number: int):
+        return build_frame(self.sources, number, up=self.up, frame_interval=self.frame_interval, **self._options)
+
+    def describe(self) -> str:
+        return ", ".join(f"{s.name}={s.pattern}" for s in self.sources)
+
+
+def mesh_path(out_dir, phase_name: str, number: int, fmt: str) -> Path:
+    """``<out_dir>/<phase>_<number:04d>.<fmt>``."""
+    return Path(out_dir) / f"{phase_name}_{int(number):04d}.{fmt}"
+
+
+def _kernel_modules(optional_unused=()):
+    """Source files of the extraction's numba kernels: surface/*.py and neighbors.py with cached kernels.
+
+    ``optional_unused`` names modules (file names in surface/) that this run does not call.
+    """
+    root = Path(__file__).resolve().parents[1]
+    for src in sorted([root / "neighbors.py", *(root / "surface").glob("*.py")]):
+        if src.name in optional_unused:
+            continue
+        try:
+            text = src.read_text(encoding="utf-8")
+        except OSError:
+            continue
+        if "njit(cache=True" in text:
+            yield src
+
+
+def kernels_cached(*, method: str | None = None, vertex_data: bool = True) -> bool:
+    """Whether numba's cache holds an up-to-date index for every extraction module with kernels.
+
+    Numba writes ``<module>.<function>-<line>.py<ver>.nbi`` beside the source (``__pycache__``)
+    or under ``NUMBA_CACHE_DIR``; an index older than its source is stale. Cheap (no
+    compile): used to say "compiling kernels, first run only" before the first extraction.
+    ``method="symmetric"`` does not need the anisotropic kernels, ``vertex_data=False``
+    (no normals, no attributes) not those of :mod:`mpfluids.surface.attributes`.
+    """
+    unused = (("anisotropic.py",) if method == "symmetric" else ()) + (() if vertex_data else ("attributes.py",))
+    cache_dir = os.environ.get("NUMBA_CACHE_DIR")
+    for src in _kernel_modules(unused):
+        places = [src.parent / "__pycache__"]
+        if cache_dir:
+            places.append(Path(cache_dir) / str(src.parent.resolve()).lstrip(os.sep))
+        stamp = src.stat().st_mtime
+        if not any(q.stat().st_mtime >= stamp for p in places if p.is_dir() for q in p.glob(f"{src.stem}.*.nbi")):
+            return False
+    return True
+
+
+@dataclass
+class SequenceSummary:
+    """What :func:`extract_sequence` did.
+
+    Attributes
+    ----------
+    frames : list of int
+        The selected frame numbers.
+    computed, skipped : list of int
+        Frames extracted by this call, and frames whose files all existed already.
+    files : dict of int -> list of Path
+        Mesh files per frame (one per phase, in phase order).
+    phase_names : list of str
+    triangles : dict of int -> list of int
+        Triangles per phase of the computed frames.
+    volume_changes : dict of int -> list of float
+        Relative volume change per phase of smoothing and decimation together (computed frames).
+    lost : dict of int -> int
+        Particles left out per computed frame.
+    usd : Path or None
+    compiled : bool
+        True if the kernels were not cached when the run started.
+    seconds : float
+        Wall-clock time of the whole call [s].
+    """
+
+    frames: list
+    computed: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    files: dict = field(default_factory=dict)
+    phase_names: list = field(default_factory=list)
+    triangles: dict = field(default_factory=dict)
+    volume_changes: dict = field(default_factory=dict)
+    lost: dict = field(default_factory=dict)
+    usd: Path | None = None
+    compiled: bool = False
+    seconds: float = 0.0
+
+
+def _phase_attributes(frame, sel, verts, names, volumes, up):
+    out = {}
+    for name in names:
+        values = getattr(frame, ATTRIBUTES[name])
+        a = interpolate_attribute(verts, frame.positions[sel], values[sel], support_radius=frame.support_radius,
+                                  volumes=volumes[sel])
+        out[name] = from_z_up(a, up) if a.ndim == 2 else a
+    return out
+
+
+def _comment(method: str, k: int, name: str, number: int, t: float) -> str:
+    return f"mpfluids extract method={method} phase={k} ({name}) frame={number} t={t:g}"
+
+
+def extract_sequence(frames, out_dir, *, method: str, params=None, container=None, selection=None,
+                     fmt: str = "ply", normals: bool = False, attributes=(), smooth_iterations: int = 0,
+                     decimate: float | None = None, usd=None, progress: bool = True, on_frame=None,
+                     log=None) -> SequenceSummary:
+    """Extract every selected frame of a sequence into one mesh file per phase.
+
+    Parameters
+    ----------
+    frames : H5PartFrames or PatternFrames
+        Where the particles come from (``numbers``, ``read(number)``, ``up``, ``frame_interval``).
+    out_dir : path
+        Output directory (created).
+    method : str
+        A name of :data:`mpfluids.surface.METHODS`.
+    params : ExtractParams, optional
+        Passed to :func:`~mpfluids.pipeline.extract.surfaces_of_frame`.
+    container : Container, optional
+        Particles lost from it are left out (H5Part runs of our simulator).
+    selection : str or (start, stop, step), optional
+        ``--frames A:B[:S]`` on the frame numbers (:func:`mpfluids.io.particles.parse_frames`);
+        default every frame.
+    fmt : {"ply", "vtk", "vtp", "obj"}
+    normals : bool
+        Write vertex normals from the field's gradient.
+    attributes : sequence of str
+        Names of :data:`ATTRIBUTES` to interpolate onto the vertices (SPH, Shepard-normalised).
+    smooth_iterations : int
+        Taubin smoothing with volume restoration (:func:`~mpfluids.surface.postprocess.smooth_mesh`),
+        0 = off (default).
+    decimate : float in (0, 1), optional
+        Fraction of triangles to remove by quadric decimation; default off.
+    usd : path, optional
+        Also write this USD file with every phase as a time-sampled mesh (needs usd-core).
+    progress : bool
+        Show a progress bar (frames per second, ETA) on stderr.
+    on_frame : callable, optional
+        Called as ``on_frame(number, paths)`` after each computed frame's files are written.
+    log : callable, optional
+        Receives one line (str) per message; default print to stderr.
+
+    Returns
+    -------
+    SequenceSummary
+
+    Raises
+    ------
+    ValueError
+        For an unknown format or attribute, or a selection keeping no frame.
+    ParticleFileError
+        For unreadable input (naming the file).
+    """
+    t_start = time.perf_counter()
+    log = log or (lambda line: print(line, file=sys.stderr))
+    if fmt not in MESH_FORMATS:
+        raise ValueError(f"format must be one of {', '.join(MESH_FORMATS)}, got {fmt!r}")
+    attributes = [a.strip() for a in attributes if a.strip()]
+    unknown = [a for a in attributes if a not in ATTRIBUTES]
+    if unknown:
+        raise ValueError(f"unknown attribute(s) {unknown}; choose from {', '.join(ATTRIBUTES)}")
+    if decimate is not None and not 0.0 < decimate < 1.0:
+        raise ValueError(f"decimate must lie in (0, 1) (the fraction of triangles removed), got {decimate!r}")
+    numbers = select_frames(frames.numbers, selection)
+    if not numbers:
+        raise ValueError(f"--frames {selection!r} keeps none of the frames {frames.numbers[0]}..{frames.numbers[-1]}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    first = frames.read(numbers[0])
+    names = list(first.phase_names or [f"phase_{k}" for k in range(first.n_phases)])
+    for name in attributes:
+        if getattr(first, ATTRIBUTES[name]) is None:
+            raise ValueError(f"attribute {name!r} is not in the particle files of {frames.describe()}")
+    summary = SequenceSummary(frames=numbers, phase_names=names)
+    todo = []
+    for k in numbers:
+        paths = [mesh_path(out_dir, n, k, fmt) for n in names]
+        summary.files[k] = paths
+        (summary.skipped if all(p.exists() for p in paths) else todo).append(k)
+    if summary.skipped:
+        log(f"{len(summary.skipped)} of {len(numbers)} frames already written in {out_dir}, skipped")
+    if todo and not kernels_cached(method=method, vertex_data=bool(normals or attributes)):
+        summary.compiled = True
+        log("compiling kernels, first run only (they are cached for the next runs)")
+    bar = tqdm(total=len(todo), unit="frame", desc="extract", disable=not progress, file=sys.stderr)
+    try:
+        for number in todo:
+            frame = first if number == numbers[0] else frames.read(number)
+            out = surfaces_of_frame(frame, method=method, params=params, container=container)
+            res, n_lost = out[0], out[1]
+            if len(out) > 2:  # the frame without its lost particles
+                frame = out[2]
+            summary.lost[number] = int(n_lost)
+            volumes = particle_volumes(frame.positions, frame.support_radius) if attributes else None
+            tri, changes = [], []
+            for k, (name, mesh, path) in enumerate(zip(names, res.meshes, summary.files[number])):
+                v, f = mesh.vertices, mesh.faces
+                change = 0.0
+                if smooth_iterations and f.shape[0]:
+                    v, c = smooth_mesh(v, f, iterations=smooth_iterations)
+                    change = (1 + change) * (1 + c) - 1
+                if decimate and f.shape[0]:
+                    v, f, c = decimate_mesh(v, f, target_reduction=decimate)
+                    change = (1 + change) * (1 + c) - 1
+                nrm = from_z_up(field_normals(res.fields[k], v, faces=f), frames.up) if normals else None
+                attrs = _phase_attributes(frame, frame.phase == k, v, attributes, volumes, frames.up) \
+                    if attributes and v.shape[0] else {}
+                write_mesh(path, from_z_up(v, frames.up), f, normals=nrm, attributes=attrs or None,
+                           comment=_comment(method, k, name, number, frame.time))
+                tri.append(int(f.shape[0]))
+                changes.append(float(change))
+            summary.triangles[number] = tri
+            summary.volume_changes[number] = changes
+            summary.computed.append(number)
+            if smooth_iterations or decimate:
+                log(f"frame {number}: volume change " + ", ".join(f"{n} {c:+.3%}" for n, c in zip(names, changes)))
+            bar.update(1)
+            if on_frame is not None:
+                on_frame(number, summary.files[number])
+    finally:
+        bar.close()
+    if usd is not None:
+        fps = 1.0 / frames.frame_interval if frames.frame_interval else 24.0
+        summary.usd = write_usd_sequence(usd, _mesh_frames(summary, numbers, names), phase_names=names,
+                                         frames_per_second=fps, up_axis="Y" if frames.up == "y" else "Z",
+                                         comment=f"mpfluids extract method={method} from {frames.describe()}")
+    summary.seconds = time.perf_counter() - t_start
+    return summary
+
+
+def _mesh_frames(summary, numbers, names):
+    """(number, {phase: (vertices, faces, normals)}) read back from the written files, one frame at a time."""
+    for k in numbers:
+        phases = {}
+        for name, path in zip(names, summary.files[k]):
+            m = read_mesh(path)
+            phases[name] = (m.vertices, m.faces, m.normals)
+        yield k, phases

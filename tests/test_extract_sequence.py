@@ -1,0 +1,141 @@
+"""The sequence driver on a real SPlisHSPlasH export: names, watertight meshes, resume, normals, attributes, USD."""
+
+import json
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mpfluids.io.mesh import read_mesh, read_ply
+from mpfluids.io.particles import parse_phase_source, read_particles
+from mpfluids.surface import Mesh, extract_surfaces, is_watertight
+
+try:
+    import mpfluids.pipeline.extract  # noqa: F401  (the lead's per-frame stage)
+except ImportError:  # until it is merged: the same call on extract_surfaces' defaults
+    def _surfaces_of_frame(frame, *, method, params=None, container=None):
+        res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=method,
+                               particle_diameter=frame.particle_diameter, support_radius=frame.support_radius)
+        return res, 0
+
+    _stand_in = types.ModuleType("mpfluids.pipeline.extract")
+    _stand_in.surfaces_of_frame = _surfaces_of_frame
+    sys.modules["mpfluids.pipeline.extract"] = _stand_in
+
+from mpfluids.pipeline.sequence import PatternFrames, extract_sequence, kernels_cached, mesh_path  # noqa: E402
+
+DATA = Path(__file__).parent / "data" / "splishsplash"
+EXPECTED = json.loads((DATA / "expected.json").read_text())
+
+
+def _frames(**kw):
+    sources = [parse_phase_source(f"{m}={DATA}/vtk/ParticleData_{m}_{{}}.vtk") for m in ("heavy", "light")]
+    return PatternFrames(sources, particle_radius=0.05, up="y", frame_interval=EXPECTED["frame_interval"], **kw)
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("meshes")
+    summary = extract_sequence(_frames(), out, method="multiphase", progress=False)
+    return out, summary
+
+
+@pytest.mark.slow
+def test_one_watertight_mesh_per_phase_and_frame_named_as_a_sequence(full_run):
+    out, summary = full_run
+    frames = EXPECTED["frames"]
+    assert summary.computed == frames and summary.skipped == []
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(f"{m}_{k:04d}.ply" for m in ("heavy", "light") for k in frames)
+    for k in frames:
+        verts, parts = [], []
+        for m in ("heavy", "light"):
+            v, f = read_ply(out / f"{m}_{k:04d}.ply")
+            assert f.shape[0] > 100 and is_watertight(Mesh(v, f)), (m, k)
+            verts.append(v)
+            parts.append(read_particles(DATA / "vtk" / f"ParticleData_{m}_{k}.vtk").positions)
+        # written in the input's (y-up) axes: the meshes together wrap the particles they came from
+        v, x = np.concatenate(verts), np.concatenate(parts)
+        r = EXPECTED["particle_radius"]
+        np.testing.assert_allclose(v.min(axis=0), x.min(axis=0), atol=2 * r)
+        np.testing.assert_allclose(v.max(axis=0), x.max(axis=0), atol=2 * r)
+    assert kernels_cached(method="multiphase", vertex_data=False)
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_without_recomputing_finished_frames(tmp_path):
+    class Killed(Exception):
+        pass
+
+    def kill_after_two(number, paths):
+        if number == EXPECTED["frames"][1]:
+            raise Killed
+
+    with pytest.raises(Killed):
+        extract_sequence(_frames(), tmp_path, method="symmetric", progress=False, on_frame=kill_after_two)
+    done = EXPECTED["frames"][:2]
+    stamps = {p: p.stat().st_mtime_ns for k in done for p in (mesh_path(tmp_path, m, k, "ply") for m in ("heavy", "light"))}
+    assert len(list(tmp_path.glob("*.ply"))) == 4 and not list(tmp_path.glob(".*"))
+    summary = extract_sequence(_frames(), tmp_path, method="symmetric", progress=False)
+    assert summary.skipped == done and summary.computed == EXPECTED["frames"][2:]
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    assert len(list(tmp_path.glob("*.ply"))) == 2 * len(EXPECTED["frames"])
+
+
+@pytest.mark.slow
+def test_frame_selection_normals_and_attributes_in_vtp(tmp_path):
+    pv = pytest.importorskip("pyvista")
+    summary = extract_sequence(_frames(), tmp_path, method="multiphase", selection="2:4:2", fmt="vtp", normals=True,
+                               attributes=["velocity", "density"], progress=False)
+    assert summary.computed == [2, 4]
+    for k in (2, 4):
+        for m in ("heavy", "light"):
+            mesh = pv.read(tmp_path / f"{m}_{k:04d}.vtp")
+            n = np.asarray(mesh.point_data["Normals"])
+            np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-5)
+            # outward: the normals agree with the triangles' orientation (out of the phase)
+            tri = mesh.compute_normals(point_normals=True, cell_normals=False, auto_orient_normals=False,
+                                       consistent_normals=False, split_vertices=False).point_data["Normals"]
+            assert np.median(np.einsum("ij,ij->i", n, tri)) > 0.9
+            # Shepard interpolation is a convex combination of the phase's particle values
+            p = read_particles(DATA / "vtk" / f"ParticleData_{m}_{k}.vtk")
+            rho = np.asarray(mesh.point_data["density"])
+            assert rho.min() >= p.attributes["density"].min() - 1e-3
+            assert rho.max() <= p.attributes["density"].max() + 1e-3
+            vel = np.asarray(mesh.point_data["velocity"])
+            assert vel.shape == (mesh.n_points, 3)
+            assert np.all(np.abs(vel) <= np.abs(p.attributes["velocity"]).max(axis=0) + 1e-4)
+
+
+@pytest.mark.slow
+def test_usd_holds_each_phase_as_time_sampled_mesh(tmp_path):
+    pytest.importorskip("pxr")
+    from pxr import Usd, UsdGeom
+
+    usd = tmp_path / "fluid.usda"
+    extract_sequence(_frames(), tmp_path / "meshes", method="symmetric", selection="1:3", normals=True, usd=usd,
+                     progress=False)
+    stage = Usd.Stage.Open(str(usd))
+    assert stage.GetStartTimeCode() == 1 and stage.GetEndTimeCode() == 3
+    assert stage.GetTimeCodesPerSecond() == pytest.approx(1.0 / EXPECTED["frame_interval"])
+    assert UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.y
+    meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert sorted(p.GetName() for p in meshes) == ["heavy", "light"]
+    for prim in meshes:
+        mesh = UsdGeom.Mesh(prim)
+        assert mesh.GetPointsAttr().GetTimeSamples() == [1.0, 2.0, 3.0]
+        assert mesh.GetNormalsAttr().GetTimeSamples() == [1.0, 2.0, 3.0]
+        ref = read_mesh(tmp_path / "meshes" / f"{prim.GetName()}_0002.ply")
+        np.testing.assert_array_equal(np.asarray(mesh.GetPointsAttr().Get(2.0)), ref.vertices)
+        np.testing.assert_array_equal(np.asarray(mesh.GetFaceVertexIndicesAttr().Get(2.0)), ref.faces.ravel())
+
+
+def test_bad_options_name_the_problem(tmp_path):
+    with pytest.raises(ValueError, match="unknown attribute"):
+        extract_sequence(_frames(), tmp_path, method="symmetric", attributes=["vorticity"], progress=False)
+    with pytest.raises(ValueError, match="keeps none"):
+        extract_sequence(_frames(), tmp_path, method="symmetric", selection="50:60", progress=False)
+    with pytest.raises(ValueError, match="format"):
+        extract_sequence(_frames(), tmp_path, method="symmetric", fmt="stl", progress=False)
