@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from mpfluids.io.mesh import read_mesh, read_ply
-from mpfluids.io.particles import parse_phase_source, read_particles
+from mpfluids.io.particles import read_particles
 from mpfluids.surface import Mesh, extract_surfaces, is_watertight
 
 try:
@@ -24,15 +24,17 @@ except ImportError:  # until it is merged: the same call on extract_surfaces' de
     _stand_in.surfaces_of_frame = _surfaces_of_frame
     sys.modules["mpfluids.pipeline.extract"] = _stand_in
 
-from mpfluids.pipeline.sequence import PatternFrames, extract_sequence, kernels_cached, mesh_path  # noqa: E402
+from mpfluids.pipeline.sequence import (PatternFrames, extract_sequence, kernels_cached, mesh_path,  # noqa: E402
+                                       open_frames, parse_rest_densities)
 
 DATA = Path(__file__).parent / "data" / "splishsplash"
 EXPECTED = json.loads((DATA / "expected.json").read_text())
 
 
 def _frames(**kw):
-    sources = [parse_phase_source(f"{m}={DATA}/vtk/ParticleData_{m}_{{}}.vtk") for m in ("heavy", "light")]
-    return PatternFrames(sources, particle_radius=0.05, up="y", frame_interval=EXPECTED["frame_interval"], **kw)
+    # as the command line gives them: heavy='export/vtk/ParticleData_heavy_{}.vtk' ... --particle-radius 0.05 --up y
+    return open_frames([f"{m}={DATA}/vtk/ParticleData_{m}_{{}}.vtk" for m in ("heavy", "light")], particle_radius=0.05,
+                       up="y", frame_interval=EXPECTED["frame_interval"], **kw)
 
 
 @pytest.fixture(scope="module")
@@ -139,3 +141,39 @@ def test_bad_options_name_the_problem(tmp_path):
         extract_sequence(_frames(), tmp_path, method="symmetric", selection="50:60", progress=False)
     with pytest.raises(ValueError, match="format"):
         extract_sequence(_frames(), tmp_path, method="symmetric", fmt="stl", progress=False)
+
+
+@pytest.mark.slow
+def test_h5part_sequence_numbers_frames_by_step_and_moves_with_the_particles(tmp_path):
+    from mpfluids.io.h5part import FrameWriter
+    from mpfluids.pipeline.sequence import H5PartFrames
+
+    g = np.stack(np.meshgrid(*(np.arange(k) * 0.1 for k in (8, 6, 5)), indexing="ij"), axis=-1).reshape(-1, 3)
+    phase = (g[:, 0] > 0.35).astype(np.int32)
+    src = tmp_path / "run.h5"
+    attrs = dict(particle_diameter=0.1, support_radius=0.2, rest_density=[1000.0, 500.0], phase_names=["water", "oil"])
+    with FrameWriter(src, attrs=attrs) as w:
+        for k in range(3):
+            p = g + [0.5 * k, 0.0, 0.0]
+            w.write(0.05 * k, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=phase))
+    w.finalize()
+    frames = H5PartFrames(src)
+    assert frames.numbers == [0, 1, 2] and frames.frame_interval == pytest.approx(0.05)
+    summary = extract_sequence(frames, tmp_path / "m", method="anisotropic", progress=False)
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == sorted(
+        f"{n}_{k:04d}.ply" for n in ("water", "oil") for k in range(3))
+    # each frame's water mesh sits where that frame's water particles are (shifted 0.5 m per step)
+    centres = [read_ply(tmp_path / "m" / f"water_{k:04d}.ply")[0].mean(axis=0) for k in range(3)]
+    np.testing.assert_allclose(np.diff(np.array(centres)[:, 0]), 0.5, atol=1e-5)
+    assert summary.computed == [0, 1, 2]
+
+
+def test_open_frames_options():
+    f = _frames(rest_density=["heavy=1000", "light=500"])
+    assert isinstance(f, PatternFrames) and f.numbers == EXPECTED["frames"]
+    assert f.read(1).rest_density.tolist() == [1000.0, 500.0]
+    assert parse_rest_densities([]) is None
+    with pytest.raises(ValueError, match="NAME=VALUE"):
+        parse_rest_densities(["heavy:1000"])
+    with pytest.raises(ValueError, match="NAME=PATTERN inputs"):
+        open_frames(["run.h5"], up="y")

@@ -29,15 +29,15 @@ from tqdm import tqdm
 
 from ..io.h5part import ParticleFileError, frame_count, frame_times, read_frame
 from ..io.mesh import MESH_FORMATS, read_mesh, write_mesh
-from ..io.particles import build_frame, common_frames, from_z_up, select_frames
+from ..io.particles import build_frame, common_frames, from_z_up, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
 from ..surface.attributes import field_normals, interpolate_attribute
 from ..surface.colour_field import particle_volumes
 from ..surface.postprocess import decimate_mesh, smooth_mesh
 from .extract import surfaces_of_frame
 
-__all__ = ["H5PartFrames", "PatternFrames", "SequenceSummary", "extract_sequence", "mesh_path",
-           "kernels_cached", "ATTRIBUTES"]
+__all__ = ["H5PartFrames", "PatternFrames", "open_frames", "parse_rest_densities", "SequenceSummary",
+           "extract_sequence", "mesh_path", "kernels_cached", "ATTRIBUTES"]
 
 #: Particle quantities that can be interpolated onto the vertices, and the ParticleFrame field holding them.
 ATTRIBUTES = {"velocity": "velocities", "density": "density", "pressure": "pressure"}
@@ -104,6 +104,52 @@ class PatternFrames:
 
     def describe(self) -> str:
         return ", ".join(f"{s.name}={s.pattern}" for s in self.sources)
+
+
+def parse_rest_densities(items) -> dict | None:
+    """``["heavy=1000", "light=500"]`` (``--rest-density NAME=VALUE``, repeated) -> {name: kg/m^3}; None if empty."""
+    out = {}
+    for item in items or ():
+        name, sep, value = str(item).partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise ValueError(f"--rest-density must be NAME=VALUE (kg/m^3), got {item!r}")
+    return out or None
+
+
+def open_frames(inputs, *, particle_radius: float | None = None, particle_diameter: float | None = None,
+                support_radius: float | None = None, smoothing_length: float | None = None, rest_density=None,
+                up: str = "z", frame_interval: float | None = None):
+    """The frame source the command line names: one H5Part file, or ``NAME=PATTERN`` per phase.
+
+    Parameters
+    ----------
+    inputs : sequence of str
+        ``["run.h5"]`` (an H5Part file; its own sizes unless overridden, z up), or
+        ``["heavy=export/vtk/ParticleData_heavy_{}.vtk", "light=..."]``.
+    particle_radius, particle_diameter, support_radius, smoothing_length, rest_density, up, frame_interval
+        As :func:`mpfluids.io.particles.build_frame` (``rest_density`` a dict or NAME=VALUE strings).
+
+    Returns
+    -------
+    H5PartFrames or PatternFrames
+    """
+    inputs = [str(i) for i in inputs]
+    if len(inputs) == 1 and "=" not in inputs[0]:
+        if smoothing_length is not None or rest_density or up != "z" or particle_radius is not None:
+            raise ValueError("--particle-radius, --smoothing-length, --rest-density and --up are for NAME=PATTERN "
+                             "inputs; an H5Part file carries its own (override with --particle-diameter and "
+                             "--support-radius)")
+        return H5PartFrames(inputs[0], particle_diameter=particle_diameter, support_radius=support_radius)
+    if not isinstance(rest_density, dict):
+        rest_density = parse_rest_densities(rest_density)
+    sources = [parse_phase_source(i) for i in inputs]
+    return PatternFrames(sources, up=up, frame_interval=frame_interval, particle_radius=particle_radius,
+                         particle_diameter=particle_diameter, support_radius=support_radius,
+                         smoothing_length=smoothing_length, rest_density=rest_density)
 
 
 def mesh_path(out_dir, phase_name: str, number: int, fmt: str) -> Path:
