@@ -63,7 +63,7 @@ def test_one_watertight_mesh_per_phase_and_frame_named_as_a_sequence(full_run):
         r = EXPECTED["particle_radius"]
         np.testing.assert_allclose(v.min(axis=0), x.min(axis=0), atol=2 * r)
         np.testing.assert_allclose(v.max(axis=0), x.max(axis=0), atol=2 * r)
-    assert kernels_cached(method="multiphase", vertex_data=False)
+    assert kernels_cached(method="multiphase", vertex_data=False)  # this run left its stamp
 
 
 @pytest.mark.slow
@@ -177,3 +177,23 @@ def test_open_frames_options():
         parse_rest_densities(["heavy:1000"])
     with pytest.raises(ValueError, match="NAME=PATTERN inputs"):
         open_frames(["run.h5"], up="y")
+
+
+@pytest.mark.slow
+def test_first_process_says_it_compiles_and_the_second_does_not(tmp_path):
+    """With an empty NUMBA_CACHE_DIR the first process compiles (and says so once); the second loads the cache."""
+    import os
+    import subprocess
+
+    code = ("import sys; sys.path.insert(0, sys.argv[1]); import test_extract_sequence as t; "
+            "s = t.extract_sequence(t._frames(), sys.argv[2], method='symmetric', selection=sys.argv[3], "
+            "progress=False); print('computed', s.computed, 'compiled', s.compiled)")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(Path(__file__).parents[1] / "src"))
+    runs = [subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent), str(tmp_path / "m"), sel],
+                           env=env, capture_output=True, text=True) for sel in ("1", "2")]
+    for r in runs:
+        assert r.returncode == 0, r.stderr[-2000:]
+    assert runs[0].stderr.count("compiling kernels, first run only") == 1
+    assert "computed [1] compiled True" in runs[0].stdout
+    assert "compiling kernels" not in runs[1].stderr
+    assert "computed [2] compiled False" in runs[1].stdout

@@ -309,6 +309,11 @@ class _XmlArrays:
         self.appended = appended
         self.appended_base64 = False
 
+    def _inflate(self, sizes, raw: bytes) -> bytes:
+        """Concatenate the decompressed blocks of ``raw`` (compressed sizes ``sizes``)."""
+        bounds = np.concatenate([[0], np.cumsum(sizes, dtype=np.int64)])
+        return b"".join(_decompress(self.path, self.compressor, raw[a:b]) for a, b in zip(bounds[:-1], bounds[1:]))
+
     def _blocks(self, read_header, read_rest):
         """Header then payload, uncompressed or in compressed blocks; read_* take a byte count."""
         hs = self.header.itemsize
@@ -317,12 +322,7 @@ class _XmlArrays:
             return read_rest(int(nbytes))
         nb, _, _ = np.frombuffer(read_header(3 * hs), dtype=self.header)
         sizes = np.frombuffer(read_header(int(nb) * hs), dtype=self.header)
-        raw = read_rest(int(sizes.sum()))
-        out, off = [], 0
-        for s in sizes:
-            out.append(_decompress(self.path, self.compressor, raw[off:off + int(s)]))
-            off += int(s)
-        return b"".join(out)
+        return self._inflate(sizes, read_rest(int(sizes.sum())))
 
     def _inline_binary(self, text: str) -> bytes:
         text = "".join(text.split())
@@ -337,12 +337,7 @@ class _XmlArrays:
         hlen = 4 * (((3 + nb) * hs + 2) // 3)
         head = base64.b64decode(text[:hlen])
         sizes = np.frombuffer(head[3 * hs:(3 + nb) * hs], dtype=self.header)
-        raw = base64.b64decode(text[hlen:])
-        out, off = [], 0
-        for s in sizes:
-            out.append(_decompress(self.path, self.compressor, raw[off:off + int(s)]))
-            off += int(s)
-        return b"".join(out)
+        return self._inflate(sizes, base64.b64decode(text[hlen:]))
 
     def _appended(self, offset: int) -> bytes:
         if self.appended is None:

@@ -18,12 +18,14 @@ so that they overlay the particle files in the user's tool.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numba
 import numpy as np
 from tqdm import tqdm
 
@@ -157,42 +159,55 @@ def mesh_path(out_dir, phase_name: str, number: int, fmt: str) -> Path:
     return Path(out_dir) / f"{phase_name}_{int(number):04d}.{fmt}"
 
 
-def _kernel_modules(optional_unused=()):
-    """Source files of the extraction's numba kernels: surface/*.py and neighbors.py with cached kernels.
+def _cache_places(src_dir: Path) -> list:
+    """Where numba keeps the cache of the modules in ``src_dir``: NUMBA_CACHE_DIR if set, else
+    ``__pycache__`` beside them or, if that is not writable, the user-wide cache."""
+    sub = f"{src_dir.name}_{hashlib.sha1(str(src_dir).encode()).hexdigest()}"  # numba's naming
+    if numba.config.CACHE_DIR:
+        return [Path(numba.config.CACHE_DIR) / sub]
+    return [src_dir / "__pycache__", Path.home() / ".cache" / "numba" / sub]
 
-    ``optional_unused`` names modules (file names in surface/) that this run does not call.
-    """
+
+def _stamp(method: str, vertex_data: bool) -> Path | None:
+    surface = Path(__file__).resolve().parents[1] / "surface"
+    for place in _cache_places(surface):
+        if place.is_dir() and any(place.glob("*.nbi")) and os.access(place, os.W_OK):
+            return place / f"mpfluids-extract-{method}-{int(bool(vertex_data))}.stamp"
+    return None
+
+
+def _kernel_sources() -> list:
     root = Path(__file__).resolve().parents[1]
-    for src in sorted([root / "neighbors.py", *(root / "surface").glob("*.py")]):
-        if src.name in optional_unused:
-            continue
-        try:
-            text = src.read_text(encoding="utf-8")
-        except OSError:
-            continue
-        if "njit(cache=True" in text:
-            yield src
+    return [root / "kernels.py", root / "neighbors.py", root / "grid.py", *sorted((root / "surface").glob("*.py"))]
 
 
-def kernels_cached(*, method: str | None = None, vertex_data: bool = True) -> bool:
-    """Whether numba's cache holds an up-to-date index for every extraction module with kernels.
+def kernels_cached(*, method: str, vertex_data: bool = False) -> bool:
+    """Whether an extraction like this one has run since the kernels' sources last changed.
 
-    Numba writes ``<module>.<function>-<line>.py<ver>.nbi`` beside the source (``__pycache__``)
-    or under ``NUMBA_CACHE_DIR``; an index older than its source is stale. Cheap (no
-    compile): used to say "compiling kernels, first run only" before the first extraction.
-    ``method="symmetric"`` does not need the anisotropic kernels, ``vertex_data=False``
-    (no normals, no attributes) not those of :mod:`mpfluids.surface.attributes`.
+    Numba caches compiled kernels per source file (``cache=True``) in the places of
+    :func:`_cache_places`; after the first frame of a run that compiled, :func:`extract_sequence`
+    leaves a stamp there for ``(method, vertex_data)``. The kernels count as cached when that
+    stamp exists beside numba's index files and is newer than every source of the extraction.
+    Cheap (no compile, no import of the kernels): it decides the "compiling kernels, first run
+    only" notice before the first extraction.
+
+    Parameters
+    ----------
+    method : str
+    vertex_data : bool
+        Normals or attributes requested (they use kernels of their own).
     """
-    unused = (("anisotropic.py",) if method == "symmetric" else ()) + (() if vertex_data else ("attributes.py",))
-    cache_dir = os.environ.get("NUMBA_CACHE_DIR")
-    for src in _kernel_modules(unused):
-        places = [src.parent / "__pycache__"]
-        if cache_dir:
-            places.append(Path(cache_dir) / str(src.parent.resolve()).lstrip(os.sep))
-        stamp = src.stat().st_mtime
-        if not any(q.stat().st_mtime >= stamp for p in places if p.is_dir() for q in p.glob(f"{src.stem}.*.nbi")):
-            return False
-    return True
+    stamp = _stamp(method, vertex_data)
+    if stamp is None or not stamp.exists():
+        return False
+    t = stamp.stat().st_mtime
+    return all(src.stat().st_mtime <= t for src in _kernel_sources() if src.exists())
+
+
+def _mark_cached(method: str, vertex_data: bool):
+    stamp = _stamp(method, vertex_data)
+    if stamp is not None:
+        stamp.write_text("kernels of this extraction are in numba's cache\n")
 
 
 @dataclass
@@ -327,7 +342,8 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         (summary.skipped if all(p.exists() for p in paths) else todo).append(k)
     if summary.skipped:
         log(f"{len(summary.skipped)} of {len(numbers)} frames already written in {out_dir}, skipped")
-    if todo and not kernels_cached(method=method, vertex_data=bool(normals or attributes)):
+    vertex_data = bool(normals or attributes)
+    if todo and not kernels_cached(method=method, vertex_data=vertex_data):
         summary.compiled = True
         log("compiling kernels, first run only (they are cached for the next runs)")
     bar = tqdm(total=len(todo), unit="frame", desc="extract", disable=not progress, file=sys.stderr)
@@ -360,6 +376,8 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
             summary.triangles[number] = tri
             summary.volume_changes[number] = changes
             summary.computed.append(number)
+            if summary.compiled and len(summary.computed) == 1:
+                _mark_cached(method, vertex_data)
             if smooth_iterations or decimate:
                 log(f"frame {number}: volume change " + ", ".join(f"{n} {c:+.3%}" for n, c in zip(names, changes)))
             bar.update(1)
