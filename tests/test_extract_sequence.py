@@ -197,3 +197,48 @@ def test_first_process_says_it_compiles_and_the_second_does_not(tmp_path):
     assert "computed [1] compiled True" in runs[0].stdout
     assert "compiling kernels" not in runs[1].stderr
     assert "computed [2] compiled False" in runs[1].stdout
+
+
+@pytest.mark.slow
+def test_smoothing_and_decimation_report_small_volume_change(tmp_path):
+    plain = extract_sequence(_frames(), tmp_path / "plain", method="symmetric", selection="1", fmt="obj",
+                             progress=False)
+    lines = []
+    post = extract_sequence(_frames(), tmp_path / "post", method="symmetric", selection="1", fmt="obj",
+                            smooth_iterations=5, decimate=0.5, progress=False, log=lines.append)
+    for k, m in enumerate(("heavy", "light")):
+        assert post.triangles[1][k] < 0.6 * plain.triangles[1][k]
+        assert abs(post.volume_changes[1][k]) < 0.02
+        mesh = read_mesh(tmp_path / "post" / f"{m}_0001.obj")
+        assert mesh.faces.shape[0] == post.triangles[1][k] and is_watertight(Mesh(mesh.vertices, mesh.faces))
+    assert any(line.startswith("frame 1: volume change heavy") for line in lines)
+
+
+@pytest.mark.slow
+def test_vtk_bgeo_and_h5part_inputs_give_the_same_meshes(tmp_path):
+    """The SPlisHSPlasH frame as its VTK files, its BGEO files, and rewritten as H5Part: bitwise the same meshes."""
+    from mpfluids.io.h5part import FrameWriter
+    from mpfluids.pipeline.sequence import H5PartFrames
+
+    vtk = _frames()
+    bgeo = open_frames([f"{m}={DATA}/partio/ParticleData_{m}_{{}}.bgeo" for m in ("heavy", "light")],
+                       particle_radius=0.05, up="y")
+    fr = vtk.read(3)
+    src = tmp_path / "run.h5"
+    attrs = dict(particle_diameter=fr.particle_diameter, support_radius=fr.support_radius,
+                 rest_density=fr.rest_density, phase_names=fr.phase_names)
+    with FrameWriter(src, attrs=attrs) as w:
+        p = fr.positions
+        w.write(0.0, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=fr.phase))
+    w.finalize()
+    meshes = {}
+    for name, frames, sel in (("vtk", vtk, "3"), ("bgeo", bgeo, "3"), ("h5", H5PartFrames(src), "0")):
+        s = extract_sequence(frames, tmp_path / name, method="multiphase", selection=sel, progress=False)
+        meshes[name] = [read_ply(p) for p in s.files[s.computed[0]]]
+    # H5Part is z-up (no rotation back): compare in the z-up frame
+    for k in range(2):
+        v_vtk, f_vtk = meshes["vtk"][k]
+        np.testing.assert_array_equal(meshes["bgeo"][k][0], v_vtk)
+        np.testing.assert_array_equal(meshes["bgeo"][k][1], f_vtk)
+        np.testing.assert_array_equal(meshes["h5"][k][1], f_vtk)
+        np.testing.assert_array_equal(meshes["h5"][k][0], np.stack([v_vtk[:, 0], -v_vtk[:, 2], v_vtk[:, 1]], axis=1))

@@ -367,8 +367,9 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
                     v, f, c = decimate_mesh(v, f, target_reduction=decimate)
                     change = (1 + change) * (1 + c) - 1
                 nrm = from_z_up(field_normals(res.fields[k], v, faces=f), frames.up) if normals else None
-                attrs = _phase_attributes(frame, frame.phase == k, v, attributes, volumes, frames.up) \
-                    if attributes and v.shape[0] else {}
+                sel = frame.phase == k
+                attrs = _phase_attributes(frame, sel, v, attributes, volumes, frames.up) \
+                    if attributes and v.shape[0] and sel.any() else {}
                 write_mesh(path, from_z_up(v, frames.up), f, normals=nrm, attributes=attrs or None,
                            comment=_comment(method, k, name, number, frame.time))
                 tri.append(int(f.shape[0]))
