@@ -440,22 +440,20 @@ _PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short":
 
 def _group_components(names: list) -> list:
     """[(attribute name, [property names])]: p_x p_y p_z / px py pz become one (n, 3) attribute."""
+    alias = {"n": "normal", "v": "velocity"}
     out, used = [], set()
-    alias = {"n": "normal", "v": "velocity", "": None}
     for name in names:
         if name in used:
             continue
+        group = (name, [name])
         for sep in ("_", ""):
-            if name.endswith(sep + "x") and len(name) > len(sep) + (0 if sep else 0):
-                stem = name[: len(name) - 1 - len(sep)]
-                trio = [stem + sep + c for c in "xyz"]
-                if stem and all(t in names for t in trio):
-                    out.append((alias.get(stem, stem), trio))
-                    used.update(trio)
-                    break
-        else:
-            out.append((name, [name]))
-            used.add(name)
+            stem = name[: -1 - len(sep)] if name.endswith(sep + "x") else ""
+            trio = [f"{stem}{sep}{c}" for c in "xyz"]
+            if stem and all(t in names for t in trio):
+                group = (alias.get(stem, stem), trio)
+                break
+        out.append(group)
+        used.update(group[1])
     return out
 
 
