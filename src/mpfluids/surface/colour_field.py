@@ -11,14 +11,12 @@ the iso value, with the narrow band (:mod:`mpfluids.surface.narrowband`) or exac
 
 from __future__ import annotations
 
-import math
 
 import numba as nb
 import numpy as np
 
 from ..grid import Grid
-from ..kernels import cubic_w
-from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 from .narrowband import splat_narrow
 from .splat import splat, splat_sparse
 
@@ -27,24 +25,10 @@ __all__ = ["check_positions", "number_density", "particle_volumes", "isotropic_k
 
 
 @nb.njit(cache=True, parallel=True)
-def _number_density(xs, cell_start, origin, inv_cell, dims, h, out):
-    h2 = h * h
+def _number_density(xs, ones, cell_start, origin, inv_cell, dims, h, out):
     for i in nb.prange(xs.shape[0]):
-        cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
-        s_ = 0.0
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                s, e = row_range(cell_start, dims, cx, cy + dy, cz + dz)
-                for j in range(s, e):
-                    d0 = xs[i, 0] - xs[j, 0]
-                    d1 = xs[i, 1] - xs[j, 1]
-                    d2 = xs[i, 2] - xs[j, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 <= h2:
-                        s_ += cubic_w(math.sqrt(r2), h)
-        out[i] = s_
+        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
+        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, ones, cell_start, dims, cx, cy, cz, 1, h)
 
 
 def check_positions(positions) -> np.ndarray:
@@ -90,7 +74,7 @@ def number_density(positions, support_radius: float) -> np.ndarray:
     cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), support_radius)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     out_sorted = np.empty(n)
-    _number_density(x[order], cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, float(support_radius), out_sorted)
+    _number_density(x[order], np.ones(x.shape[0]), cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, float(support_radius), out_sorted)
     out = np.empty(n)
     out[order] = out_sorted
     return out

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ...neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range_reach
+from ...neighbors import CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
 
@@ -122,9 +122,7 @@ def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, reach, h, l
     l = 2.0 * h
     l2 = l * l
     for i in nb.prange(xs.shape[0]):
-        cx = cell_coord(xs[i, 0], origin[0], inv_cell, dims[0])
-        cy = cell_coord(xs[i, 1], origin[1], inv_cell, dims[1])
-        cz = cell_coord(xs[i, 2], origin[2], inv_cell, dims[2])
+        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
         sw = 0.0
         m0 = 0.0
         m1 = 0.0
