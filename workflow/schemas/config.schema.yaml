@@ -34,29 +34,29 @@ properties:
             rows: {enum: [methods, frames]}
             methods:
               type: array
-              items: {enum: [symmetric, anisotropic, multiphase]}
+              items: {enum: [symmetric, anisotropic, multiphase, partition]}
   methods:
     type: array
     minItems: 1
     uniqueItems: true
     items:
-      enum: [symmetric, anisotropic, multiphase]
+      enum: [symmetric, anisotropic, multiphase, partition]
   extract:
     type: object
     additionalProperties: false
-    description: keyword arguments of mpfluids.surface.extract_surfaces per method
+    description: >-
+      per method, fields of mpfluids.surface.ExtractParams (keys, types and ranges are checked
+      against the dataclass when the workflow loads, naming the key and the allowed ones)
     properties:
       symmetric: {type: object}
       anisotropic: {type: object}
       multiphase: {type: object}
+      partition: {type: object}
   measure:
     type: object
-    additionalProperties: false
-    properties:
-      free_surface_margin:
-        type: number
-        minimum: 0
-        description: gap counted only deeper than this many support radii h below the free surface
+    description: >-
+      fields of mpfluids.metrics.params.MeasureParams (checked against the dataclass when the
+      workflow loads), e.g. free_surface_margin [h], subsamples, contact_level, min_interface_area [d^2]
   resources:
     type: object
     description: "cluster requests per stage, e.g. simulate: {runtime: 120} [min]"
