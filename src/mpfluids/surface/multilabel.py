@@ -31,7 +31,7 @@ import numba as nb
 import numpy as np
 from scipy.ndimage import binary_dilation
 
-__all__ = ["PATTERN_TRIANGLES", "multilabel_triangles", "stack_fields", "weld"]
+__all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _FACE_TYPES = [(a, b) for a in range(1, 8) for b in range(1, 8) if a & b == 0 and (a | b) <= 7]  # 12
@@ -396,15 +396,51 @@ def multilabel_triangles(fields, *, iso: float):
     return keys, coords, pairs
 
 
-def weld(keys, coords):
+def weld(keys, coords, *, return_keys: bool = False):
     """Vertices (one per distinct key, at its first occurrence) and faces indexing them.
 
     Returns
     -------
-    vertices : ndarray float64, shape (m, 3) [m]; faces : ndarray int64, shape (T, 3)
+    vertices : ndarray float64, shape (m, 3) [m]; faces : ndarray int64, shape (T, 3);
+    and with ``return_keys`` the key of every vertex, int64 shape (m,) (ascending).
     """
     flat = keys.reshape(-1)
     if flat.size == 0:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    _, first, inv = np.unique(flat, return_index=True, return_inverse=True)
-    return coords.reshape(-1, 3)[first], inv.reshape(-1, 3).astype(np.int64)
+        empty = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
+        return empty + (np.zeros(0, dtype=np.int64),) if return_keys else empty
+    uniq, first, inv = np.unique(flat, return_index=True, return_inverse=True)
+    out = coords.reshape(-1, 3)[first], inv.reshape(-1, 3).astype(np.int64)
+    return out + (uniq,) if return_keys else out
+
+
+def edge_samples(vertex_keys, shape):
+    """The two grid samples of every edge point (-1 for face and tet points).
+
+    Parameters
+    ----------
+    vertex_keys : ndarray int64, shape (m,)
+        Keys from :func:`weld`.
+    shape : tuple of 3 int
+        The grid's samples per axis.
+
+    Returns
+    -------
+    lo, hi : ndarray int64, shape (m,): flat sample indices (C order) of the edge's ends.
+    """
+    keys = np.asarray(vertex_keys, dtype=np.int64)
+    code = keys % KEY_STRIDE
+    base = keys // KEY_STRIDE
+    edge = code < _CODE_FACE
+    bits = np.where(edge, code + 1, 0)
+    n1, n2 = int(shape[1]), int(shape[2])
+    step = (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
+    return np.where(edge, base, -1), np.where(edge, base + step, -1)
+
+
+#: Samples joined by an edge of the Kuhn tetrahedra (offsets c and -c, c in {0, 1}^3):
+#: the connectivity of a label's region as the contouring sees it.
+KUHN_CONNECTIVITY = np.zeros((3, 3, 3), dtype=bool)
+for _c in range(8):
+    _o = np.array([_c & 1, (_c >> 1) & 1, (_c >> 2) & 1])
+    KUHN_CONNECTIVITY[tuple(1 + _o)] = KUHN_CONNECTIVITY[tuple(1 - _o)] = True
+del _c, _o

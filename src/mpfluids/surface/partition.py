@@ -45,13 +45,15 @@ import time
 
 import numba as nb
 import numpy as np
+from scipy.ndimage import label as connected_regions
+from scipy.spatial import cKDTree
 
 from . import calibration
 from .colour_field import isotropic_kernels, particle_volumes
 from .marching import Mesh
 from .narrowband import splat_narrow
-from .multilabel import multilabel_triangles, stack_fields, weld
-from .smoothing import smooth_partition
+from .multilabel import KUHN_CONNECTIVITY, edge_samples, multilabel_triangles, stack_fields, weld
+from .smoothing import phase_pieces, region_volumes, smooth_partition
 from .result import SurfaceResult
 from .sparse import SparseField
 from ..grid import Grid
@@ -112,6 +114,93 @@ def _psi_fields(phi, iso: float) -> list:
         f_k = np.minimum(AIR_SCALE * (s - iso), fill[k] - second).astype(np.float32)
         fields.append(SparseField(grid, B, idx, f_k, out[k]))
     return fields
+
+
+def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell):
+    """Merge the closed shells of every phase's mesh into the connected volumes they bound.
+
+    A phase's piece of fluid is bounded by one shell, or by several: a pool holding a drop of
+    another phase has the drop's interface as an inner shell. The shells of one volume bound
+    one connected region of samples labelled k (connected along the tetrahedra's edges).
+
+    Parameters
+    ----------
+    fields : list of SparseField
+        psi_k, positive exactly on the samples labelled k.
+    vertex_keys : ndarray int64, shape (m,)
+        From :func:`~mpfluids.surface.multilabel.weld`.
+    shells : ndarray int64, shape (T, 2)
+        ``regions`` of :func:`~mpfluids.surface.smoothing.phase_pieces` (air = n_shells).
+    shell_phase : ndarray int64, shape (n_shells,)
+    vertex_shell : ndarray int64, shape (n_phases, m)
+
+    Returns
+    -------
+    regions, piece_phase, vertex_piece: as :func:`~mpfluids.surface.smoothing.phase_pieces`,
+    one piece per connected volume.
+    """
+    n_shells = shell_phase.shape[0]
+    lo, hi = edge_samples(vertex_keys, fields[0].grid.shape)
+    shell_piece = np.arange(n_shells)
+    offset = 0
+    for k, f in enumerate(fields):
+        mine = np.nonzero(shell_phase == k)[0]
+        if mine.size == 0:
+            continue
+        inside = (f.dense() > 0).ravel()
+        comp, n_comp = connected_regions(inside.reshape(f.grid.shape), structure=KUHN_CONNECTIVITY)
+        comp = comp.ravel()
+        v = np.nonzero((vertex_shell[k] >= 0) & (lo >= 0))[0]
+        sample = np.where(inside[lo[v]], lo[v], hi[v])
+        shell_of, first = np.unique(vertex_shell[k, v], return_index=True)
+        region = np.zeros(n_shells, dtype=np.int64)
+        region[shell_of] = comp[sample[first]]
+        # (A shell whose sample is not labelled k, a tie of two fields, stays a volume of its own.)
+        region[shell_of] = np.where(region[shell_of] > 0, region[shell_of], -1 - shell_of)
+        # Renumber this phase's volumes 0.. in order of their first shell.
+        _, first_shell, inv = np.unique(region[mine], return_index=True, return_inverse=True)
+        order = np.argsort(first_shell, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        shell_piece[mine] = offset + rank[inv]
+        offset += order.size
+    lookup = np.append(shell_piece, offset)  # air stays air
+    piece_phase = np.zeros(offset, dtype=np.int64)
+    piece_phase[shell_piece] = shell_phase
+    vertex_piece = np.where(vertex_shell >= 0, lookup[np.maximum(vertex_shell, 0)], -1)
+    return lookup[shells], piece_phase, vertex_piece
+
+
+def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, particle_volume: float):
+    """Particle volume of every piece of the phase meshes [m^3]: its particles times their volume.
+
+    A particle of phase k belongs to the piece of phase k whose mesh vertex lies nearest to
+    it (the pool it is in, or its droplet); a phase without a mesh has no pieces.
+
+    Parameters
+    ----------
+    vertices : ndarray float64, shape (m, 3) [m]
+    vertex_piece : ndarray int64, shape (n_phases, m)
+        From :func:`~mpfluids.surface.smoothing.phase_pieces`.
+    n_pieces : int
+    positions : ndarray float64, shape (n, 3) [m]
+    phase : ndarray int, shape (n,)
+    particle_volume : float
+        Rest volume of one particle [m^3].
+
+    Returns
+    -------
+    ndarray float64, shape (n_pieces,)
+    """
+    count = np.zeros(n_pieces, dtype=np.int64)
+    for k in range(vertex_piece.shape[0]):
+        on = np.nonzero(vertex_piece[k] >= 0)[0]
+        mine = positions[phase == k]
+        if on.size == 0 or mine.shape[0] == 0:
+            continue
+        _, nearest = cKDTree(vertices[on]).query(mine)
+        count += np.bincount(vertex_piece[k, on[nearest]], minlength=n_pieces)
+    return count * float(particle_volume)
 
 
 def phase_meshes(vertices, faces, pairs, n_phases: int) -> list:
@@ -258,12 +347,21 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     if compute_meshes:
         t = time.perf_counter()
         keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
-        vertices, faces = weld(keys, coords)
+        vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
         del keys, coords
         timings["marching"] = time.perf_counter() - t
         t = time.perf_counter()
+        regions, piece_phase, vertex_piece = volume_pieces(
+            fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases))
+        target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph,
+                               float(particle_diameter) ** 3)
+        # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
+        empty = target == 0
+        target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
         vertices = smooth_partition(vertices, faces, pairs, n_phases, iterations=smoothing_iterations,
-                                    weight=smoothing_weight, max_step=0.25 * float(cell_size))
+                                    weight=smoothing_weight, max_step=0.25 * float(cell_size), regions=regions,
+                                    target=target)
+        stats["pieces"] = int(piece_phase.shape[0])
         timings["smoothing"] = time.perf_counter() - t
         t = time.perf_counter()
         meshes = phase_meshes(vertices, faces, pairs, n_phases)

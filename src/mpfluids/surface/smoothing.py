@@ -12,12 +12,14 @@ once keeps every interface shared.
   cells at the default cell size; Taubin's lambda/mu filter leaves those untouched, the
   Laplacian removes them in a few tens of steps, and shrinks the surface, which step 3
   undoes.
-- **Volume.** Every phase gets back the volume it enclosed before smoothing: each label
-  pair (a, b), air included, moves along its normal by delta_ab = p_a - p_b (p_air = 0),
-  the p_k solving the phases' volume equations (a weighted graph Laplacian, one equation
-  per phase; least squares where a group of phases touches no air), repeated until the
-  volumes agree to 1e-4 (the linearisation; a tiny mesh that the Laplacian collapsed
-  needs several rounds). Moving an interface gives one phase what it takes from the other.
+- **Volume.** Every region (a phase, or each connected piece of a phase's mesh:
+  :func:`phase_pieces`) gets its target volume: each interface between regions a and b,
+  air included, moves along its normal by delta_ab = p_a - p_b (p_air = 0), the p_k
+  solving the regions' volume equations (a sparse graph Laplacian grounded at the air, one
+  equation per region), repeated until the volumes agree to 1e-4 (the linearisation; a
+  tiny mesh that the Laplacian collapsed needs several rounds). Moving an interface gives
+  one region what it takes from the other; per piece, no volume moves between a droplet
+  and the pool it is not part of.
 
 Every step reads the old positions and writes new ones, in parallel over vertices, the
 sums over triangles run in a fixed order: deterministic.
@@ -27,8 +29,11 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import spsolve
 
-__all__ = ["label_masks", "smooth_partition", "phase_volumes"]
+__all__ = ["label_masks", "smooth_partition", "phase_volumes", "region_volumes", "phase_pieces"]
 
 
 @nb.njit(cache=True)
@@ -130,57 +135,76 @@ def _ring(faces, masks, vstart, tris, count_only, nstart, nbr, ncount):
                     nbr[nstart[v] + z] = loc[z]
 
 
-@nb.njit(cache=True, inline="always")
-def _tri(x, faces, t, ref):
-    """The corners of triangle t relative to ref, as 9 scalars."""
-    i, j, k = faces[t, 0], faces[t, 1], faces[t, 2]
-    return (x[i, 0] - ref[0], x[i, 1] - ref[1], x[i, 2] - ref[2], x[j, 0] - ref[0], x[j, 1] - ref[1],
-            x[j, 2] - ref[2], x[k, 0] - ref[0], x[k, 1] - ref[1], x[k, 2] - ref[2])
-
-
-@nb.njit(cache=True)
-def _volumes(x, faces, pairs, n_phases, ref, vol, area):
-    """Per-phase enclosed volume (each triangle adds to its first label, subtracts from its
-    second) and per-pair area (pair index a * (n_phases + 1) + b, a < b)."""
-    L = n_phases + 1
-    for t in range(faces.shape[0]):
-        ax, ay, az, bx, by, bz, cx, cy, cz = _tri(x, faces, t, ref)
-        v = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
-        p = pairs[t, 0]
-        q = pairs[t, 1]
-        if p < n_phases:
-            vol[p] += v
-        if q < n_phases:
-            vol[q] -= v
+@nb.njit(cache=True, parallel=True)
+def _tri_measures(x, faces, ref, vol, area2, nrm):
+    """Per triangle: signed volume of the tetrahedron (ref, corners), twice its area, and its
+    unnormalised normal (cross product, length = twice the area)."""
+    for t in nb.prange(faces.shape[0]):
+        i, j, k = faces[t, 0], faces[t, 1], faces[t, 2]
+        ax, ay, az = x[i, 0] - ref[0], x[i, 1] - ref[1], x[i, 2] - ref[2]
+        bx, by, bz = x[j, 0] - ref[0], x[j, 1] - ref[1], x[j, 2] - ref[2]
+        cx, cy, cz = x[k, 0] - ref[0], x[k, 1] - ref[1], x[k, 2] - ref[2]
+        vol[t] = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
         ux, uy, uz = bx - ax, by - ay, bz - az
         wx, wy, wz = cx - ax, cy - ay, cz - az
         nx = uy * wz - uz * wy
         ny = uz * wx - ux * wz
         nz = ux * wy - uy * wx
-        area[min(p, q) * L + max(p, q)] += 0.5 * np.sqrt(nx * nx + ny * ny + nz * nz)
+        nrm[t, 0] = nx
+        nrm[t, 1] = ny
+        nrm[t, 2] = nz
+        area2[t] = np.sqrt(nx * nx + ny * ny + nz * nz)
 
 
 @nb.njit(cache=True)
-def _offsets(x, faces, pairs, delta, L, acc, wsum):
-    """acc[v] = sum over v's triangles of (2 area) * delta_pair * unit normal (lower label -> higher)."""
-    ref = np.zeros(3)
+def _offsets(faces, nrm, area2, dl, acc, wsum):
+    """acc[v] = sum over v's triangles of dl_t * (2 area) * unit normal; wsum[v] = sum of 2 areas
+    (serial, in triangle order: deterministic sums)."""
     for t in range(faces.shape[0]):
-        p = pairs[t, 0]
-        q = pairs[t, 1]
-        dl = delta[min(p, q) * L + max(p, q)] * (1.0 if p < q else -1.0)
-        ax, ay, az, bx, by, bz, cx, cy, cz = _tri(x, faces, t, ref)
-        ux, uy, uz = bx - ax, by - ay, bz - az
-        wx, wy, wz = cx - ax, cy - ay, cz - az
-        nx = uy * wz - uz * wy
-        ny = uz * wx - ux * wz
-        nz = ux * wy - uy * wx
-        a2 = np.sqrt(nx * nx + ny * ny + nz * nz)
         for r in range(3):
             v = faces[t, r]
-            acc[v, 0] += dl * nx
-            acc[v, 1] += dl * ny
-            acc[v, 2] += dl * nz
-            wsum[v] += a2
+            acc[v, 0] += dl[t] * nrm[t, 0]
+            acc[v, 1] += dl[t] * nrm[t, 1]
+            acc[v, 2] += dl[t] * nrm[t, 2]
+            wsum[v] += area2[t]
+
+
+def _measures(x, faces):
+    T = faces.shape[0]
+    vol = np.empty(T)
+    area2 = np.empty(T)
+    nrm = np.empty((T, 3))
+    if T:
+        _tri_measures(x, faces, x.mean(axis=0), vol, area2, nrm)
+    return vol, area2, nrm
+
+
+def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
+    """Enclosed volume of every region [m^3] of a union mesh whose triangles separate two regions.
+
+    Parameters
+    ----------
+    vertices : ndarray float64, shape (m, 3) [m]
+    faces : ndarray int64, shape (T, 3)
+    regions : ndarray int64, shape (T, 2)
+        The regions each triangle separates, its normal pointing out of regions[:, 0]; a value
+        ``>= n_regions`` is the outside (air), which has no volume.
+    n_regions : int
+
+    Returns
+    -------
+    ndarray float64, shape (n_regions,)
+    """
+    x = np.ascontiguousarray(vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    vol_t, _, _ = _measures(x, faces)
+    return _region_sums(vol_t, regions, n_regions)
+
+
+def _region_sums(vol_t, regions, n_regions):
+    out = np.bincount(regions[:, 0], weights=vol_t, minlength=n_regions + 1)[:n_regions]
+    out -= np.bincount(regions[:, 1], weights=vol_t, minlength=n_regions + 1)[:n_regions]
+    return out
 
 
 def phase_volumes(vertices, faces, pairs, n_phases: int):
@@ -192,11 +216,12 @@ def phase_volumes(vertices, faces, pairs, n_phases: int):
     area : ndarray, shape (n_phases + 1, n_phases + 1); area[a, b] for a < b (air = n_phases)
     """
     x = np.ascontiguousarray(vertices, dtype=np.float64)
-    vol = np.zeros(n_phases)
-    area = np.zeros((n_phases + 1) ** 2)
-    if faces.shape[0]:
-        _volumes(x, faces, pairs, n_phases, x.mean(axis=0), vol, area)
-    return vol, area.reshape(n_phases + 1, n_phases + 1)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    pairs = np.asarray(pairs, dtype=np.int64)
+    vol_t, area2, _ = _measures(x, faces)
+    L = n_phases + 1
+    area = np.bincount(pairs.min(axis=1) * L + pairs.max(axis=1), weights=0.5 * area2, minlength=L * L)
+    return _region_sums(vol_t, pairs, n_phases), area.reshape(L, L)
 
 
 def _neighbours(n, faces, masks):
@@ -213,30 +238,94 @@ def _neighbours(n, faces, masks):
     return nstart, nbr
 
 
-def _restore(x, faces, pairs, n_phases, target, rounds, max_step, tol=1e-4):
-    L = n_phases + 1
+def _restore(x, faces, regions, n_regions, target, rounds, max_step, tol=1e-4):
+    """Move every interface along its normal until each region encloses its target volume."""
+    ra, rb = regions[:, 0], regions[:, 1]
+    both = (ra < n_regions) & (rb < n_regions)
     for _ in range(rounds):
-        vol, area = phase_volumes(x, faces, pairs, n_phases)
+        vol_t, area2, nrm = _measures(x, faces)
+        vol = _region_sums(vol_t, regions, n_regions)
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
-        # Volume equations: sum over pairs (k, l) of area_kl (p_k - p_l) = target_k - vol_k, p_air = 0.
-        A = area + area.T
-        M = np.diag(A.sum(axis=1)) - A
-        p = np.zeros(L)
-        p[:n_phases] = np.linalg.lstsq(M[:n_phases, :n_phases], target - vol, rcond=None)[0]
+        # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k,
+        # p_air = 0: a graph Laplacian grounded at the air, sparse (a region touches a few others).
+        a = 0.5 * area2
+        diag = (np.bincount(ra, weights=a, minlength=n_regions + 1)[:n_regions]
+                + np.bincount(rb, weights=a, minlength=n_regions + 1)[:n_regions])
+        off = sparse.coo_matrix((-a[both], (ra[both], rb[both])), shape=(n_regions, n_regions))
+        # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
+        M = (off + off.T + sparse.diags(diag + 1e-12 * max(float(diag.max()), 1e-300))).tocsc()
+        p = np.append(np.atleast_1d(spsolve(M, target - vol)), 0.0)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
-        delta = np.clip(p[:, None] - p[None, :], -max_step, max_step).ravel()
+        dl = np.clip(p[np.minimum(ra, n_regions)] - p[np.minimum(rb, n_regions)], -max_step, max_step)
         acc = np.zeros_like(x)
         wsum = np.zeros(x.shape[0])
-        _offsets(x, faces, pairs, delta, L, acc, wsum)
+        _offsets(faces, nrm, area2, dl, acc, wsum)
         # (wsum is 0 only at a vertex whose triangles are all degenerate: it stays.)
         x += np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
     return x
 
 
+def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
+    """The connected shells of every phase's mesh (a pool's surface, each droplet's) as regions of the union mesh.
+
+    A shell is a piece of fluid unless the piece has inner shells too (a pool around a drop
+    of another phase: ``partition.volume_pieces`` merges those).
+
+    Parameters
+    ----------
+    faces : ndarray int64, shape (T, 3)
+    pairs : ndarray int64, shape (T, 2)
+        Labels each triangle separates (air = ``n_phases``).
+    n_vertices, n_phases : int
+
+    Returns
+    -------
+    regions : ndarray int64, shape (T, 2)
+        The piece on each side of every triangle (as ``pairs``; air = ``n_pieces``).
+    piece_phase : ndarray int64, shape (n_pieces,)
+        The phase of every piece; pieces are numbered by phase, then by their lowest vertex.
+    vertex_piece : ndarray int64, shape (n_phases, n_vertices)
+        The piece of phase k each vertex bounds, -1 where it bounds none (triangles of one
+        phase that share a vertex are one piece).
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    pairs = np.asarray(pairs, dtype=np.int64)
+    n = int(n_vertices)
+    regions = np.empty_like(pairs)
+    vertex_piece = np.full((n_phases, n), -1, dtype=np.int64)
+    piece_phase = []
+    offset = 0
+    for k in range(n_phases):
+        side = pairs == k
+        sel = side.any(axis=1)
+        f = faces[sel]
+        if f.shape[0]:
+            e0 = np.concatenate([f[:, 0], f[:, 1]])
+            e1 = np.concatenate([f[:, 1], f[:, 2]])
+            g = sparse.coo_matrix((np.ones(e0.size, dtype=np.int8), (e0, e1)), shape=(n, n))
+            _, lab = connected_components(g, directed=False)
+            used = np.zeros(n, dtype=bool)
+            used[f.ravel()] = True
+            # Renumber the pieces of this phase 0.. in order of their lowest vertex.
+            _, first, inv = np.unique(lab[used], return_index=True, return_inverse=True)
+            order = np.argsort(first, kind="stable")
+            rank = np.empty_like(order)
+            rank[order] = np.arange(order.size)
+            vertex_piece[k, used] = offset + rank[inv]
+            for c in range(2):
+                regions[side[:, c], c] = vertex_piece[k, faces[side[:, c], 0]]
+            piece_phase += [k] * order.size
+            offset += order.size
+    n_pieces = offset
+    air = ~(pairs < n_phases)
+    regions[air] = n_pieces
+    return regions, np.array(piece_phase, dtype=np.int64), vertex_piece
+
+
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float = 0.5,
-                     volume_rounds: int = 8, max_step: float = np.inf):
-    """Smoothed vertex positions of a union mesh, each phase keeping its enclosed volume.
+                     volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None):
+    """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
     ----------
@@ -256,6 +345,12 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     max_step : float
         Largest move of an interface per round [m] (default unbounded; ``partition`` uses a
         quarter of the cell size).
+    regions : ndarray int64, shape (T, 2), optional
+        The regions whose volumes are restored, on each side of every triangle (as ``pairs``,
+        a value >= the number of regions is air; :func:`phase_pieces`); default the phases.
+    target : ndarray float64, shape (n_regions,), optional
+        Volume every region gets back [m^3] (required with ``regions``); default what each
+        phase enclosed before smoothing.
 
     Returns
     -------
@@ -271,10 +366,24 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         return x
     faces = np.ascontiguousarray(faces, dtype=np.int64)
     pairs = np.ascontiguousarray(pairs, dtype=np.int64)
-    target, _ = phase_volumes(x, faces, pairs, n_phases)
+    if regions is None:
+        regions, n_regions = pairs, n_phases
+    else:
+        regions = np.ascontiguousarray(regions, dtype=np.int64)
+        if regions.shape != pairs.shape:
+            raise ValueError(f"regions must have the shape of pairs {pairs.shape}, got {regions.shape}")
+        if target is None:
+            raise ValueError("regions need their target volumes (one per region)")
+        n_regions = np.asarray(target).shape[0]
+    if target is None:
+        target = region_volumes(x, faces, regions, n_regions)
+    target = np.asarray(target, dtype=np.float64)
+    if target.shape != (n_regions,) or regions.min() < 0:
+        raise ValueError(f"target must have one volume per region, shape ({n_regions},), got {target.shape}, "
+                         f"and regions must be >= 0")
     start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]))
     y = np.empty_like(x)
     for _ in range(iterations):
         _laplace(x, start, nbr, float(weight), y)
         x, y = y, x
-    return _restore(x, faces, pairs, n_phases, target, int(volume_rounds), float(max_step))
+    return _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step))
