@@ -19,9 +19,16 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    vertices: no gap and no overlap by construction.
 4. **Smoothing.** Laplacian steps on the union of all meshes, each shared vertex moved
    once, interface vertices within their interface and triple lines along themselves,
-   then every phase's volume restored by moving each interface along its normal
-   (:mod:`mpfluids.surface.smoothing`): removes the particle-scale noise, the lattice
-   terraces and the tetrahedra's facets without shrinking, and keeps every interface shared.
+   then every piece of every phase (the pool, each droplet: a connected volume labelled k,
+   :func:`volume_pieces`) given its particles' rest volume n_c d^3 by moving each
+   interface along its normal (:mod:`mpfluids.surface.smoothing`): removes the
+   particle-scale noise, the lattice terraces and the tetrahedra's facets without
+   shrinking, and keeps every interface shared. Per piece, so no volume moves between a
+   droplet and the pool; the rest volume, not the contour's, because in splash the
+   normalised field (V_j = 1/delta_j) fills the space between spread particles: on this
+   project's dam-break and cylinder frames the contour encloses 12-33% more than the
+   particles' volume, and the restored free surface lies 0.26-0.31 d inside the hull of
+   all particles (tests/test_surface_realistic.py); on a lattice the two agree.
 
 The fields are evaluated in a narrow band (:func:`~mpfluids.surface.narrowband.splat_narrow`):
 exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
@@ -116,7 +123,7 @@ def _psi_fields(phi, iso: float) -> list:
     return fields
 
 
-def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell):
+def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase):
     """Merge the closed shells of every phase's mesh into the connected volumes they bound.
 
     A phase's piece of fluid is bounded by one shell, or by several: a pool holding a drop of
@@ -133,15 +140,23 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell):
         ``regions`` of :func:`~mpfluids.surface.smoothing.phase_pieces` (air = n_shells).
     shell_phase : ndarray int64, shape (n_shells,)
     vertex_shell : ndarray int64, shape (n_phases, m)
+    positions : ndarray float64, shape (n, 3) [m]
+    phase : ndarray int, shape (n,)
 
     Returns
     -------
     regions, piece_phase, vertex_piece: as :func:`~mpfluids.surface.smoothing.phase_pieces`,
-    one piece per connected volume.
+    one piece per connected volume; particle_piece : ndarray int64, shape (n,), the piece
+    holding each particle's nearest sample, -1 where that sample is not of its phase.
     """
     n_shells = shell_phase.shape[0]
     lo, hi = edge_samples(vertex_keys, fields[0].grid.shape)
     shell_piece = np.arange(n_shells)
+    particle_piece = np.full(positions.shape[0], -1, dtype=np.int64)
+    grid = fields[0].grid
+    nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
+                      np.asarray(grid.shape) - 1)
+    nearest = np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
     offset = 0
     for k, f in enumerate(fields):
         mine = np.nonzero(shell_phase == k)[0]
@@ -164,18 +179,26 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell):
         rank[order] = np.arange(order.size)
         shell_piece[mine] = offset + rank[inv]
         offset += order.size
+        comp_piece = np.full(n_comp + 1, -1, dtype=np.int64)
+        known = mine[region[mine] > 0]
+        comp_piece[region[known]] = shell_piece[known]
+        comp_piece[0] = -1
+        sel = np.nonzero(phase == k)[0]
+        particle_piece[sel] = comp_piece[comp[nearest[sel]]]
     lookup = np.append(shell_piece, offset)  # air stays air
     piece_phase = np.zeros(offset, dtype=np.int64)
     piece_phase[shell_piece] = shell_phase
     vertex_piece = np.where(vertex_shell >= 0, lookup[np.maximum(vertex_shell, 0)], -1)
-    return lookup[shells], piece_phase, vertex_piece
+    return lookup[shells], piece_phase, vertex_piece, particle_piece
 
 
-def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, particle_volume: float):
+def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, particle_piece, particle_volume: float):
     """Particle volume of every piece of the phase meshes [m^3]: its particles times their volume.
 
-    A particle of phase k belongs to the piece of phase k whose mesh vertex lies nearest to
-    it (the pool it is in, or its droplet); a phase without a mesh has no pieces.
+    A particle of phase k belongs to the piece holding its nearest sample
+    (``particle_piece``) or, where that sample is of another phase (phases mixed at the
+    particle scale), to the piece of phase k whose mesh vertex lies nearest to it; a phase
+    without a mesh has no pieces.
 
     Parameters
     ----------
@@ -185,6 +208,8 @@ def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, parti
     n_pieces : int
     positions : ndarray float64, shape (n, 3) [m]
     phase : ndarray int, shape (n,)
+    particle_piece : ndarray int64, shape (n,)
+        From :func:`volume_pieces` (-1: not known).
     particle_volume : float
         Rest volume of one particle [m^3].
 
@@ -192,10 +217,10 @@ def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, parti
     -------
     ndarray float64, shape (n_pieces,)
     """
-    count = np.zeros(n_pieces, dtype=np.int64)
+    count = np.bincount(particle_piece[particle_piece >= 0], minlength=n_pieces)[:n_pieces]
     for k in range(vertex_piece.shape[0]):
         on = np.nonzero(vertex_piece[k] >= 0)[0]
-        mine = positions[phase == k]
+        mine = positions[(phase == k) & (particle_piece < 0)]
         if on.size == 0 or mine.shape[0] == 0:
             continue
         _, nearest = cKDTree(vertices[on]).query(mine)
@@ -293,8 +318,10 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     Returns
     -------
     SurfaceResult
-        ``grid``, ``fields`` (psi_k, positive inside phase k), ``meshes`` (one closed,
-        outward-facing mesh per phase, interface vertices shared), ``params``, ``timings``.
+        ``grid``, ``fields`` (psi_k, positive inside phase k: the contour before smoothing),
+        ``meshes`` (one closed, outward-facing mesh per phase, interface vertices shared,
+        each connected piece enclosing its particles' volume n_c d^3), ``params``,
+        ``timings``, ``stats`` (``pieces``: connected volumes whose volume was restored).
     """
     t0 = time.perf_counter()
     x = np.ascontiguousarray(positions, dtype=np.float64)
@@ -351,9 +378,9 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         del keys, coords
         timings["marching"] = time.perf_counter() - t
         t = time.perf_counter()
-        regions, piece_phase, vertex_piece = volume_pieces(
-            fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases))
-        target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph,
+        regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
+            fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph)
+        target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
                                float(particle_diameter) ** 3)
         # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
         empty = target == 0

@@ -30,7 +30,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 from scipy import sparse
-from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import spsolve
 
 __all__ = ["label_masks", "smooth_partition", "phase_volumes", "region_volumes", "phase_pieces"]
@@ -266,6 +265,31 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, tol=1e-4):
     return x
 
 
+@nb.njit(cache=True)
+def _union(faces, root):
+    """Union-find over the triangles' vertices, always linking to the lower root: on return
+    root[v] is the lowest vertex of v's connected shell (for the vertices of ``faces``)."""
+    for t in range(faces.shape[0]):
+        for r in range(1, 3):
+            a = faces[t, 0]
+            while root[a] != a:
+                root[a] = root[root[a]]
+                a = root[a]
+            b = faces[t, r]
+            while root[b] != b:
+                root[b] = root[root[b]]
+                b = root[b]
+            if a < b:
+                root[b] = a
+            elif b < a:
+                root[a] = b
+    for v in range(root.shape[0]):
+        a = v
+        while root[a] != a:
+            a = root[a]
+        root[v] = a
+
+
 def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     """The connected shells of every phase's mesh (a pool's surface, each droplet's) as regions of the union mesh.
 
@@ -301,22 +325,18 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
         sel = side.any(axis=1)
         f = faces[sel]
         if f.shape[0]:
-            e0 = np.concatenate([f[:, 0], f[:, 1]])
-            e1 = np.concatenate([f[:, 1], f[:, 2]])
-            g = sparse.coo_matrix((np.ones(e0.size, dtype=np.int8), (e0, e1)), shape=(n, n))
-            _, lab = connected_components(g, directed=False)
+            root = np.arange(n, dtype=np.int64)
+            _union(f, root)
             used = np.zeros(n, dtype=bool)
             used[f.ravel()] = True
-            # Renumber the pieces of this phase 0.. in order of their lowest vertex.
-            _, first, inv = np.unique(lab[used], return_index=True, return_inverse=True)
-            order = np.argsort(first, kind="stable")
-            rank = np.empty_like(order)
-            rank[order] = np.arange(order.size)
-            vertex_piece[k, used] = offset + rank[inv]
+            # The root of every shell is its lowest vertex: pieces numbered in that order.
+            _, inv = np.unique(root[used], return_inverse=True)
+            n_shells = int(inv.max()) + 1
+            vertex_piece[k, used] = offset + inv
             for c in range(2):
                 regions[side[:, c], c] = vertex_piece[k, faces[side[:, c], 0]]
-            piece_phase += [k] * order.size
-            offset += order.size
+            piece_phase += [k] * n_shells
+            offset += n_shells
     n_pieces = offset
     air = ~(pairs < n_phases)
     regions[air] = n_pieces
