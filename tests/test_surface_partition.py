@@ -282,3 +282,38 @@ def test_phase_without_particles_has_an_empty_mesh():
                              support_radius=H)
     assert res.meshes[1].n_triangles == 0 and is_watertight(res.meshes[0])
     assert mesh_volume(res.meshes[0]) == pytest.approx(len(pos) * D**3, rel=0.06)
+
+
+def _pieces(mesh):
+    """Connected pieces of a mesh: (enclosed volume [m^3], vertices) of each."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    f, n = mesh.faces, mesh.vertices.shape[0]
+    g = coo_matrix((np.ones(2 * len(f)), (np.r_[f[:, 0], f[:, 1]], np.r_[f[:, 1], f[:, 2]])), shape=(n, n))
+    _, lab = connected_components(g, directed=False)
+    v = mesh.vertices[f]
+    tet = np.einsum("ij,ij->i", v[:, 0], np.cross(v[:, 1], v[:, 2])) / 6.0
+    vol = np.bincount(lab[f[:, 0]], weights=tet)
+    return [(vol[c], mesh.vertices[lab == c]) for c in range(vol.size)]
+
+
+def test_each_piece_keeps_its_own_volume():
+    """A pool with a layer of the second phase on top and a detached 2 x 2 x 2 droplet of the
+    first phase above it: the droplet and the pool each enclose their own particles' volume
+    (restored per piece: the smoothing shrinks the small droplet far more than the pool, and
+    restoring per phase would hand the pool's volume to it)."""
+    pos, idx = sc.lattice((10, 10, 6), D, 0.1, seed=12)
+    phase = (idx[:, 2] >= 4).astype(np.int32)
+    drop, _ = sc.lattice((2, 2, 2), D, 0.1, seed=13)
+    drop += np.array([4.0, 4.0, 10.0]) * D
+    x = np.concatenate([pos, drop])
+    ph = np.concatenate([phase, np.zeros(len(drop), dtype=np.int32)])
+    res = partition_surfaces(x, ph, [1000.0, 500.0], particle_diameter=D, support_radius=H)
+    pieces = sorted(_pieces(res.meshes[0]), key=lambda p: p[0])
+    assert len(pieces) == 2
+    (v_drop, p_drop), (v_pool, _) = pieces
+    assert p_drop[:, 2].min() > 9 * D  # the small piece is the droplet
+    assert v_drop == pytest.approx(8 * D**3, rel=0.03)
+    assert v_pool == pytest.approx(400 * D**3, rel=0.03)
+    assert mesh_volume(res.meshes[1]) == pytest.approx(200 * D**3, rel=0.03)

@@ -123,6 +123,11 @@ def _psi_fields(phi, iso: float) -> list:
     return fields
 
 
+#: The 26 neighbours of a sample, nearest first (faces, edges, corners), in a fixed order.
+_NEIGHBOUR_OFFSETS = [np.array(o) - 1 for o in sorted((o for o in np.ndindex(3, 3, 3) if o != (1, 1, 1)),
+                                                      key=lambda o: (sum(abs(c - 1) for c in o), o))]
+
+
 def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase):
     """Merge the closed shells of every phase's mesh into the connected volumes they bound.
 
@@ -147,7 +152,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     -------
     regions, piece_phase, vertex_piece: as :func:`~mpfluids.surface.smoothing.phase_pieces`,
     one piece per connected volume; particle_piece : ndarray int64, shape (n,), the piece
-    holding each particle's nearest sample, -1 where that sample is not of its phase.
+    holding each particle's nearest sample (or the nearest of its 26 neighbours that is of
+    the particle's phase), -1 where none is.
     """
     n_shells = shell_phase.shape[0]
     lo, hi = edge_samples(vertex_keys, fields[0].grid.shape)
@@ -185,6 +191,15 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
         comp_piece[0] = -1
         sel = np.nonzero(phase == k)[0]
         particle_piece[sel] = comp_piece[comp[nearest[sel]]]
+        # Where the nearest sample is another phase's (mixing at the particle scale): the
+        # nearest of its 26 neighbours that is this phase's, in a fixed order.
+        for o in _NEIGHBOUR_OFFSETS:
+            miss = sel[particle_piece[sel] < 0]
+            if miss.size == 0:
+                break
+            q = np.clip(np.stack(np.unravel_index(nearest[miss], grid.shape), axis=1) + o, 0,
+                        np.asarray(grid.shape) - 1)
+            particle_piece[miss] = comp_piece[comp[np.ravel_multi_index(tuple(q.T), tuple(grid.shape))]]
     lookup = np.append(shell_piece, offset)  # air stays air
     piece_phase = np.zeros(offset, dtype=np.int64)
     piece_phase[shell_piece] = shell_phase
