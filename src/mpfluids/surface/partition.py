@@ -65,7 +65,8 @@ from .result import SurfaceResult
 from .sparse import SparseField
 from ..grid import Grid
 
-__all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH", "ISO_HALF_CELL"]
+__all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
+           "ISO_HALF_CELL"]
 
 #: Calibrated iso of F at the default cell size d/2 (h = 2d):
 #: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
