@@ -19,9 +19,16 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    vertices: no gap and no overlap by construction.
 4. **Smoothing.** Laplacian steps on the union of all meshes, each shared vertex moved
    once, interface vertices within their interface and triple lines along themselves,
-   then every phase's volume restored by moving each interface along its normal
-   (:mod:`mpfluids.surface.smoothing`): removes the particle-scale noise, the lattice
-   terraces and the tetrahedra's facets without shrinking, and keeps every interface shared.
+   then every piece of every phase (the pool, each droplet: a connected volume labelled k,
+   :func:`volume_pieces`) given its particles' rest volume n_c d^3 by moving each
+   interface along its normal (:mod:`mpfluids.surface.smoothing`): removes the
+   particle-scale noise, the lattice terraces and the tetrahedra's facets without
+   shrinking, and keeps every interface shared. Per piece, so no volume moves between a
+   droplet and the pool; the rest volume, not the contour's, because in splash the
+   normalised field (V_j = 1/delta_j) fills the space between spread particles: on this
+   project's dam-break and cylinder frames the contour encloses 12-33% more than the
+   particles' volume, and the restored free surface lies 0.26-0.31 d inside the hull of
+   all particles (tests/test_surface_realistic.py); on a lattice the two agree.
 
 The fields are evaluated in a narrow band (:func:`~mpfluids.surface.narrowband.splat_narrow`):
 exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
@@ -45,18 +52,21 @@ import time
 
 import numba as nb
 import numpy as np
+from scipy.ndimage import label as connected_regions
+from scipy.spatial import cKDTree
 
 from . import calibration
 from .colour_field import isotropic_kernels, particle_volumes
 from .marching import Mesh
 from .narrowband import splat_narrow
-from .multilabel import multilabel_triangles, stack_fields, weld
-from .smoothing import smooth_partition
+from .multilabel import KUHN_CONNECTIVITY, edge_samples, multilabel_triangles, stack_fields, weld
+from .smoothing import phase_pieces, region_volumes, smooth_partition
 from .result import SurfaceResult
 from .sparse import SparseField
 from ..grid import Grid
 
-__all__ = ["partition_surfaces", "phase_meshes", "BAND_LOW", "BAND_HIGH", "ISO_HALF_CELL"]
+__all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
+           "ISO_HALF_CELL"]
 
 #: Calibrated iso of F at the default cell size d/2 (h = 2d):
 #: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
@@ -112,6 +122,126 @@ def _psi_fields(phi, iso: float) -> list:
         f_k = np.minimum(AIR_SCALE * (s - iso), fill[k] - second).astype(np.float32)
         fields.append(SparseField(grid, B, idx, f_k, out[k]))
     return fields
+
+
+#: The 26 neighbours of a sample, nearest first (faces, edges, corners), in a fixed order.
+_NEIGHBOUR_OFFSETS = [np.array(o) - 1 for o in sorted((o for o in np.ndindex(3, 3, 3) if o != (1, 1, 1)),
+                                                      key=lambda o: (sum(abs(c - 1) for c in o), o))]
+
+
+def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase):
+    """Merge the closed shells of every phase's mesh into the connected volumes they bound.
+
+    A phase's piece of fluid is bounded by one shell, or by several: a pool holding a drop of
+    another phase has the drop's interface as an inner shell. The shells of one volume bound
+    one connected region of samples labelled k (connected along the tetrahedra's edges).
+
+    Parameters
+    ----------
+    fields : list of SparseField
+        psi_k, positive exactly on the samples labelled k.
+    vertex_keys : ndarray int64, shape (m,)
+        From :func:`~mpfluids.surface.multilabel.weld`.
+    shells : ndarray int64, shape (T, 2)
+        ``regions`` of :func:`~mpfluids.surface.smoothing.phase_pieces` (air = n_shells).
+    shell_phase : ndarray int64, shape (n_shells,)
+    vertex_shell : ndarray int64, shape (n_phases, m)
+    positions : ndarray float64, shape (n, 3) [m]
+    phase : ndarray int, shape (n,)
+
+    Returns
+    -------
+    regions, piece_phase, vertex_piece: as :func:`~mpfluids.surface.smoothing.phase_pieces`,
+    one piece per connected volume; particle_piece : ndarray int64, shape (n,), the piece
+    holding each particle's nearest sample (or the nearest of its 26 neighbours that is of
+    the particle's phase), -1 where none is.
+    """
+    n_shells = shell_phase.shape[0]
+    lo, hi = edge_samples(vertex_keys, fields[0].grid.shape)
+    shell_piece = np.arange(n_shells)
+    particle_piece = np.full(positions.shape[0], -1, dtype=np.int64)
+    grid = fields[0].grid
+    nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
+                      np.asarray(grid.shape) - 1)
+    nearest = np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
+    offset = 0
+    for k, f in enumerate(fields):
+        mine = np.nonzero(shell_phase == k)[0]
+        if mine.size == 0:
+            continue
+        inside = (f.dense() > 0).ravel()
+        comp, n_comp = connected_regions(inside.reshape(f.grid.shape), structure=KUHN_CONNECTIVITY)
+        comp = comp.ravel()
+        v = np.nonzero((vertex_shell[k] >= 0) & (lo >= 0))[0]
+        sample = np.where(inside[lo[v]], lo[v], hi[v])
+        shell_of, first = np.unique(vertex_shell[k, v], return_index=True)
+        region = np.zeros(n_shells, dtype=np.int64)
+        region[shell_of] = comp[sample[first]]
+        # (A shell whose sample is not labelled k, a tie of two fields, stays a volume of its own.)
+        region[shell_of] = np.where(region[shell_of] > 0, region[shell_of], -1 - shell_of)
+        # Renumber this phase's volumes 0.. in order of their first shell.
+        _, first_shell, inv = np.unique(region[mine], return_index=True, return_inverse=True)
+        order = np.argsort(first_shell, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        shell_piece[mine] = offset + rank[inv]
+        offset += order.size
+        comp_piece = np.full(n_comp + 1, -1, dtype=np.int64)
+        known = mine[region[mine] > 0]
+        comp_piece[region[known]] = shell_piece[known]
+        comp_piece[0] = -1
+        sel = np.nonzero(phase == k)[0]
+        particle_piece[sel] = comp_piece[comp[nearest[sel]]]
+        # Where the nearest sample is another phase's (mixing at the particle scale): the
+        # nearest of its 26 neighbours that is this phase's, in a fixed order.
+        for o in _NEIGHBOUR_OFFSETS:
+            miss = sel[particle_piece[sel] < 0]
+            if miss.size == 0:
+                break
+            q = np.clip(np.stack(np.unravel_index(nearest[miss], grid.shape), axis=1) + o, 0,
+                        np.asarray(grid.shape) - 1)
+            particle_piece[miss] = comp_piece[comp[np.ravel_multi_index(tuple(q.T), tuple(grid.shape))]]
+    lookup = np.append(shell_piece, offset)  # air stays air
+    piece_phase = np.zeros(offset, dtype=np.int64)
+    piece_phase[shell_piece] = shell_phase
+    vertex_piece = np.where(vertex_shell >= 0, lookup[np.maximum(vertex_shell, 0)], -1)
+    return lookup[shells], piece_phase, vertex_piece, particle_piece
+
+
+def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, particle_piece, particle_volume: float):
+    """Particle volume of every piece of the phase meshes [m^3]: its particles times their volume.
+
+    A particle of phase k belongs to the piece holding its nearest sample
+    (``particle_piece``) or, where that sample is of another phase (phases mixed at the
+    particle scale), to the piece of phase k whose mesh vertex lies nearest to it; a phase
+    without a mesh has no pieces.
+
+    Parameters
+    ----------
+    vertices : ndarray float64, shape (m, 3) [m]
+    vertex_piece : ndarray int64, shape (n_phases, m)
+        From :func:`~mpfluids.surface.smoothing.phase_pieces`.
+    n_pieces : int
+    positions : ndarray float64, shape (n, 3) [m]
+    phase : ndarray int, shape (n,)
+    particle_piece : ndarray int64, shape (n,)
+        From :func:`volume_pieces` (-1: not known).
+    particle_volume : float
+        Rest volume of one particle [m^3].
+
+    Returns
+    -------
+    ndarray float64, shape (n_pieces,)
+    """
+    count = np.bincount(particle_piece[particle_piece >= 0], minlength=n_pieces)[:n_pieces]
+    for k in range(vertex_piece.shape[0]):
+        on = np.nonzero(vertex_piece[k] >= 0)[0]
+        mine = positions[(phase == k) & (particle_piece < 0)]
+        if on.size == 0 or mine.shape[0] == 0:
+            continue
+        _, nearest = cKDTree(vertices[on]).query(mine)
+        count += np.bincount(vertex_piece[k, on[nearest]], minlength=n_pieces)
+    return count * float(particle_volume)
 
 
 def phase_meshes(vertices, faces, pairs, n_phases: int) -> list:
@@ -204,8 +334,10 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     Returns
     -------
     SurfaceResult
-        ``grid``, ``fields`` (psi_k, positive inside phase k), ``meshes`` (one closed,
-        outward-facing mesh per phase, interface vertices shared), ``params``, ``timings``.
+        ``grid``, ``fields`` (psi_k, positive inside phase k: the contour before smoothing),
+        ``meshes`` (one closed, outward-facing mesh per phase, interface vertices shared,
+        each connected piece enclosing its particles' volume n_c d^3), ``params``,
+        ``timings``, ``stats`` (``pieces``: connected volumes whose volume was restored).
     """
     t0 = time.perf_counter()
     x = np.ascontiguousarray(positions, dtype=np.float64)
@@ -258,12 +390,21 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     if compute_meshes:
         t = time.perf_counter()
         keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
-        vertices, faces = weld(keys, coords)
+        vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
         del keys, coords
         timings["marching"] = time.perf_counter() - t
         t = time.perf_counter()
+        regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
+            fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph)
+        target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
+                               float(particle_diameter) ** 3)
+        # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
+        empty = target == 0
+        target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
         vertices = smooth_partition(vertices, faces, pairs, n_phases, iterations=smoothing_iterations,
-                                    weight=smoothing_weight, max_step=0.25 * float(cell_size))
+                                    weight=smoothing_weight, max_step=0.25 * float(cell_size), regions=regions,
+                                    target=target)
+        stats["pieces"] = int(piece_phase.shape[0])
         timings["smoothing"] = time.perf_counter() - t
         t = time.perf_counter()
         meshes = phase_meshes(vertices, faces, pairs, n_phases)
