@@ -1,7 +1,8 @@
 """All measures of one extraction (one scene, method and frame) on its shared grid.
 
 The definitions are those of :mod:`mpfluids.metrics.defects` (gap, overlap, thickness,
-free surface, volume error) and :mod:`mpfluids.metrics.smoothness` (roughness); the
+free surface, volume error) and :mod:`mpfluids.metrics.smoothness` (normal noise
+within one support radius); the
 report states them again.
 """
 
@@ -15,7 +16,7 @@ from ..surface import default_iso
 from .defects import (free_surface_displacement, interface_defects, pair_label, phase_colour_fields, phase_volumes,
                       reference_interface_areas)
 from .params import MeasureParams
-from .smoothness import combined_roughness, normal_roughness
+from .smoothness import combined_rms, normal_noise
 
 __all__ = ["measure_extraction"]
 
@@ -80,10 +81,10 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
     area_all = sum(areas[pair_label(a, b)] for a, b in itertools.combinations(range(n_ph), 2))
     counts = np.bincount(np.asarray(ph, dtype=np.int64), minlength=n_ph)[:n_ph]
     vols = phase_volumes(meshes, counts, mass, frame.rest_density)
-    rough = [normal_roughness(m) for m in meshes]
+    noise = [normal_noise(m, radius=h) for m in meshes]
     phases = [dict(phase=k, phase_name=names[k], n_particles=int(counts[k]),
                    particle_volume=float(vols["particle_volume"][k]), mesh_volume=float(vols["mesh_volume"][k]),
-                   volume_error=float(vols["volume_error"][k]), roughness_deg=rough[k][0],
+                   volume_error=float(vols["volume_error"][k]), normal_noise_deg=noise[k][0],
                    n_triangles=meshes[k].n_triangles) for k in range(n_ph)]
     fs = free_surface_displacement(inside, fluid, grid)
     surface = dict(method=method, time=frame.time, n_particles=int(x.shape[0]), gap_volume=defects.gap_volume,
@@ -92,6 +93,6 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
                    overlap_thickness_d=_thickness_d(defects.overlap_volume, area_all, particle_diameter=d,
                                                     min_area=min_area),
                    free_surface_median_d=fs["median"] / d, free_surface_mean_d=fs["mean"] / d,
-                   fluid_area=areas["fluid"], roughness_deg=combined_roughness(rough), cell_size=grid.spacing,
+                   fluid_area=areas["fluid"], normal_noise_deg=combined_rms(noise), cell_size=grid.spacing,
                    particle_diameter=d, support_radius=h, free_surface_margin=margin)
     return dict(pairs=pairs, phases=phases, surface=surface, fluid=fluid, region=defects.region)

@@ -1,68 +1,171 @@
-"""Smoothness of a reconstructed surface.
+"""Smoothness of a reconstructed surface: against the truth where it is known, at the particle scale where not.
 
-**Roughness**: RMS angle [deg] between the area-weighted vertex normals at the two ends of
-every mesh edge (0 for a plane; grows with bumps), over all phase meshes.
+- **Normal error** (known geometry): RMS angle [deg] between the area-weighted vertex
+  normals of a mesh and the true surface normal at the vertices, weighted by the vertex
+  areas (a third of the adjacent triangles' areas); :func:`truth_errors`.
+- **Distance error** (known geometry): RMS signed distance of the vertices from the true
+  surface [m], same weights; :func:`truth_errors`.
+- **Normal noise** (scenes): RMS angle [deg] between each vertex normal and the
+  area-weighted mean vertex normal of the same mesh within one ``radius`` (the support
+  radius h) of the vertex, weighted by the vertex areas (:func:`normal_noise`). A plane
+  and a sphere of radius R >> h give 0 (resp. about h / (2 R) rad); bumps at the particle
+  scale (a few d, below h) make neighbouring normals disagree with their mean. Unlike the
+  angle between the normals at the two ends of an edge, it does not depend on the mesh
+  resolution: a finer mesh of the same surface has the same mean normal over a ball of
+  radius h.
 """
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
+from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 from ..surface import Mesh
 
-__all__ = ["normal_roughness", "combined_roughness"]
+__all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms"]
 
 
-def normal_roughness(mesh: Mesh) -> tuple[float, int]:
-    """RMS angle between the vertex normals at the ends of every edge, and the edge count.
+def vertex_normals(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Area-weighted unit vertex normals and vertex areas.
 
-    Vertex normals are area-weighted sums of the adjacent face normals.
+    Parameters
+    ----------
+    mesh : mpfluids.surface.Mesh
+        Vertices (m, 3) [m], faces (f, 3), outward orientation.
+
+    Returns
+    -------
+    normals : float64 ndarray, shape (m, 3)
+        Unit normals (the sum of the adjacent triangles' area-weighted normals); zero for
+        a vertex without triangles.
+    areas : float64 ndarray, shape (m,)
+        A third of the adjacent triangles' areas [m^2].
+    """
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # 2 * area * unit normal
+    fa = 0.5 * np.linalg.norm(fn, axis=1) / 3.0
+    vn = np.zeros_like(v)
+    va = np.zeros(v.shape[0])
+    for c in range(3):
+        np.add.at(vn, f[:, c], fn)
+        np.add.at(va, f[:, c], fa)
+    norm = np.linalg.norm(vn, axis=1)
+    vn[norm > 0] /= norm[norm > 0, None]
+    return vn, va
+
+
+def truth_errors(mesh: Mesh, truth, *, select=None) -> dict:
+    """Normal and distance error of a mesh against a known surface.
 
     Parameters
     ----------
     mesh : mpfluids.surface.Mesh
         Vertices (m, 3) [m], faces (f, 3).
+    truth : callable
+        ``truth(points (k, 3) [m]) -> (signed_distance (k,) [m], unit_normal (k, 3))`` of
+        the true surface at (the projection of) each point.
+    select : callable or bool array, optional
+        Vertices to count: a bool array (m,) or ``select(points (m, 3)) -> bool (m,)``
+        (e.g. only those near the true surface, away from walls); default all with an area.
+
+    Returns
+    -------
+    dict
+        ``normal_rms_deg`` [deg], ``distance_rms`` [m], ``area`` [m^2] of the vertices
+        counted; NaN without any.
+    """
+    vn, va = vertex_normals(mesh)
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    ok = va > 0
+    if select is not None:
+        sel = np.asarray(select(v) if callable(select) else select, dtype=bool)
+        if sel.shape != ok.shape:
+            raise ValueError(f"select must give one bool per vertex ({ok.shape[0]}), got shape {sel.shape}")
+        ok &= sel
+    if not np.any(ok):
+        return dict(normal_rms_deg=float("nan"), distance_rms=float("nan"), area=0.0)
+    dist, nrm = truth(v[ok])
+    dist = np.asarray(dist, dtype=np.float64)
+    nrm = np.asarray(nrm, dtype=np.float64)
+    if dist.shape != (ok.sum(),) or nrm.shape != (ok.sum(), 3):
+        raise ValueError(f"truth must return distances ({ok.sum()},) and normals ({ok.sum()}, 3), "
+                         f"got {dist.shape} and {nrm.shape}")
+    w = va[ok]
+    ang = np.arccos(np.clip(np.einsum("ij,ij->i", vn[ok], nrm), -1.0, 1.0))
+    return dict(normal_rms_deg=float(np.degrees(np.sqrt(np.average(ang ** 2, weights=w)))),
+                distance_rms=float(np.sqrt(np.average(dist ** 2, weights=w))), area=float(w.sum()))
+
+
+@nb.njit(cache=True, parallel=True)
+def _local_mean_angles(xs, ns, ws, cell_start, origin, inv_cell, dims, radius, out):
+    r2 = radius * radius
+    for i in nb.prange(xs.shape[0]):
+        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        for row in range(row_count(1)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, 1)):
+                if offset(xs[i, 0], xs[i, 1], xs[i, 2], xs, j)[3] <= r2:
+                    m0 += ws[j] * ns[j, 0]
+                    m1 += ws[j] * ns[j, 1]
+                    m2 += ws[j] * ns[j, 2]
+        mn = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+        if mn > 0:
+            c = (ns[i, 0] * m0 + ns[i, 1] * m1 + ns[i, 2] * m2) / mn
+            out[i] = np.arccos(min(1.0, max(-1.0, c)))
+        else:
+            out[i] = np.pi / 2  # opposite normals cancel: a sheet thinner than the radius
+
+
+def normal_noise(mesh: Mesh, *, radius: float) -> tuple[float, float]:
+    """RMS angle between the vertex normals and their local area-weighted mean within ``radius``.
+
+    Parameters
+    ----------
+    mesh : mpfluids.surface.Mesh
+        Vertices (m, 3) [m], faces (f, 3).
+    radius : float
+        Averaging radius [m], positive: the support radius h for the particle scale.
 
     Returns
     -------
     rms : float
-        [deg]; NaN for a mesh without triangles.
-    n_edges : int
-        Half-edges / 2: the edge count of a closed mesh.
+        [deg], area-weighted over the vertices; NaN for a mesh without triangles.
+    area : float
+        The mesh area [m^2] (the weight of this mesh in :func:`combined_rms`).
     """
-    v = np.asarray(mesh.vertices, dtype=np.float64)
-    f = np.asarray(mesh.faces, dtype=np.int64)
-    if f.shape[0] == 0:
-        return float("nan"), 0
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # 2 * area * unit normal
-    vn = np.zeros_like(v)
-    for c in range(3):
-        np.add.at(vn, f[:, c], fn)
-    norm = np.linalg.norm(vn, axis=1)
-    norm[norm == 0] = 1.0
-    vn /= norm[:, None]
-    # Every half-edge once: an edge shared by two triangles counts twice, which weighs all
-    # interior edges equally and needs no (slow) de-duplication.
-    e0 = f.ravel()
-    e1 = f[:, [1, 2, 0]].ravel()
-    cos = np.clip(np.einsum("ij,ij->i", vn[e0], vn[e1]), -1.0, 1.0)
-    ang = np.degrees(np.arccos(cos))
-    return float(np.sqrt(np.mean(ang ** 2))), int(e0.shape[0] // 2)
+    if not radius > 0:
+        raise ValueError(f"radius must be positive [m], got {radius!r}")
+    if mesh.n_triangles == 0:
+        return float("nan"), 0.0
+    vn, va = vertex_normals(mesh)
+    x = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), float(radius))
+    order, cell_start = counting_sort(assign_cells(x, grid), grid)
+    xs, ns, ws = x[order], np.ascontiguousarray(vn[order]), va[order]
+    ang = np.empty(xs.shape[0])
+    _local_mean_angles(xs, ns, ws, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius), ang)
+    ok = ws > 0
+    return float(np.degrees(np.sqrt(np.average(ang[ok] ** 2, weights=ws[ok])))), float(ws.sum())
 
 
-def combined_roughness(per_mesh) -> float:
-    """RMS over several meshes of their :func:`normal_roughness`, weighted by edge count.
+def combined_rms(per_mesh) -> float:
+    """RMS over several meshes of per-mesh RMS values, weighted by their weights (e.g. areas).
 
     Parameters
     ----------
-    per_mesh : iterable of (rms [deg], n_edges)
+    per_mesh : iterable of (rms, weight)
+        E.g. :func:`normal_noise` of each phase mesh.
 
     Returns
     -------
     float
-        [deg]; NaN when no mesh has an edge.
+        Same unit as the rms values; NaN when no mesh has a positive weight.
     """
-    ok = [(r, ne) for r, ne in per_mesh if ne > 0]
+    ok = [(r, w) for r, w in per_mesh if w > 0 and np.isfinite(r)]
     if not ok:
         return float("nan")
-    return float(np.sqrt(sum(r * r * ne for r, ne in ok) / sum(ne for _, ne in ok)))
+    return float(np.sqrt(sum(r * r * w for r, w in ok) / sum(w for _, w in ok)))

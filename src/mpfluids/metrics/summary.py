@@ -51,9 +51,11 @@ SUMMARY_QUANTITIES = {
     "overlap_thickness_d": "mean over frames of the total overlap volume / interface area [d]",
     "gap_thickness_max_d": "largest gap thickness of any frame [d]",
     "overlap_thickness_max_d": "largest overlap thickness of any frame [d]",
-    "roughness_deg": "mean over frames of the RMS vertex-normal angle across mesh edges [deg]",
+    "normal_noise_deg": "mean over frames of the RMS angle between vertex normals and their mean within h [deg]",
     "free_surface_median_d": "mean over frames of the median free-surface displacement vs the reference [d]",
     "volume_error_max_abs": "largest abs(mesh volume / particle volume - 1) of any phase and frame [1]",
+    "volume_error_min": "most negative mesh volume / particle volume - 1 of any phase and frame [1]",
+    "volume_error_max": "most positive mesh volume / particle volume - 1 of any phase and frame [1]",
     "particles_lost_max": "largest number of particles outside the container in any frame",
     "wrong_order_final": "fraction of heavier-above-lighter particle pairs in the last frame [1]",
     "wrong_order_initial": "the same in the first frame with two or more phases present [1]",
@@ -85,12 +87,14 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
     """
     rows = []
     for (scene, method), g in surfaces.groupby(["scene", "method"], sort=True):
-        for q in ("gap_thickness_d", "overlap_thickness_d", "roughness_deg", "free_surface_median_d"):
+        for q in ("gap_thickness_d", "overlap_thickness_d", "normal_noise_deg", "free_surface_median_d"):
             rows.append((scene, method, q, float(g[q].mean())))
         rows.append((scene, method, "gap_thickness_max_d", float(g["gap_thickness_d"].max())))
         rows.append((scene, method, "overlap_thickness_max_d", float(g["overlap_thickness_d"].max())))
         p = phases[(phases.scene == scene) & (phases.method == method)]
         rows.append((scene, method, "volume_error_max_abs", float(np.abs(p["volume_error"]).max())))
+        rows.append((scene, method, "volume_error_min", float(p["volume_error"].min())))
+        rows.append((scene, method, "volume_error_max", float(p["volume_error"].max())))
     for scene, g in health.groupby("scene", sort=True):
         per_frame = g.groupby("frame").first()
         rows.append((scene, "", "particles_lost_max", float(per_frame["particles_lost"].max())))
@@ -129,7 +133,7 @@ def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
     pair_vars = ["gap_volume", "overlap_volume", "interface_area", "gap_thickness_d", "overlap_thickness_d"]
     ds_pair = interface.set_index(["scene", "method", "frame", "pair"])[pair_vars].to_xarray()
     surf_vars = ["time", "gap_volume", "overlap_volume", "gap_thickness_d", "overlap_thickness_d",
-                 "free_surface_median_d", "free_surface_mean_d", "roughness_deg"]
+                 "free_surface_median_d", "free_surface_mean_d", "normal_noise_deg"]
     ds_surf = surfaces.set_index(["scene", "method", "frame"])[surf_vars].to_xarray()
     ds_surf = ds_surf.rename({v: f"total_{v}" for v in surf_vars if v != "time"})
     h = health.rename(columns={"frame": "step"})
@@ -142,7 +146,7 @@ def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
     ds.attrs["description"] = "mpfluids metrics: interface defects per (scene, method, frame, pair); health per (scene, step, phase)"
     for v, u in (("gap_volume", "m^3"), ("overlap_volume", "m^3"), ("interface_area", "m^2"),
                  ("gap_thickness_d", "particle diameters"), ("overlap_thickness_d", "particle diameters"),
-                 ("kinetic_energy", "J"), ("step_time", "s"), ("time", "s"), ("roughness_deg", "deg")):
+                 ("kinetic_energy", "J"), ("step_time", "s"), ("time", "s"), ("normal_noise_deg", "deg")):
         for name in (v, f"total_{v}"):
             if name in ds:
                 ds[name].attrs["units"] = u
