@@ -19,5 +19,5 @@ scenes:
     scale: 0.05          # up to 1,500 yellow + 5,490 red particles
     end: 8.0
     extract_times: [2.0, 5.0, 8.0]        # yellow poured, red pouring, red through the yellow
-methods: [symmetric, anisotropic, multiphase]
+methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}       # gap counted deeper than 1 h below the free surface

@@ -19,7 +19,7 @@ scenes:
     scale: 1.0
     end: 14.0
     extract_times: [2.0, 5.0, 9.0, 14.0]
-methods: [symmetric, anisotropic, multiphase]
+methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}
 resources:
   simulate: {runtime: 2880}   # minutes; hours to days at 252k particles on one node

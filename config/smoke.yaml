@@ -8,5 +8,5 @@ scenes:
     scale: 0.02
     end: 0.2
     extract_times: [0.0, 0.2]
-methods: [symmetric, anisotropic, multiphase]
+methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}

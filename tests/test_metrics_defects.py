@@ -6,7 +6,7 @@ import pytest
 from mpfluids.grid import Grid
 from mpfluids.metrics.defects import (LABEL_GAP, LABEL_OVERLAP, free_surface_displacement, interface_defects,
                                       phase_colour_fields, phase_volumes, reference_interface_areas, section_labels)
-from mpfluids.metrics.smoothness import normal_roughness
+from mpfluids.metrics.smoothness import normal_noise
 from mpfluids.surface import Mesh
 from mpfluids.surface.marching import march
 
@@ -155,15 +155,15 @@ def sphere_field(radius, noise=0.0, seed=0):
     return g, f
 
 
-def test_roughness_is_zero_for_a_plane_and_grows_with_noise():
+def test_normal_noise_is_zero_for_a_plane_and_grows_with_field_noise():
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
     f = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
-    assert normal_roughness(Mesh(v, f))[0] == pytest.approx(0.0, abs=1e-9)
+    assert normal_noise(Mesh(v, f), radius=1.0)[0] == pytest.approx(0.0, abs=1e-6)
     g, smooth = sphere_field(1.2)
     _, noisy = sphere_field(1.2, noise=0.05)
     m0, m1 = march(smooth, g), march(noisy, g)
-    r0, r1 = normal_roughness(m0)[0], normal_roughness(m1)[0]
-    assert r0 < 6.0          # a sphere of 12 cells radius: a few degrees between neighbouring normals
+    r0, r1 = normal_noise(m0, radius=0.3)[0], normal_noise(m1, radius=0.3)[0]
+    assert r0 < 3.0          # marching-cubes facets of a sphere of 12 cells radius, mean within 3 cells
     assert r1 > 1.5 * r0
 
 

@@ -63,6 +63,7 @@ rule measure_tables:
         frames=PLAN.measure_jsons(OUT),
         health=PLAN.health_csvs(OUT),
         contrast=f"{OUT}/measure/density_contrast.csv",
+        sweep=f"{OUT}/measure/iso_sweep.csv",
     output:
         **{name: f"{OUT}/measure/{name}.csv" for name in ("interface", "surfaces", "phases", "health", "summary")},
         dataset=f"{OUT}/measure/metrics.nc",
@@ -77,3 +78,25 @@ rule measure_tables:
         f"{OUT}/benchmarks/measure_tables/all.tsv"
     script:
         "../scripts/measure_tables.py"
+
+
+# The baselines' gap and overlap against iso (fair baselines, issue 11): on a flat lattice
+# interface and on a committed realistic frame of this project's two-phase dam break.
+rule measure_iso_sweep:
+    input:
+        frame=str(PLAN.root / "tests" / "data" / "frames" / "dam_break_2phase.h5"),
+    output:
+        f"{OUT}/measure/iso_sweep.csv",
+    params:
+        margin=PLAN.measure_params.free_surface_margin,
+    threads: 2
+    resources:
+        mem_mb=4000,
+        runtime=30,
+        cpus_per_task=2,
+    log:
+        f"{OUT}/logs/measure/iso_sweep.log",
+    benchmark:
+        f"{OUT}/benchmarks/measure_iso_sweep/all.tsv"
+    script:
+        "../scripts/measure_iso_sweep.py"

@@ -49,11 +49,13 @@ rule render_plots:
         surfaces=f"{OUT}/measure/surfaces.csv",
         health=f"{OUT}/measure/health.csv",
         contrast=f"{OUT}/measure/density_contrast.csv",
+        sweep=f"{OUT}/measure/iso_sweep.csv",
     output:
         defects=report(f"{OUT}/render/plots/defects.png", category="Plots", caption="../report/plot_defects.rst"),
         health=report(f"{OUT}/render/plots/health.png", category="Plots", caption="../report/plot_health.rst"),
         contrast=report(f"{OUT}/render/plots/density_contrast.png", category="Plots",
                         caption="../report/plot_contrast.rst"),
+        sweep=report(f"{OUT}/render/plots/iso_sweep.png", category="Plots", caption="../report/plot_iso_sweep.rst"),
     threads: 1
     resources:
         mem_mb=2000,

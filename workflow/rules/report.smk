@@ -4,6 +4,8 @@
 rule report:
     input:
         **PLAN.report_inputs(OUT),
+        iso_sweep=f"{OUT}/measure/iso_sweep.csv",
+        plot_iso_sweep=f"{OUT}/render/plots/iso_sweep.png",
     output:
         report=f"{OUT}/report/report.md",
         claims=f"{OUT}/report/claims.csv",

@@ -34,13 +34,13 @@ properties:
             rows: {enum: [methods, frames]}
             methods:
               type: array
-              items: {enum: [symmetric, anisotropic, multiphase]}
+              items: {enum: [symmetric, anisotropic, multiphase, partition]}
   methods:
     type: array
     minItems: 1
     uniqueItems: true
     items:
-      enum: [symmetric, anisotropic, multiphase]
+      enum: [symmetric, anisotropic, multiphase, partition]
   extract:
     type: object
     additionalProperties: false
@@ -49,6 +49,7 @@ properties:
       symmetric: {type: object}
       anisotropic: {type: object}
       multiphase: {type: object}
+      partition: {type: object}
   measure:
     type: object
     additionalProperties: false

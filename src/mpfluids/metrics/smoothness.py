@@ -120,7 +120,7 @@ def _local_mean_angles(xs, ns, ws, cell_start, origin, inv_cell, dims, radius, o
             out[i] = np.pi / 2  # opposite normals cancel: a sheet thinner than the radius
 
 
-def normal_noise(mesh: Mesh, *, radius: float) -> tuple[float, float]:
+def normal_noise(mesh: Mesh, *, radius: float, select=None) -> tuple[float, float]:
     """RMS angle between the vertex normals and their local area-weighted mean within ``radius``.
 
     Parameters
@@ -129,13 +129,16 @@ def normal_noise(mesh: Mesh, *, radius: float) -> tuple[float, float]:
         Vertices (m, 3) [m], faces (f, 3).
     radius : float
         Averaging radius [m], positive: the support radius h for the particle scale.
+    select : callable or bool array, optional
+        Vertices whose angles are averaged (as in :func:`truth_errors`); the local means
+        use every vertex. Default all.
 
     Returns
     -------
     rms : float
-        [deg], area-weighted over the vertices; NaN for a mesh without triangles.
+        [deg], area-weighted over the vertices counted; NaN for a mesh without triangles.
     area : float
-        The mesh area [m^2] (the weight of this mesh in :func:`combined_rms`).
+        The area of the vertices counted [m^2] (the weight of this mesh in :func:`combined_rms`).
     """
     if not radius > 0:
         raise ValueError(f"radius must be positive [m], got {radius!r}")
@@ -149,7 +152,14 @@ def normal_noise(mesh: Mesh, *, radius: float) -> tuple[float, float]:
     ang = np.empty(xs.shape[0])
     _local_mean_angles(xs, ns, ws, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius), ang)
     ok = ws > 0
-    return float(np.degrees(np.sqrt(np.average(ang[ok] ** 2, weights=ws[ok])))), float(ws.sum())
+    if select is not None:
+        sel = np.asarray(select(x) if callable(select) else select, dtype=bool)
+        if sel.shape != (x.shape[0],):
+            raise ValueError(f"select must give one bool per vertex ({x.shape[0]}), got shape {sel.shape}")
+        ok &= sel[order]
+    if not np.any(ok):
+        return float("nan"), 0.0
+    return float(np.degrees(np.sqrt(np.average(ang[ok] ** 2, weights=ws[ok])))), float(ws[ok].sum())
 
 
 def combined_rms(per_mesh) -> float:

@@ -14,7 +14,7 @@ import xarray as xr
 
 from .density_contrast import contrast_summary
 
-__all__ = ["SUMMARY_QUANTITIES", "tidy_tables", "summarise", "metrics_dataset"]
+__all__ = ["SUMMARY_QUANTITIES", "SWEEP_SCENES", "tidy_tables", "summarise", "sweep_summary", "metrics_dataset"]
 
 
 def tidy_tables(docs) -> dict:
@@ -64,6 +64,12 @@ SUMMARY_QUANTITIES = {
     "density_error_mean_final": "largest per-phase mean of rho/rho0 - 1 in the last frame [1]",
     "kinetic_energy_final": "kinetic energy in the last frame [J]",
     "kinetic_energy_max": "largest kinetic energy of any frame [J]",
+    "sweep_min_defect_d": "iso sweep: smallest gap + overlap over the swept iso values [d]",
+    "sweep_best_iso": "iso sweep: the iso value giving that smallest gap + overlap [1]",
+    "sweep_best_gap_d": "iso sweep: gap at that iso [d]",
+    "sweep_best_overlap_d": "iso sweep: overlap at that iso [d]",
+    "sweep_best_free_surface_d": "iso sweep: median free-surface displacement at that iso [d]",
+    "sweep_default_iso": "iso sweep: the method's current default iso value [1]",
     "modified_max_error": "two-layer lattice 1000/200: largest abs(rho/rho0 - 1) within h of the interface, modified",
     "standard_max_error": "the same with the standard density",
 }
@@ -113,6 +119,37 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
     cs = contrast_summary(contrast)
     rows.append(("density_contrast", "", "modified_max_error", cs["modified_max_error"]))
     rows.append(("density_contrast", "", "standard_max_error", cs["standard_max_error"]))
+    return pd.DataFrame(rows, columns=["scene", "method", "quantity", "value"])
+
+
+#: Summary "scene" of each iso-sweep case (:func:`sweep_summary`).
+SWEEP_SCENES = {"lattice": "iso_sweep_lattice", "frame": "iso_sweep_frame"}
+
+
+def sweep_summary(sweep) -> pd.DataFrame:
+    """The iso-sweep quantities of :data:`SUMMARY_QUANTITIES` per case and method.
+
+    Parameters
+    ----------
+    sweep : pandas.DataFrame
+        ``iso_sweep.csv`` (:func:`mpfluids.pipeline.measure.write_iso_sweep`): case,
+        method, iso, gap_d, overlap_d, free_surface_d, default_iso, best.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Long table: scene (:data:`SWEEP_SCENES` of the case), method, quantity, value.
+    """
+    rows = []
+    for (case, method), g in sweep.groupby(["case", "method"], sort=True):
+        scene = SWEEP_SCENES.get(case, f"iso_sweep_{case}")
+        total = g["gap_d"] + g["overlap_d"]
+        b = g.loc[total.idxmin()]
+        rows += [(scene, method, "sweep_min_defect_d", float(total.min())), (scene, method, "sweep_best_iso", float(b.iso)),
+                 (scene, method, "sweep_best_gap_d", float(b.gap_d)),
+                 (scene, method, "sweep_best_overlap_d", float(b.overlap_d)),
+                 (scene, method, "sweep_best_free_surface_d", float(b.free_surface_d)),
+                 (scene, method, "sweep_default_iso", float(g.default_iso.iloc[0]))]
     return pd.DataFrame(rows, columns=["scene", "method", "quantity", "value"])
 
 

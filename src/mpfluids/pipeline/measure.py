@@ -6,6 +6,7 @@ Files (under ``results/measure/``):
   :func:`measure_frame_files` (one extraction; the cut-away labels);
 - ``health/{scene}.csv``: :func:`write_health`;
 - ``density_contrast.csv``: :func:`write_density_contrast`;
+- ``iso_sweep.csv``: :func:`write_iso_sweep` (the baselines' gap and overlap against iso);
 - :func:`combine` -> ``interface.csv``, ``surfaces.csv``, ``phases.csv``, ``health.csv``,
   ``summary.csv`` (the numbers the report quotes) and ``metrics.nc``
   (:mod:`mpfluids.metrics.summary`).
@@ -32,12 +33,13 @@ from ..metrics.defects import section_labels
 from ..metrics.density_contrast import density_profile
 from ..metrics.extraction import measure_extraction
 from ..metrics.health import frame_health, drop_lost_particles
+from ..metrics.iso_sweep import SWEEP_METHODS, best_iso, flat_lattice, iso_sweep, sweep_isos
 from ..metrics.params import MeasureParams
-from ..metrics.summary import metrics_dataset, summarise, tidy_tables
-from ..surface import Mesh
+from ..metrics.summary import metrics_dataset, summarise, sweep_summary, tidy_tables
+from ..surface import Mesh, default_iso
 
 __all__ = ["particle_masses", "read_frame_inside", "read_phase_meshes", "measure_frame_files",
-           "health_table", "write_health", "write_density_contrast", "combine"]
+           "health_table", "write_health", "write_density_contrast", "SWEEP_ISOS", "write_iso_sweep", "combine"]
 
 
 def particle_masses(h5path, frame) -> np.ndarray:
@@ -237,7 +239,59 @@ def write_density_contrast(out_csv, *, rest_density=(1000.0, 200.0)) -> pd.DataF
     return df
 
 
-def combine(frame_jsons, health_csvs, contrast_csv, out_dir) -> dict:
+#: Iso values of the pipeline's sweep: log-spaced over the whole range, denser where the
+#: symmetric field of two touching phases crosses (about 0.5 at the interface).
+SWEEP_ISOS = np.unique(np.round(np.concatenate([sweep_isos(19), np.linspace(0.40, 0.62, 12)]), 4))
+
+
+def write_iso_sweep(frame_h5, out_csv, *, methods=SWEEP_METHODS, isos=SWEEP_ISOS, free_surface_margin: float = 1.0,
+                    lattice_counts=(16, 16, 12)) -> pd.DataFrame:
+    """Iso sweep of the per-phase baselines on the flat lattice interface and on one realistic frame -> CSV.
+
+    Parameters
+    ----------
+    frame_h5 : path-like
+        An H5Part file with a two- or more-phase frame (its first frame is used; particles
+        outside the stored container are left out).
+    out_csv : path-like
+    methods : sequence of str
+        Of :data:`mpfluids.metrics.iso_sweep.SWEEP_METHODS`.
+    isos : array_like
+        Iso values [1].
+    free_surface_margin : float
+        [support radii h], as the measure stage's.
+    lattice_counts : sequence of 3 int
+        Sites of the flat lattice (:func:`mpfluids.metrics.iso_sweep.flat_lattice`, d = 0.1 m, h = 2d).
+
+    Returns
+    -------
+    pandas.DataFrame
+        case ("lattice" or "frame"), case_name, method, iso, gap_d, overlap_d, free_surface_d,
+        interface_area, default_iso (the surface stage's current default), best (the rule's choice).
+    """
+    d_l = 0.1
+    pos, ph, area = flat_lattice(lattice_counts, particle_diameter=d_l)
+    fr, _, _ = read_frame_inside(frame_h5, 0)
+    cases = [("lattice", f"flat lattice {'x'.join(str(c) for c in lattice_counts)}, jitter 0.1 d", pos, ph,
+              np.array([1000.0, 200.0]), d_l, 2 * d_l, area),
+             ("frame", f"{Path(frame_h5).stem} t = {fr.time:.2f} s", fr.positions, fr.phase, fr.rest_density,
+              fr.particle_diameter, fr.support_radius, None)]
+    rows = []
+    for case, name, x, p, rest, d, h, a in cases:
+        for m in methods:
+            sweep = iso_sweep(x, p, rest, method=m, particle_diameter=d, support_radius=h, isos=isos,
+                              free_surface_margin=free_surface_margin * h, interface_area=a)
+            best = best_iso(sweep)["iso"]
+            iso0 = default_iso(m, particle_diameter=d, support_radius=h)
+            rows += [dict(case=case, case_name=name, method=m, **r, default_iso=iso0, best=r["iso"] == best)
+                     for r in sweep]
+    df = pd.DataFrame(rows)
+    with atomic_file(out_csv) as tmp:
+        df.to_csv(tmp, index=False)
+    return df
+
+
+def combine(frame_jsons, health_csvs, contrast_csv, out_dir, *, sweep_csv=None) -> dict:
     """Tidy tables, summary and netCDF from the per-job files.
 
     Parameters
@@ -250,6 +304,9 @@ def combine(frame_jsons, health_csvs, contrast_csv, out_dir) -> dict:
         :func:`write_density_contrast` table.
     out_dir : path-like
         Where ``{interface,phases,surfaces,health,summary}.csv`` and ``metrics.nc`` go.
+    sweep_csv : path-like, optional
+        :func:`write_iso_sweep` table; its minima join the summary
+        (:func:`mpfluids.metrics.summary.sweep_summary`).
 
     Returns
     -------
@@ -261,6 +318,8 @@ def combine(frame_jsons, health_csvs, contrast_csv, out_dir) -> dict:
     tables = tidy_tables(json.loads(Path(p).read_text()) for p in frame_jsons)
     tables["health"] = pd.concat([pd.read_csv(p) for p in health_csvs], ignore_index=True)
     tables["summary"] = summarise(tables["surfaces"], tables["phases"], tables["health"], pd.read_csv(contrast_csv))
+    if sweep_csv is not None:
+        tables["summary"] = pd.concat([tables["summary"], sweep_summary(pd.read_csv(sweep_csv))], ignore_index=True)
     for name, df in tables.items():
         with atomic_file(out_dir / f"{name}.csv") as tmp:
             df.to_csv(tmp, index=False)

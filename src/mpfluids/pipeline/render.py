@@ -15,7 +15,8 @@ import pandas as pd
 
 from ..io.atomic import atomic_dir, atomic_file
 from ..io.h5part import frame_times, read_frame
-from ..render.plots import compose_grid, plot_defects, plot_density_contrast, plot_health, section_figure
+from ..render.plots import (compose_grid, plot_defects, plot_density_contrast, plot_health, plot_iso_sweep,
+                            section_figure)
 from ..render.scene import render_panel
 from ..io.h5part import read_container
 from .measure import read_phase_meshes
@@ -189,14 +190,15 @@ def render_sections_figure(sections: dict, *, methods, frames, out_png, title: s
     return save_figure(fig, out_png)
 
 
-def render_plots(surfaces_csv, health_csv, contrast_csv, *, defects_png, health_png, contrast_png) -> list:
-    """The metric plots: gap and overlap over time, simulation health, density contrast (Figure 2).
+def render_plots(surfaces_csv, health_csv, contrast_csv, sweep_csv, *, defects_png, health_png, contrast_png,
+                 sweep_png) -> list:
+    """The metric plots: gap and overlap over time, simulation health, density contrast (Figure 2), iso sweep.
 
     Parameters
     ----------
-    surfaces_csv, health_csv, contrast_csv : path-like
-        ``surfaces.csv``, ``health.csv`` and ``density_contrast.csv`` of the measure stage.
-    defects_png, health_png, contrast_png : path-like
+    surfaces_csv, health_csv, contrast_csv, sweep_csv : path-like
+        ``surfaces.csv``, ``health.csv``, ``density_contrast.csv`` and ``iso_sweep.csv`` of the measure stage.
+    defects_png, health_png, contrast_png, sweep_png : path-like
 
     Returns
     -------
@@ -204,4 +206,4 @@ def render_plots(surfaces_csv, health_csv, contrast_csv, *, defects_png, health_
     """
     return [save_figure(plot(pd.read_csv(table)), out)
             for plot, table, out in ((plot_defects, surfaces_csv, defects_png), (plot_health, health_csv, health_png),
-                                     (plot_density_contrast, contrast_csv, contrast_png))]
+                                     (plot_density_contrast, contrast_csv, contrast_png), (plot_iso_sweep, sweep_csv, sweep_png))]

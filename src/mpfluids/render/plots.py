@@ -17,14 +17,15 @@ from matplotlib.patches import Patch  # noqa: E402
 from ..metrics.defects import LABEL_FREE_SHELL, LABEL_GAP, LABEL_OVERLAP  # noqa: E402
 
 __all__ = ["SECTION_COLOURS", "METHOD_STYLE", "compose_grid", "section_figure", "plot_defects", "plot_health",
-           "plot_density_contrast"]
+           "plot_density_contrast", "plot_iso_sweep"]
 
 #: Cut-away colours of the non-phase labels (see :mod:`mpfluids.metrics.defects`).
 SECTION_COLOURS = {"outside": (1.0, 1.0, 1.0), "gap": (1.0, 0.0, 1.0), "overlap": (0.0, 0.0, 0.0),
                    "free_shell": (0.93, 0.82, 0.93)}
 
 #: (colour, marker) of each method in the plots; others are drawn black with "x".
-METHOD_STYLE = {"symmetric": ("tab:red", "o"), "anisotropic": ("tab:blue", "s"), "multiphase": ("tab:green", "^")}
+METHOD_STYLE = {"symmetric": ("tab:red", "o"), "anisotropic": ("tab:blue", "s"), "multiphase": ("tab:green", "^"),
+                "partition": ("tab:purple", "D")}
 
 
 def _label_grid(axes, row_labels, col_labels, *, fontsize: int, row_suffix: str = ""):
@@ -234,4 +235,46 @@ def plot_density_contrast(profile, *, dpi: int = 110):
     ax.set_title("Density across a 1000/200 interface (lattice, h = 2d)", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+    return _layout(fig, dpi)
+
+
+def plot_iso_sweep(sweep, *, dpi: int = 110):
+    """Gap and overlap [d] of the per-phase baselines against their iso: lattice and realistic frame.
+
+    Parameters
+    ----------
+    sweep : pandas.DataFrame
+        ``iso_sweep.csv`` (:func:`mpfluids.pipeline.measure.write_iso_sweep`): case,
+        case_name, method, iso, gap_d, overlap_d [d], default_iso, best.
+    dpi : int
+        As in :func:`plot_defects`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per case; gap solid, overlap dashed; the method's current default iso a
+        dotted vertical line, the iso minimising gap + overlap a filled marker on the sum.
+    """
+    cases = list(dict.fromkeys(sweep["case"]))
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.0), squeeze=False)
+    for ax, case in zip(axes[0], cases):
+        g = sweep[sweep.case == case]
+        for m, gm in g.groupby("method", sort=False):
+            c, mk = METHOD_STYLE.get(m, ("k", "x"))
+            gm = gm.sort_values("iso")
+            ax.plot(gm["iso"], gm["gap_d"], "-", color=c, label=f"{m}: gap")
+            ax.plot(gm["iso"], gm["overlap_d"], "--", color=c, label=f"{m}: overlap")
+            ax.axvline(float(gm["default_iso"].iloc[0]), color=c, ls=":", lw=1.2)
+            b = gm[gm["best"]].iloc[0]
+            ax.plot([b["iso"]], [b["gap_d"] + b["overlap_d"]], marker=mk, color=c, ms=8, ls="none",
+                    label=f"{m}: min gap + overlap {b['gap_d'] + b['overlap_d']:.3g} d at iso {b['iso']:.3g}")
+        ax.set_xscale("log")
+        ax.set_xlabel("iso value [1] (dotted: current default)", fontsize=8)
+        ax.set_ylabel("volume / interface area [d]", fontsize=8)
+        ax.set_title(str(g["case_name"].iloc[0]), fontsize=9)
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3, which="both")
+        ax.tick_params(labelsize=7)
+        ax.legend(fontsize=6.5, loc="upper center")
+    fig.suptitle("No iso closes the interface: gap and overlap of the per-phase baselines against iso", fontsize=10)
     return _layout(fig, dpi)

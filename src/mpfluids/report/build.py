@@ -17,7 +17,8 @@ import pandas as pd
 import yaml
 
 from ..metrics.params import MeasureParams
-from ..metrics.summary import SUMMARY_QUANTITIES
+from ..metrics.iso_sweep import ISO_RULE
+from ..metrics.summary import SUMMARY_QUANTITIES, SWEEP_SCENES
 from ..render.paper import PAPER_SCENES
 from ..surface import calibration
 
@@ -27,7 +28,9 @@ __all__ = ["THRESHOLDS", "STAGE_ORDER", "Claim", "evaluate_claims", "claims_tabl
 THRESHOLDS = dict(
     defect_present=0.05,   # a gap/overlap thicker than 0.05 d counts as present
     defect_absent=0.05,    # ... and thinner than 0.05 d as absent
-    smoother_ratio=0.9,    # roughness at most 0.9 x the symmetric one counts as smoother
+    smoother_ratio=0.9,    # normal noise at most 0.9 x the symmetric one counts as smoother
+    free_surface=0.1,      # partition: median free-surface displacement within 0.1 d of the reference
+    volume=0.05,           # partition: every phase's volume within 5 %
     density_sharp=0.02,    # modified density within 2 % of rho0 next to the interface: jump kept
     density_smeared=0.10,  # standard density off by more than 10 %: smeared
     layered=0.10,          # heavier-above-lighter pair fraction below 0.10 in the last frame: layered
@@ -74,7 +77,10 @@ def _lookup(summary):
 
 
 def evaluate_claims(summary, scenes, methods) -> list:
-    """The paper's six claims, each with what we measured and a verdict by :data:`THRESHOLDS`.
+    """The paper's six claims (and claim 7, this project's ``partition``), each measured and judged by :data:`THRESHOLDS`.
+
+    Claims 1 and 2 are judged on the iso sweep (summary scenes
+    :data:`mpfluids.metrics.summary.SWEEP_SCENES`), claim 4 on the normal noise.
 
     Parameters
     ----------
@@ -117,22 +123,37 @@ def evaluate_claims(summary, scenes, methods) -> list:
         return np.isfinite(val(s, m, "gap_thickness_d")) and np.isfinite(val(s, m, "overlap_thickness_d"))
 
     note = " (scenes with a liquid-liquid interface in an extracted frame; n/a: none)"
-    # 1 symmetric: overlaps and voids
+    sweeps = [sc for sc in SWEEP_SCENES.values() if any(k[0] == sc for k in S)]
+
+    def sweep_quote(method):
+        return "; ".join(
+            f"{sc.replace('iso_sweep_', '')}: min gap + overlap {fmt(val(sc, method, 'sweep_min_defect_d'))} d "
+            f"at iso {fmt(val(sc, method, 'sweep_best_iso'))} (gap {fmt(val(sc, method, 'sweep_best_gap_d'))}, "
+            f"overlap {fmt(val(sc, method, 'sweep_best_overlap_d'))})" for sc in sweeps)
+
+    def sweep_keys(method):
+        return [(sc, method, q) for sc in sweeps for q in ("sweep_min_defect_d", "sweep_best_iso", "sweep_best_gap_d",
+                                                           "sweep_best_overlap_d")]
+
+    sweep_rule = (f"no iso closes the interface: the smallest gap + overlap over the iso sweep > "
+                  f"{T['defect_present']} d, on the flat lattice and on the realistic frame")
+    # 1 symmetric: overlaps and voids, whatever its iso
     if "symmetric" in methods:
         keys = [(s, "symmetric", q) for s in scenes for q in ("gap_thickness_d", "overlap_thickness_d")]
-        ok = [s for s in scenes if has_interface(s, "symmetric")]
-        flags = [val(s, "symmetric", "gap_thickness_d") > T["defect_present"] for s in ok] + \
-                [val(s, "symmetric", "overlap_thickness_d") > T["defect_present"] for s in ok]
+        flags = [val(sc, "symmetric", "sweep_min_defect_d") > T["defect_present"] for sc in sweeps]
         claims.append(Claim(1, "Symmetric kernels leave overlaps and voids at the interfaces (Fig. 7a)",
-                            quote(keys), verdict(flags),
-                            f"gap and overlap each > {T['defect_present']} d in every scene{note}", keys))
-    # 2 anisotropic per phase: voids
+                            sweep_quote("symmetric") + " || at the default iso: " + quote(keys), verdict(flags),
+                            sweep_rule + " (scene values quoted, not judged)", sweep_keys("symmetric") + keys))
+    # 2 anisotropic per phase: voids, whatever its iso
     if "anisotropic" in methods:
         keys = [(s, "anisotropic", "gap_thickness_d") for s in scenes]
-        flags = [val(s, "anisotropic", "gap_thickness_d") > T["defect_present"] for s in scenes
-                 if has_interface(s, "anisotropic")]
+        flags = [val(sc, "anisotropic", "sweep_min_defect_d") > T["defect_present"]
+                 and val(sc, "anisotropic", "sweep_best_gap_d") > val(sc, "anisotropic", "sweep_best_overlap_d")
+                 for sc in sweeps]
         claims.append(Claim(2, "Per-phase anisotropic kernels leave noticeable voids at the interfaces (Figs. 7b, 8a)",
-                            quote(keys), verdict(flags), f"gap > {T['defect_present']} d in every scene{note}", keys))
+                            sweep_quote("anisotropic") + " || at the default iso: " + quote(keys), verdict(flags),
+                            sweep_rule + ", the gap larger than the overlap there (voids); scene values quoted, "
+                            "not judged", sweep_keys("anisotropic") + keys))
     # 3 multiphase: neither
     if "multiphase" in methods:
         keys = [(s, "multiphase", q) for s in scenes for q in ("gap_thickness_d", "overlap_thickness_d")]
@@ -141,15 +162,16 @@ def evaluate_claims(summary, scenes, methods) -> list:
         claims.append(Claim(3, "The multiphase method has neither voids nor overlaps (Figs. 7c, 8b)",
                             quote(keys), verdict(flags),
                             f"gap and overlap both < {T['defect_absent']} d in every scene{note}", keys))
-    # 4 smoother than symmetric
+    # 4 smoother than symmetric: normal noise at the particle scale
     others = [m for m in ("anisotropic", "multiphase") if m in methods]
     if "symmetric" in methods and others:
-        keys = [(s, m, "roughness_deg") for s in scenes for m in ["symmetric"] + others]
-        flags = [val(s, m, "roughness_deg") <= T["smoother_ratio"] * val(s, "symmetric", "roughness_deg")
+        keys = [(s, m, "normal_noise_deg") for s in scenes for m in ["symmetric"] + others]
+        flags = [val(s, m, "normal_noise_deg") <= T["smoother_ratio"] * val(s, "symmetric", "normal_noise_deg")
                  for s in scenes for m in others]
         claims.append(Claim(4, "Anisotropic and multiphase surfaces are smoother than symmetric ones",
                             quote(keys), verdict(flags),
-                            f"RMS normal angle <= {T['smoother_ratio']} x symmetric, every scene and method", keys))
+                            f"normal noise (RMS angle between vertex normals and their mean within h) <= "
+                            f"{T['smoother_ratio']} x symmetric's, every scene and method", keys))
     # 5 density contrast
     keys = [("density_contrast", "", "modified_max_error"), ("density_contrast", "", "standard_max_error")]
     mod, std = val(*keys[0]), val(*keys[1])
@@ -174,15 +196,29 @@ def evaluate_claims(summary, scenes, methods) -> list:
                         "; ".join(parts), v,
                         f"last-frame wrong-order fraction < {T['layered']}, mean heights ordered by density and "
                         "no particle lost, every scene (partly: closer to layered than at the start)", keys))
+    # 7 this project's method
+    if "partition" in methods:
+        keys = [(s, "partition", q) for s in scenes for q in ("gap_thickness_d", "overlap_thickness_d",
+                                                              "free_surface_median_d", "volume_error_max_abs")]
+        flags = [val(s, "partition", "gap_thickness_d") + val(s, "partition", "overlap_thickness_d")
+                 < T["defect_absent"] and abs(val(s, "partition", "free_surface_median_d")) <= T["free_surface"]
+                 and val(s, "partition", "volume_error_max_abs") <= T["volume"] for s in scenes
+                 if has_interface(s, "partition")]
+        claims.append(Claim(7, "(this project, not the paper) `partition`: no gap, no overlap, free surface where "
+                            "the particles end, every phase keeps its volume",
+                            quote(keys), verdict(flags),
+                            f"gap + overlap < {T['defect_absent']} d, abs(free surface) <= {T['free_surface']} d and "
+                            f"max abs volume error <= {T['volume']}, every scene{note}", keys))
     return claims
 
 
-_QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "roughness_deg": "roughness [deg]"}
+_QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "normal_noise_deg": "normal noise [deg]",
+          "free_surface_median_d": "free surface [d]", "volume_error_max_abs": "max abs volume error"}
 
 
 #: Rules in pipeline order (the runtimes table).
 STAGE_ORDER = ["simulate", "extract", "measure_frame", "measure_health", "measure_density_contrast",
-                "measure_tables", "render_scene", "render_sections", "render_plots"]
+                "measure_iso_sweep", "measure_tables", "render_scene", "render_sections", "render_plots"]
 
 
 def _table(header, rows) -> str:
@@ -257,6 +293,14 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
     md.append(_table(["#", "Claim", "What we measured", "Verdict", "Rule (thresholds in code)"],
                      [(c.number, c.text, c.measured, f"**{c.verdict}**", c.rule) for c in claims]))
     md.append("")
+    md.append("Rules of the verdicts (thresholds in `mpfluids.report.build.THRESHOLDS`):\n")
+    for c in claims:
+        md.append(f"- Claim {c.number}: {c.rule}.")
+    md.append(f"\nClaims 1 and 2 are about the baselines, not about one iso value: they are judged on the iso sweep "
+              "(figure *Iso sweep* below), where the claim holds if **no** iso value closes the interface. The "
+              "scene values at the default iso are quoted beside them. Claim 4 is judged by the normal noise at "
+              "the particle scale, the metric that ranks the methods as the error against the true normals does "
+              "on the lattice cases (`tests/test_metrics_smoothness.py`).\n")
     failed = [c for c in claims if c.verdict != CONFIRMED]
     if failed:
         md.append("Where a claim does not (fully) hold: " + "; ".join(
@@ -288,14 +332,19 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         "- **Free-surface displacement**: per grid column, topmost crossing of the union of the method's phases "
         "minus that of the reference, median over columns, in d (negative: inside the reference).\n"
         "- **Volume error**: enclosed mesh volume / (n_k m_k / rho0_k) - 1 per phase.\n"
-        "- **Roughness**: RMS angle between area-weighted vertex normals across every mesh edge [deg].\n"
+        "- **Normal noise** (smoothness at the particle scale): per vertex, the angle between its area-weighted "
+        "normal and the area-weighted mean of the vertex normals of the same mesh within one support radius h; "
+        "RMS over the vertices weighted by their areas, over all phase meshes weighted by mesh area [deg]. 0 on a "
+        "plane, h / (2R) rad on a sphere of radius R; it does not grow with the mesh resolution (the edge-angle "
+        "roughness it replaces did).\n"
         "- **Separation**: fraction of (heavier, lighter) particle pairs with the heavier one higher: 0 layered by "
         "density, 1 reversed, about 0.5 mixed.\n"
-        f"- **Iso values**: symmetric {calibration.ISO_SYMMETRIC} (calibrated on a resting lattice so that the flat "
-        "free surface lies half a spacing beyond the top layer); anisotropic "
-        f"{calibration.ISO_ANISOTROPIC}: it **could not be calibrated** to that target (its centre smoothing pulls "
-        f"the surface in by about 0.7 d even at the kernel tails) and uses the floor {calibration.ISO_FLOOR}; "
-        "multiphase uses the paper's eps = 0.01 on the signed field.\n")
+        f"- **Iso values** used in the scenes: symmetric {calibration.ISO_SYMMETRIC} (calibrated on a resting lattice "
+        "so that the flat free surface lies half a spacing beyond the top layer); anisotropic "
+        f"{calibration.ISO_ANISOTROPIC} (that target is out of its reach, its centre smoothing pulls the surface in "
+        f"by about 0.7 d even at the kernel tails: the floor {calibration.ISO_FLOOR}); multiphase uses the paper's "
+        "eps = 0.01 on the signed field; partition its own all-phase iso (free surface at the outer centres + d/2). "
+        f"**Default-iso rule of the baselines** (section *Iso sweep*): {ISO_RULE}.\n")
 
     md.append("## Scenes against the paper (Tables 1 and 2)\n")
     rows = []
@@ -325,10 +374,13 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         for m in methods:
             rows.append((s, m, *(fmt(S.get((s, m, q))) for q in ("gap_thickness_d", "gap_thickness_max_d",
                                                                   "overlap_thickness_d", "overlap_thickness_max_d",
-                                                                  "free_surface_median_d", "volume_error_max_abs",
-                                                                  "roughness_deg"))))
+                                                                  "free_surface_median_d", "volume_error_min",
+                                                                  "volume_error_max", "normal_noise_deg"))))
     md.append(_table(["Scene", "Method", "gap [d] mean", "gap [d] max", "overlap [d] mean", "overlap [d] max",
-                      "free surface [d]", "max abs volume error", "roughness [deg]"], rows))
+                      "free surface [d]", "volume error min", "volume error max", "normal noise [deg]"], rows))
+    md.append("\nVolume error: mesh volume / particle volume - 1 over the phases and frames (negative: the mesh "
+              "encloses less than the particles). The paper's `multiphase` is run as the paper describes it; its "
+              "free-surface shrink and volume loss are the columns above.")
     md.append("")
     md.append("Per phase pair (mean over the extracted frames; from `interface.csv`):\n")
     pairs = interface.groupby(["scene", "method", "pair", "phase_a", "phase_b"])[
@@ -337,6 +389,25 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
                      [(r.scene, r.method, f"{r.phase_a}-{r.phase_b}", fmt(r.gap_thickness_d),
                        fmt(r.overlap_thickness_d), fmt(r.interface_area)) for r in pairs.itertuples()]))
     md.append("")
+
+    sweeps = [sc for sc in SWEEP_SCENES.values() if any(k[0] == sc for k in S)]
+    if sweeps:
+        md.append("## Iso sweep: fair baselines\n")
+        md.append("Gap and overlap of the per-phase baselines at every iso from 0.01 to 0.95 (log-spaced, denser "
+                  "around 0.5), on a flat jittered two-layer lattice and on a committed realistic frame of this "
+                  "project's two-phase dam break (`tests/data/frames/dam_break_2phase.h5`), from "
+                  "`measure/iso_sweep.csv`. The minimum of gap + overlap over the sweep is what claims 1 and 2 are "
+                  f"judged by. Default-iso rule: {ISO_RULE}; the rule's iso is the *best iso* on the lattice.\n")
+        rows = []
+        for sc in sweeps:
+            for m in methods:
+                if (sc, m, "sweep_min_defect_d") in S:
+                    rows.append((sc.replace("iso_sweep_", ""), m, *(fmt(S.get((sc, m, q))) for q in (
+                        "sweep_default_iso", "sweep_best_iso", "sweep_min_defect_d", "sweep_best_gap_d",
+                        "sweep_best_overlap_d", "sweep_best_free_surface_d"))))
+        md.append(_table(["Case", "Method", "current default iso", "best iso (rule)", "min gap + overlap [d]",
+                          "gap there [d]", "overlap there [d]", "free surface there [d]"], rows))
+        md.append("")
 
     md.append("## Simulation health\n")
     rows = []
@@ -358,7 +429,8 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
             md.append(f"Cut-away (phase colours; gap magenta, overlap black, unclaimed within h of the free surface "
                       f"pale):\n\n![{s} sections]({figs[f'sections_{s}']})\n")
     for name, title in (("plot_defects", "Gap and overlap over time"), ("plot_health", "Simulation health over time"),
-                        ("plot_density_contrast", "Density contrast (Figure 2)")):
+                        ("plot_density_contrast", "Density contrast (Figure 2)"),
+                        ("plot_iso_sweep", "Iso sweep: gap and overlap of the baselines against iso")):
         if name in figs:
             md.append(f"### {title}\n\n![{title}]({figs[name]})\n")
 

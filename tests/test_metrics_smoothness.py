@@ -1,0 +1,143 @@
+"""Smoothness metrics against known geometry (issue 11, part 3).
+
+Known answers: analytic planes and spheres (normal noise 0 on a plane, about h / (2R) rad
+on a sphere of radius R; errors against the exact normals and distances ~0), the same
+meshes with random vertex noise (the noise metric grows with it), and on the lattice
+cases of known interface geometry (flat, wavy, droplet) the ranking of the four surface
+methods by the error of their normals against the true interface normal: the
+particle-scale normal noise, which needs no truth, must rank them the same way.
+"""
+
+import numpy as np
+import pytest
+import pyvista as pv
+
+import surface_cases as sc
+from mpfluids.metrics.smoothness import combined_rms, normal_noise, truth_errors, vertex_normals
+from mpfluids.surface import METHODS, Mesh, extract_surfaces
+from test_surface_partition import true_interface, wavy
+
+R = 1.0
+
+
+def sphere_mesh(radius=R, subdivisions=5):
+    s = pv.Icosphere(radius=radius, nsub=subdivisions)
+    return Mesh(np.asarray(s.points, dtype=np.float64), np.asarray(s.faces.reshape(-1, 4)[:, 1:], dtype=np.int64))
+
+
+def plane_mesh(n=60, size=2.0):
+    x = np.linspace(0, size, n)
+    xx, yy = np.meshgrid(x, x, indexing="ij")
+    v = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(n * n)])
+    i = np.arange(n - 1)
+    a = (i[:, None] * n + i[None, :]).ravel()
+    f = np.concatenate([np.column_stack([a, a + n, a + 1]), np.column_stack([a + 1, a + n, a + n + 1])])
+    return Mesh(v, f)
+
+
+def sphere_truth(p):
+    r = np.linalg.norm(p, axis=1)
+    return r - R, p / r[:, None]
+
+
+def jiggle(mesh, sigma, seed=0):
+    rng = np.random.default_rng(seed)
+    return Mesh(mesh.vertices + rng.normal(0.0, sigma, mesh.vertices.shape), mesh.faces)
+
+
+def test_plane_has_no_normal_noise_and_upward_normals():
+    m = plane_mesh()
+    noise, area = normal_noise(m, radius=0.2)
+    assert noise == pytest.approx(0.0, abs=1e-6)
+    assert area == pytest.approx(4.0, rel=1e-9)
+    vn, _ = vertex_normals(m)
+    assert np.allclose(vn, [0, 0, 1])
+
+
+def test_sphere_noise_is_the_curvature_term_and_truth_errors_vanish():
+    m = sphere_mesh()
+    h = 0.1
+    noise, _ = normal_noise(m, radius=h)
+    # The mean normal over a cap of radius h deviates from the vertex normal by 0 at the cap's
+    # centre; the RMS over the sphere is the residual of the cap's discretisation: well under
+    # the angle the cap spans (h / R rad).
+    assert noise < np.degrees(h / R) / 4
+    e = truth_errors(m, sphere_truth)
+    assert e["normal_rms_deg"] < 0.5
+    assert e["distance_rms"] < 2e-3 * R  # chords of an icosphere of 20 480 triangles
+    assert e["area"] == pytest.approx(4 * np.pi * R**2, rel=0.01)
+
+
+def test_noise_and_truth_errors_grow_with_vertex_noise():
+    m = sphere_mesh(subdivisions=4)
+    h = 0.15
+    sigmas = [0.0, 0.003, 0.01, 0.03]
+    noise = [normal_noise(jiggle(m, s), radius=h)[0] for s in sigmas]
+    err = [truth_errors(jiggle(m, s), sphere_truth) for s in sigmas]
+    assert all(a < b for a, b in zip(noise, noise[1:])), noise
+    assert all(a["normal_rms_deg"] < b["normal_rms_deg"] for a, b in zip(err, err[1:]))
+    assert err[-1]["distance_rms"] == pytest.approx(0.03, rel=0.2)  # the radial part of an isotropic sigma
+
+
+def test_select_and_combined_rms():
+    m = plane_mesh()
+    n, a = normal_noise(m, radius=0.2, select=lambda p: p[:, 0] < 1.0)
+    assert n == pytest.approx(0.0, abs=1e-6) and a == pytest.approx(2.0, rel=0.05)
+    assert combined_rms([(3.0, 1.0), (4.0, 0.0), (float("nan"), 2.0)]) == pytest.approx(3.0)
+    assert np.isnan(combined_rms([]))
+    with pytest.raises(ValueError, match="radius"):
+        normal_noise(m, radius=0.0)
+    with pytest.raises(ValueError, match="select"):
+        truth_errors(m, sphere_truth, select=np.ones(3, dtype=bool))
+
+
+CASES = {"flat": sc.flat_interface, "wavy": wavy, "droplet": sc.droplet}
+
+
+def interface_vertices(case):
+    """Vertices of phase 0's mesh within d of the true interface, away from the walls and free surface."""
+    def select(p):
+        off, _ = true_interface(case, p)
+        sel = np.abs(off) < case.d
+        if case.name != "droplet":
+            w = 2 * case.h + case.d
+            sel &= np.all((p[:, :2] > w) & (p[:, :2] < case.size[:2] - w), axis=1)
+        return sel
+    return select
+
+
+def ranks(values):
+    return np.argsort(np.argsort(values))
+
+
+@pytest.fixture(scope="module")
+def smoothness():
+    out = {}
+    for name, make in CASES.items():
+        case = make()
+        truth = lambda p, case=case: true_interface(case, p)  # noqa: E731
+        for m in METHODS:
+            res = extract_surfaces(case.positions, case.phase, case.rest_density, method=m,
+                                   particle_diameter=case.d, support_radius=case.h)
+            mesh = res.meshes[0]
+            sel = interface_vertices(case)
+            out[(name, m)] = dict(truth=truth_errors(mesh, truth, select=sel)["normal_rms_deg"],
+                                  noise=normal_noise(mesh, radius=case.h, select=sel)[0])
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(CASES))
+def test_particle_scale_noise_ranks_the_methods_as_the_truth_does(smoothness, name):
+    """Criterion (can fail): Spearman rank correlation >= 0.8 between the truth-based normal
+    error and the normal noise over the four methods (at most one swap of neighbours in the
+    ranking), and the method with the largest truth error also has the largest noise."""
+    methods = list(METHODS)
+    truth = np.array([smoothness[(name, m)]["truth"] for m in methods])
+    noise = np.array([smoothness[(name, m)]["noise"] for m in methods])
+    assert np.all(np.isfinite(truth)) and np.all(np.isfinite(noise)), (truth, noise)
+    rt, rn = ranks(truth), ranks(noise)
+    n = len(methods)
+    rho = 1 - 6 * np.sum((rt - rn) ** 2) / (n * (n * n - 1))
+    assert rho >= 0.8, dict(zip(methods, zip(truth.round(2), noise.round(2))))
+    assert np.argmax(truth) == np.argmax(noise), dict(zip(methods, zip(truth.round(2), noise.round(2))))
