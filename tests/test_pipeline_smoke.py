@@ -14,7 +14,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
 
-N_CLAIMS = 6
+N_CLAIMS = 7  # the paper's six and this project's partition
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +49,8 @@ def expected_files(cfg, out):
                 if m in plan.figure(s)["methods"]:
                     files.append(out / "render" / s / "panels" / f"{m}_{f}.png")
     files += [out / "report" / "report.md", out / "report" / "claims.csv"]
+    files += [out / "measure" / "iso_sweep.csv", out / "render" / "plots" / "iso_sweep.png",
+              out / "report" / "figures" / "plot_iso_sweep.png"]
     files += [out / "report" / "figures" / f"{k}.png" for k in plan.report_inputs(str(out))
               if k.startswith(("figure_", "sections_", "plot_"))]
     return files
@@ -96,7 +98,7 @@ def test_report_numbers_equal_the_metrics_tables(run):
     # the summary is itself consistent with the tidy tables
     surf = pd.read_csv(out / "measure" / "surfaces.csv")
     for (s, m), g in surf.groupby(["scene", "method"]):
-        for q in ("gap_thickness_d", "overlap_thickness_d", "roughness_deg"):
+        for q in ("gap_thickness_d", "overlap_thickness_d", "normal_noise_deg"):
             assert value[(s, m, q)] == pytest.approx(g[q].mean(), nan_ok=True)
     health = pd.read_csv(out / "measure" / "health.csv")
     for s, g in health.groupby("scene"):

@@ -322,7 +322,7 @@ class InterfaceDefects:
 
 
 def interface_defects(inside, fluid, grid: Grid, *, free_surface_margin: float = 0.0,
-                      subsamples: int = SUBSAMPLES) -> InterfaceDefects:
+                      subsamples: int = SUBSAMPLES, region=None) -> InterfaceDefects:
     """Gap and overlap volumes of per-phase implicit functions, in total and per phase pair.
 
     Parameters
@@ -338,6 +338,9 @@ def interface_defects(inside, fluid, grid: Grid, *, free_surface_margin: float =
         gap [m], non-negative; 0 is the literal definition.
     subsamples : int
         Points per axis of a sample's cube where its neighbours are claimed differently, >= 1.
+    region : bool ndarray, shape ``grid.shape``, optional
+        :func:`deep_region` of ``fluid`` when already computed (an iso sweep measures many
+        ``inside`` against one fluid); ``free_surface_margin`` is then unused.
 
     Returns
     -------
@@ -346,7 +349,10 @@ def interface_defects(inside, fluid, grid: Grid, *, free_surface_margin: float =
     inside, fluid = _check_grid_fields(inside, fluid, grid)
     if not (isinstance(subsamples, (int, np.integer)) and subsamples >= 1):
         raise ValueError(f"subsamples must be an integer >= 1, got {subsamples!r}")
-    region = deep_region(fluid, grid, free_surface_margin=free_surface_margin)
+    if region is None:
+        region = deep_region(fluid, grid, free_surface_margin=free_surface_margin)
+    elif np.shape(region) != tuple(grid.shape):
+        raise ValueError(f"region must have the grid's shape {tuple(grid.shape)}, got {np.shape(region)}")
     inside = np.ascontiguousarray(inside, dtype=np.float32)
     fluid = np.ascontiguousarray(fluid, dtype=np.float32)
     n = inside.shape[0]

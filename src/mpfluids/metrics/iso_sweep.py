@@ -19,7 +19,8 @@ import numpy as np
 
 from ..lattice import lattice_indices, lattice_sites
 from ..surface import default_iso, extract_surfaces
-from .defects import free_surface_displacement, interface_defects, phase_colour_fields, reference_interface_areas
+from .defects import (deep_region, free_surface_displacement, interface_defects, phase_colour_fields,
+                      reference_interface_areas)
 
 __all__ = ["SWEEP_METHODS", "ISO_RULE", "sweep_isos", "flat_lattice", "iso_sweep", "best_iso"]
 
@@ -140,10 +141,11 @@ def iso_sweep(positions, phase, rest_density, *, method: str, particle_diameter:
     del fields
     if not interface_area > 0:
         raise ValueError("the particles have no liquid-liquid interface to sweep")
+    region = deep_region(fluid, grid, free_surface_margin=free_surface_margin)
     rows = []
     for iso in isos:
         inside = raw - np.float32(iso)
-        dfx = interface_defects(inside, fluid, grid, free_surface_margin=free_surface_margin, subsamples=subsamples)
+        dfx = interface_defects(inside, fluid, grid, subsamples=subsamples, region=region)
         fs = free_surface_displacement(inside, fluid, grid)
         rows.append(dict(iso=float(iso), gap_d=dfx.gap_volume / interface_area / d,
                          overlap_d=dfx.overlap_volume / interface_area / d, free_surface_d=fs["median"] / d,

@@ -142,7 +142,7 @@ def evaluate_claims(summary, scenes, methods) -> list:
         keys = [(s, "symmetric", q) for s in scenes for q in ("gap_thickness_d", "overlap_thickness_d")]
         flags = [val(sc, "symmetric", "sweep_min_defect_d") > T["defect_present"] for sc in sweeps]
         claims.append(Claim(1, "Symmetric kernels leave overlaps and voids at the interfaces (Fig. 7a)",
-                            sweep_quote("symmetric") + " || at the default iso: " + quote(keys), verdict(flags),
+                            sweep_quote("symmetric") + "; at the default iso: " + quote(keys), verdict(flags),
                             sweep_rule + " (scene values quoted, not judged)", sweep_keys("symmetric") + keys))
     # 2 anisotropic per phase: voids, whatever its iso
     if "anisotropic" in methods:
@@ -151,7 +151,7 @@ def evaluate_claims(summary, scenes, methods) -> list:
                  and val(sc, "anisotropic", "sweep_best_gap_d") > val(sc, "anisotropic", "sweep_best_overlap_d")
                  for sc in sweeps]
         claims.append(Claim(2, "Per-phase anisotropic kernels leave noticeable voids at the interfaces (Figs. 7b, 8a)",
-                            sweep_quote("anisotropic") + " || at the default iso: " + quote(keys), verdict(flags),
+                            sweep_quote("anisotropic") + "; at the default iso: " + quote(keys), verdict(flags),
                             sweep_rule + ", the gap larger than the overlap there (voids); scene values quoted, "
                             "not judged", sweep_keys("anisotropic") + keys))
     # 3 multiphase: neither
