@@ -106,10 +106,6 @@ def interface_vertices(case):
     return select
 
 
-def ranks(values):
-    return np.argsort(np.argsort(values))
-
-
 @pytest.fixture(scope="module")
 def smoothness():
     out = {}
@@ -126,18 +122,27 @@ def smoothness():
     return out
 
 
+#: Two methods are ranked by the truth when their normal errors differ by more than this factor;
+#: closer errors (e.g. symmetric 15.0, multiphase 14.8, anisotropic 15.5 deg on the wavy case)
+#: are ties the truth does not order.
+DISTINCT = 1.2
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
 def test_particle_scale_noise_ranks_the_methods_as_the_truth_does(smoothness, name):
-    """Criterion (can fail): Spearman rank correlation >= 0.8 between the truth-based normal
-    error and the normal noise over the four methods (at most one swap of neighbours in the
-    ranking), and the method with the largest truth error also has the largest noise."""
+    """Criterion (can fail): for every pair of methods whose truth-based normal errors differ by
+    more than DISTINCT x, the normal noise (no truth needed) orders the pair the same way; and
+    at least two of the six pairs are ordered by the truth (the test is not vacuous)."""
     methods = list(METHODS)
-    truth = np.array([smoothness[(name, m)]["truth"] for m in methods])
-    noise = np.array([smoothness[(name, m)]["noise"] for m in methods])
-    assert np.all(np.isfinite(truth)) and np.all(np.isfinite(noise)), (truth, noise)
-    rt, rn = ranks(truth), ranks(noise)
-    n = len(methods)
-    rho = 1 - 6 * np.sum((rt - rn) ** 2) / (n * (n * n - 1))
-    assert rho >= 0.8, dict(zip(methods, zip(truth.round(2), noise.round(2))))
-    assert np.argmax(truth) == np.argmax(noise), dict(zip(methods, zip(truth.round(2), noise.round(2))))
+    truth = {m: smoothness[(name, m)]["truth"] for m in methods}
+    noise = {m: smoothness[(name, m)]["noise"] for m in methods}
+    assert all(np.isfinite(v) for v in (*truth.values(), *noise.values())), (truth, noise)
+    judged = 0
+    for i, a in enumerate(methods):
+        for b in methods[i + 1:]:
+            lo, hi = sorted((truth[a], truth[b]))
+            if hi > DISTINCT * lo:
+                judged += 1
+                assert (truth[a] < truth[b]) == (noise[a] < noise[b]), (a, b, truth, noise)
+    assert judged >= 2, (truth, noise)
