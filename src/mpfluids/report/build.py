@@ -397,7 +397,9 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
                   "around 0.5), on a flat jittered two-layer lattice and on a committed realistic frame of this "
                   "project's two-phase dam break (`tests/data/frames/dam_break_2phase.h5`), from "
                   "`measure/iso_sweep.csv`. The minimum of gap + overlap over the sweep is what claims 1 and 2 are "
-                  f"judged by. Default-iso rule: {ISO_RULE}; the rule's iso is the *best iso* on the lattice.\n")
+                  f"judged by. Default-iso rule: {ISO_RULE}; the rule's iso is the *best iso* on the lattice. The scene "
+                  "tables above use the *current default iso*; where the rule's iso differs, the rows below give "
+                  "the baseline's defects at the rule's iso. The sweep's resolution near 0.5 is 0.04.\n")
         rows = []
         for sc in sweeps:
             for m in methods:
