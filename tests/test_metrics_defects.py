@@ -134,6 +134,23 @@ def test_section_labels_paint_gap_and_overlap():
     assert ext == (0.0, (N - 1) * S, 0.0, (N - 1) * S)
 
 
+def test_section_samples_exactly_on_a_shared_interface_are_no_gap():
+    """A shared interface through a sample layer (both functions 0 there, as partition's) is
+    painted as a phase, and the metric counts no gap either."""
+    g = grid()
+    a = slab(-1.0, 1.65)     # samples 5 .. 16
+    b = slab(1.75, 10.0)     # samples 18 .. 34; sample 17 is on the interface
+    a[17, 5:N - 5, 5:N - 5] = 0.0
+    b[17, 5:N - 5, 5:N - 5] = 0.0
+    inside = np.stack([a, b])
+    lab, _ = section_labels(inside, fluid(), g, axis=1, position=2.0)
+    assert np.count_nonzero(lab == LABEL_GAP) == 0
+    assert np.count_nonzero(lab == 1) == 13 * 30
+    # (away from the fluid's sides, where the interpolation to the outside rounds every edge)
+    res = interface_defects(inside, fluid(), g, free_surface_margin=0.25)
+    assert res.gap_volume < 0.01 * 30 * 30 * g.cell_volume  # the 0 layer has no volume
+
+
 def test_free_surface_displacement_of_a_lowered_top():
     g = grid()
     ref = slab(-1.0, 2.95, axis=2)        # top sample 29

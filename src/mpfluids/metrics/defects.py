@@ -509,6 +509,11 @@ def section_labels(inside, fluid, grid: Grid, *, axis: int = 1, position: float,
         lab[(claims == 1) & claimed[k]] = k + 1
     lab[(claims == 0) & fl] = LABEL_FREE_SHELL
     lab[(claims == 0) & deep] = LABEL_GAP
+    # A sample exactly on a surface (a phase's function 0, none positive: a shared interface
+    # through the sample) is no void: it has no volume. It is drawn as the first such phase.
+    values = inside[(slice(None),) + sl]
+    on_surface = (claims == 0) & (values.max(axis=0) == 0)
+    lab[on_surface] = (np.argmax(values == 0, axis=0) + 1)[on_surface]
     lab[claims >= 2] = LABEL_OVERLAP
     ext = []
     for a in (a for a in range(3) if a != axis):

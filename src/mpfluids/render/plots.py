@@ -238,7 +238,7 @@ def plot_density_contrast(profile, *, dpi: int = 110):
     return _layout(fig, dpi)
 
 
-def plot_iso_sweep(sweep, *, dpi: int = 110):
+def plot_iso_sweep(sweep, *, threshold: float = 0.05, dpi: int = 110):
     """Gap and overlap [d] of the per-phase baselines against their iso: lattice and realistic frame.
 
     Parameters
@@ -249,14 +249,18 @@ def plot_iso_sweep(sweep, *, dpi: int = 110):
     dpi : int
         As in :func:`plot_defects`.
 
+    threshold : float
+        The claims' "closed" level [d], drawn as a grey line.
+
     Returns
     -------
     matplotlib.figure.Figure
-        One panel per case; gap solid, overlap dashed; the method's current default iso a
-        dotted vertical line, the iso minimising gap + overlap a filled marker on the sum.
+        One panel per case; gap solid, overlap dashed (symlog axis: linear below 0.01 d);
+        the method's current default iso a dotted vertical line, the iso minimising gap +
+        overlap a filled marker on the sum.
     """
     cases = list(dict.fromkeys(sweep["case"]))
-    fig, axes = plt.subplots(1, len(cases), figsize=(5.2 * len(cases), 4.0), squeeze=False)
+    fig, axes = plt.subplots(1, len(cases), figsize=(5.4 * len(cases), 5.2), squeeze=False)
     for ax, case in zip(axes[0], cases):
         g = sweep[sweep.case == case]
         for m, gm in g.groupby("method", sort=False):
@@ -268,13 +272,16 @@ def plot_iso_sweep(sweep, *, dpi: int = 110):
             b = gm[gm["best"]].iloc[0]
             ax.plot([b["iso"]], [b["gap_d"] + b["overlap_d"]], marker=mk, color=c, ms=8, ls="none",
                     label=f"{m}: min gap + overlap {b['gap_d'] + b['overlap_d']:.3g} d at iso {b['iso']:.3g}")
+        ax.axhline(threshold, color="0.5", lw=0.8)
+        ax.text(0.011, threshold * 1.15, f"{threshold:g} d", fontsize=7, color="0.4")
         ax.set_xscale("log")
+        ax.set_yscale("symlog", linthresh=0.01)
         ax.set_xlabel("iso value [1] (dotted: current default)", fontsize=8)
         ax.set_ylabel("volume / interface area [d]", fontsize=8)
         ax.set_title(str(g["case_name"].iloc[0]), fontsize=9)
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3, which="both")
         ax.tick_params(labelsize=7)
-        ax.legend(fontsize=6.5, loc="upper center")
-    fig.suptitle("No iso closes the interface: gap and overlap of the per-phase baselines against iso", fontsize=10)
+        ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+    fig.suptitle("Gap and overlap of the per-phase baselines against their iso value", fontsize=10)
     return _layout(fig, dpi)
