@@ -31,8 +31,7 @@ def run(tmp_path_factory):
 
 
 def expected_files(cfg, out):
-    sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
-    from plan import Plan
+    from mpfluids.pipeline.plan import Plan
 
     plan = Plan(cfg, root=ROOT)
     files = [Path(p) for p in plan.report_inputs(str(out)).values()]

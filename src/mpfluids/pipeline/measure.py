@@ -241,7 +241,7 @@ def write_density_contrast(out_csv, *, rest_density=(1000.0, 200.0)) -> pd.DataF
 
 #: Iso values of the pipeline's sweep: log-spaced over the whole range, denser where the
 #: symmetric field of two touching phases crosses (about 0.5 at the interface).
-SWEEP_ISOS = np.unique(np.round(np.concatenate([sweep_isos(15), np.linspace(0.42, 0.62, 6)]), 4))
+SWEEP_ISOS = np.unique(np.round(np.concatenate([sweep_isos(11), np.linspace(0.46, 0.58, 4)]), 4))
 
 
 def write_iso_sweep(frame_h5, out_csv, *, methods=SWEEP_METHODS, isos=SWEEP_ISOS, free_surface_margin: float = 1.0,
