@@ -25,7 +25,7 @@ def run(tmp_path_factory):
     path = tmp / "smoke.yaml"
     path.write_text(yaml.safe_dump(cfg))
     r = subprocess.run([sys.executable, "-m", "snakemake", "-j2", "--configfile", str(path)], cwd=ROOT,
-                       capture_output=True, text=True, timeout=600)
+                       capture_output=True, text=True, timeout=1500)  # 17 min measured with 5 agents on 2 cores
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-4000:]
     return cfg, Path(cfg["results"]), path
 
