@@ -6,7 +6,7 @@ import pytest
 from mpfluids.grid import Grid
 from mpfluids.metrics.defects import (LABEL_GAP, LABEL_OVERLAP, free_surface_displacement, interface_defects,
                                       phase_colour_fields, phase_volumes, reference_interface_areas, section_labels)
-from mpfluids.metrics.smoothness import normal_roughness
+from mpfluids.metrics.smoothness import normal_noise
 from mpfluids.surface import Mesh
 from mpfluids.surface.marching import march
 
@@ -134,6 +134,23 @@ def test_section_labels_paint_gap_and_overlap():
     assert ext == (0.0, (N - 1) * S, 0.0, (N - 1) * S)
 
 
+def test_section_samples_exactly_on_a_shared_interface_are_no_gap():
+    """A shared interface through a sample layer (both functions 0 there, as partition's) is
+    painted as a phase, and the metric counts no gap either."""
+    g = grid()
+    a = slab(-1.0, 1.65)     # samples 5 .. 16
+    b = slab(1.75, 10.0)     # samples 18 .. 34; sample 17 is on the interface
+    a[17, 5:N - 5, 5:N - 5] = 0.0
+    b[17, 5:N - 5, 5:N - 5] = 0.0
+    inside = np.stack([a, b])
+    lab, _ = section_labels(inside, fluid(), g, axis=1, position=2.0)
+    assert np.count_nonzero(lab == LABEL_GAP) == 0
+    assert np.count_nonzero(lab == 1) == 13 * 30
+    # (away from the fluid's sides, where the interpolation to the outside rounds every edge)
+    res = interface_defects(inside, fluid(), g, free_surface_margin=0.25)
+    assert res.gap_volume < 0.01 * 30 * 30 * g.cell_volume  # the 0 layer has no volume
+
+
 def test_free_surface_displacement_of_a_lowered_top():
     g = grid()
     ref = slab(-1.0, 2.95, axis=2)        # top sample 29
@@ -155,15 +172,15 @@ def sphere_field(radius, noise=0.0, seed=0):
     return g, f
 
 
-def test_roughness_is_zero_for_a_plane_and_grows_with_noise():
+def test_normal_noise_is_zero_for_a_plane_and_grows_with_field_noise():
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
     f = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
-    assert normal_roughness(Mesh(v, f))[0] == pytest.approx(0.0, abs=1e-9)
+    assert normal_noise(Mesh(v, f), radius=1.0)[0] == pytest.approx(0.0, abs=1e-6)
     g, smooth = sphere_field(1.2)
     _, noisy = sphere_field(1.2, noise=0.05)
     m0, m1 = march(smooth, g), march(noisy, g)
-    r0, r1 = normal_roughness(m0)[0], normal_roughness(m1)[0]
-    assert r0 < 6.0          # a sphere of 12 cells radius: a few degrees between neighbouring normals
+    r0, r1 = normal_noise(m0, radius=0.3)[0], normal_noise(m1, radius=0.3)[0]
+    assert r0 < 3.0          # marching-cubes facets of a sphere of 12 cells radius, mean within 3 cells
     assert r1 > 1.5 * r0
 
 
