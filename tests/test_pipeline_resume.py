@@ -29,7 +29,8 @@ def config(tmp_path, results):
 
 
 def snakemake(path, target, **kw):
-    return subprocess.Popen([sys.executable, "-m", "snakemake", "-j1", "--configfile", str(path), str(target)],
+    # The target first: --configfile takes every value that follows it.
+    return subprocess.Popen([sys.executable, "-m", "snakemake", str(target), "-j1", "--configfile", str(path)],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True, **kw)
 

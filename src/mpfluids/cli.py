@@ -86,8 +86,8 @@ def _cmd_measure(args) -> int:
         return 2
     s = doc["surface"]
     print(f"{args.frames} frame {frame}, method {meta['method']}: gap {s['gap_thickness_d']:.3g} d, overlap "
-          f"{s['overlap_thickness_d']:.3g} d, free surface {s['free_surface_median_d']:+.3g} d, roughness "
-          f"{s['roughness_deg']:.3g} deg -> {out} (per pair and per phase inside), {section}")
+          f"{s['overlap_thickness_d']:.3g} d, free surface {s['free_surface_median_d']:+.3g} d, normal noise "
+          f"{s['normal_noise_deg']:.3g} deg -> {out} (per pair and per phase inside), {section}")
     return 0
 
 
@@ -250,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     m = sub.add_parser("measure", help="interface gaps and overlaps, free surface, volumes of one extraction",
                        description="Measure an extraction directory (phase_<k>.ply + fields.npz from "
                                    "`mpfluids extract --fields`) against its particle frame: gap and overlap "
-                                   "thickness per phase pair [d], free-surface offset [d], phase volumes, roughness. "
+                                   "thickness per phase pair [d], free-surface offset [d], phase volumes, normal noise. "
                                    "Writes JSON and a cut-away section (labels on the y mid-plane, .npz).")
     m.add_argument("frames", metavar="FRAMES.h5", help="the H5Part particle file the meshes came from")
     m.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply, fields.npz)")
