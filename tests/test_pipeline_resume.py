@@ -47,7 +47,7 @@ def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
     parts = Path(f"{target}.part.h5.parts")
     p = snakemake(path, target)
     deadline = time.monotonic() + 600
-    while not (parts / "step_2.h5").exists():  # a few frames written, the run still going
+    while not (parts / "step_000002.h5").exists():  # a few frames written, the run still going
         assert p.poll() is None, "the simulation finished before it could be interrupted"
         assert time.monotonic() < deadline
         time.sleep(0.05)
