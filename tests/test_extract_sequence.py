@@ -2,7 +2,6 @@
 
 import json
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -10,21 +9,8 @@ import pytest
 
 from mpfluids.io.mesh import read_mesh, read_ply
 from mpfluids.io.particles import read_particles
-from mpfluids.surface import Mesh, extract_surfaces, is_watertight
-
-try:
-    import mpfluids.pipeline.extract  # noqa: F401  (the lead's per-frame stage)
-except ImportError:  # until it is merged: the same call on extract_surfaces' defaults
-    def _surfaces_of_frame(frame, *, method, params=None, container=None):
-        res = extract_surfaces(frame.positions, frame.phase, frame.rest_density, method=method,
-                               particle_diameter=frame.particle_diameter, support_radius=frame.support_radius)
-        return res, 0
-
-    _stand_in = types.ModuleType("mpfluids.pipeline.extract")
-    _stand_in.surfaces_of_frame = _surfaces_of_frame
-    sys.modules["mpfluids.pipeline.extract"] = _stand_in
-
-from mpfluids.pipeline.sequence import (PatternFrames, extract_sequence, kernels_cached, mesh_path,  # noqa: E402
+from mpfluids.surface import Mesh, is_watertight
+from mpfluids.pipeline.sequence import (PatternFrames, extract_sequence, kernels_cached, mesh_path,
                                        open_frames, parse_rest_densities)
 
 DATA = Path(__file__).parent / "data" / "splishsplash"

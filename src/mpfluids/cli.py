@@ -175,55 +175,132 @@ def _params_from_args(args, params_cls, *, where: str):
 def _cmd_extract(args) -> int:
     import warnings
 
-    from .io.h5part import ParticleFileError
-    from .pipeline.extract import extract_frame_files
+    from .io.h5part import ParticleFileError, read_container
+    from .io.mesh import MeshFileError
+    from .io.usd import usd_available
+    from .pipeline.sequence import H5PartFrames, extract_sequence, open_frames
     from .surface import ExtractParams
 
+    def fail(msg) -> int:
+        print(f"mpfluids extract: error: {msg}", file=sys.stderr)
+        return 2
+
+    if args.frame is not None and args.frames is not None:
+        return fail("give --frame K or --frames A:B[:S], not both")
+    if args.particle_radius is not None and args.particle_diameter is not None:
+        return fail("give --particle-radius or --particle-diameter, not both")
+    if args.support_radius is not None and args.smoothing_length is not None:
+        return fail("give --support-radius or --smoothing-length, not both")
+    if args.usd is not None and not usd_available():
+        return fail("--usd needs usd-core (pip install 'mpfluids[usd]')")
     try:
         params = _params_from_args(args, ExtractParams, where="mpfluids extract")
-    except ValueError as exc:
-        print(f"mpfluids extract: error: {exc}", file=sys.stderr)
-        return 2
-    try:
+        frames = open_frames(args.inputs, particle_radius=args.particle_radius,
+                             particle_diameter=args.particle_diameter, support_radius=args.support_radius,
+                             smoothing_length=args.smoothing_length, rest_density=args.rest_density, up=args.up,
+                             frame_interval=args.frame_interval)
+        container = None
+        selection = args.frames
+        if isinstance(frames, H5PartFrames):
+            container = read_container(frames.path)  # lost particles are left out, as the workflow does
+            if args.frame is not None:
+                k = args.frame + len(frames.numbers) if args.frame < 0 else args.frame
+                if k not in frames.numbers:
+                    return fail(f"--frame {args.frame}: {frames.path} has frames 0 to {len(frames.numbers) - 1}")
+                selection = str(k)
+        elif args.frame is not None:
+            selection = str(args.frame)
+        attributes = [a for a in (args.attributes or "").split(",") if a.strip()]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            summary = extract_frame_files(args.frames, args.out, frame=args.frame, method=args.method, params=params,
-                                          write_fields=args.fields, particle_diameter=args.particle_diameter,
-                                          support_radius=args.support_radius)
+            summary = extract_sequence(frames, args.out, method=args.method, params=params, container=container,
+                                       selection=selection, fmt=args.format, normals=args.normals,
+                                       attributes=attributes, smooth_iterations=args.smooth,
+                                       decimate=args.decimate, usd=args.usd, fields=args.fields,
+                                       progress=not args.quiet)
         for w in caught:
             print(f"mpfluids extract: warning: {w.message}", file=sys.stderr)
-    except (ParticleFileError, ValueError) as exc:
-        print(f"mpfluids extract: error: {exc}", file=sys.stderr)
-        return 2
-    print("\n".join(summary.lines()))
+    except (ParticleFileError, MeshFileError, ValueError, OSError) as exc:
+        return fail(exc)
+    for k in summary.computed:
+        tri = ", ".join(f"{n} {t}" for n, t in zip(summary.phase_names, summary.triangles[k]))
+        lost = f", {summary.lost[k]} lost particles left out" if summary.lost.get(k) else ""
+        print(f"frame {k}: {tri} triangles{lost}")
+    print(f"{frames.describe()}: {len(summary.computed)} frames extracted, {len(summary.skipped)} already there, "
+          f"method {args.method} -> {args.out}/<phase>_<frame:04d>.{args.format}"
+          + (f", {summary.usd}" if summary.usd else "") + f" ({summary.seconds:.1f} s)")
     return 0
 
 
 def _add_extract(sub):
+    from .io.mesh import MESH_FORMATS
+    from .pipeline.extract import ATTRIBUTES
     from .surface import METHODS, ExtractParams
 
     p = sub.add_parser(
-        "extract", help="extract one closed surface mesh per phase from a particle frame",
-        description="Extract one closed surface per phase (PLY, binary little-endian) from an H5Part frame; "
-                    "a foreign file needs only Step#0 x, y, z, phase and the root attributes particle_diameter, "
-                    "support_radius, rest_density. Lengths in metres.")
-    p.add_argument("frames", metavar="FRAMES.h5", type=Path, help="H5Part particle file")
-    p.add_argument("--method", default="multiphase", choices=list(METHODS),
-                   help="reconstruction method: " + "; ".join(f"{k}: {v.description}" for k, v in METHODS.items()))
-    p.add_argument("--frame", type=int, default=None, metavar="K",
-                   help="frame index, negative counts from the end (default: the last frame)")
-    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory for phase_<k>.ply")
-    p.add_argument("--support-radius", type=float, default=None, metavar="H",
-                   help="kernel support radius h [m] (default: the file's support_radius)")
-    p.add_argument("--particle-diameter", type=float, default=None, metavar="D",
-                   help="particle diameter d [m] (default: the file's particle_diameter)")
-    p.add_argument("--fields", action="store_true",
-                   help="also write fields.npz (the per-phase implicit functions on the grid), which "
-                        "`mpfluids measure` needs")
+        "extract", help="extract one closed surface mesh per phase and frame from particle files",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Extract one closed surface per phase and frame, gap-free between phases, into "
+                    "OUT/<phase>_<frame:04d>.<format> (sequences Blender and ParaView import as such).\n\n"
+                    "INPUT is either one H5Part file (`mpfluids simulate` output, or any file with Step#K groups "
+                    "x, y, z, phase and root attributes particle_diameter, support_radius, rest_density; frame "
+                    "= step index; particles lost from a stored scene's container are left out), or one "
+                    "NAME=PATTERN per phase, PATTERN a VTK legacy, VTU/VTP, PLY (points) or BGEO file or a {} "
+                    "sequence of them (frame = the number in the file name), e.g.\n"
+                    "  mpfluids extract heavy='export/vtk/ParticleData_heavy_{}.vtk' "
+                    "light='export/vtk/ParticleData_light_{}.vtk' \\\n"
+                    "      --particle-radius 0.05 --up y --method multiphase --out meshes/\n\n"
+                    "Frames whose files all exist are skipped (a killed run continues). Lengths in metres. "
+                    "`mpfluids measure` and `mpfluids render` read the workflow's per-frame directories "
+                    "(phase_<k>.ply + fields.npz); OUT/<phase>_<frame:04d>.ply is the same mesh, "
+                    "with phase k the k-th NAME (or the file's k-th phase name), and --fields writes "
+                    "OUT/fields_<frame:04d>.npz (the workflow's fields.npz).")
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="FRAMES.h5, or NAME=PATTERN per phase (in order)")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
+    p.add_argument("--method", default="partition", choices=list(METHODS),
+                   help="reconstruction method (default: partition): "
+                        + "; ".join(f"{k}: {v.description}" for k, v in METHODS.items()))
+    sel = p.add_argument_group("frames")
+    sel.add_argument("--frames", default=None, metavar="A:B[:S]",
+                     help="frame numbers A to B (both included; either may be empty), every S-th (default: all)")
+    sel.add_argument("--frame", type=int, default=None, metavar="K",
+                     help="one frame (for an H5Part file negative counts from the end)")
+    sel.add_argument("--frame-interval", type=float, default=None, metavar="SECONDS",
+                     help="time between consecutive frame numbers of NAME=PATTERN inputs [s] (frame times and "
+                          "the USD frame rate; default: 24 frames per second in USD)")
+    size = p.add_argument_group("particles")
+    size.add_argument("--particle-radius", type=float, default=None, metavar="R",
+                      help="particle radius [m] (splashsurf's flag; diameter d = 2R)")
+    size.add_argument("--particle-diameter", type=float, default=None, metavar="D",
+                      help="particle diameter d [m] (default for H5Part: the file's particle_diameter)")
+    size.add_argument("--support-radius", type=float, default=None, metavar="H",
+                      help="kernel support radius h [m] (default: the file's, or 2 d for NAME=PATTERN inputs)")
+    size.add_argument("--smoothing-length", type=float, default=None, metavar="L",
+                      help="splashsurf's smoothing length, in multiples of the particle radius: h = 2 L R")
+    size.add_argument("--rest-density", action="append", default=None, metavar="NAME=VALUE",
+                      help="rest density of phase NAME [kg/m^3], repeatable; only orders the phases "
+                           "(default: the order given)")
+    size.add_argument("--up", choices=["z", "y"], default="z",
+                      help="up axis of NAME=PATTERN inputs (y for SPlisHSPlasH); meshes are written in the input's "
+                           "axes (default: z)")
+    out = p.add_argument_group("output")
+    out.add_argument("--format", default="ply", choices=list(MESH_FORMATS), help="mesh format (default: ply)")
+    out.add_argument("--normals", action="store_true", help="vertex normals from the field's gradient")
+    out.add_argument("--attributes", default=None, metavar="NAMES",
+                     help=f"comma-separated particle quantities interpolated onto the vertices (SPH): "
+                          f"{', '.join(ATTRIBUTES)} (not in OBJ)")
+    out.add_argument("--smooth", type=int, default=0, metavar="N",
+                     help="N iterations of volume-preserving Taubin smoothing (default: 0, off)")
+    out.add_argument("--decimate", type=float, default=None, metavar="R",
+                     help="remove the fraction R in (0, 1) of the triangles (default: off)")
+    out.add_argument("--usd", type=Path, default=None, metavar="FILE",
+                     help="also write FILE (.usd/.usda/.usdc): every phase as a time-sampled mesh (needs usd-core)")
+    out.add_argument("--fields", action="store_true",
+                     help="also write OUT/fields_<frame:04d>.npz (the per-phase implicit functions on the grid)")
+    out.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_params(p, ExtractParams, group_title="extraction parameters (ExtractParams)")
     p.set_defaults(func=_cmd_extract)
     return p
-
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,25 +1,37 @@
 """Stage ``extract``: one particle frame -> one closed mesh per phase (+ the grid fields).
 
-:func:`extract_frame_files` is what ``mpfluids extract`` and the workflow's ``extract``
-rule both run, so the two write bitwise-identical files for the same frame and
-parameters. Particles lost from the container (outside by more than d/2, or far beyond
-an open rim) are left out first: a leaked particle would stretch the sampling grid to
-wherever it fell (the health metrics count them).
+:func:`extract_frame` is the one implementation of "frame -> mesh files": the workflow's
+``extract`` rule (through :func:`extract_frame_files`, ``<dir>/phase_<k>.ply`` +
+``fields.npz``) and ``mpfluids extract`` (through
+:func:`mpfluids.pipeline.sequence.extract_sequence`, ``<out>/<phase>_<frame:04d>.<fmt>``)
+both call it, with the same mesh writer and PLY header comment, so the two write
+bitwise-identical meshes for the same frame and parameters. Particles lost from the
+container (outside by more than d/2, or far beyond an open rim) are left out first: a
+leaked particle would stretch the sampling grid to wherever it fell (the health metrics
+count them).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..io.atomic import atomic_dir
+from ..io.atomic import atomic_dir, atomic_file
 from ..io.fields import save_fields
 from ..io.h5part import frame_count, read_container, read_frame
-from ..io.mesh import write_ply
+from ..io.mesh import write_mesh
+from ..io.particles import from_z_up
 from ..metrics.health import drop_lost_particles
 from ..surface import ExtractParams, extract_surfaces
+from ..surface.attributes import field_normals, interpolate_attribute
+from ..surface.colour_field import particle_volumes
+from ..surface.postprocess import decimate_mesh, smooth_mesh
 
-__all__ = ["surfaces_of_frame", "extract_frame_files", "ExtractSummary", "mesh_comment"]
+__all__ = ["surfaces_of_frame", "extract_frame", "FrameOutput", "extract_frame_files", "ExtractSummary",
+           "mesh_comment", "ATTRIBUTES"]
+
+#: Particle quantities that can be interpolated onto the vertices, and the ParticleFrame field holding them.
+ATTRIBUTES = {"velocity": "velocities", "density": "density", "pressure": "pressure"}
 
 
 def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None, container=None):
@@ -54,6 +66,114 @@ def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None
 def mesh_comment(method: str, k: int, name: str, time: float) -> str:
     """The PLY header comment of phase ``k``'s mesh (one wording for the CLI and the workflow)."""
     return f"mpfluids method={method} phase={k} ({name}) t={time:g}"
+
+
+def _input_axes(vectors, up: str):
+    # z-up input: written untouched (a rotation by the identity could still flip the sign of a zero)
+    return vectors if up == "z" else from_z_up(vectors, up)
+
+
+def _phase_attributes(frame, sel, verts, names, volumes, up):
+    out = {}
+    for name in names:
+        values = getattr(frame, ATTRIBUTES[name])
+        a = interpolate_attribute(verts, frame.positions[sel], values[sel], support_radius=frame.support_radius,
+                                  volumes=volumes[sel])
+        out[name] = _input_axes(a, up) if a.ndim == 2 else a
+    return out
+
+
+@dataclass
+class FrameOutput:
+    """What :func:`extract_frame` wrote for one frame.
+
+    Attributes
+    ----------
+    result : mpfluids.surface.SurfaceResult
+        The extraction (meshes before post-processing, fields, grid, timings).
+    frame : ParticleFrame
+        The frame extracted (without the lost particles).
+    n_lost : int
+        Particles left out.
+    phase_names : list of str
+    files : list of Path
+        One mesh file per phase.
+    triangles : list of int
+        Triangles per phase as written.
+    volume_changes : list of float
+        Relative volume change per phase of smoothing and decimation together (0 without them).
+    """
+
+    result: object
+    frame: object
+    n_lost: int
+    phase_names: list
+    files: list
+    triangles: list = field(default_factory=list)
+    volume_changes: list = field(default_factory=list)
+
+
+def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | None = None, container=None,
+                  fields_path=None, normals: bool = False, attributes=(), smooth_iterations: int = 0,
+                  decimate: float | None = None, up: str = "z") -> FrameOutput:
+    """One frame -> one mesh file per phase (any format of :data:`mpfluids.io.mesh.MESH_FORMATS`).
+
+    Each file is written atomically; the PLY header comment is :func:`mesh_comment`.
+
+    Parameters
+    ----------
+    frame : ParticleFrame
+        Positions [m] in our z-up frame, phases, rest densities, particle diameter and support radius [m].
+    mesh_paths : callable or sequence of path
+        ``mesh_paths(k, name) -> path`` for phase ``k`` named ``name``, or one path per phase.
+    method : str
+        A name of :data:`mpfluids.surface.METHODS`.
+    params : ExtractParams, optional
+    container : Container, optional
+        Particles lost from it are left out.
+    fields_path : path, optional
+        Also write the per-phase implicit functions there (``.npz``, for ``mpfluids measure``).
+    normals : bool
+        Vertex normals from the field's gradient (outward).
+    attributes : sequence of str
+        Names of :data:`ATTRIBUTES` interpolated onto the vertices (SPH, Shepard-normalised).
+    smooth_iterations : int
+        Volume-preserving Taubin smoothing iterations (0 = off).
+    decimate : float in (0, 1), optional
+        Fraction of triangles removed by quadric decimation.
+    up : {"z", "y"}
+        The input's up axis: vertices, normals and vector attributes are written in it.
+
+    Returns
+    -------
+    FrameOutput
+    """
+    res, n_lost, frame = surfaces_of_frame(frame, method=method, params=params, container=container)
+    names = list(frame.phase_names or [f"phase_{k}" for k in range(res.n_phases)])
+    paths = [Path(mesh_paths(k, n) if callable(mesh_paths) else mesh_paths[k]) for k, n in enumerate(names)]
+    volumes = particle_volumes(frame.positions, frame.support_radius) if attributes else None
+    out = FrameOutput(result=res, frame=frame, n_lost=int(n_lost), phase_names=names, files=paths)
+    for k, (name, mesh, path) in enumerate(zip(names, res.meshes, paths)):
+        v, f = mesh.vertices, mesh.faces
+        change = 0.0
+        if smooth_iterations and f.shape[0]:
+            v, c = smooth_mesh(v, f, iterations=smooth_iterations)
+            change = (1 + change) * (1 + c) - 1
+        if decimate and f.shape[0]:
+            v, f, c = decimate_mesh(v, f, target_reduction=decimate)
+            change = (1 + change) * (1 + c) - 1
+        nrm = _input_axes(field_normals(res.fields[k], v, faces=f), up) if normals else None
+        sel = frame.phase == k
+        attrs = _phase_attributes(frame, sel, v, attributes, volumes, up) \
+            if attributes and v.shape[0] and sel.any() else None
+        write_mesh(path, _input_axes(v, up), f, normals=nrm, attributes=attrs,
+                   comment=mesh_comment(method, k, name, frame.time))
+        out.triangles.append(int(f.shape[0]))
+        out.volume_changes.append(float(change))
+    if fields_path is not None:
+        with atomic_file(fields_path) as tmp:
+            save_fields(tmp, res.inside, res.grid, method=method, time=frame.time)
+    return out
 
 
 @dataclass
@@ -119,21 +239,15 @@ def extract_frame_files(particles, out_dir, *, frame: int | None = None, method:
         fr = replace(fr, particle_diameter=float(particle_diameter or fr.particle_diameter),
                      support_radius=float(support_radius or fr.support_radius))
     container = read_container(particles) if drop_lost_particles else None
-    res, n_lost, fr_used = surfaces_of_frame(fr, method=method, params=params, container=container)
-    names = list(fr.phase_names or [f"phase_{k}" for k in range(res.n_phases)])
     out_dir = Path(out_dir)
-    files = []
     with atomic_dir(out_dir) as tmp:
-        for k, mesh in enumerate(res.meshes):
-            write_ply(tmp / f"phase_{k}.ply", mesh.vertices, mesh.faces,
-                      comment=mesh_comment(method, k, names[k], fr.time))
-            files.append(out_dir / f"phase_{k}.ply")
-        if write_fields:
-            save_fields(tmp / "fields.npz", res.inside, res.grid, method=method, time=fr.time)
+        out = extract_frame(fr, lambda k, name: tmp / f"phase_{k}.ply", method=method, params=params,
+                            container=container, fields_path=tmp / "fields.npz" if write_fields else None)
+    res = out.result
     n_frames = frame_count(particles)
     frame_index = (n_frames - 1) if frame is None else (frame + n_frames if frame < 0 else frame)
     return ExtractSummary(particles=str(particles), frame=frame_index, time=fr.time,
-                          n_particles=int(fr_used.positions.shape[0]), n_lost=n_lost, method=method,
+                          n_particles=int(out.frame.positions.shape[0]), n_lost=out.n_lost, method=method,
                           grid_shape=tuple(res.grid.shape), cell_size=float(res.grid.spacing),
-                          triangles=res.triangle_counts(), phase_names=names, files=files,
-                          timings=dict(res.timings))
+                          triangles=out.triangles, phase_names=out.phase_names,
+                          files=[out_dir / p.name for p in out.files], timings=dict(res.timings))

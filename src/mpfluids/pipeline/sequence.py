@@ -31,18 +31,12 @@ from tqdm import tqdm
 
 from ..io.h5part import ParticleFileError, frame_count, frame_times, read_frame
 from ..io.mesh import MESH_FORMATS, read_mesh, write_mesh
-from ..io.particles import build_frame, common_frames, from_z_up, parse_phase_source, select_frames
+from ..io.particles import build_frame, common_frames, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
-from ..surface.attributes import field_normals, interpolate_attribute
-from ..surface.colour_field import particle_volumes
-from ..surface.postprocess import decimate_mesh, smooth_mesh
-from .extract import surfaces_of_frame
+from .extract import ATTRIBUTES, extract_frame
 
 __all__ = ["H5PartFrames", "PatternFrames", "open_frames", "parse_rest_densities", "SequenceSummary",
-           "extract_sequence", "mesh_path", "kernels_cached", "ATTRIBUTES"]
-
-#: Particle quantities that can be interpolated onto the vertices, and the ParticleFrame field holding them.
-ATTRIBUTES = {"velocity": "velocities", "density": "density", "pressure": "pressure"}
+           "extract_sequence", "mesh_path", "fields_path", "kernels_cached", "ATTRIBUTES"]
 
 
 class H5PartFrames:
@@ -159,6 +153,11 @@ def mesh_path(out_dir, phase_name: str, number: int, fmt: str) -> Path:
     return Path(out_dir) / f"{phase_name}_{int(number):04d}.{fmt}"
 
 
+def fields_path(out_dir, number: int) -> Path:
+    """``<out_dir>/fields_<number:04d>.npz``: the per-phase implicit functions of frame ``number``."""
+    return Path(out_dir) / f"fields_{int(number):04d}.npz"
+
+
 def _cache_places(src_dir: Path) -> list:
     """Where numba keeps the cache of the modules in ``src_dir``: NUMBA_CACHE_DIR if set, else
     ``__pycache__`` beside them or, if that is not writable, the user-wide cache."""
@@ -249,24 +248,10 @@ class SequenceSummary:
     seconds: float = 0.0
 
 
-def _phase_attributes(frame, sel, verts, names, volumes, up):
-    out = {}
-    for name in names:
-        values = getattr(frame, ATTRIBUTES[name])
-        a = interpolate_attribute(verts, frame.positions[sel], values[sel], support_radius=frame.support_radius,
-                                  volumes=volumes[sel])
-        out[name] = from_z_up(a, up) if a.ndim == 2 else a
-    return out
-
-
-def _comment(method: str, k: int, name: str, number: int, t: float) -> str:
-    return f"mpfluids extract method={method} phase={k} ({name}) frame={number} t={t:g}"
-
-
 def extract_sequence(frames, out_dir, *, method: str, params=None, container=None, selection=None,
                      fmt: str = "ply", normals: bool = False, attributes=(), smooth_iterations: int = 0,
-                     decimate: float | None = None, usd=None, progress: bool = True, on_frame=None,
-                     log=None) -> SequenceSummary:
+                     decimate: float | None = None, usd=None, fields: bool = False, progress: bool = True,
+                     on_frame=None, log=None) -> SequenceSummary:
     """Extract every selected frame of a sequence into one mesh file per phase.
 
     Parameters
@@ -296,6 +281,8 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         Fraction of triangles to remove by quadric decimation; default off.
     usd : path, optional
         Also write this USD file with every phase as a time-sampled mesh (needs usd-core).
+    fields : bool
+        Also write :func:`fields_path` per frame (the per-phase implicit functions, for ``mpfluids measure``).
     progress : bool
         Show a progress bar (frames per second, ETA) on stderr.
     on_frame : callable, optional
@@ -339,7 +326,8 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     for k in numbers:
         paths = [mesh_path(out_dir, n, k, fmt) for n in names]
         summary.files[k] = paths
-        (summary.skipped if all(p.exists() for p in paths) else todo).append(k)
+        needed = paths + [fields_path(out_dir, k)] if fields else paths
+        (summary.skipped if all(p.exists() for p in needed) else todo).append(k)
     if summary.skipped:
         log(f"{len(summary.skipped)} of {len(numbers)} frames already written in {out_dir}, skipped")
     vertex_data = bool(normals or attributes)
@@ -350,30 +338,12 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     try:
         for number in todo:
             frame = first if number == numbers[0] else frames.read(number)
-            out = surfaces_of_frame(frame, method=method, params=params, container=container)
-            res, n_lost = out[0], out[1]
-            if len(out) > 2:  # the frame without its lost particles
-                frame = out[2]
-            summary.lost[number] = int(n_lost)
-            volumes = particle_volumes(frame.positions, frame.support_radius) if attributes else None
-            tri, changes = [], []
-            for k, (name, mesh, path) in enumerate(zip(names, res.meshes, summary.files[number])):
-                v, f = mesh.vertices, mesh.faces
-                change = 0.0
-                if smooth_iterations and f.shape[0]:
-                    v, c = smooth_mesh(v, f, iterations=smooth_iterations)
-                    change = (1 + change) * (1 + c) - 1
-                if decimate and f.shape[0]:
-                    v, f, c = decimate_mesh(v, f, target_reduction=decimate)
-                    change = (1 + change) * (1 + c) - 1
-                nrm = from_z_up(field_normals(res.fields[k], v, faces=f), frames.up) if normals else None
-                sel = frame.phase == k
-                attrs = _phase_attributes(frame, sel, v, attributes, volumes, frames.up) \
-                    if attributes and v.shape[0] and sel.any() else {}
-                write_mesh(path, from_z_up(v, frames.up), f, normals=nrm, attributes=attrs or None,
-                           comment=_comment(method, k, name, number, frame.time))
-                tri.append(int(f.shape[0]))
-                changes.append(float(change))
+            out = extract_frame(frame, summary.files[number], method=method, params=params, container=container,
+                                fields_path=fields_path(out_dir, number) if fields else None, normals=normals,
+                                attributes=attributes, smooth_iterations=smooth_iterations, decimate=decimate,
+                                up=frames.up)
+            summary.lost[number] = out.n_lost
+            tri, changes = out.triangles, out.volume_changes
             summary.triangles[number] = tri
             summary.volume_changes[number] = changes
             summary.computed.append(number)
