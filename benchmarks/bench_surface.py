@@ -3,6 +3,7 @@
     python benchmarks/bench_surface.py                  # settled block 50k + 250k, dam-break splash frame
     python benchmarks/bench_surface.py --smoke          # a few thousand particles, seconds
     python benchmarks/bench_surface.py --splash FILE.h5 # the last frame of your own simulation
+    python benchmarks/bench_surface.py --process        # whole processes: `mpfluids extract` vs `pysplashsurf reconstruct`
 
 Particle sets (the same for everyone):
 
@@ -39,6 +40,18 @@ allocation (numpy, numba, Rust). ``tracemalloc`` (the ``--smoke`` default) repor
 and numpy allocations only (not pysplashsurf's Rust heap). ``none`` skips it.
 
 Prints a table and writes ``benchmarks/results/surface.json`` (or ``--out``).
+
+``--process`` times whole commands as a user types them instead (``mpfluids extract`` is
+run as ``python -m mpfluids.cli extract``, what the ``mpfluids`` script does), on
+``block_256k`` written once as PLY point files: ``mpfluids extract fluid=block.ply
+--particle-radius r --method symmetric`` against ``pysplashsurf reconstruct block.ply -r r
+-l 2 -c 0.5`` (one phase, both at their defaults, which agree: support 4r, cell r/2),
+and ``--method partition`` against ``--method symmetric`` on the same particles as three
+phases (three files, thirds by height). Medians of ``--reps`` interleaved repetitions
+with a warm numba cache, plus the first process with an empty ``NUMBA_CACHE_DIR``
+(compiling) and the second one (cached). The load average (``uptime``) before and after
+is stored beside the figures: on a shared machine only ratios from one run count. The
+result goes into the ``process`` entry of the JSON (the other entries are kept).
 """
 
 from __future__ import annotations
@@ -354,6 +367,110 @@ def print_table(results, memory):
     print(f"(memory: {memory})")
 
 
+# ---------------------------------------------------------------------------- whole processes
+
+def write_ply_points(path, positions) -> Path:
+    """Particles as a binary PLY point cloud (float32 x, y, z), a format both tools read."""
+    pts = np.ascontiguousarray(positions, dtype="<f4")
+    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(pts)}\n"
+              "property float x\nproperty float y\nproperty float z\nend_header\n")
+    path = Path(path)
+    path.write_bytes(header.encode("ascii") + pts.tobytes())
+    return path
+
+
+def _load() -> str:
+    """The 1, 5 and 15 minute load averages, as ``uptime`` prints them."""
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def _timed(cmd, env) -> float:
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({r.returncode}):\n{r.stderr[-3000:]}")
+    return dt
+
+
+def bench_process(n: int, reps: int, *, splashsurf: bool, compile_run: bool) -> dict:
+    """Whole-command seconds of ``mpfluids extract`` and ``pysplashsurf reconstruct`` on one frame."""
+    ps = settled(n)
+    r = ps.d / 2
+    work = Path(tempfile.mkdtemp(prefix="bench_process_"))
+    one = write_ply_points(work / "block.ply", ps.positions)
+    phase3, _ = ps.variant(3)
+    three = [write_ply_points(work / f"p{k}.ply", ps.positions[phase3 == k]) for k in range(3)]
+    ours = [sys.executable, "-m", "mpfluids.cli", "extract"]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    if compile_run:  # an empty cache of our own, so that the first process compiles
+        env["NUMBA_CACHE_DIR"] = str(work / "numba_cache")
+    counter = iter(range(10**6))
+
+    def out():
+        return str(work / f"out{next(counter)}")
+
+    cmds = {
+        "mpfluids_symmetric": lambda: ours + [f"fluid={one}", "--particle-radius", repr(r), "--method", "symmetric",
+                                              "--quiet", "--out", out()],
+        "pysplashsurf": lambda: ["pysplashsurf", "reconstruct", str(one), "-r", repr(r), "-l", "2.0", "-c", "0.5",
+                                 "-q", "-o", out() + ".ply"],
+        "mpfluids_symmetric_3": lambda: ours + [f"p{k}={f}" for k, f in enumerate(three)] + [
+            "--particle-radius", repr(r), "--method", "symmetric", "--quiet", "--out", out()],
+        "mpfluids_partition_3": lambda: ours + [f"p{k}={f}" for k, f in enumerate(three)] + [
+            "--particle-radius", repr(r), "--method", "partition", "--quiet", "--out", out()],
+    }
+    if not splashsurf:
+        del cmds["pysplashsurf"]
+    load_before = _load()
+    compile_s = {}
+    if compile_run:  # the empty cache: the first process compiles, the second loads
+        compile_s["first_process"] = _timed(cmds["mpfluids_symmetric"](), env)
+        compile_s["second_process"] = _timed(cmds["mpfluids_symmetric"](), env)
+    for name, make in cmds.items():  # warm every command once (partition compiles its own kernels)
+        _timed(make(), env)
+    times = {name: [] for name in cmds}
+    for _ in range(reps):
+        for name, make in cmds.items():
+            times[name].append(_timed(make(), env))
+    med = {name: statistics.median(t) for name, t in times.items()}
+    res = dict(name=ps.name, n_particles=ps.n, particle_radius=r, reps=reps, seconds=med, all_seconds=times,
+               load_average_before=load_before, load_average_after=_load(),
+               commands={name: " ".join(map(str, make())).replace(str(work), "$WORK") for name, make in cmds.items()},
+               ratios={"partition_3_over_symmetric_3": round(med["mpfluids_partition_3"] / med["mpfluids_symmetric_3"], 3)})
+    if splashsurf:
+        res["ratios"]["mpfluids_over_pysplashsurf"] = round(med["mpfluids_symmetric"] / med["pysplashsurf"], 3)
+    if compile_s:
+        res["compile"] = compile_s
+    import shutil
+    shutil.rmtree(work, ignore_errors=True)
+    return res
+
+
+def main_process(args) -> int:
+    import numba
+
+    out = args.out or HERE / "results" / ("surface_smoke.json" if args.smoke else "surface.json")
+    n = args.sizes[0] if args.sizes else (2000 if args.smoke else 256_000)
+    reps = args.reps or (1 if args.smoke else 3)
+    res = bench_process(n, reps, splashsurf=not args.no_splashsurf and _splashsurf() is not None,
+                        compile_run=not args.smoke)
+    res["threads"] = int(numba.get_num_threads())
+    for k, v in res["seconds"].items():
+        print(f"{res['name']} {k:>22}: {v:7.2f} s  (runs {', '.join(f'{t:.2f}' for t in res['all_seconds'][k])})")
+    print("ratios: " + ", ".join(f"{k} {v}" for k, v in res["ratios"].items()))
+    if "compile" in res:
+        print(f"mpfluids extract first process (empty NUMBA_CACHE_DIR) {res['compile']['first_process']:.1f} s, "
+              f"second {res['compile']['second_process']:.1f} s")
+    print(f"load average before {res['load_average_before']}, after {res['load_average_after']}")
+    data = json.loads(out.read_text()) if out.exists() else {}
+    data["process"] = dict(machine=machine_info(), statistic="median wall-clock seconds of whole commands", **res)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(data, indent=2))
+    print(f"wrote {out} (process)")
+    return 0
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "--worker":
@@ -369,7 +486,11 @@ def main(argv=None) -> int:
                     help="peak-memory measurement (default rss; smoke tracemalloc)")
     ap.add_argument("--no-splashsurf", action="store_true", help="skip pysplashsurf")
     ap.add_argument("--out", type=Path, default=None, help="JSON output (default benchmarks/results/surface.json)")
+    ap.add_argument("--process", action="store_true",
+                    help="whole commands: `mpfluids extract` vs `pysplashsurf reconstruct`, compile time (see above)")
     args = ap.parse_args(argv)
+    if args.process:
+        return main_process(args)
     sizes = args.sizes if args.sizes is not None else ([2000] if args.smoke else [50_000, 250_000])
     reps = args.reps or (1 if args.smoke else 3)
     memory = args.memory or ("tracemalloc" if args.smoke else "rss")
