@@ -201,15 +201,26 @@ def test_smoothing_and_decimation_report_small_volume_change(tmp_path):
 
 
 @pytest.mark.slow
-def test_vtk_bgeo_and_h5part_inputs_give_the_same_meshes(tmp_path):
-    """The SPlisHSPlasH frame as its VTK files, its BGEO files, and rewritten as H5Part: bitwise the same meshes."""
+def test_vtk_vtu_ply_bgeo_and_h5part_inputs_give_the_same_meshes(tmp_path):
+    """One SPlisHSPlasH frame as its VTK files, its BGEO files, rewritten by VTK (PyVista) as VTU and as PLY
+    points, and rewritten as H5Part: bitwise the same meshes."""
+    pv = pytest.importorskip("pyvista")
     from mpfluids.io.h5part import FrameWriter
     from mpfluids.pipeline.sequence import H5PartFrames
 
-    vtk = _frames()
-    bgeo = open_frames([f"{m}={DATA}/partio/ParticleData_{m}_{{}}.bgeo" for m in ("heavy", "light")],
-                       particle_radius=0.05, up="y")
-    fr = vtk.read(3)
+    for m in ("heavy", "light"):  # VTK's own readers and writers, not ours
+        cloud = pv.read(DATA / "vtk" / f"ParticleData_{m}_3.vtk")
+        pts = pv.PolyData(np.asarray(cloud.points, dtype=np.float32))
+        pts.cast_to_unstructured_grid().save(tmp_path / f"{m}_3.vtu", binary=True)
+        pts.save(tmp_path / f"{m}_3.ply", binary=True)
+    sources = {
+        "vtk": _frames(),
+        "bgeo": open_frames([f"{m}={DATA}/partio/ParticleData_{m}_{{}}.bgeo" for m in ("heavy", "light")],
+                            particle_radius=0.05, up="y"),
+        "vtu": open_frames([f"{m}={tmp_path}/{m}_{{}}.vtu" for m in ("heavy", "light")], particle_radius=0.05, up="y"),
+        "ply": open_frames([f"{m}={tmp_path}/{m}_{{}}.ply" for m in ("heavy", "light")], particle_radius=0.05, up="y"),
+    }
+    fr = sources["vtk"].read(3)
     src = tmp_path / "run.h5"
     attrs = dict(particle_diameter=fr.particle_diameter, support_radius=fr.support_radius,
                  rest_density=fr.rest_density, phase_names=fr.phase_names)
@@ -218,13 +229,15 @@ def test_vtk_bgeo_and_h5part_inputs_give_the_same_meshes(tmp_path):
         w.write(0.0, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=fr.phase))
     w.finalize()
     meshes = {}
-    for name, frames, sel in (("vtk", vtk, "3"), ("bgeo", bgeo, "3"), ("h5", H5PartFrames(src), "0")):
+    for name, frames, sel in [(n, f, "3") for n, f in sources.items()] + [("h5", H5PartFrames(src), "0")]:
         s = extract_sequence(frames, tmp_path / name, method="multiphase", selection=sel, progress=False)
         meshes[name] = [read_ply(p) for p in s.files[s.computed[0]]]
-    # H5Part is z-up (no rotation back): compare in the z-up frame
     for k in range(2):
         v_vtk, f_vtk = meshes["vtk"][k]
-        np.testing.assert_array_equal(meshes["bgeo"][k][0], v_vtk)
-        np.testing.assert_array_equal(meshes["bgeo"][k][1], f_vtk)
+        assert f_vtk.shape[0] > 100
+        for name in ("bgeo", "vtu", "ply"):
+            np.testing.assert_array_equal(meshes[name][k][0], v_vtk, err_msg=name)
+            np.testing.assert_array_equal(meshes[name][k][1], f_vtk, err_msg=name)
+        # H5Part is z-up (no rotation back): compare in the z-up frame
         np.testing.assert_array_equal(meshes["h5"][k][1], f_vtk)
         np.testing.assert_array_equal(meshes["h5"][k][0], np.stack([v_vtk[:, 0], -v_vtk[:, 2], v_vtk[:, 1]], axis=1))
