@@ -43,7 +43,52 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _extraction_dir(meshes, *, particles=None, frame=None):
+    """``DIR`` as measure and render read it: the workflow's (``phase_<k>.ply``) as it is, or frame K
+    of an ``mpfluids extract`` output (``<phase>_<K:04d>.ply``; default its last frame).
+
+    Returns (context manager yielding the directory, frame number or the ``frame`` given).
+    """
+    import contextlib
+
+    from .io.h5part import frame_count, read_frame
+    from .pipeline.sequence import frame_as_extraction_dir, sequence_frames
+
+    d = Path(meshes)
+    found = {} if (d / "phase_0.ply").exists() else sequence_frames(d)
+    if not found:
+        return contextlib.nullcontext(d), frame
+    names = None
+    n = frame_count(particles) if particles is not None else None
+    if frame is None:
+        number = max(found)
+    elif n is not None:
+        number = frame + n if frame < 0 else frame
+        if not 0 <= number < n:
+            raise ValueError(f"--frame {frame}: {particles} has frames 0 to {n - 1}")
+    else:
+        number = frame if frame >= 0 else sorted(found)[frame]
+    if number not in found:
+        raise ValueError(f"{d}: no <phase>_{number:04d}.ply (frames there: {', '.join(map(str, found))})")
+    if particles is not None:
+        fr = read_frame(particles, 0)
+        names = list(fr.phase_names or [f"phase_{k}" for k in range(fr.n_phases)])
+    return frame_as_extraction_dir(d, number, names or found[number]), number
+
+
 def _cmd_measure(args) -> int:
+    from .io.h5part import ParticleFileError
+
+    try:
+        view, frame = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
+        with view as d:
+            return _measure_dir(args, d, frame)
+    except (OSError, ParticleFileError, ValueError) as exc:
+        print(f"mpfluids measure: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _measure_dir(args, meshes, frame) -> int:
     import numpy as np
 
     from .io.fields import load_fields
@@ -56,7 +101,7 @@ def _cmd_measure(args) -> int:
     except ValueError as exc:
         print(f"mpfluids measure: error: {exc}", file=sys.stderr)
         return 2
-    fields = Path(args.meshes) / "fields.npz"
+    fields = Path(meshes) / "fields.npz"
     if not fields.exists():
         print(f"mpfluids measure: error: {fields} not found (run `mpfluids extract ... --fields`)", file=sys.stderr)
         return 2
@@ -66,7 +111,6 @@ def _cmd_measure(args) -> int:
         print(f"mpfluids measure: error: {args.frames}: {exc}", file=sys.stderr)
         return 2
     _, _, meta = load_fields(fields)
-    frame = args.frame
     if frame is None:  # the frame the meshes were extracted from
         frame = int(np.argmin(np.abs(times - meta["time"]))) if len(times) else 0
     elif frame < 0:
@@ -78,7 +122,7 @@ def _cmd_measure(args) -> int:
     out = Path(args.out)
     section = Path(args.section) if args.section else out.with_suffix(".section.npz")
     try:
-        doc = measure_frame_files(args.frames, args.meshes, out, section, scene=args.scene or Path(args.frames).stem,
+        doc = measure_frame_files(args.frames, meshes, out, section, scene=args.scene or Path(args.frames).stem,
                                   method=meta["method"], frame=frame,
                                   params=params)
     except (ParticleFileError, ValueError) as exc:
@@ -96,9 +140,10 @@ def _cmd_render(args) -> int:
     from .pipeline.render import render_extraction
 
     try:
-        n = render_extraction(args.meshes, args.out, frames=args.frames, window_size=tuple(args.size),
-                              title=args.title)
-    except (ParticleFileError, ValueError) as exc:
+        view, _ = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
+        with view as d:
+            n = render_extraction(d, args.out, frames=args.frames, window_size=tuple(args.size), title=args.title)
+    except (OSError, ParticleFileError, ValueError) as exc:
         print(f"mpfluids render: error: {exc}", file=sys.stderr)
         return 2
     print(f"{n} phase meshes -> {args.out}")
@@ -330,11 +375,14 @@ def build_parser() -> argparse.ArgumentParser:
                                    "thickness per phase pair [d], free-surface offset [d], phase volumes, roughness. "
                                    "Writes JSON and a cut-away section (labels on the y mid-plane, .npz).")
     m.add_argument("frames", metavar="FRAMES.h5", help="the H5Part particle file the meshes came from")
-    m.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply, fields.npz)")
+    m.add_argument("meshes", metavar="DIR", help="extraction directory: the workflow's (phase_<k>.ply, fields.npz) or "
+                                                 "`mpfluids extract --fields` output (<phase>_<K:04d>.ply, "
+                                                 "fields_<K:04d>.npz; frame K = --frame, default its last frame)")
     m.add_argument("--out", required=True, help="measures JSON")
     m.add_argument("--section", help="cut-away labels .npz (default: beside --out)")
     m.add_argument("--frame", type=int, default=None, metavar="K",
-                   help="frame index (default: the frame at the time stored in fields.npz)")
+                   help="frame index (default: the frame at the time stored in fields.npz, or the last frame of "
+                        "an `mpfluids extract` output)")
     m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
     from .metrics.params import MeasureParams
 
@@ -344,7 +392,10 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="render an extraction's phase meshes off-screen to a PNG",
                        description="Render phase_<k>.ply of an extraction directory off-screen (PyVista) to a PNG; "
                                    "with the particle file, in the scene's phase colours inside its container.")
-    r.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply)")
+    r.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply), or `mpfluids extract` output "
+                                                 "(<phase>_<K:04d>.ply)")
+    r.add_argument("--frame", type=int, default=None, metavar="K",
+                   help="frame K of an `mpfluids extract` output (default: its last frame)")
     r.add_argument("--out", required=True, help="PNG file")
     r.add_argument("--frames", metavar="FRAMES.h5", help="the particle file: phase colours and container")
     r.add_argument("--size", type=int, nargs=2, default=[960, 720], metavar=("W", "H"), help="pixels")

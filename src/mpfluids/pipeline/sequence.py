@@ -18,9 +18,12 @@ so that they overlay the particle files in the user's tool.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
+import re
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +39,7 @@ from ..io.usd import write_usd_sequence
 from .extract import ATTRIBUTES, extract_frame
 
 __all__ = ["H5PartFrames", "PatternFrames", "open_frames", "parse_rest_densities", "SequenceSummary",
-           "extract_sequence", "mesh_path", "fields_path", "kernels_cached", "ATTRIBUTES"]
+           "extract_sequence", "mesh_path", "fields_path", "sequence_frames", "frame_as_extraction_dir", "kernels_cached", "ATTRIBUTES"]
 
 
 class H5PartFrames:
@@ -156,6 +159,45 @@ def mesh_path(out_dir, phase_name: str, number: int, fmt: str) -> Path:
 def fields_path(out_dir, number: int) -> Path:
     """``<out_dir>/fields_<number:04d>.npz``: the per-phase implicit functions of frame ``number``."""
     return Path(out_dir) / f"fields_{int(number):04d}.npz"
+
+
+def sequence_frames(out_dir, fmt: str = "ply") -> dict:
+    """The frames of an ``mpfluids extract`` output directory: {frame number: [phase names]} (sorted names).
+
+    Files ``<phase>_<frame:04d>.<fmt>``; an empty dict if there are none.
+    """
+    found = {}
+    for p in Path(out_dir).glob(f"*_[0-9]*.{fmt}"):
+        m = re.fullmatch(rf"(.+)_(\d{{4,}})\.{re.escape(fmt)}", p.name)
+        if m and not p.name.startswith("."):
+            found.setdefault(int(m.group(2)), []).append(m.group(1))
+    return {k: sorted(v) for k, v in sorted(found.items())}
+
+
+@contextlib.contextmanager
+def frame_as_extraction_dir(out_dir, number: int, phase_names):
+    """Frame ``number`` of an ``mpfluids extract`` output directory seen as the workflow's extraction directory.
+
+    Yields a temporary directory with ``phase_<k>.ply`` -> ``<out_dir>/<phase_names[k]>_<number:04d>.ply``
+    and, if :func:`fields_path` exists, ``fields.npz`` -> it (symbolic links), which
+    :mod:`mpfluids.pipeline.measure` and :mod:`mpfluids.pipeline.render` read; removed afterwards.
+
+    Raises
+    ------
+    ValueError
+        If a phase's mesh is missing, naming the file.
+    """
+    out_dir = Path(out_dir)
+    with tempfile.TemporaryDirectory(prefix="mpfluids-frame-") as tmp:
+        tmp = Path(tmp)
+        for k, name in enumerate(phase_names):
+            src = mesh_path(out_dir, name, number, "ply")
+            if not src.exists():
+                raise ValueError(f"{src} not found (phase {k} of frame {number}; run `mpfluids extract`)")
+            os.symlink(src.resolve(), tmp / f"phase_{k}.ply")
+        if fields_path(out_dir, number).exists():
+            os.symlink(fields_path(out_dir, number).resolve(), tmp / "fields.npz")
+        yield tmp
 
 
 def _cache_places(src_dir: Path) -> list:
