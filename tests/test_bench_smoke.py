@@ -2,7 +2,10 @@
 
 import importlib.util
 import json
+import shutil
 from pathlib import Path
+
+import pytest
 
 
 def _load(name):
@@ -48,3 +51,21 @@ def test_bench_scaling_smoke():
     rows = _load("bench_scaling").main(["--smoke", "--no-extract"])
     assert [r["n_particles"] for r in rows] == sorted(r["n_particles"] for r in rows)
     assert all(r["ns_per_particle_step"] > 0 and r["peak_rss_mb"] > 0 for r in rows)
+
+
+@pytest.mark.slow
+def test_bench_surface_process_smoke(tmp_path):
+    """Whole commands (`mpfluids extract`, `pysplashsurf reconstruct`) on a small block, timed and stored."""
+    bench = _load("bench_surface")
+    has_pss = shutil.which("pysplashsurf") is not None and importlib.util.find_spec("pysplashsurf") is not None
+    out = tmp_path / "surface.json"
+    out.write_text(json.dumps({"results": ["kept"]}))
+    argv = ["--process", "--smoke", "--out", str(out)] + ([] if has_pss else ["--no-splashsurf"])
+    assert bench.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["results"] == ["kept"]  # the in-process results stay
+    proc = data["process"]
+    assert proc["n_particles"] > 1000 and len(proc["load_average_before"].split()) == 3
+    names = {"mpfluids_symmetric", "mpfluids_symmetric_3", "mpfluids_partition_3"} | ({"pysplashsurf"} if has_pss else set())
+    assert set(proc["seconds"]) == names and all(t > 0 for t in proc["seconds"].values())
+    assert proc["ratios"]["partition_3_over_symmetric_3"] > 0
