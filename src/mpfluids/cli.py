@@ -296,10 +296,10 @@ def _add_extract(sub):
                     "light='export/vtk/ParticleData_light_{}.vtk' \\\n"
                     "      --particle-radius 0.05 --up y --method multiphase --out meshes/\n\n"
                     "Frames whose files all exist are skipped (a killed run continues). Lengths in metres. "
-                    "`mpfluids measure` and `mpfluids render` read the workflow's per-frame directories "
-                    "(phase_<k>.ply + fields.npz); OUT/<phase>_<frame:04d>.ply is the same mesh, "
-                    "with phase k the k-th NAME (or the file's k-th phase name), and --fields writes "
-                    "OUT/fields_<frame:04d>.npz (the workflow's fields.npz).")
+                    "`mpfluids measure FRAMES.h5 OUT --frame K` and `mpfluids render OUT --frame K` read frame K "
+                    "of this output (with --fields for measure); the workflow's per-frame directories hold the "
+                    "same bits as phase_<k>.ply + fields.npz, phase k being the k-th NAME (or the H5Part file's "
+                    "k-th phase name).")
     p.add_argument("inputs", nargs="+", metavar="INPUT", help="FRAMES.h5, or NAME=PATTERN per phase (in order)")
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
     p.add_argument("--method", default="partition", choices=list(METHODS),
