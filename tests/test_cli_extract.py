@@ -204,3 +204,23 @@ def test_issue_command_on_a_splishsplash_export_and_a_killed_run_resumed(tmp_pat
         for m in ("heavy", "light"):
             v, f = read_ply(out / f"{m}_{k:04d}.ply")
             assert f.shape[0] > 100 and is_watertight(Mesh(v, f)), (m, k)
+
+
+def test_measure_reads_frame_k_of_the_extract_output_as_the_rule_directory(tmp_path, case):
+    """`mpfluids measure FRAMES.h5 OUT --frame 1` on the CLI's layout gives the document it gives on the rule's."""
+    src = tmp_path / "run.h5"
+    attrs = dict(particle_diameter=case.d, support_radius=case.h, rest_density=case.rest_density,
+                 phase_names=["water", "oil"])
+    with FrameWriter(src, attrs=attrs) as w:
+        for t, shift in ((0.0, 0.0), (0.1, 0.5)):
+            p = case.positions + [shift, 0, 0]
+            w.write(t, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=case.phase.astype(np.int32)))
+    cli_out, rule_out = tmp_path / "cli", tmp_path / "rule"
+    assert main(["extract", str(src), "--method", "symmetric", "--fields", "--out", str(cli_out), "--quiet"]) == 0
+    run_rule_script(src, rule_out, method="symmetric", frame=1)
+    docs = []
+    for d, extra in ((cli_out, ["--frame", "1"]), (rule_out, [])):
+        out = tmp_path / f"{d.name}.json"
+        assert main(["measure", str(src), str(d), "--out", str(out), *extra]) == 0
+        docs.append(json.loads(out.read_text()))
+    assert docs[0]["key"]["frame"] == 1 and docs[0] == docs[1]
