@@ -90,8 +90,8 @@ def test_empty_phase_gives_empty_mesh_and_warning(tmp_path, capsys, method):
     assert code == 0
     err = capsys.readouterr().err
     assert "warning: phase 1 has no particles: its mesh is empty" in err
-    v, f = read_ply(out / "phase_1.ply")
-    assert len(f) == 0 and len(read_ply(out / "phase_0.ply")[1]) > 0
+    v, f = read_ply(out / "phase_1_0000.ply")
+    assert len(f) == 0 and len(read_ply(out / "phase_0_0000.ply")[1]) > 0
 
 
 def test_single_particle_gives_a_closed_blob(tmp_path, capsys):
@@ -101,7 +101,7 @@ def test_single_particle_gives_a_closed_blob(tmp_path, capsys):
     path = write(tmp_path / "single.h5", n=1, phase=np.zeros(1, np.int32))
     code, out = run_extract(tmp_path, path, method="symmetric")
     assert code == 0
-    v, f = read_ply(out / "phase_0.ply")
+    v, f = read_ply(out / "phase_0_0000.ply")
     assert len(f) > 0 and is_watertight(Mesh(v, f))
 
 
@@ -110,7 +110,7 @@ def test_all_particles_in_one_cell_is_handled_with_a_warning(tmp_path, capsys):
     x = rng.random((200, 3)) * 1e-5
     path = write(tmp_path / "cluster.h5", n=200, x=x[:, 0], y=x[:, 1], z=x[:, 2])
     code, out = run_extract(tmp_path, path, method="multiphase")
-    assert code == 0 and (out / "phase_0.ply").exists()
+    assert code == 0 and (out / "phase_0_0000.ply").exists()
     err = capsys.readouterr().err
     assert "warning" not in err or "no surface at this iso level" in err
 
