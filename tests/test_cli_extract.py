@@ -43,6 +43,17 @@ def write_foreign(path, case):
         g.create_dataset("phase", data=case.phase.astype(np.int32))
 
 
+def write_two_frames(path, case, *, shift):
+    """Our own H5Part file (phases water, oil): the case at t = 0 and moved by ``shift`` in x at t = 0.1."""
+    attrs = dict(particle_diameter=case.d, support_radius=case.h, rest_density=case.rest_density,
+                 phase_names=["water", "oil"])
+    with FrameWriter(path, attrs=attrs) as w:
+        for t, dx in ((0.0, 0.0), (0.1, shift)):
+            p = case.positions + [dx, 0, 0]
+            w.write(t, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=case.phase.astype(np.int32)))
+    return path
+
+
 def test_add_parser_registers_extract_with_every_parameter():
     args = build_parser().parse_args(["extract", "f.h5", "--method", "multiphase", "--out", "o", "--frame", "2",
                               "--iso", "0.5", "--lambda", "0.8", "--k-r", "3", "--k-s", "40", "--k-n", "0.4",
@@ -80,13 +91,7 @@ def test_extract_foreign_file(tmp_path, case, capsys, method):
 
 
 def test_extract_own_frame_file_picks_the_frame_and_skips_written_ones(tmp_path, case, capsys):
-    src = tmp_path / "run.h5"
-    attrs = dict(particle_diameter=case.d, support_radius=case.h, rest_density=case.rest_density,
-                 phase_names=["water", "oil"])
-    with FrameWriter(src, attrs=attrs) as w:
-        for t, shift in ((0.0, 0.0), (0.1, 1.0)):
-            p = case.positions + [shift, 0, 0]
-            w.write(t, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=case.phase.astype(np.int32)))
+    src = write_two_frames(tmp_path / "run.h5", case, shift=1.0)
     out = tmp_path / "m"
     common = ["--method", "anisotropic", "--out", str(out), "--cell-size", str(case.d / 3), "--quiet"]
     assert main(["extract", str(src), "--frame", "0", *common]) == 0
@@ -208,13 +213,7 @@ def test_issue_command_on_a_splishsplash_export_and_a_killed_run_resumed(tmp_pat
 
 def test_measure_reads_frame_k_of_the_extract_output_as_the_rule_directory(tmp_path, case):
     """`mpfluids measure FRAMES.h5 OUT --frame 1` on the CLI's layout gives the document it gives on the rule's."""
-    src = tmp_path / "run.h5"
-    attrs = dict(particle_diameter=case.d, support_radius=case.h, rest_density=case.rest_density,
-                 phase_names=["water", "oil"])
-    with FrameWriter(src, attrs=attrs) as w:
-        for t, shift in ((0.0, 0.0), (0.1, 0.5)):
-            p = case.positions + [shift, 0, 0]
-            w.write(t, dict(x=p[:, 0], y=p[:, 1], z=p[:, 2], phase=case.phase.astype(np.int32)))
+    src = write_two_frames(tmp_path / "run.h5", case, shift=0.5)
     cli_out, rule_out = tmp_path / "cli", tmp_path / "rule"
     assert main(["extract", str(src), "--method", "symmetric", "--fields", "--out", str(cli_out), "--quiet"]) == 0
     run_rule_script(src, rule_out, method="symmetric", frame=1)
