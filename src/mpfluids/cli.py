@@ -43,7 +43,52 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
+def _extraction_dir(meshes, *, particles=None, frame=None):
+    """``DIR`` as measure and render read it: the workflow's (``phase_<k>.ply``) as it is, or frame K
+    of an ``mpfluids extract`` output (``<phase>_<K:04d>.ply``; default its last frame).
+
+    Returns (context manager yielding the directory, frame number or the ``frame`` given).
+    """
+    import contextlib
+
+    from .io.h5part import frame_count, read_frame
+    from .pipeline.sequence import frame_as_extraction_dir, sequence_frames
+
+    d = Path(meshes)
+    found = {} if (d / "phase_0.ply").exists() else sequence_frames(d)
+    if not found:
+        return contextlib.nullcontext(d), frame
+    names = None
+    n = frame_count(particles) if particles is not None else None
+    if frame is None:
+        number = max(found)
+    elif n is not None:
+        number = frame + n if frame < 0 else frame
+        if not 0 <= number < n:
+            raise ValueError(f"--frame {frame}: {particles} has frames 0 to {n - 1}")
+    else:
+        number = frame if frame >= 0 else sorted(found)[frame]
+    if number not in found:
+        raise ValueError(f"{d}: no <phase>_{number:04d}.ply (frames there: {', '.join(map(str, found))})")
+    if particles is not None:
+        fr = read_frame(particles, 0)
+        names = list(fr.phase_names or [f"phase_{k}" for k in range(fr.n_phases)])
+    return frame_as_extraction_dir(d, number, names or found[number]), number
+
+
 def _cmd_measure(args) -> int:
+    from .io.h5part import ParticleFileError
+
+    try:
+        view, frame = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
+        with view as d:
+            return _measure_dir(args, d, frame)
+    except (OSError, ParticleFileError, ValueError) as exc:
+        print(f"mpfluids measure: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _measure_dir(args, meshes, frame) -> int:
     import numpy as np
 
     from .io.fields import load_fields
@@ -56,7 +101,7 @@ def _cmd_measure(args) -> int:
     except ValueError as exc:
         print(f"mpfluids measure: error: {exc}", file=sys.stderr)
         return 2
-    fields = Path(args.meshes) / "fields.npz"
+    fields = Path(meshes) / "fields.npz"
     if not fields.exists():
         print(f"mpfluids measure: error: {fields} not found (run `mpfluids extract ... --fields`)", file=sys.stderr)
         return 2
@@ -66,7 +111,6 @@ def _cmd_measure(args) -> int:
         print(f"mpfluids measure: error: {args.frames}: {exc}", file=sys.stderr)
         return 2
     _, _, meta = load_fields(fields)
-    frame = args.frame
     if frame is None:  # the frame the meshes were extracted from
         frame = int(np.argmin(np.abs(times - meta["time"]))) if len(times) else 0
     elif frame < 0:
@@ -78,7 +122,7 @@ def _cmd_measure(args) -> int:
     out = Path(args.out)
     section = Path(args.section) if args.section else out.with_suffix(".section.npz")
     try:
-        doc = measure_frame_files(args.frames, args.meshes, out, section, scene=args.scene or Path(args.frames).stem,
+        doc = measure_frame_files(args.frames, meshes, out, section, scene=args.scene or Path(args.frames).stem,
                                   method=meta["method"], frame=frame,
                                   params=params)
     except (ParticleFileError, ValueError) as exc:
@@ -96,9 +140,10 @@ def _cmd_render(args) -> int:
     from .pipeline.render import render_extraction
 
     try:
-        n = render_extraction(args.meshes, args.out, frames=args.frames, window_size=tuple(args.size),
-                              title=args.title)
-    except (ParticleFileError, ValueError) as exc:
+        view, _ = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
+        with view as d:
+            n = render_extraction(d, args.out, frames=args.frames, window_size=tuple(args.size), title=args.title)
+    except (OSError, ParticleFileError, ValueError) as exc:
         print(f"mpfluids render: error: {exc}", file=sys.stderr)
         return 2
     print(f"{n} phase meshes -> {args.out}")
@@ -175,55 +220,132 @@ def _params_from_args(args, params_cls, *, where: str):
 def _cmd_extract(args) -> int:
     import warnings
 
-    from .io.h5part import ParticleFileError
-    from .pipeline.extract import extract_frame_files
+    from .io.h5part import ParticleFileError, read_container
+    from .io.mesh import MeshFileError
+    from .io.usd import usd_available
+    from .pipeline.sequence import H5PartFrames, extract_sequence, open_frames
     from .surface import ExtractParams
 
+    def fail(msg) -> int:
+        print(f"mpfluids extract: error: {msg}", file=sys.stderr)
+        return 2
+
+    if args.frame is not None and args.frames is not None:
+        return fail("give --frame K or --frames A:B[:S], not both")
+    if args.particle_radius is not None and args.particle_diameter is not None:
+        return fail("give --particle-radius or --particle-diameter, not both")
+    if args.support_radius is not None and args.smoothing_length is not None:
+        return fail("give --support-radius or --smoothing-length, not both")
+    if args.usd is not None and not usd_available():
+        return fail("--usd needs usd-core (pip install 'mpfluids[usd]')")
     try:
         params = _params_from_args(args, ExtractParams, where="mpfluids extract")
-    except ValueError as exc:
-        print(f"mpfluids extract: error: {exc}", file=sys.stderr)
-        return 2
-    try:
+        frames = open_frames(args.inputs, particle_radius=args.particle_radius,
+                             particle_diameter=args.particle_diameter, support_radius=args.support_radius,
+                             smoothing_length=args.smoothing_length, rest_density=args.rest_density, up=args.up,
+                             frame_interval=args.frame_interval)
+        container = None
+        selection = args.frames
+        if isinstance(frames, H5PartFrames):
+            container = read_container(frames.path)  # lost particles are left out, as the workflow does
+            if args.frame is not None:
+                k = args.frame + len(frames.numbers) if args.frame < 0 else args.frame
+                if k not in frames.numbers:
+                    return fail(f"--frame {args.frame}: {frames.path} has frames 0 to {len(frames.numbers) - 1}")
+                selection = str(k)
+        elif args.frame is not None:
+            selection = str(args.frame)
+        attributes = [a for a in (args.attributes or "").split(",") if a.strip()]
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            summary = extract_frame_files(args.frames, args.out, frame=args.frame, method=args.method, params=params,
-                                          write_fields=args.fields, particle_diameter=args.particle_diameter,
-                                          support_radius=args.support_radius)
+            summary = extract_sequence(frames, args.out, method=args.method, params=params, container=container,
+                                       selection=selection, fmt=args.format, normals=args.normals,
+                                       attributes=attributes, smooth_iterations=args.smooth,
+                                       decimate=args.decimate, usd=args.usd, fields=args.fields,
+                                       progress=not args.quiet)
         for w in caught:
             print(f"mpfluids extract: warning: {w.message}", file=sys.stderr)
-    except (ParticleFileError, ValueError) as exc:
-        print(f"mpfluids extract: error: {exc}", file=sys.stderr)
-        return 2
-    print("\n".join(summary.lines()))
+    except (ParticleFileError, MeshFileError, ValueError, OSError) as exc:
+        return fail(exc)
+    for k in summary.computed:
+        tri = ", ".join(f"{n} {t}" for n, t in zip(summary.phase_names, summary.triangles[k]))
+        lost = f", {summary.lost[k]} lost particles left out" if summary.lost.get(k) else ""
+        print(f"frame {k}: {tri} triangles{lost}")
+    print(f"{frames.describe()}: {len(summary.computed)} frames extracted, {len(summary.skipped)} already there, "
+          f"method {args.method} -> {args.out}/<phase>_<frame:04d>.{args.format}"
+          + (f", {summary.usd}" if summary.usd else "") + f" ({summary.seconds:.1f} s)")
     return 0
 
 
 def _add_extract(sub):
+    from .io.mesh import MESH_FORMATS
+    from .pipeline.extract import ATTRIBUTES
     from .surface import METHODS, ExtractParams
 
     p = sub.add_parser(
-        "extract", help="extract one closed surface mesh per phase from a particle frame",
-        description="Extract one closed surface per phase (PLY, binary little-endian) from an H5Part frame; "
-                    "a foreign file needs only Step#0 x, y, z, phase and the root attributes particle_diameter, "
-                    "support_radius, rest_density. Lengths in metres.")
-    p.add_argument("frames", metavar="FRAMES.h5", type=Path, help="H5Part particle file")
-    p.add_argument("--method", default="multiphase", choices=list(METHODS),
-                   help="reconstruction method: " + "; ".join(f"{k}: {v.description}" for k, v in METHODS.items()))
-    p.add_argument("--frame", type=int, default=None, metavar="K",
-                   help="frame index, negative counts from the end (default: the last frame)")
-    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory for phase_<k>.ply")
-    p.add_argument("--support-radius", type=float, default=None, metavar="H",
-                   help="kernel support radius h [m] (default: the file's support_radius)")
-    p.add_argument("--particle-diameter", type=float, default=None, metavar="D",
-                   help="particle diameter d [m] (default: the file's particle_diameter)")
-    p.add_argument("--fields", action="store_true",
-                   help="also write fields.npz (the per-phase implicit functions on the grid), which "
-                        "`mpfluids measure` needs")
+        "extract", help="extract one closed surface mesh per phase and frame from particle files",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Extract one closed surface per phase and frame, gap-free between phases, into "
+                    "OUT/<phase>_<frame:04d>.<format> (sequences Blender and ParaView import as such).\n\n"
+                    "INPUT is either one H5Part file (`mpfluids simulate` output, or any file with Step#K groups "
+                    "x, y, z, phase and root attributes particle_diameter, support_radius, rest_density; frame "
+                    "= step index; particles lost from a stored scene's container are left out), or one "
+                    "NAME=PATTERN per phase, PATTERN a VTK legacy, VTU/VTP, PLY (points) or BGEO file or a {} "
+                    "sequence of them (frame = the number in the file name), e.g.\n"
+                    "  mpfluids extract heavy='export/vtk/ParticleData_heavy_{}.vtk' "
+                    "light='export/vtk/ParticleData_light_{}.vtk' \\\n"
+                    "      --particle-radius 0.05 --up y --method multiphase --out meshes/\n\n"
+                    "Frames whose files all exist are skipped (a killed run continues). Lengths in metres. "
+                    "`mpfluids measure FRAMES.h5 OUT --frame K` and `mpfluids render OUT --frame K` read frame K "
+                    "of this output (with --fields for measure); the workflow's per-frame directories hold the "
+                    "same bits as phase_<k>.ply + fields.npz, phase k being the k-th NAME (or the H5Part file's "
+                    "k-th phase name).")
+    p.add_argument("inputs", nargs="+", metavar="INPUT", help="FRAMES.h5, or NAME=PATTERN per phase (in order)")
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
+    p.add_argument("--method", default="partition", choices=list(METHODS),
+                   help="reconstruction method (default: partition): "
+                        + "; ".join(f"{k}: {v.description}" for k, v in METHODS.items()))
+    sel = p.add_argument_group("frames")
+    sel.add_argument("--frames", default=None, metavar="A:B[:S]",
+                     help="frame numbers A to B (both included; either may be empty), every S-th (default: all)")
+    sel.add_argument("--frame", type=int, default=None, metavar="K",
+                     help="one frame (for an H5Part file negative counts from the end)")
+    sel.add_argument("--frame-interval", type=float, default=None, metavar="SECONDS",
+                     help="time between consecutive frame numbers of NAME=PATTERN inputs [s] (frame times and "
+                          "the USD frame rate; default: 24 frames per second in USD)")
+    size = p.add_argument_group("particles")
+    size.add_argument("--particle-radius", type=float, default=None, metavar="R",
+                      help="particle radius [m] (splashsurf's flag; diameter d = 2R)")
+    size.add_argument("--particle-diameter", type=float, default=None, metavar="D",
+                      help="particle diameter d [m] (default for H5Part: the file's particle_diameter)")
+    size.add_argument("--support-radius", type=float, default=None, metavar="H",
+                      help="kernel support radius h [m] (default: the file's, or 2 d for NAME=PATTERN inputs)")
+    size.add_argument("--smoothing-length", type=float, default=None, metavar="L",
+                      help="splashsurf's smoothing length, in multiples of the particle radius: h = 2 L R")
+    size.add_argument("--rest-density", action="append", default=None, metavar="NAME=VALUE",
+                      help="rest density of phase NAME [kg/m^3], repeatable; only orders the phases "
+                           "(default: the order given)")
+    size.add_argument("--up", choices=["z", "y"], default="z",
+                      help="up axis of NAME=PATTERN inputs (y for SPlisHSPlasH); meshes are written in the input's "
+                           "axes (default: z)")
+    out = p.add_argument_group("output")
+    out.add_argument("--format", default="ply", choices=list(MESH_FORMATS), help="mesh format (default: ply)")
+    out.add_argument("--normals", action="store_true", help="vertex normals from the field's gradient")
+    out.add_argument("--attributes", default=None, metavar="NAMES",
+                     help=f"comma-separated particle quantities interpolated onto the vertices (SPH): "
+                          f"{', '.join(ATTRIBUTES)} (not in OBJ)")
+    out.add_argument("--smooth", type=int, default=0, metavar="N",
+                     help="N iterations of volume-preserving Taubin smoothing (default: 0, off)")
+    out.add_argument("--decimate", type=float, default=None, metavar="R",
+                     help="remove the fraction R in (0, 1) of the triangles (default: off)")
+    out.add_argument("--usd", type=Path, default=None, metavar="FILE",
+                     help="also write FILE (.usd/.usda/.usdc): every phase as a time-sampled mesh (needs usd-core)")
+    out.add_argument("--fields", action="store_true",
+                     help="also write OUT/fields_<frame:04d>.npz (the per-phase implicit functions on the grid)")
+    out.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_params(p, ExtractParams, group_title="extraction parameters (ExtractParams)")
     p.set_defaults(func=_cmd_extract)
     return p
-
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -253,11 +375,14 @@ def build_parser() -> argparse.ArgumentParser:
                                    "thickness per phase pair [d], free-surface offset [d], phase volumes, normal noise. "
                                    "Writes JSON and a cut-away section (labels on the y mid-plane, .npz).")
     m.add_argument("frames", metavar="FRAMES.h5", help="the H5Part particle file the meshes came from")
-    m.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply, fields.npz)")
+    m.add_argument("meshes", metavar="DIR", help="extraction directory: the workflow's (phase_<k>.ply, fields.npz) or "
+                                                 "`mpfluids extract --fields` output (<phase>_<K:04d>.ply, "
+                                                 "fields_<K:04d>.npz; frame K = --frame, default its last frame)")
     m.add_argument("--out", required=True, help="measures JSON")
     m.add_argument("--section", help="cut-away labels .npz (default: beside --out)")
     m.add_argument("--frame", type=int, default=None, metavar="K",
-                   help="frame index (default: the frame at the time stored in fields.npz)")
+                   help="frame index (default: the frame at the time stored in fields.npz, or the last frame of "
+                        "an `mpfluids extract` output)")
     m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
     from .metrics.params import MeasureParams
 
@@ -267,7 +392,10 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("render", help="render an extraction's phase meshes off-screen to a PNG",
                        description="Render phase_<k>.ply of an extraction directory off-screen (PyVista) to a PNG; "
                                    "with the particle file, in the scene's phase colours inside its container.")
-    r.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply)")
+    r.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply), or `mpfluids extract` output "
+                                                 "(<phase>_<K:04d>.ply)")
+    r.add_argument("--frame", type=int, default=None, metavar="K",
+                   help="frame K of an `mpfluids extract` output (default: its last frame)")
     r.add_argument("--out", required=True, help="PNG file")
     r.add_argument("--frames", metavar="FRAMES.h5", help="the particle file: phase colours and container")
     r.add_argument("--size", type=int, nargs=2, default=[960, 720], metavar=("W", "H"), help="pixels")
