@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import __version__
 from ..kernels import lattice_number_density
+from ..parallel import set_threads  # noqa: F401  (re-exported: the simulator's thread count)
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
@@ -407,24 +408,3 @@ class Simulator:
             self.stats.steps += self.step_count - steps0
             self.stats.wall_seconds += _time.perf_counter() - t_wall0
         return self.stats
-
-
-def set_threads(n: int | None) -> int:
-    """Let the numba kernels use ``n`` threads, at most the ``NUMBA_NUM_THREADS`` numba started with.
-
-    Parameters
-    ----------
-    n : int or None
-        Threads wanted, >= 1; None: all of them.
-
-    Returns
-    -------
-    int
-        The thread count now in use (frames do not depend on it).
-    """
-    cap = int(nb.config.NUMBA_NUM_THREADS)
-    if n is not None and int(n) < 1:
-        raise ValueError(f"threads: {n!r} must be a positive integer (at most {cap} here)")
-    k = cap if n is None else min(int(n), cap)
-    nb.set_num_threads(k)
-    return k
