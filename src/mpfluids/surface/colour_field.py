@@ -20,7 +20,7 @@ from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point
 from .narrowband import splat_narrow
 from .splat import splat, splat_sparse
 
-__all__ = ["check_positions", "number_density", "particle_volumes", "isotropic_kernels", "symmetric_colour_field",
+__all__ = ["check_positions", "check_particles", "number_density", "particle_volumes", "isotropic_kernels", "symmetric_colour_field",
            "covering_grid", "band_levels", "per_phase_fields"]
 
 
@@ -49,6 +49,46 @@ def check_positions(positions) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise ValueError("positions must be finite")
     return x
+
+
+def check_particles(positions, phase, rest_density, particle_diameter: float, support_radius: float):
+    """Validated inputs of an extraction (one check for every method).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions [m], finite, n >= 1.
+    phase : array_like of int, shape (n,)
+        Phase of each particle, in ``0 .. len(rest_density) - 1``.
+    rest_density : array_like, shape (n_phases,)
+        Rest density of each phase [kg/m^3].
+    particle_diameter, support_radius : float
+        d and h [m], positive.
+
+    Returns
+    -------
+    x : ndarray, shape (n, 3), float64
+    phase : ndarray, shape (n,), int64
+    rest_density : ndarray, shape (n_phases,), float64
+    """
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] == 0:
+        raise ValueError(f"positions must have shape (n, 3) with n >= 1, got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("positions must be finite")
+    rest = np.atleast_1d(np.asarray(rest_density, dtype=np.float64))
+    n_phases = rest.shape[0]
+    ph = np.asarray(phase)
+    if ph.shape != (x.shape[0],) or not np.issubdtype(ph.dtype, np.integer):
+        raise ValueError(f"phase must be an integer array of shape ({x.shape[0]},), got {ph.dtype} {ph.shape}")
+    if ph.min() < 0 or ph.max() >= n_phases:
+        raise ValueError(f"phase values must lie in [0, {n_phases - 1}] (one per rest_density), "
+                         f"got [{ph.min()}, {ph.max()}]")
+    if not particle_diameter > 0:
+        raise ValueError(f"particle_diameter must be positive [m], got {particle_diameter!r}")
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    return x, ph.astype(np.int64), rest
 
 
 def number_density(positions, support_radius: float) -> np.ndarray:

@@ -29,7 +29,7 @@ from typing import Callable
 
 import numpy as np
 
-from .colour_field import covering_grid, particle_volumes
+from .colour_field import check_particles, covering_grid, particle_volumes
 from .iso import default_iso
 from .marching import march
 from .methods import mueller2003, wang2019, yu_turk2013
@@ -188,24 +188,8 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
         raise ValueError(f"params must be an ExtractParams, got {type(params).__name__}")
     if loose:
         params = ExtractParams.from_mapping({**params.as_dict(), **loose}, where="extract_surfaces")
-    x = np.ascontiguousarray(positions, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] == 0:
-        raise ValueError(f"positions must have shape (n, 3) with n >= 1, got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("positions must be finite")
-    rest = np.atleast_1d(np.asarray(rest_density, dtype=np.float64))
+    x, ph, rest = check_particles(positions, phase, rest_density, particle_diameter, support_radius)
     n_phases = rest.shape[0]
-    ph = np.asarray(phase)
-    if ph.shape != (x.shape[0],) or not np.issubdtype(ph.dtype, np.integer):
-        raise ValueError(f"phase must be an integer array of shape ({x.shape[0]},), got {ph.dtype} {ph.shape}")
-    if ph.min() < 0 or ph.max() >= n_phases:
-        raise ValueError(f"phase values must lie in [0, {n_phases - 1}] (one per rest_density), "
-                         f"got [{ph.min()}, {ph.max()}]")
-    ph = ph.astype(np.int64)
-    if not particle_diameter > 0:
-        raise ValueError(f"particle_diameter must be positive [m], got {particle_diameter!r}")
-    if not support_radius > 0:
-        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
     p = _resolve(params, method, float(particle_diameter), float(support_radius), rest)
     _check_grid_budget(x, n_phases, p["cell_size"], support_radius, params.memory_budget_gib)
     model = METHODS[method]

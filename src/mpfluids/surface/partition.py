@@ -56,7 +56,7 @@ from scipy.ndimage import label as connected_regions
 from scipy.spatial import cKDTree
 
 from . import calibration
-from .colour_field import isotropic_kernels, particle_volumes
+from .colour_field import check_particles, isotropic_kernels, particle_volumes
 from .marching import Mesh
 from .narrowband import splat_narrow
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, multilabel_triangles, stack_fields, weld
@@ -299,17 +299,9 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
 
     Parameters
     ----------
-    positions : array_like, shape (n, 3)
-        Particle positions [m].
-    phase : array_like of int, shape (n,)
-        Phase of each particle, in ``0 .. len(rest_density) - 1``.
-    rest_density : array_like, shape (n_phases,)
-        Rest density per phase [kg/m^3]; sets the number of phases (the method does not use
-        the values).
-    particle_diameter : float
-        Particle spacing d [m], positive.
-    support_radius : float
-        Kernel support radius h [m], positive.
+    positions, phase, rest_density, particle_diameter, support_radius
+        As for :func:`mpfluids.surface.extract_surfaces` (the rest densities only count the
+        phases: the method does not use their values).
     cell_size : float, optional
         Grid spacing [m]; default d/2: the tetrahedra give about 3.5 times the triangles of
         marching cubes at the same spacing, so d/2 meshes about as finely as the other
@@ -340,22 +332,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         ``timings``, ``stats`` (``pieces``: connected volumes whose volume was restored).
     """
     t0 = time.perf_counter()
-    x = np.ascontiguousarray(positions, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] == 0:
-        raise ValueError(f"positions must have shape (n, 3) with n >= 1, got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("positions must be finite")
-    n_phases = np.atleast_1d(np.asarray(rest_density, dtype=np.float64)).shape[0]
-    ph = np.asarray(phase)
-    if ph.shape != (x.shape[0],) or not np.issubdtype(ph.dtype, np.integer):
-        raise ValueError(f"phase must be an integer array of shape ({x.shape[0]},), got {ph.dtype} {ph.shape}")
-    if ph.min() < 0 or ph.max() >= n_phases:
-        raise ValueError(f"phase values must lie in [0, {n_phases - 1}] (one per rest_density), "
-                         f"got [{ph.min()}, {ph.max()}]")
-    if not particle_diameter > 0:
-        raise ValueError(f"particle_diameter must be positive [m], got {particle_diameter!r}")
-    if not support_radius > 0:
-        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    x, ph, rest = check_particles(positions, phase, rest_density, particle_diameter, support_radius)
+    n_phases = rest.shape[0]
     cell_size = 0.5 * particle_diameter if cell_size is None else cell_size
     if not cell_size > 0:
         raise ValueError(f"cell_size must be positive [m], got {cell_size!r}")
