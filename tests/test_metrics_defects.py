@@ -219,3 +219,28 @@ def test_phase_volumes_of_a_cube_mesh():
     assert vol["mesh_volume"] == pytest.approx([1.0, 0.0])
     assert vol["particle_volume"] == pytest.approx([1.0, 0.0])
     assert vol["volume_error"][0] == pytest.approx(0.0, abs=1e-12) and np.isnan(vol["volume_error"][1])
+
+
+@pytest.mark.parametrize("shape, fill", [((7, 5, 9), 0.9), ((30, 20, 25), 0.97), ((40, 41, 3), 0.5), ((1, 1, 6), 0.5)])
+def test_distance_to_background_equals_scipy_exact_edt(shape, fill):
+    from scipy.ndimage import distance_transform_edt
+
+    from mpfluids.metrics.defects import distance_to_background
+
+    fg = np.random.default_rng(len(shape) + shape[0]).random(shape) < fill
+    fg.flat[0] = False
+    assert np.array_equal(distance_to_background(fg), distance_transform_edt(fg))
+
+
+def test_distance_to_background_of_a_ball_and_of_no_background():
+    from mpfluids.metrics.defects import distance_to_background
+
+    n = 41
+    g = np.indices((n, n, n)) - n // 2
+    r = np.sqrt((g**2).sum(axis=0))
+    inside = r <= 15
+    d = distance_to_background(inside)
+    # The nearest sample outside the ball r <= 15 is at r^2 = 226 (e.g. (15, 1, 0)): 225 is still inside.
+    assert d[n // 2, n // 2, n // 2] == pytest.approx(np.sqrt(226.0), rel=1e-12)
+    assert np.all(d[~inside] == 0)
+    assert np.all(np.isinf(distance_to_background(np.ones((3, 4, 5), bool))))

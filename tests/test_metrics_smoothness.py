@@ -79,6 +79,28 @@ def test_noise_and_truth_errors_grow_with_vertex_noise():
     assert err[-1]["distance_rms"] == pytest.approx(0.03, rel=0.2)  # the radial part of an isotropic sigma
 
 
+def test_sampled_noise_estimates_the_full_rms_and_slow_twin_agrees():
+    m = jiggle(sphere_mesh(subdivisions=5), 0.004, seed=3)  # 10 242 vertices
+    h = 0.12
+    full, area = normal_noise(m, radius=h)
+    # Slow twin: every vertex's angle to the area-weighted mean normal within h, by brute force.
+    vn, va = vertex_normals(m)
+    x = m.vertices
+    ang = np.empty(len(x))
+    for i in range(len(x)):
+        near = np.sum((x - x[i]) ** 2, axis=1) <= h * h
+        mean = (va[near, None] * vn[near]).sum(axis=0)
+        ang[i] = np.arccos(np.clip(vn[i] @ mean / np.linalg.norm(mean), -1, 1))
+    assert full == pytest.approx(np.degrees(np.sqrt(np.average(ang**2, weights=va))), rel=1e-9)
+    # 2 000 of 10 242 vertices: the RMS to within a few 1/sqrt(2000) of itself, the same area.
+    sampled, sampled_area = normal_noise(m, radius=h, samples=2000)
+    assert sampled == pytest.approx(full, rel=0.05) and sampled != full
+    assert sampled_area == pytest.approx(area, rel=1e-12)
+    assert normal_noise(m, radius=h, samples=len(x)) == (full, area)
+    with pytest.raises(ValueError, match="samples"):
+        normal_noise(m, radius=h, samples=0)
+
+
 def test_select_and_combined_rms():
     m = plane_mesh()
     n, a = normal_noise(m, radius=0.2, select=lambda p: p[:, 0] < 1.0)

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
-from scipy.ndimage import distance_transform_edt, map_coordinates
+from scipy.ndimage import map_coordinates
 
 from ..grid import Grid
 from ..surface import (Mesh, column_crossings, default_iso, march, mesh_area, mesh_volume, particle_volumes,
@@ -187,6 +187,102 @@ def reference_interface_areas(fields: list, grid: Grid, *, iso: float, contact_l
     return out
 
 
+_FAR = 1e30  # squared distance standing for "no background sample on this line yet"
+
+
+@nb.njit(cache=True, inline="always")
+def _envelope_1d(f, n, out, v, z):
+    """out[q] = min_p (q - p)^2 + f[p]: the lower envelope of parabolas (Felzenszwalb & Huttenlocher)."""
+    k = 0
+    v[0] = 0
+    z[0] = -np.inf
+    z[1] = np.inf
+    for q in range(1, n):
+        fq = f[q] + q * q
+        p = v[k]
+        s = (fq - (f[p] + p * p)) / (2.0 * (q - p))
+        while s <= z[k]:  # z[0] = -inf ends it: f is finite (_FAR, not inf)
+            k -= 1
+            p = v[k]
+            s = (fq - (f[p] + p * p)) / (2.0 * (q - p))
+        k += 1
+        v[k] = q
+        z[k] = s
+        z[k + 1] = np.inf
+    k = 0
+    for q in range(n):
+        while z[k + 1] < q:
+            k += 1
+        p = v[k]
+        out[q] = (q - p) * (q - p) + f[p]
+
+
+@nb.njit(cache=True, parallel=True)
+def _squared_edt(foreground):
+    """Squared Euclidean distance [samples^2] from every sample to the nearest background
+    (False) sample; _FAR where an array has none. Exact: three separable 1D passes."""
+    nx, ny, nz = foreground.shape
+    d2 = np.empty((nx, ny, nz))
+    for i in nb.prange(nx):  # along z: the distance to the nearest background sample of the line
+        for j in range(ny):
+            last = -1
+            for k in range(nz):
+                if not foreground[i, j, k]:
+                    last = k
+                d2[i, j, k] = (k - last) ** 2 if last >= 0 else _FAR
+            last = -1
+            for k in range(nz - 1, -1, -1):
+                if not foreground[i, j, k]:
+                    last = k
+                if last >= 0 and (last - k) ** 2 < d2[i, j, k]:
+                    d2[i, j, k] = (last - k) ** 2
+    m = max(nx, ny)
+    for i in nb.prange(nx):  # along y
+        f = np.empty(m)
+        out = np.empty(m)
+        v = np.empty(m, np.int64)
+        z = np.empty(m + 1)
+        for k in range(nz):
+            for j in range(ny):
+                f[j] = d2[i, j, k]
+            _envelope_1d(f, ny, out, v, z)
+            for j in range(ny):
+                d2[i, j, k] = min(out[j], _FAR)
+    for j in nb.prange(ny):  # along x
+        f = np.empty(m)
+        out = np.empty(m)
+        v = np.empty(m, np.int64)
+        z = np.empty(m + 1)
+        for k in range(nz):
+            for i in range(nx):
+                f[i] = d2[i, j, k]
+            _envelope_1d(f, nx, out, v, z)
+            for i in range(nx):
+                d2[i, j, k] = min(out[i], _FAR)
+    return d2
+
+
+def distance_to_background(foreground) -> np.ndarray:
+    """Euclidean distance, in samples, from every sample to the nearest False sample.
+
+    Parameters
+    ----------
+    foreground : bool array_like, shape (nx, ny, nz)
+
+    Returns
+    -------
+    float64 ndarray, shape (nx, ny, nz)
+        0 on background samples; ``inf`` everywhere when there is no background sample.
+    """
+    fg = np.ascontiguousarray(foreground, dtype=np.bool_)
+    if fg.ndim != 3:
+        raise ValueError(f"foreground must be a 3D array, got shape {fg.shape}")
+    d2 = _squared_edt(fg)
+    out = np.sqrt(d2)
+    out[d2 >= _FAR] = np.inf
+    return out
+
+
 def deep_region(fluid, grid: Grid, *, free_surface_margin: float) -> np.ndarray:
     """Samples inside the fluid farther than ``free_surface_margin`` from its surface.
 
@@ -206,36 +302,60 @@ def deep_region(fluid, grid: Grid, *, free_surface_margin: float) -> np.ndarray:
         raise ValueError(f"free_surface_margin must be non-negative [m], got {free_surface_margin!r}")
     region = np.asarray(fluid) > 0
     if free_surface_margin > 0:
-        dist = distance_transform_edt(np.pad(region, 1))[1:-1, 1:-1, 1:-1] * grid.spacing
+        dist = distance_to_background(np.pad(region, 1))[1:-1, 1:-1, 1:-1] * grid.spacing
         region &= dist > free_surface_margin
     return region
 
 
 @nb.njit(cache=True, inline="always")
-def _trilinear(f, i, j, k, ia, jb, kc, fu, fv, ft):
-    """f between sample (i, j, k) and its neighbours (ia, jb, kc) toward a point at fractions
-    (fu, fv, ft) of the spacing from the sample."""
-    return ((1 - fu) * ((1 - fv) * ((1 - ft) * f[i, j, k] + ft * f[i, j, kc])
-                        + fv * ((1 - ft) * f[i, jb, k] + ft * f[i, jb, kc]))
-            + fu * ((1 - fv) * ((1 - ft) * f[ia, j, k] + ft * f[ia, j, kc])
-                    + fv * ((1 - ft) * f[ia, jb, k] + ft * f[ia, jb, kc])))
+def _trilinear(f, p, au, bv, ct, fu, fv, ft):
+    """Field p of a 3 x 3 x 3 block ``f`` (centre 1, 1, 1) toward its neighbours (au, bv, ct)
+    at fractions (fu, fv, ft) of the spacing from the centre."""
+    return ((1 - fu) * ((1 - fv) * ((1 - ft) * f[p, 1, 1, 1] + ft * f[p, 1, 1, ct])
+                        + fv * ((1 - ft) * f[p, 1, bv, 1] + ft * f[p, 1, bv, ct]))
+            + fu * ((1 - fv) * ((1 - ft) * f[p, au, 1, 1] + ft * f[p, au, 1, ct])
+                    + fv * ((1 - ft) * f[p, au, bv, 1] + ft * f[p, au, bv, ct])))
+
+
+@nb.njit(cache=True, parallel=True)
+def _running_extrema(lo, hi, axis):
+    """lo, hi <- min, max over each sample and its two neighbours along ``axis`` (clipped)."""
+    src_lo = lo.copy()
+    src_hi = hi.copy()
+    nx, ny, nz = lo.shape
+    di, dj, dk = int(axis == 0), int(axis == 1), int(axis == 2)
+    for i in nb.prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                for step in range(-1, 2, 2):
+                    a, b, c = i + step * di, j + step * dj, k + step * dk
+                    if 0 <= a < nx and 0 <= b < ny and 0 <= c < nz:
+                        lo[i, j, k] = min(lo[i, j, k], src_lo[a, b, c])
+                        hi[i, j, k] = max(hi[i, j, k], src_hi[a, b, c])
+
+
+@nb.njit(cache=True)
+def _uniform_blocks(mask):
+    """True where the 3 x 3 x 3 block around a sample (clipped to the grid) has one mask value:
+    block minimum == block maximum, each a separable running filter."""
+    lo = mask.copy()
+    hi = mask.copy()
+    for axis in range(3):
+        _running_extrema(lo, hi, axis)
+    return lo == hi
 
 
 @nb.njit(cache=True, parallel=True)
 def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
     n, nx, ny, nz = inside.shape
     w = 1.0 / (n_sub * n_sub * n_sub)
+    uniform = _uniform_blocks(mask)
     for i in nb.prange(nx):
+        block = np.empty((n + 1, 3, 3, 3))  # the phases' and the fluid's 27 samples
         for j in range(ny):
             for k in range(nz):
                 m = mask[i, j, k]
-                pure = True
-                for a in range(max(i - 1, 0), min(i + 2, nx)):
-                    for b in range(max(j - 1, 0), min(j + 2, ny)):
-                        for c in range(max(k - 1, 0), min(k + 2, nz)):
-                            if mask[a, b, c] != m:
-                                pure = False
-                if pure:
+                if uniform[i, j, k]:
                     phases = m & ((1 << n) - 1)
                     if phases == 0:
                         if region[i, j, k] and m != 0:  # bit n: inside the fluid
@@ -250,27 +370,36 @@ def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
                         if m & (m - 1):  # two or more phases
                             overlap_slab[i, 0, 0] += 1.0
                     continue
+                for a in range(3):
+                    ia = min(max(i + a - 1, 0), nx - 1)
+                    for b in range(3):
+                        jb = min(max(j + b - 1, 0), ny - 1)
+                        for c in range(3):
+                            kc = min(max(k + c - 1, 0), nz - 1)
+                            for p in range(n):
+                                block[p, a, b, c] = inside[p, ia, jb, kc]
+                            block[n, a, b, c] = fluid[ia, jb, kc]
                 g = 0.0
                 for u in range(n_sub):
                     ou = (u + 0.5) / n_sub - 0.5  # offset in spacings, within the sample's cube
-                    ia = min(max(i + (1 if ou > 0 else -1), 0), nx - 1)
+                    au = 2 if ou > 0 else 0
                     fu = abs(ou)
                     for v in range(n_sub):
                         ov = (v + 0.5) / n_sub - 0.5
-                        jb = min(max(j + (1 if ov > 0 else -1), 0), ny - 1)
+                        bv = 2 if ov > 0 else 0
                         fv = abs(ov)
                         for t in range(n_sub):
                             ot = (t + 0.5) / n_sub - 0.5
-                            kc = min(max(k + (1 if ot > 0 else -1), 0), nz - 1)
+                            ct = 2 if ot > 0 else 0
                             ft = abs(ot)
                             claims = 0
                             sub = 0
                             for p in range(n):
-                                if _trilinear(inside[p], i, j, k, ia, jb, kc, fu, fv, ft) > 0.0:
+                                if _trilinear(block, p, au, bv, ct, fu, fv, ft) > 0.0:
                                     claims += 1
                                     sub |= 1 << p
                             if claims == 0:
-                                if _trilinear(fluid, i, j, k, ia, jb, kc, fu, fv, ft) > 0.0:
+                                if _trilinear(block, n, au, bv, ct, fu, fv, ft) > 0.0:
                                     g += w
                             elif claims >= 2:
                                 overlap_slab[i, 0, 0] += w
@@ -294,7 +423,7 @@ def _nearest_pairs(claimed, gap_index):
     coarse_idx = tuple(ix // 2 for ix in gap_index)
     for k in range(n):
         coarse = claimed[k][::2, ::2, ::2]
-        dist[k] = distance_transform_edt(~coarse)[coarse_idx] if np.any(coarse) else np.inf
+        dist[k] = distance_to_background(~coarse)[coarse_idx] if np.any(coarse) else np.inf
     nearest = np.argsort(dist, axis=0, kind="stable")[:2]
     return np.minimum(nearest[0], nearest[1]), np.maximum(nearest[0], nearest[1])
 

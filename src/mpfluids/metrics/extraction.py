@@ -81,7 +81,7 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
     area_all = sum(areas[pair_label(a, b)] for a, b in itertools.combinations(range(n_ph), 2))
     counts = np.bincount(np.asarray(ph, dtype=np.int64), minlength=n_ph)[:n_ph]
     vols = phase_volumes(meshes, counts, mass, frame.rest_density)
-    noise = [normal_noise(m, radius=h) for m in meshes]
+    noise = [normal_noise(m, radius=h, samples=params.normal_noise_samples) for m in meshes]
     phases = [dict(phase=k, phase_name=names[k], n_particles=int(counts[k]),
                    particle_volume=float(vols["particle_volume"][k]), mesh_volume=float(vols["mesh_volume"][k]),
                    volume_error=float(vols["volume_error"][k]), normal_noise_deg=noise[k][0],

@@ -35,6 +35,10 @@ class MeasureParams:
         0.2, unit="1", minimum=0.0, maximum=1.0, cli="--contact-level",
         help="another phase's symmetric colour field above which a reference surface triangle belongs to "
              "the interface with that phase (interface areas)")
+    normal_noise_samples: int = _knob(
+        100_000, unit="vertices per mesh", minimum=1, cli="--normal-noise-samples",
+        help="normal noise estimated from at most this many evenly spread vertices of each phase mesh "
+             "(the local means still use every vertex): a fixed cost on meshes of millions of vertices")
     min_interface_area: float = _knob(
         1.0, unit="particle diameters squared d^2", minimum=0.0, cli="--min-interface-area",
         help="below this interface area a gap or overlap thickness is not given (NaN)")

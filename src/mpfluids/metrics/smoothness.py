@@ -46,11 +46,10 @@ def vertex_normals(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     f = np.asarray(mesh.faces, dtype=np.int64)
     fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # 2 * area * unit normal
     fa = 0.5 * np.linalg.norm(fn, axis=1) / 3.0
-    vn = np.zeros_like(v)
-    va = np.zeros(v.shape[0])
-    for c in range(3):
-        np.add.at(vn, f[:, c], fn)
-        np.add.at(va, f[:, c], fa)
+    m = v.shape[0]
+    corners = f.ravel()  # each face's three corners receive its normal and a third of its area
+    vn = np.stack([np.bincount(corners, weights=np.repeat(fn[:, c], 3), minlength=m) for c in range(3)], axis=1)
+    va = np.bincount(corners, weights=np.repeat(fa, 3), minlength=m)
     norm = np.linalg.norm(vn, axis=1)
     vn[norm > 0] /= norm[norm > 0, None]
     return vn, va
@@ -99,15 +98,16 @@ def truth_errors(mesh: Mesh, truth, *, select=None) -> dict:
 
 
 @nb.njit(cache=True, parallel=True)
-def _local_mean_angles(xs, ns, ws, cell_start, origin, inv_cell, dims, radius, out):
+def _local_mean_angles(xs, ns, ws, at, cell_start, origin, inv_cell, dims, reach, radius, out):
     r2 = radius * radius
-    for i in nb.prange(xs.shape[0]):
+    for s in nb.prange(at.shape[0]):
+        i = at[s]
         cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
         m0 = 0.0
         m1 = 0.0
         m2 = 0.0
-        for row in range(row_count(1)):
-            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, 1)):
+        for row in range(row_count(reach)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
                 if offset(xs[i, 0], xs[i, 1], xs[i, 2], xs, j)[3] <= r2:
                     m0 += ws[j] * ns[j, 0]
                     m1 += ws[j] * ns[j, 1]
@@ -115,12 +115,16 @@ def _local_mean_angles(xs, ns, ws, cell_start, origin, inv_cell, dims, radius, o
         mn = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
         if mn > 0:
             c = (ns[i, 0] * m0 + ns[i, 1] * m1 + ns[i, 2] * m2) / mn
-            out[i] = np.arccos(min(1.0, max(-1.0, c)))
+            out[s] = np.arccos(min(1.0, max(-1.0, c)))
         else:
-            out[i] = np.pi / 2  # opposite normals cancel: a sheet thinner than the radius
+            out[s] = np.pi / 2  # opposite normals cancel: a sheet thinner than the radius
 
 
-def normal_noise(mesh: Mesh, *, radius: float, select=None) -> tuple[float, float]:
+#: Cells of radius / _REACH, _REACH deep: about 125/216 of the candidates of cells of one radius.
+_REACH = 2
+
+
+def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None = None) -> tuple[float, float]:
     """RMS angle between the vertex normals and their local area-weighted mean within ``radius``.
 
     Parameters
@@ -132,6 +136,11 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None) -> tuple[float, floa
     select : callable or bool array, optional
         Vertices whose angles are averaged (as in :func:`truth_errors`); the local means
         use every vertex. Default all.
+    samples : int, optional
+        Estimate the RMS from at most this many of the counted vertices, evenly spread
+        (every k-th in cell order; the local means still use every vertex): the RMS of
+        a large mesh to within about 1/sqrt(samples) of itself, at a fixed cost.
+        Default (None): every counted vertex.
 
     Returns
     -------
@@ -144,22 +153,29 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None) -> tuple[float, floa
         raise ValueError(f"radius must be positive [m], got {radius!r}")
     if mesh.n_triangles == 0:
         return float("nan"), 0.0
+    if samples is not None and not (isinstance(samples, (int, np.integer)) and samples >= 1):
+        raise ValueError(f"samples must be a positive integer or None, got {samples!r}")
     vn, va = vertex_normals(mesh)
     x = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
-    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), float(radius))
+    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), float(radius) / _REACH, margin_cells=_REACH)
     order, cell_start = counting_sort(assign_cells(x, grid), grid)
     xs, ns, ws = x[order], np.ascontiguousarray(vn[order]), va[order]
-    ang = np.empty(xs.shape[0])
-    _local_mean_angles(xs, ns, ws, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius), ang)
     ok = ws > 0
     if select is not None:
         sel = np.asarray(select(x) if callable(select) else select, dtype=bool)
         if sel.shape != (x.shape[0],):
             raise ValueError(f"select must give one bool per vertex ({x.shape[0]}), got shape {sel.shape}")
         ok &= sel[order]
-    if not np.any(ok):
+    at = np.flatnonzero(ok)
+    if at.size == 0:
         return float("nan"), 0.0
-    return float(np.degrees(np.sqrt(np.average(ang[ok] ** 2, weights=ws[ok])))), float(ws[ok].sum())
+    area = float(ws[at].sum())
+    if samples is not None and at.size > samples:
+        at = at[:: -(-at.size // int(samples))]
+    ang = np.empty(at.size)
+    _local_mean_angles(xs, ns, ws, at, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, _REACH,
+                       float(radius), ang)
+    return float(np.degrees(np.sqrt(np.average(ang ** 2, weights=ws[at])))), area
 
 
 def combined_rms(per_mesh) -> float:
