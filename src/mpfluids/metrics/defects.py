@@ -352,6 +352,7 @@ def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
     uniform = _uniform_blocks(mask)
     for i in nb.prange(nx):
         block = np.empty((n + 1, 3, 3, 3))  # the phases' and the fluid's 27 samples
+        state = np.empty((n + 1, 8), np.int8)  # per field and octant: 1 all 8 corners > 0, 0 none, -1 mixed
         for j in range(ny):
             for k in range(nz):
                 m = mask[i, j, k]
@@ -379,6 +380,18 @@ def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
                             for p in range(n):
                                 block[p, a, b, c] = inside[p, ia, jb, kc]
                             block[n, a, b, c] = fluid[ia, jb, kc]
+                for p in range(n + 1):
+                    for o in range(8):
+                        au, bv, ct = 2 * (o >> 2), 2 * ((o >> 1) & 1), 2 * (o & 1)
+                        positive = 0
+                        for a in (1, au):
+                            for b in (1, bv):
+                                for c in (1, ct):
+                                    if block[p, a, b, c] > 0.0:
+                                        positive += 1
+                        # A trilinear value is a convex combination of its octant's 8 corners: its
+                        # sign is known without evaluating it where they all agree.
+                        state[p, o] = 1 if positive == 8 else (0 if positive == 0 else -1)
                 g = 0.0
                 for u in range(n_sub):
                     ou = (u + 0.5) / n_sub - 0.5  # offset in spacings, within the sample's cube
@@ -392,14 +405,17 @@ def _defect_fractions(inside, fluid, mask, region, n_sub, gap, overlap_slab):
                             ot = (t + 0.5) / n_sub - 0.5
                             ct = 2 if ot > 0 else 0
                             ft = abs(ot)
+                            o = (au >> 1) * 4 + (bv >> 1) * 2 + (ct >> 1)
                             claims = 0
                             sub = 0
                             for p in range(n):
-                                if _trilinear(block, p, au, bv, ct, fu, fv, ft) > 0.0:
+                                if state[p, o] == 1 or (state[p, o] < 0 and
+                                                        _trilinear(block, p, au, bv, ct, fu, fv, ft) > 0.0):
                                     claims += 1
                                     sub |= 1 << p
                             if claims == 0:
-                                if _trilinear(block, n, au, bv, ct, fu, fv, ft) > 0.0:
+                                if state[n, o] == 1 or (state[n, o] < 0 and
+                                                        _trilinear(block, n, au, bv, ct, fu, fv, ft) > 0.0):
                                     g += w
                             elif claims >= 2:
                                 overlap_slab[i, 0, 0] += w
