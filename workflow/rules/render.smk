@@ -1,5 +1,6 @@
-# Stage 4: figures. PyVista off-screen panels of every scene (paper Figs 7 to 9, one camera
-# per scene, the scene's phase colours), cut-aways with gaps and overlaps painted, plots.
+# Stage 4: figures. PyVista off-screen panels of every scene laid out as the paper's Figures
+# 7 to 9 (methods x extract_times, one camera per scene, the scene's phase colours, glass
+# containers), cut-aways with gaps and overlaps painted, plots.
 rule render_scene:
     input:
         frames=f"{OUT}/simulate/{{scene}}.h5",
@@ -13,7 +14,7 @@ rule render_scene:
     threads: 1
     resources:
         mem_mb=4000,
-        runtime=30,
+        runtime=60,
         cpus_per_task=1,
     log:
         f"{OUT}/logs/render/{{scene}}.log",

@@ -12,13 +12,14 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+import yaml
 
 from ..io.atomic import atomic_dir, atomic_file
-from ..io.h5part import frame_times, read_frame
+from ..io.h5part import frame_times, read_container, read_frame
+from ..render.paper import METHOD_LABELS, panel_grid
 from ..render.plots import (compose_grid, plot_defects, plot_density_contrast, plot_health, plot_iso_sweep,
                             section_figure)
-from ..render.scene import render_panel
-from ..io.h5part import read_container
+from ..render.scene import PanelRenderer, render_panel, scene_view
 from .measure import read_phase_meshes
 
 __all__ = ["save_figure", "save_image", "render_extraction", "render_scene_figure", "render_sections_figure",
@@ -67,6 +68,20 @@ def _phase_colours(n_phases: int, colours=None) -> np.ndarray:
     return np.array([matplotlib.colormaps["tab10"](k)[:3] for k in range(n_phases)])
 
 
+def _emitter_points(h5path) -> np.ndarray:
+    """Points (n, 3) [m] bounding the scene's emitters (a cube of the emitter's radius about
+    its centre), so that a pour stays in view; none for a file without a stored scene."""
+    with h5py.File(h5path, "r") as f:
+        text = f.attrs.get("scene")
+    if text is None:
+        return np.zeros((0, 3))
+    spec = yaml.safe_load(text.decode() if isinstance(text, bytes) else text) or {}
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    pts = [np.asarray(e["center"], float) + float(e.get("radius", 0.0)) * corners
+           for e in spec.get("emitters") or []]
+    return np.concatenate(pts) if pts else np.zeros((0, 3))
+
+
 def render_extraction(extract_dir, out_png, *, frames=None, window_size=(640, 480), title: str | None = None) -> int:
     """Render the phase meshes of one extraction directory to a PNG.
 
@@ -77,7 +92,7 @@ def render_extraction(extract_dir, out_png, *, frames=None, window_size=(640, 48
     out_png : path-like
     frames : path-like, optional
         The H5Part file the meshes came from: its phase colours and the scene's container
-        (outline, wall and camera); without it, tab10 colours and the meshes' bounds.
+        (glass or floor, and the camera); without it, tab10 colours and the meshes' bounds.
     window_size : (int, int)
         Width and height [pixels].
     title : str, optional
@@ -100,31 +115,36 @@ def render_extraction(extract_dir, out_png, *, frames=None, window_size=(640, 48
         raise ValueError(f"no phase_<k>.ply in {extract_dir}")
     meshes = read_phase_meshes(extract_dir, n)
     colours = container = None
+    include = np.zeros((0, 3))
     if frames is not None:
         colours = read_frame(frames, 0).phase_colors
         container = read_container(frames)
-    if container is not None:
-        lower, upper = (np.asarray(b, float) for b in container.bounds())
-    else:
+        include = _emitter_points(frames)
+    lower = upper = None
+    if container is None:
         verts = [m.vertices for m in meshes if m.n_triangles]
         if not verts:
             raise ValueError(f"every mesh in {extract_dir} is empty")
         allv = np.concatenate(verts)
         lower, upper = allv.min(axis=0), allv.max(axis=0)
     image = render_panel(meshes, _phase_colours(n, colours), lower=lower, upper=upper, window_size=window_size,
-                         title=title, container=container)
+                         title=title, container=container, include=include)
     save_image(image, out_png)
     return n
 
 
 def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: str, out_png, panels_dir,
-                        title: str) -> Path:
-    """All panels of one scene (same camera, the scene's phase colours) and their labelled grid.
+                        title: str, panel_height: int = 360) -> Path:
+    """All panels of one scene (one camera, the scene's phase colours) and their labelled grid.
+
+    The layout is :func:`mpfluids.render.paper.panel_grid`'s: methods lettered in the order
+    given, the frames' times as labels; a legend names each phase's colour and density.
 
     Parameters
     ----------
     h5path : path-like
-        The scene's H5Part file (phase colours, container, frame times).
+        The scene's H5Part file (phase colours, names and densities, container, emitters,
+        frame times).
     extract_dirs : dict
         (method, frame) -> directory with ``phase_<k>.ply``.
     methods, frames : sequence of str, sequence of int
@@ -137,39 +157,38 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
     panels_dir : path-like
         Directory for the panels, ``{method}_{frame}.png`` (replaced as a whole).
     title : str
+    panel_height : int
+        Height of each panel [pixels]; the width follows the container's shape.
 
     Returns
     -------
     pathlib.Path
         ``out_png``.
     """
-    if rows not in ("methods", "frames"):
-        raise ValueError(f"rows must be 'methods' or 'frames', got {rows!r}")
-    with h5py.File(h5path, "r") as f:
-        colours = np.asarray(f.attrs["phase_colors"], dtype=float)
+    first = read_frame(h5path, 0)
+    colours = _phase_colours(first.n_phases, first.phase_colors)
+    names = first.phase_names or [f"phase {k}" for k in range(first.n_phases)]
+    densities = first.rest_density
     times = frame_times(h5path)
-    container = read_container(h5path)
-    lower, upper = (np.asarray(b, float) for b in container.bounds())
+    layout = panel_grid(methods, frames, [times[fr] for fr in frames], rows=rows)
+    view = scene_view(read_container(h5path), include=_emitter_points(h5path), height=panel_height)
     img = {}
-    for m in methods:
-        for fr in frames:
-            meshes = read_phase_meshes(extract_dirs[(m, fr)], colours.shape[0])
-            img[(m, fr)] = render_panel(meshes, colours, lower=lower, upper=upper, container=container)
+    with PanelRenderer(view, colours) as renderer:
+        for m in methods:
+            for fr in frames:
+                img[(m, fr)] = renderer.render(read_phase_meshes(extract_dirs[(m, fr)], colours.shape[0]))
     with atomic_dir(panels_dir) as tmp:
         for (m, fr), image in img.items():
             save_image(image, Path(tmp) / f"{m}_{fr}.png")
-    flabels = [f"t = {times[fr]:.2f} s" for fr in frames]
-    if rows == "methods":
-        grid = [[img[(m, fr)] for fr in frames] for m in methods]
-        row_labels, col_labels = list(methods), flabels
-    else:
-        grid = [[img[(m, fr)] for m in methods] for fr in frames]
-        row_labels, col_labels = flabels, list(methods)
-    return save_figure(compose_grid(grid, row_labels=row_labels, col_labels=col_labels, title=title), out_png)
+    grid = [[img[cell] for cell in row] for row in layout["cells"]]
+    legend = [(c, f"{n} ({rho:g} kg/m³)") for c, n, rho in zip(colours, names, densities)]
+    fig = compose_grid(grid, row_labels=layout["row_labels"], col_labels=layout["col_labels"], title=title,
+                       legend=legend)
+    return save_figure(fig, out_png)
 
 
 def render_sections_figure(sections: dict, *, methods, frames, out_png, title: str) -> Path:
-    """Cut-aways of one scene: a row per method, a column per frame.
+    """Cut-aways of one scene: a row per method (:data:`mpfluids.render.paper.METHOD_LABELS`), a column per frame.
 
     Parameters
     ----------
@@ -186,7 +205,8 @@ def render_sections_figure(sections: dict, *, methods, frames, out_png, title: s
     data = {key: dict(np.load(path)) for key, path in sections.items()}
     times = [float(data[(methods[0], fr)]["time"]) for fr in frames]
     grid = [[data[(m, fr)] for fr in frames] for m in methods]
-    fig = section_figure(grid, row_labels=list(methods), col_labels=[f"t = {t:.2f} s" for t in times], title=title)
+    rows = [METHOD_LABELS.get(m, m).replace(" (", "\n(") for m in methods]
+    fig = section_figure(grid, row_labels=rows, col_labels=[f"t = {t:.2f} s" for t in times], title=title)
     return save_figure(fig, out_png)
 
 

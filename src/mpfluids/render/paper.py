@@ -6,7 +6,7 @@ Read by the report (the paper's column of the scenes table) and by the workflow'
 
 from __future__ import annotations
 
-__all__ = ["PAPER_SCENES", "figure_layout"]
+__all__ = ["PAPER_SCENES", "METHOD_LABELS", "figure_layout", "panel_grid"]
 
 #: Per paper scene: ``figure`` number and ``table`` (None: not in a table), particles per
 #: phase, rest densities [kg/m^3], ``h`` and ``d`` [m], ``domain``; and the figure's layout:
@@ -25,6 +25,14 @@ PAPER_SCENES = {
                      densities={"yellow": 300, "red": 1000}, h=0.2, d=0.1, domain="goblet (size not given)",
                      rows="methods", methods=None),
 }
+
+
+#: Panel label of each method: what it is and whose it is; the paper's own method is
+#: "multiphase" (its Figures 7c and 8b).
+METHOD_LABELS = {"symmetric": "symmetric kernels (Müller et al. 2003)",
+                 "anisotropic": "anisotropic kernels (Yu & Turk 2013)",
+                 "multiphase": "the paper's method (Wang et al. 2019)",
+                 "partition": "partition (this project)"}
 
 
 def figure_layout(scene: str) -> dict:
@@ -48,3 +56,49 @@ def figure_layout(scene: str) -> dict:
     if paper["methods"] is not None:
         out["methods"] = list(paper["methods"])
     return out
+
+
+def panel_grid(methods, frames, times, *, rows: str) -> dict:
+    """Which panel goes where in a scene's figure, and the labels of its rows and columns.
+
+    Methods are lettered (a), (b), ... in the order given, as the paper letters its
+    figures' columns (Figure 7) and rows (Figure 8).
+
+    Parameters
+    ----------
+    methods : sequence of str
+        The methods shown, in order.
+    frames : sequence of int
+        The frames shown, in order.
+    times : sequence of float
+        Each frame's time [s], same length as ``frames``.
+    rows : str
+        "methods" (a row per method, time running left to right: Figures 8 and 9) or
+        "frames" (a row per frame, time running down, a column per method: Figure 7).
+
+    Returns
+    -------
+    dict
+        ``cells``: list of rows, each a list of (method, frame); ``row_labels`` and
+        ``col_labels``: lists of str; ``method_labels``: method -> its lettered label.
+
+    Raises
+    ------
+    ValueError
+        ``rows`` is neither value, ``times`` and ``frames`` differ in length, or no
+        methods or frames are given.
+    """
+    methods, frames, times = list(methods), [int(f) for f in frames], [float(t) for t in times]
+    if rows not in ("methods", "frames"):
+        raise ValueError(f"rows must be 'methods' or 'frames', got {rows!r}")
+    if len(times) != len(frames):
+        raise ValueError(f"{len(frames)} frames but {len(times)} times")
+    if not methods or not frames:
+        raise ValueError(f"a figure needs at least one method and one frame, got {methods} and {frames}")
+    mlab = {m: f"({chr(ord('a') + k)}) {METHOD_LABELS.get(m, m)}" for k, m in enumerate(methods)}
+    tlab = [f"t = {t:.2f} s" for t in times]
+    if rows == "methods":
+        cells = [[(m, f) for f in frames] for m in methods]
+        return dict(cells=cells, row_labels=[mlab[m] for m in methods], col_labels=tlab, method_labels=mlab)
+    cells = [[(m, f) for m in methods] for f in frames]
+    return dict(cells=cells, row_labels=tlab, col_labels=[mlab[m] for m in methods], method_labels=mlab)

@@ -6,6 +6,8 @@ writes it (:func:`mpfluids.pipeline.render.save_figure`).
 
 from __future__ import annotations
 
+import textwrap
+
 import matplotlib
 
 matplotlib.use("Agg")  # off-screen: the pipeline runs without a display
@@ -43,36 +45,70 @@ def _layout(fig, dpi: int, rect=None):
     return fig
 
 
-def compose_grid(images, *, row_labels, col_labels, title: str = "", dpi: int = 110):
-    """Tile images into one labelled figure.
+def _wrap(label: str, length_px: float, fontsize: float, dpi: float) -> str:
+    """Break a label into lines that fit ``length_px`` at ``fontsize`` (0.55 em per character)."""
+    chars = max(int(length_px / (0.55 * fontsize * dpi / 72.0)), 8)
+    return textwrap.fill(label, width=chars, break_long_words=False)
+
+
+def compose_grid(images, *, row_labels, col_labels, title: str = "", legend=None, dpi: int = 100,
+                 fontsize: float = 10.0):
+    """Tile equal-sized images into one labelled figure, each shown at its own pixel size.
 
     Parameters
     ----------
     images : list of rows of ndarrays, each (height, width, 3)
-        RGB panels (e.g. :func:`mpfluids.render.scene.render_panel`).
+        RGB panels of one size (e.g. :class:`mpfluids.render.scene.PanelRenderer`).
     row_labels, col_labels : sequence of str
+        Written left of each row (vertical) and above each column; long ones wrap.
     title : str
+    legend : sequence of (colour, str), optional
+        Colour swatches and their names in a row below the panels (e.g. the phases).
     dpi : int
-        Figure resolution [dots per inch].
+        Figure resolution [dots per inch]: one image pixel is one figure pixel.
+    fontsize : float
+        Label size [pt].
 
     Returns
     -------
     matplotlib.figure.Figure
     """
     nr, nc = len(images), len(images[0])
-    fig, axes = plt.subplots(nr, nc, figsize=(3.2 * nc, 2.5 * nr + 0.5), squeeze=False)
+    if len(row_labels) != nr or len(col_labels) != nc or any(len(row) != nc for row in images):
+        raise ValueError(f"a {nr} x {nc} grid needs {nr} row and {nc} column labels, "
+                         f"got {len(row_labels)} and {len(col_labels)}")
+    ph, pw = (max(img.shape[k] for row in images for img in row) for k in (0, 1))
+    line = 1.35 * fontsize / 72.0 * dpi                      # one text line [px]
+    rows_txt = [_wrap(lab, ph, fontsize, dpi) for lab in row_labels]
+    cols_txt = [_wrap(lab, pw, fontsize, dpi) for lab in col_labels]
+    gap = 12.0                                               # between panels [px]
+    left = gap + line * max(t.count("\n") + 1 for t in rows_txt) + gap
+    head = gap + line * max(t.count("\n") + 1 for t in cols_txt) + gap
+    top = (line * 1.3 + gap) if title else 0.0
+    bottom = (line + 3 * gap) if legend else gap
+    W = left + nc * pw + (nc - 1) * gap + gap
+    H = top + head + nr * ph + (nr - 1) * gap + bottom
+    fig = plt.figure(figsize=(W / dpi, H / dpi), dpi=dpi)
     for i, row in enumerate(images):
         for j, img in enumerate(row):
-            ax = axes[i][j]
-            ax.imshow(img)
-            ax.set_xticks([])
-            ax.set_yticks([])
-            for s in ax.spines.values():
-                s.set_visible(False)
-    _label_grid(axes, row_labels, col_labels, fontsize=10)
+            x0 = left + j * (pw + gap)
+            y0 = H - top - head - (i + 1) * ph - i * gap
+            ax = fig.add_axes((x0 / W, y0 / H, pw / W, ph / H))
+            ax.imshow(img, interpolation="nearest")
+            ax.set_axis_off()
+            if i == 0:
+                fig.text((x0 + 0.5 * pw) / W, (H - top - 0.5 * head) / H, cols_txt[j], ha="center", va="center",
+                         fontsize=fontsize)
+            if j == 0:
+                fig.text(0.5 * left / W, (y0 + 0.5 * ph) / H, rows_txt[i], ha="center", va="center",
+                         rotation=90, fontsize=fontsize)
     if title:
-        fig.suptitle(title, fontsize=11)
-    return _layout(fig, dpi)
+        fig.text(0.5, 1 - 0.5 * top / H, title, ha="center", va="center", fontsize=fontsize + 1, weight="bold")
+    if legend:
+        handles = [Patch(facecolor=tuple(c), edgecolor="0.4", label=str(n)) for c, n in legend]
+        fig.legend(handles=handles, loc="center", bbox_to_anchor=(0.5, 0.5 * bottom / H), ncol=len(handles),
+                   fontsize=fontsize - 1, frameon=False)
+    return fig
 
 
 def _section_rgb(labels, colours):
