@@ -52,7 +52,7 @@ def _wrap(label: str, length_px: float, fontsize: float, dpi: float) -> str:
 
 
 def compose_grid(images, *, row_labels, col_labels, title: str = "", legend=None, dpi: int = 100,
-                 fontsize: float = 10.0):
+                 fontsize: float = 11.0):
     """Tile equal-sized images into one labelled figure, each shown at its own pixel size.
 
     Parameters
