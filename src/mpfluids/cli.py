@@ -220,7 +220,7 @@ def _params_from_args(args, params_cls, *, where: str):
 def _cmd_extract(args) -> int:
     import warnings
 
-    from .io.h5part import ParticleFileError, read_container
+    from .io.frame import ParticleFileError
     from .io.mesh import MeshFileError
     from .io.usd import usd_available
     from .pipeline.sequence import H5PartFrames, extract_sequence, open_frames
@@ -247,6 +247,8 @@ def _cmd_extract(args) -> int:
         container = None
         selection = args.frames
         if isinstance(frames, H5PartFrames):
+            from .io.h5part import read_container  # h5py: for H5Part inputs only
+
             container = read_container(frames.path)  # lost particles are left out, as the workflow does
             if args.frame is not None:
                 k = args.frame + len(frames.numbers) if args.frame < 0 else args.frame
@@ -283,7 +285,7 @@ def _add_extract(sub):
     from .surface import METHODS, ExtractParams
 
     p = sub.add_parser(
-        "extract", help="extract one closed surface mesh per phase and frame from particle files",
+        "extract", help=_COMMANDS["extract"],
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Extract one closed surface per phase and frame, gap-free between phases, into "
                     "OUT/<phase>_<frame:04d>.<format> (sequences Blender and ParaView import as such).\n\n"
@@ -348,14 +350,17 @@ def _add_extract(sub):
     return p
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+#: The sub-commands and their one-line help, in the order ``mpfluids --help`` lists them.
+_COMMANDS = {
+    "simulate": "run a scene file, write H5Part frames",
+    "extract": "extract one closed surface mesh per phase and frame from particle files",
+    "measure": "interface gaps and overlaps, free surface, volumes of one extraction",
+    "render": "render an extraction's phase meshes off-screen to a PNG",
+}
 
-    p = argparse.ArgumentParser(prog="mpfluids", description=__doc__)
-    p.add_argument("--version", action="version", version=f"mpfluids {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
 
-    s = sub.add_parser("simulate", help="run a scene file, write H5Part frames")
+def _add_simulate(sub):
+    s = sub.add_parser("simulate", help=_COMMANDS["simulate"])
     s.add_argument("scene", help="scene YAML file")
     s.add_argument("--out", required=True, help="output H5Part file (.h5)")
     s.add_argument("--scale", type=float, help="particle-count factor (overrides the scene's scale)")
@@ -366,10 +371,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="continue an interrupted run of the same scene from its last complete frame")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_simulate)
+    return s
 
-    _add_extract(sub)
 
-    m = sub.add_parser("measure", help="interface gaps and overlaps, free surface, volumes of one extraction",
+def _add_measure(sub):
+    from .metrics.params import MeasureParams
+
+    m = sub.add_parser("measure", help=_COMMANDS["measure"],
                        description="Measure an extraction directory (phase_<k>.ply + fields.npz from "
                                    "`mpfluids extract --fields`) against its particle frame: gap and overlap "
                                    "thickness per phase pair [d], free-surface offset [d], phase volumes, normal noise. "
@@ -384,12 +392,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="frame index (default: the frame at the time stored in fields.npz, or the last frame of "
                         "an `mpfluids extract` output)")
     m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
-    from .metrics.params import MeasureParams
-
     _add_params(m, MeasureParams, group_title="measure parameters (MeasureParams)")
     m.set_defaults(func=_cmd_measure)
+    return m
 
-    r = sub.add_parser("render", help="render an extraction's phase meshes off-screen to a PNG",
+
+def _add_render(sub):
+    r = sub.add_parser("render", help=_COMMANDS["render"],
                        description="Render phase_<k>.ply of an extraction directory off-screen (PyVista) to a PNG; "
                                    "with the particle file, in the scene's phase colours inside its container.")
     r.add_argument("meshes", metavar="DIR", help="extraction directory (phase_<k>.ply), or `mpfluids extract` output "
@@ -401,11 +410,50 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--size", type=int, nargs=2, default=[960, 720], metavar=("W", "H"), help="pixels")
     r.add_argument("--title", help="text in the image's corner")
     r.set_defaults(func=_cmd_render)
+    return r
+
+
+_BUILDERS = {"simulate": _add_simulate, "extract": _add_extract, "measure": _add_measure, "render": _add_render}
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import __version__
+
+        parser.exit(message=f"mpfluids {__version__}\n")
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The ``mpfluids`` argument parser.
+
+    Parameters
+    ----------
+    command : str, optional
+        Build only this sub-command's options (the others are listed with their help, and
+        parse no option): building the ``extract`` and ``measure`` options imports their
+        libraries, which another command need not wait for. Default: all of them.
+    """
+    p = argparse.ArgumentParser(prog="mpfluids", description=__doc__)
+    p.add_argument("--version", action=_VersionAction, help="show the version and exit")
+    sub = p.add_subparsers(dest="command", required=True)
+    for name, add in _BUILDERS.items():
+        if command is None or name == command:
+            add(sub)
+        else:
+            sub.add_parser(name, help=_COMMANDS[name])
     return p
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # The command is the first word that is not an option (the top level has only flags).
+    command = next((a for a in argv if not a.startswith("-")), None)
+    args = build_parser(command if command in _BUILDERS else None).parse_args(argv)
     return int(args.func(args) or 0)
 
 

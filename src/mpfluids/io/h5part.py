@@ -21,7 +21,6 @@ from __future__ import annotations
 import contextlib
 import re
 import shutil
-from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
@@ -30,50 +29,13 @@ import yaml
 
 from ..containers import make_container
 from .atomic import atomic_file
+from .frame import ParticleFileError, ParticleFrame
 
-__all__ = ["ParticleFrame", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary",
+__all__ = ["ParticleFrame", "ParticleFileError", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary",
            "read_container"]
 
 _STEP = re.compile(r"^Step#(\d+)$")
 FORMAT = "H5Part/mpfluids-1"
-
-
-class ParticleFileError(ValueError):
-    """A particle file that cannot be read; the message names the file and the item."""
-
-
-@dataclass
-class ParticleFrame:
-    """One frame of particles.
-
-    Attributes
-    ----------
-    positions : ndarray, shape (n, 3), float64 [m]
-    phase : ndarray, shape (n,), int32, index into ``rest_density``
-    rest_density : ndarray, shape (n_phases,) [kg/m^3]
-    particle_diameter, support_radius : float [m]
-    time : float [s]
-    phase_names : list of str
-    phase_colors : ndarray, shape (n_phases, 3), RGB in [0, 1]
-    velocities, density, pressure : ndarray or None (absent in foreign particle files)
-    """
-
-    positions: np.ndarray
-    phase: np.ndarray
-    rest_density: np.ndarray
-    particle_diameter: float
-    support_radius: float
-    time: float = 0.0
-    phase_names: list | None = None
-    phase_colors: np.ndarray | None = None
-    velocities: np.ndarray | None = None
-    density: np.ndarray | None = None
-    pressure: np.ndarray | None = None
-    ids: np.ndarray | None = None
-
-    @property
-    def n_phases(self) -> int:
-        return int(self.rest_density.shape[0])
 
 
 def _steps(f: h5py.File) -> list[int]:

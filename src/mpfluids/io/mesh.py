@@ -112,27 +112,27 @@ def write_ply(path, vertices, faces, *, comment: str | None = None, normals=None
     """
     v, f, n, attrs = _check(vertices, faces, normals, attributes)
     path = Path(path)
-    cols = [("x", v[:, 0]), ("y", v[:, 1]), ("z", v[:, 2])]
-    if n is not None:
-        cols += [("nx", n[:, 0]), ("ny", n[:, 1]), ("nz", n[:, 2])]
+    m, nf = v.shape[0], f.shape[0]
+    names = ["x", "y", "z"] + (["nx", "ny", "nz"] if n is not None else [])
     for name, a in attrs.items():
-        cols += [(name, a)] if a.ndim == 1 else [(f"{name}_{c}", a[:, i]) for i, c in enumerate("xyz")]
+        names += [name] if a.ndim == 1 else [f"{name}_{c}" for c in "xyz"]
     header = ["ply", "format binary_little_endian 1.0"]
     if comment:
         header.append("comment " + _one_line(comment))
-    header.append(f"element vertex {v.shape[0]}")
-    header += [f"property float {name}" for name, _ in cols]
-    header += [f"element face {f.shape[0]}", "property list uchar int vertex_indices", "end_header"]
-    vrec = np.empty(v.shape[0], dtype=[(name, "<f4") for name, _ in cols])
-    for name, a in cols:
-        vrec[name] = a
-    rec = np.empty(f.shape[0], dtype=_FACE)
-    rec["n"] = 3
-    rec["v"] = f
+    header.append(f"element vertex {m}")
+    header += [f"property float {name}" for name in names]
+    header += [f"element face {nf}", "property list uchar int vertex_indices", "end_header"]
+    # A vertex record is its float32 properties back to back: the rows of one (m, k) array.
+    columns = [v] + ([n] if n is not None else []) + [a.reshape(m, -1) for a in attrs.values()]
+    vblock = np.ascontiguousarray(v if len(columns) == 1 else np.concatenate(columns, axis=1), dtype="<f4")
+    # A face record is 13 packed bytes: the count 3 (uchar), then three little-endian int32.
+    fblock = np.empty((nf, 13), dtype=np.uint8)
+    fblock[:, 0] = 3
+    fblock[:, 1:] = np.ascontiguousarray(f, dtype="<i4").view(np.uint8).reshape(nf, 12)
     with atomic_file(path) as tmp, open(tmp, "wb") as fh:
         fh.write(("\n".join(header) + "\n").encode("ascii"))
-        fh.write(vrec.tobytes())
-        fh.write(rec.tobytes())
+        fh.write(vblock.data)  # the arrays' own memory, no copy into bytes
+        fh.write(fblock.data)
     return path
 
 

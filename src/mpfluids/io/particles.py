@@ -39,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .h5part import ParticleFileError, ParticleFrame
+from .frame import ParticleFileError, ParticleFrame
 
 __all__ = ["ParticleData", "read_particles", "read_vtk_legacy", "read_vtk_xml", "read_ply_points", "read_bgeo",
            "expand_pattern", "parse_frames", "select_frames", "PhaseSource", "parse_phase_source",
@@ -776,26 +776,37 @@ def common_frames(sources) -> list:
     return common
 
 
-_ROT_TO_Z_UP = {"z": np.eye(3), "y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])}
+#: Per up axis: for each output component, (input component, sign). A signed permutation, so
+#: the axes are swapped exactly (no 3x3 product: its zero terms could flip the sign of a zero,
+#: and a small matmul over many rows is slow).
+_TO_Z_UP = {"z": ((0, 1.0), (1, 1.0), (2, 1.0)), "y": ((0, 1.0), (2, -1.0), (1, 1.0))}
+_FROM_Z_UP = {"z": ((0, 1.0), (1, 1.0), (2, 1.0)), "y": ((0, 1.0), (2, 1.0), (1, -1.0))}
 
 
-def _rotation(up: str) -> np.ndarray:
-    if up not in _ROT_TO_Z_UP:
+def _permute_axes(vectors, table: dict, up: str) -> np.ndarray:
+    if up not in table:
         raise ValueError(f"up must be 'z' or 'y', got {up!r}")
-    return _ROT_TO_Z_UP[up]
+    v = np.asarray(vectors)
+    if v.shape[-1:] != (3,):
+        raise ValueError(f"vectors must have shape (..., 3), got {v.shape}")
+    out = np.empty(v.shape, dtype=np.result_type(v.dtype, np.float32))
+    for k, (src, sign) in enumerate(table[up]):
+        out[..., k] = v[..., src] if sign > 0 else -v[..., src]
+    return out
 
 
 def to_z_up(vectors, up: str = "z") -> np.ndarray:
     """Vectors (positions, velocities, normals; shape (..., 3)) of a ``up``-axis file in our z-up frame.
 
-    ``up="y"``: (x, y, z) -> (x, -z, y), a rotation of +90 degrees about x. ``up="z"``: unchanged.
+    ``up="y"``: (x, y, z) -> (x, -z, y), a rotation of +90 degrees about x. ``up="z"``: an
+    unchanged copy. Exact (components are moved, not multiplied); a new floating-point array.
     """
-    return np.asarray(vectors) @ _rotation(up).T
+    return _permute_axes(vectors, _TO_Z_UP, up)
 
 
 def from_z_up(vectors, up: str = "z") -> np.ndarray:
     """Inverse of :func:`to_z_up`: our z-up vectors back in the input's frame ((x, y, z) -> (x, z, -y) for y)."""
-    return np.asarray(vectors) @ _rotation(up)
+    return _permute_axes(vectors, _FROM_Z_UP, up)
 
 
 def support_radius_from(particle_diameter: float, *, support_radius: float | None = None,

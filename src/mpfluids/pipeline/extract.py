@@ -18,14 +18,15 @@ from pathlib import Path
 
 from ..io.atomic import atomic_dir, atomic_file
 from ..io.fields import save_fields
-from ..io.h5part import frame_count, read_container, read_frame
 from ..io.mesh import write_mesh
 from ..io.particles import from_z_up
 from ..metrics.health import drop_lost_particles
 from ..surface import ExtractParams, extract_surfaces
-from ..surface.attributes import field_normals, interpolate_attribute
 from ..surface.colour_field import particle_volumes
-from ..surface.postprocess import decimate_mesh, smooth_mesh
+
+# Imported where used, so that a plain extraction (the command's common case) starts without
+# them: h5py (extract_frame_files), the normal and attribute kernels, the post-processing
+# (scipy.sparse, and PyVista for decimation).
 
 __all__ = ["surfaces_of_frame", "extract_frame", "FrameOutput", "extract_frame_files", "ExtractSummary",
            "mesh_comment", "ATTRIBUTES"]
@@ -69,11 +70,12 @@ def mesh_comment(method: str, k: int, name: str, time: float) -> str:
 
 
 def _input_axes(vectors, up: str):
-    # z-up input: written untouched (a rotation by the identity could still flip the sign of a zero)
-    return vectors if up == "z" else from_z_up(vectors, up)
+    return vectors if up == "z" else from_z_up(vectors, up)  # z up: no copy
 
 
 def _phase_attributes(frame, sel, verts, names, volumes, up):
+    from ..surface.attributes import interpolate_attribute
+
     out = {}
     for name in names:
         values = getattr(frame, ATTRIBUTES[name])
@@ -153,6 +155,10 @@ def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | Non
     paths = [Path(mesh_paths(k, n) if callable(mesh_paths) else mesh_paths[k]) for k, n in enumerate(names)]
     volumes = particle_volumes(frame.positions, frame.support_radius) if attributes else None
     out = FrameOutput(result=res, frame=frame, n_lost=int(n_lost), phase_names=names, files=paths)
+    if smooth_iterations or decimate:
+        from ..surface.postprocess import decimate_mesh, smooth_mesh
+    if normals:
+        from ..surface.attributes import field_normals
     for k, (name, mesh, path) in enumerate(zip(names, res.meshes, paths)):
         v, f = mesh.vertices, mesh.faces
         change = 0.0
@@ -234,6 +240,8 @@ def extract_frame_files(particles, out_dir, *, frame: int | None = None, method:
     -------
     ExtractSummary
     """
+    from ..io.h5part import frame_count, read_container, read_frame
+
     fr = read_frame(particles, frame)
     if particle_diameter or support_radius:
         fr = replace(fr, particle_diameter=float(particle_diameter or fr.particle_diameter),

@@ -32,8 +32,8 @@ import numba
 import numpy as np
 from tqdm import tqdm
 
-from ..io.h5part import ParticleFileError, frame_count, frame_times, read_frame
-from ..io.mesh import MESH_FORMATS, read_mesh, write_mesh
+from ..io.frame import ParticleFileError
+from ..io.mesh import MESH_FORMATS, read_mesh
 from ..io.particles import build_frame, common_frames, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
 from .extract import ATTRIBUTES, extract_frame
@@ -55,16 +55,21 @@ class H5PartFrames:
     up = "z"
 
     def __init__(self, path, *, particle_diameter: float | None = None, support_radius: float | None = None):
+        # h5py is imported only for H5Part inputs: the other formats start faster without it.
+        from ..io.h5part import frame_times
+
         self.path = Path(path)
-        self.numbers = list(range(frame_count(self.path)))
+        t = frame_times(self.path)
+        self.numbers = list(range(len(t)))
         if not self.numbers:
             raise ParticleFileError(f"{self.path}: no frames")
         self._d, self._h = particle_diameter, support_radius
-        t = frame_times(self.path)
         dt = np.diff(t)
         self.frame_interval = float(np.median(dt)) if dt.size and np.median(dt) > 0 else None
 
     def read(self, number: int):
+        from ..io.h5part import read_frame
+
         fr = read_frame(self.path, number)
         if self._d is not None:
             fr.particle_diameter = float(self._d)
@@ -96,10 +101,18 @@ class PatternFrames:
         self.up = up
         self.frame_interval = frame_interval
         self._options = options
-        self.read(self.numbers[0])  # fail early on bad options or a bad first file
+        # Fail early on bad options or a bad first file; the frame is kept for the first read
+        # of that number (a frame of a large export takes a while to read).
+        self._kept = (self.numbers[0], self._build(self.numbers[0]))
+
+    def _build(self, number: int):
+        return build_frame(self.sources, number, up=self.up, frame_interval=self.frame_interval, **self._options)
 
     def read(self, number: int):
-        return build_frame(self.sources, number, up=self.up, frame_interval=self.frame_interval, **self._options)
+        kept, self._kept = self._kept, None
+        if kept is not None and kept[0] == number:
+            return kept[1]
+        return self._build(number)
 
     def describe(self) -> str:
         return ", ".join(f"{s.name}={s.pattern}" for s in self.sources)

@@ -25,11 +25,11 @@ offset from a prefix sum, so the result is the same for any number of threads.
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numba as nb
 import numpy as np
-from scipy.ndimage import binary_dilation
 
 __all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples"]
 
@@ -78,6 +78,7 @@ def _kuhn_tables():
     return corners, edge_lo, edge_hi, edge_code, face_code, face_base, face_edges
 
 
+@functools.cache
 def _pattern_tables():
     """Triangles of every label pattern of a positively oriented tetrahedron.
 
@@ -134,9 +135,15 @@ def _pattern_tables():
 
 
 (_TET_CORNER, _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES) = _kuhn_tables()
-_PAT_NTRI, _PAT_TRI, _PAT_SIDE = _pattern_tables()
-#: (n_triangles, triangles, sides) of the 64 pattern slots (see :func:`_pattern_tables`).
-PATTERN_TRIANGLES = (_PAT_NTRI, _PAT_TRI, _PAT_SIDE)
+
+
+def __getattr__(name: str):
+    # PATTERN_TRIANGLES: (n_triangles, triangles, sides) of the 64 pattern slots (see
+    # :func:`_pattern_tables`), built on first use: importing the module (as every extraction
+    # method does, through partition) then costs no table building.
+    if name == "PATTERN_TRIANGLES":
+        return _pattern_tables()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @nb.njit(cache=True, inline="always")
@@ -366,6 +373,8 @@ def multilabel_triangles(fields, *, iso: float):
     pairs : ndarray int64, shape (T, 2)
         Labels (a, b) each triangle separates (air = n_phases), its normal pointing from a to b.
     """
+    from scipy.ndimage import binary_dilation  # here, not at import: the other methods need no scipy
+
     if len(fields) == 0:
         raise ValueError("at least one phase field is needed")
     grid = fields[0].grid
@@ -384,7 +393,7 @@ def multilabel_triangles(fields, *, iso: float):
     dummy_c = np.zeros((0, 3, 3))
     dummy_p = np.zeros((0, 2), dtype=np.int64)
     args = (index, fill, data, B, n0, n1, n2, vis, float(iso), grid.origin, float(grid.spacing), _TET_CORNER,
-            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, _PAT_NTRI, _PAT_TRI, _PAT_SIDE)
+            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, *_pattern_tables())
     _mt(*args, True, tri_off, counts, dummy_k, dummy_c, dummy_p)
     np.cumsum(counts, out=tri_off[1:])
     T = int(tri_off[-1])
