@@ -41,15 +41,17 @@ and numpy allocations only (not pysplashsurf's Rust heap). ``none`` skips it.
 
 Prints a table and writes ``benchmarks/results/surface.json`` (or ``--out``).
 
-``--process`` times whole commands as a user types them instead (``mpfluids extract`` is
-run as ``python -m mpfluids.cli extract``, what the ``mpfluids`` script does), on
+``--process`` times whole commands as a user types them instead (the ``mpfluids`` and
+``pysplashsurf`` scripts beside this interpreter, with this source tree first on
+``PYTHONPATH`` and bytecode cached as a default Python does), on
 ``block_256k`` written once as PLY point files: ``mpfluids extract fluid=block.ply
 --particle-radius r --method symmetric`` against ``pysplashsurf reconstruct block.ply -r r
 -l 2 -c 0.5`` (one phase, both at their defaults, which agree: support 4r, cell r/2),
 and ``--method partition`` against ``--method symmetric`` on the same particles as three
-phases (three files, thirds by height). Medians of ``--reps`` interleaved repetitions
+phases (three files, thirds by height), and both tools' start-up alone (``mpfluids extract
+--help``, ``pysplashsurf reconstruct --help``). Medians of ``--reps`` interleaved repetitions
 with a warm numba cache, plus the first process with an empty ``NUMBA_CACHE_DIR``
-(compiling) and the second one (cached). The load average (``uptime``) before and after
+(compiling) and the second one (cached). The load average (``/proc/loadavg``) before and after
 is stored beside the figures: on a shared machine only ratios from one run count. The
 result goes into the ``process`` entry of the JSON (the other entries are kept).
 """
@@ -384,6 +386,20 @@ def _load() -> str:
     return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
+def _proc_loadavg() -> str | None:
+    """``cat /proc/loadavg``: the load averages, running/total tasks, last process id (Linux)."""
+    try:
+        return Path("/proc/loadavg").read_text().strip()
+    except OSError:
+        return None
+
+
+def _console_script(name: str, fallback: list) -> list:
+    """The command a user types, from this interpreter's own ``bin`` (no shell shim in between)."""
+    script = Path(sys.executable).parent / name
+    return [str(script)] if script.exists() else fallback
+
+
 def _timed(cmd, env) -> float:
     t0 = time.perf_counter()
     r = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -401,8 +417,13 @@ def bench_process(n: int, reps: int, *, splashsurf: bool, compile_run: bool) -> 
     one = write_ply_points(work / "block.ply", ps.positions)
     phase3, _ = ps.variant(3)
     three = [write_ply_points(work / f"p{k}.ply", ps.positions[phase3 == k]) for k in range(3)]
-    ours = [sys.executable, "-m", "mpfluids.cli", "extract"]
+    mpfluids = _console_script("mpfluids", [sys.executable, "-m", "mpfluids.cli"])
+    ours = mpfluids + ["extract"]
+    pss = _console_script("pysplashsurf", ["pysplashsurf"])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    # As a default Python does, keep compiled bytecode (an environment may switch it off, which
+    # recompiles our modules in every process; the installed packages have theirs anyway).
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if compile_run:  # an empty cache of our own, so that the first process compiles
         env["NUMBA_CACHE_DIR"] = str(work / "numba_cache")
     counter = iter(range(10**6))
@@ -413,33 +434,45 @@ def bench_process(n: int, reps: int, *, splashsurf: bool, compile_run: bool) -> 
     cmds = {
         "mpfluids_symmetric": lambda: ours + [f"fluid={one}", "--particle-radius", repr(r), "--method", "symmetric",
                                               "--quiet", "--out", out()],
-        "pysplashsurf": lambda: ["pysplashsurf", "reconstruct", str(one), "-r", repr(r), "-l", "2.0", "-c", "0.5",
-                                 "-q", "-o", out() + ".ply"],
+        "pysplashsurf": lambda: pss + ["reconstruct", str(one), "-r", repr(r), "-l", "2.0", "-c", "0.5",
+                                       "-q", "-o", out() + ".ply"],
         "mpfluids_symmetric_3": lambda: ours + [f"p{k}={f}" for k, f in enumerate(three)] + [
             "--particle-radius", repr(r), "--method", "symmetric", "--quiet", "--out", out()],
         "mpfluids_partition_3": lambda: ours + [f"p{k}={f}" for k, f in enumerate(three)] + [
             "--particle-radius", repr(r), "--method", "partition", "--quiet", "--out", out()],
     }
+    # Start-up alone: the same commands asked for their help (imports, parser; no particle read).
+    start_up = {"mpfluids": lambda: ours + ["--help"], "pysplashsurf": lambda: pss + ["reconstruct", "--help"]}
     if not splashsurf:
-        del cmds["pysplashsurf"]
-    load_before = _load()
+        del cmds["pysplashsurf"], start_up["pysplashsurf"]
+    load_before, proc_before = _load(), _proc_loadavg()
     compile_s = {}
     if compile_run:  # the empty cache: the first process compiles, the second loads
         compile_s["first_process"] = _timed(cmds["mpfluids_symmetric"](), env)
         compile_s["second_process"] = _timed(cmds["mpfluids_symmetric"](), env)
-    for name, make in cmds.items():  # warm every command once (partition compiles its own kernels)
+    every = {**cmds, **{f"start_up_{k}": v for k, v in start_up.items()}}
+    for name, make in every.items():  # warm every command once (partition compiles its own kernels)
         _timed(make(), env)
-    times = {name: [] for name in cmds}
+    times = {name: [] for name in every}
     for _ in range(reps):
-        for name, make in cmds.items():
+        for name, make in every.items():  # interleaved: every command sees the same load
             times[name].append(_timed(make(), env))
     med = {name: statistics.median(t) for name, t in times.items()}
-    res = dict(name=ps.name, n_particles=ps.n, particle_radius=r, reps=reps, seconds=med, all_seconds=times,
+    res = dict(name=ps.name, n_particles=ps.n, particle_radius=r, reps=reps,
+               seconds={k: med[k] for k in cmds}, all_seconds={k: times[k] for k in cmds},
+               start_up_seconds={k: med[f"start_up_{k}"] for k in start_up},
+               start_up_all_seconds={k: times[f"start_up_{k}"] for k in start_up},
                load_average_before=load_before, load_average_after=_load(),
-               commands={name: " ".join(map(str, make())).replace(str(work), "$WORK") for name, make in cmds.items()},
+               proc_loadavg_before=proc_before, proc_loadavg_after=_proc_loadavg(),
+               commands={name: " ".join(map(str, make())).replace(str(work), "$WORK") for name, make in every.items()},
                ratios={"partition_3_over_symmetric_3": round(med["mpfluids_partition_3"] / med["mpfluids_symmetric_3"], 3)})
     if splashsurf:
         res["ratios"]["mpfluids_over_pysplashsurf"] = round(med["mpfluids_symmetric"] / med["pysplashsurf"], 3)
+        res["ratios"]["start_up_mpfluids_over_pysplashsurf"] = round(
+            med["start_up_mpfluids"] / med["start_up_pysplashsurf"], 3)
+    res["environment"] = dict(bytecode="cached (PYTHONDONTWRITEBYTECODE unset for the commands)",
+                              NUMBA_NUM_THREADS=os.environ.get("NUMBA_NUM_THREADS"),
+                              executables=dict(mpfluids=mpfluids[0], pysplashsurf=pss[0]))
     if compile_s:
         res["compile"] = compile_s
     import shutil
@@ -462,7 +495,9 @@ def main_process(args) -> int:
     if "compile" in res:
         print(f"mpfluids extract first process (empty NUMBA_CACHE_DIR) {res['compile']['first_process']:.1f} s, "
               f"second {res['compile']['second_process']:.1f} s")
-    print(f"load average before {res['load_average_before']}, after {res['load_average_after']}")
+    for k, v in res["start_up_seconds"].items():
+        print(f"start-up (--help) {k:>14}: {v:7.2f} s  (runs {', '.join(f'{t:.2f}' for t in res['start_up_all_seconds'][k])})")
+    print(f"/proc/loadavg before {res['proc_loadavg_before']}, after {res['proc_loadavg_after']}")
     data = json.loads(out.read_text()) if out.exists() else {}
     data["process"] = dict(machine=machine_info(), statistic="median wall-clock seconds of whole commands", **res)
     out.parent.mkdir(parents=True, exist_ok=True)

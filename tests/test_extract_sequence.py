@@ -1,6 +1,7 @@
 """The sequence driver on a real SPlisHSPlasH export: names, watertight meshes, resume, normals, attributes, USD."""
 
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -70,6 +71,24 @@ def test_killed_run_resumes_without_recomputing_finished_frames(tmp_path):
     assert summary.skipped == done and summary.computed == EXPECTED["frames"][2:]
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     assert len(list(tmp_path.glob("*.ply"))) == 2 * len(EXPECTED["frames"])
+
+
+@pytest.mark.slow
+def test_frames_in_worker_processes_give_the_same_files_and_skip_finished_ones(full_run, tmp_path):
+    serial_dir, _ = full_run
+    frames = EXPECTED["frames"]
+    done = frames[0]
+    for m in ("heavy", "light"):  # a finished frame, as a killed run leaves it
+        shutil.copy2(mesh_path(serial_dir, m, done, "ply"), tmp_path)
+    stamps = {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()}
+    summary = extract_sequence(_frames(), tmp_path, method="multiphase", progress=False, jobs=2)
+    assert summary.skipped == [done] and summary.computed == frames[1:]
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    for k in frames:
+        for m in ("heavy", "light"):
+            assert mesh_path(tmp_path, m, k, "ply").read_bytes() == mesh_path(serial_dir, m, k, "ply").read_bytes(), (m, k)
+    with pytest.raises(ValueError, match="jobs"):
+        extract_sequence(_frames(), tmp_path, method="multiphase", progress=False, jobs=0)
 
 
 @pytest.mark.slow

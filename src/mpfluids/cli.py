@@ -264,7 +264,7 @@ def _cmd_extract(args) -> int:
                                        selection=selection, fmt=args.format, normals=args.normals,
                                        attributes=attributes, smooth_iterations=args.smooth,
                                        decimate=args.decimate, usd=args.usd, fields=args.fields,
-                                       progress=not args.quiet)
+                                       progress=not args.quiet, jobs=args.jobs)
         for w in caught:
             print(f"mpfluids extract: warning: {w.message}", file=sys.stderr)
     except (ParticleFileError, MeshFileError, ValueError, OSError) as exc:
@@ -312,6 +312,9 @@ def _add_extract(sub):
                      help="frame numbers A to B (both included; either may be empty), every S-th (default: all)")
     sel.add_argument("--frame", type=int, default=None, metavar="K",
                      help="one frame (for an H5Part file negative counts from the end)")
+    sel.add_argument("--jobs", type=int, default=1, metavar="N",
+                     help="extract N frames at once in worker processes, each with 1/N of the threads (default: 1, "
+                          "one frame at a time with all threads; N frames' grids must fit in memory)")
     sel.add_argument("--frame-interval", type=float, default=None, metavar="SECONDS",
                      help="time between consecutive frame numbers of NAME=PATTERN inputs [s] (frame times and "
                           "the USD frame rate; default: 24 frames per second in USD)")

@@ -8,7 +8,7 @@ optionally smooths, decimates, computes normals and interpolates particle attrib
 writes ``<out>/<phase>_<frame:04d>.<fmt>`` per phase (names Blender and ParaView import
 as sequences), each file atomically. A frame whose files all exist is skipped, so a killed
 run continues where it stopped. Frames run one after the other, each with all of numba's
-threads. An optional USD file holding every phase as a time-sampled mesh is written at the
+threads, or (``jobs=N``) N at a time in worker processes. An optional USD file holding every phase as a time-sampled mesh is written at the
 end from the mesh files.
 
 Meshes are written in the input's axes: with ``up="y"`` the z-up meshes (and their
@@ -36,6 +36,7 @@ from ..io.frame import ParticleFileError
 from ..io.mesh import MESH_FORMATS, read_mesh
 from ..io.particles import build_frame, common_frames, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
+from ..parallel import set_threads
 from .extract import ATTRIBUTES, extract_frame
 
 __all__ = ["H5PartFrames", "PatternFrames", "open_frames", "parse_rest_densities", "SequenceSummary",
@@ -104,6 +105,9 @@ class PatternFrames:
         # Fail early on bad options or a bad first file; the frame is kept for the first read
         # of that number (a frame of a large export takes a while to read).
         self._kept = (self.numbers[0], self._build(self.numbers[0]))
+
+    def __getstate__(self):
+        return {**self.__dict__, "_kept": None}  # worker processes read their own frames
 
     def _build(self, number: int):
         return build_frame(self.sources, number, up=self.up, frame_interval=self.frame_interval, **self._options)
@@ -306,7 +310,7 @@ class SequenceSummary:
 def extract_sequence(frames, out_dir, *, method: str, params=None, container=None, selection=None,
                      fmt: str = "ply", normals: bool = False, attributes=(), smooth_iterations: int = 0,
                      decimate: float | None = None, usd=None, fields: bool = False, progress: bool = True,
-                     on_frame=None, log=None) -> SequenceSummary:
+                     on_frame=None, log=None, jobs: int = 1) -> SequenceSummary:
     """Extract every selected frame of a sequence into one mesh file per phase.
 
     Parameters
@@ -344,6 +348,12 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         Called as ``on_frame(number, paths)`` after each computed frame's files are written.
     log : callable, optional
         Receives one line (str) per message; default print to stderr.
+    jobs : int
+        Frames extracted at once, >= 1 (default 1: one after the other, each with all of
+        numba's threads). With N > 1 the first frame to do runs here (compiling the kernels if
+        they are not cached yet), the others in N worker processes with 1/N of the threads
+        each; every frame takes its own memory, so N frames must fit at once. The files
+        are the same bits either way.
 
     Returns
     -------
@@ -366,6 +376,8 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         raise ValueError(f"unknown attribute(s) {unknown}; choose from {', '.join(ATTRIBUTES)}")
     if decimate is not None and not 0.0 < decimate < 1.0:
         raise ValueError(f"decimate must lie in (0, 1) (the fraction of triangles removed), got {decimate!r}")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs (--jobs) must be a positive integer (frames extracted at once), got {jobs!r}")
     numbers = select_frames(frames.numbers, selection)
     if not numbers:
         raise ValueError(f"--frames {selection!r} keeps none of the frames {frames.numbers[0]}..{frames.numbers[-1]}")
@@ -389,28 +401,35 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     if todo and not kernels_cached(method=method, vertex_data=vertex_data):
         summary.compiled = True
         log("compiling kernels, first run only (they are cached for the next runs)")
+    options = dict(method=method, params=params, container=container, normals=normals, attributes=attributes,
+                   smooth_iterations=smooth_iterations, decimate=decimate, up=frames.up)
+    files = {k: (summary.files[k], fields_path(out_dir, k) if fields else None) for k in todo}
+
+    def record(number, n_lost, triangles, changes):
+        summary.lost[number] = n_lost
+        summary.triangles[number] = triangles
+        summary.volume_changes[number] = changes
+        summary.computed.append(number)
+        if summary.compiled and len(summary.computed) == 1:
+            _mark_cached(method, vertex_data)
+        if smooth_iterations or decimate:
+            log(f"frame {number}: volume change " + ", ".join(f"{n} {c:+.3%}" for n, c in zip(names, changes)))
+        bar.update(1)
+        if on_frame is not None:
+            on_frame(number, summary.files[number])
+
     bar = tqdm(total=len(todo), unit="frame", desc="extract", disable=not progress, file=sys.stderr)
     try:
-        for number in todo:
+        # With jobs, the first frame here: it compiles what is not cached yet, once, for the workers.
+        here, rest = (todo[:1], todo[1:]) if jobs > 1 else (todo, [])
+        for number in here:
             frame = first if number == numbers[0] else frames.read(number)
-            out = extract_frame(frame, summary.files[number], method=method, params=params, container=container,
-                                fields_path=fields_path(out_dir, number) if fields else None, normals=normals,
-                                attributes=attributes, smooth_iterations=smooth_iterations, decimate=decimate,
-                                up=frames.up)
-            summary.lost[number] = out.n_lost
-            tri, changes = out.triangles, out.volume_changes
-            summary.triangles[number] = tri
-            summary.volume_changes[number] = changes
-            summary.computed.append(number)
-            if summary.compiled and len(summary.computed) == 1:
-                _mark_cached(method, vertex_data)
-            if smooth_iterations or decimate:
-                log(f"frame {number}: volume change " + ", ".join(f"{n} {c:+.3%}" for n, c in zip(names, changes)))
-            bar.update(1)
-            if on_frame is not None:
-                on_frame(number, summary.files[number])
+            record(number, *_extract_one(frame, *files[number], options))
+        if rest:
+            _extract_in_workers(frames, rest, files, options, jobs=min(jobs, len(rest)), record=record)
     finally:
         bar.close()
+    summary.computed.sort()
     if usd is not None:
         fps = 1.0 / frames.frame_interval if frames.frame_interval else 24.0
         summary.usd = write_usd_sequence(usd, _mesh_frames(summary, numbers, names), phase_names=names,
@@ -418,6 +437,39 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
                                          comment=f"mpfluids extract method={method} from {frames.describe()}")
     summary.seconds = time.perf_counter() - t_start
     return summary
+
+
+def _extract_one(frame, mesh_files, fields_file, options):
+    """One frame's files; (lost particles, triangles per phase, volume change per phase)."""
+    out = extract_frame(frame, mesh_files, fields_path=fields_file, **options)
+    return out.n_lost, out.triangles, out.volume_changes
+
+
+def _worker_start(threads: int):
+    set_threads(threads)
+
+
+def _worker_frame(frames, number, mesh_files, fields_file, options):
+    return number, _extract_one(frames.read(number), mesh_files, fields_file, options)
+
+
+def _extract_in_workers(frames, numbers, files, options, *, jobs: int, record):
+    """Frames ``numbers`` in ``jobs`` processes, each with 1/jobs of the threads; ``record`` them as they finish."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    threads = max(1, numba.get_num_threads() // jobs)
+    # Fresh interpreters ("spawn"): forking a process whose numba threads are running is unsafe.
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_worker_start, initargs=(threads,)) as pool:
+        futures = [pool.submit(_worker_frame, frames, k, *files[k], options) for k in numbers]
+        try:
+            for fut in as_completed(futures):
+                number, result = fut.result()
+                record(number, *result)
+        except BaseException:
+            pool.shutdown(wait=True, cancel_futures=True)  # files already written stay: a rerun skips them
+            raise
 
 
 def _mesh_frames(summary, numbers, names):
