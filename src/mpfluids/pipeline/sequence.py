@@ -8,8 +8,8 @@ optionally smooths, decimates, computes normals and interpolates particle attrib
 writes ``<out>/<phase>_<frame:04d>.<fmt>`` per phase (names Blender and ParaView import
 as sequences), each file atomically. A frame whose files all exist is skipped, so a killed
 run continues where it stopped. Frames run one after the other, each with all of numba's
-threads, or (``jobs=N``) N at a time in worker processes. An optional USD file holding every phase as a time-sampled mesh is written at the
-end from the mesh files.
+threads, or (``jobs=N``) N at a time in worker processes. An optional USD file holding
+every phase as a time-sampled mesh is written at the end from the mesh files.
 
 Meshes are written in the input's axes: with ``up="y"`` the z-up meshes (and their
 normals and vector attributes) are rotated back by :func:`mpfluids.io.particles.from_z_up`,
@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import multiprocessing
 import os
 import re
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -445,23 +447,16 @@ def _extract_one(frame, mesh_files, fields_file, options):
     return out.n_lost, out.triangles, out.volume_changes
 
 
-def _worker_start(threads: int):
-    set_threads(threads)
-
-
 def _worker_frame(frames, number, mesh_files, fields_file, options):
     return number, _extract_one(frames.read(number), mesh_files, fields_file, options)
 
 
 def _extract_in_workers(frames, numbers, files, options, *, jobs: int, record):
     """Frames ``numbers`` in ``jobs`` processes, each with 1/jobs of the threads; ``record`` them as they finish."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
     threads = max(1, numba.get_num_threads() // jobs)
     # Fresh interpreters ("spawn"): forking a process whose numba threads are running is unsafe.
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_worker_start, initargs=(threads,)) as pool:
+                             initializer=set_threads, initargs=(threads,)) as pool:
         futures = [pool.submit(_worker_frame, frames, k, *files[k], options) for k in numbers]
         try:
             for fut in as_completed(futures):
