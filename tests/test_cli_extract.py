@@ -223,3 +223,34 @@ def test_measure_reads_frame_k_of_the_extract_output_as_the_rule_directory(tmp_p
         assert main(["measure", str(src), str(d), "--out", str(out), *extra]) == 0
         docs.append(json.loads(out.read_text()))
     assert docs[0]["key"]["frame"] == 1 and docs[0] == docs[1]
+
+
+def _modules_after(code: str) -> set:
+    """The top-level package names and ``mpfluids`` modules a fresh interpreter holds after ``code``."""
+    probe = code + "\nimport sys\nprint('MODULES', ' '.join(sorted(sys.modules)))"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, check=True)
+    return set(out.stdout.rsplit("MODULES", 1)[1].split())
+
+
+def test_start_up_imports_only_what_the_command_uses():
+    # Another command's options are not built: `simulate --help` needs neither the surface code nor numba.
+    mods = _modules_after("from mpfluids.cli import main\ntry:\n    main(['simulate', '--help'])\n"
+                          "except SystemExit:\n    pass")
+    assert not {"mpfluids.surface", "numba", "scipy", "h5py"} & mods
+    # extract on particle files: the parser and the sequence driver load no HDF5, PyVista, pandas or
+    # xarray, nor the post-processing and attribute modules (imported when asked for).
+    mods = _modules_after("from mpfluids.cli import build_parser\nbuild_parser('extract')\n"
+                          "import mpfluids.pipeline.sequence")
+    assert "mpfluids.surface.extract" in mods
+    assert not {"h5py", "pyvista", "vtk", "pandas", "xarray", "matplotlib", "mpfluids.io.h5part",
+                "mpfluids.surface.postprocess", "mpfluids.surface.attributes", "mpfluids.sph"} & mods
+
+
+def test_version_is_the_installed_distribution(capsys):
+    from importlib.metadata import version
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"mpfluids {version('mpfluids')}"
