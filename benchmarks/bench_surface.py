@@ -496,7 +496,8 @@ def main_process(args) -> int:
         print(f"mpfluids extract first process (empty NUMBA_CACHE_DIR) {res['compile']['first_process']:.1f} s, "
               f"second {res['compile']['second_process']:.1f} s")
     for k, v in res["start_up_seconds"].items():
-        print(f"start-up (--help) {k:>14}: {v:7.2f} s  (runs {', '.join(f'{t:.2f}' for t in res['start_up_all_seconds'][k])})")
+        runs = ", ".join(f"{t:.2f}" for t in res["start_up_all_seconds"][k])
+        print(f"start-up (--help) {k:>14}: {v:7.2f} s  (runs {runs})")
     print(f"/proc/loadavg before {res['proc_loadavg_before']}, after {res['proc_loadavg_after']}")
     data = json.loads(out.read_text()) if out.exists() else {}
     data["process"] = dict(machine=machine_info(), statistic="median wall-clock seconds of whole commands", **res)

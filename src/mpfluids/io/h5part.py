@@ -31,8 +31,8 @@ from ..containers import make_container
 from .atomic import atomic_file
 from .frame import ParticleFileError, ParticleFrame
 
-__all__ = ["ParticleFrame", "ParticleFileError", "FrameWriter", "read_frame", "frame_count", "frame_times", "read_boundary",
-           "read_container"]
+__all__ = ["ParticleFrame", "ParticleFileError", "FrameWriter", "read_frame", "frame_count", "frame_times",
+           "read_boundary", "read_container"]
 
 _STEP = re.compile(r"^Step#(\d+)$")
 FORMAT = "H5Part/mpfluids-1"
