@@ -16,7 +16,7 @@ from ..metrics.params import MeasureParams
 from ..report.build import claims_table, report_markdown
 from ..report.machine import machine_info, package_versions
 
-__all__ = ["stage_runtimes", "build_report"]
+__all__ = ["stage_runtimes", "run_span", "build_report"]
 
 
 def stage_runtimes(benchmark_dir) -> pd.DataFrame:
@@ -48,6 +48,37 @@ def stage_runtimes(benchmark_dir) -> pd.DataFrame:
         return pd.DataFrame(columns=["rule", "jobs", "total_s", "max_s", "max_rss_mb"])
     return df.groupby("rule").agg(jobs=("seconds", "size"), total_s=("seconds", "sum"), max_s=("seconds", "max"),
                                   max_rss_mb=("max_rss_mb", "max")).reset_index()
+
+
+def run_span(benchmark_dir) -> dict:
+    """Wall-clock span of the run whose ``benchmark:`` files are in ``benchmark_dir``.
+
+    A benchmark file is written when its job ends, so a job ran from its file's
+    modification time minus its seconds to that time; the run spans the earliest start
+    to the latest end. (Files kept from an earlier run widen the span: the report says
+    it is the span of the files present.)
+
+    Parameters
+    ----------
+    benchmark_dir : path-like
+
+    Returns
+    -------
+    dict
+        ``start``, ``end`` (POSIX seconds) and ``wall_s`` [s]; NaN without files.
+    """
+    starts, ends = [], []
+    for p in Path(benchmark_dir).rglob("*.tsv"):
+        try:
+            seconds = float(pd.read_csv(p, sep="\t")["s"].iloc[-1])
+        except Exception:  # noqa: BLE001 - a malformed benchmark file is skipped, not fatal
+            continue
+        end = p.stat().st_mtime
+        starts.append(end - seconds)
+        ends.append(end)
+    if not ends:
+        return dict(start=float("nan"), end=float("nan"), wall_s=float("nan"))
+    return dict(start=min(starts), end=max(ends), wall_s=max(ends) - min(starts))
 
 
 def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir) -> Path:

@@ -52,8 +52,6 @@ import time
 
 import numba as nb
 import numpy as np
-from scipy.ndimage import label as connected_regions
-from scipy.spatial import cKDTree
 
 from . import calibration
 from .colour_field import check_particles, isotropic_kernels, particle_volumes
@@ -156,6 +154,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     holding each particle's nearest sample (or the nearest of its 26 neighbours that is of
     the particle's phase), -1 where none is.
     """
+    from scipy.ndimage import label as connected_regions  # here: only the partition method needs scipy
+
     n_shells = shell_phase.shape[0]
     lo, hi = edge_samples(vertex_keys, fields[0].grid.shape)
     shell_piece = np.arange(n_shells)
@@ -233,6 +233,8 @@ def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, parti
     -------
     ndarray float64, shape (n_pieces,)
     """
+    from scipy.spatial import cKDTree  # here, not at import: only the partition method needs scipy
+
     count = np.bincount(particle_piece[particle_piece >= 0], minlength=n_pieces)[:n_pieces]
     for k in range(vertex_piece.shape[0]):
         on = np.nonzero(vertex_piece[k] >= 0)[0]

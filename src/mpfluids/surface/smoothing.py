@@ -29,8 +29,6 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
-from scipy import sparse
-from scipy.sparse.linalg import spsolve
 
 __all__ = ["label_masks", "smooth_partition", "phase_volumes", "region_volumes", "phase_pieces"]
 
@@ -239,6 +237,9 @@ def _neighbours(n, faces, masks):
 
 def _restore(x, faces, regions, n_regions, target, rounds, max_step, tol=1e-4):
     """Move every interface along its normal until each region encloses its target volume."""
+    from scipy import sparse  # here, not at import: only the partition method needs scipy
+    from scipy.sparse.linalg import spsolve
+
     ra, rb = regions[:, 0], regions[:, 1]
     both = (ra < n_regions) & (rb < n_regions)
     for _ in range(rounds):
