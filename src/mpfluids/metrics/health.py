@@ -1,4 +1,4 @@
-"""Simulation health over time: density error, particles lost, kinetic energy, phase separation.
+"""Simulation health over time: density error, particles lost, kinetic energy, phase separation, spray.
 
 All functions take arrays (or one frame); :func:`frame_health` gives the rows of one
 frame, which :func:`mpfluids.pipeline.measure.health_table` collects over a file.
@@ -13,17 +13,39 @@ measure is the fraction of wrongly ordered pairs among all such pairs:
 - 1 for the fully reversed stacking,
 - about 0.5 for a random mixture (or side-by-side columns at the same heights).
 
-It is computed exactly in O(n log n) by sorting heights (no pair loop).
+It is computed exactly in O(n log n) by sorting heights (no pair loop). Below
+:data:`LAYERED_WRONG_ORDER` the phases count as layered; :func:`settle_time` is when a run
+gets there for good.
+
+Spray
+-----
+A particle with fewer than :data:`SPRAY_NEIGHBOURS` fluid neighbours (any phase, itself
+not counted) closer than the support radius h is *spray*: far too few for a kernel sum
+(a particle inside a lattice at h = 2 d has 26), so it becomes a blob of its own in a
+reconstructed surface. The spray fraction of a frame is their share of all particles.
+It is judged after the first impact (:func:`first_impact_time`): before it, a column at
+rest has none, and a falling jet thins out along its fall.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
+import numba as nb
 import numpy as np
 
-__all__ = ["density_error", "particles_lost", "drop_lost_particles", "kinetic_energy", "wrong_order_fraction", "phase_mean_heights",
-           "frame_health"]
+from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
+
+__all__ = ["SPRAY_NEIGHBOURS", "density_error", "particles_lost", "drop_lost_particles", "kinetic_energy",
+           "wrong_order_fraction", "phase_mean_heights", "neighbour_counts", "spray_fraction", "frame_health",
+           "LAYERED_WRONG_ORDER", "settle_time", "first_impact_time"]
+
+#: A particle with fewer fluid neighbours than this within h is spray (see the module docstring).
+SPRAY_NEIGHBOURS = 10
+
+#: Wrong-order fraction below which the phases count as layered by density.
+LAYERED_WRONG_ORDER = 0.10
 
 
 def density_error(density, phase, rest_density) -> dict:
@@ -183,6 +205,81 @@ def phase_mean_heights(z, phase, n_phases: int) -> np.ndarray:
     return np.array([z[phase == k].mean() if np.any(phase == k) else np.nan for k in range(n_phases)])
 
 
+@nb.njit(cache=True, parallel=True)
+def _neighbour_counts(xs, cell_start, origin, inv_cell, dims, h, out):
+    h2 = h * h
+    for i in nb.prange(xs.shape[0]):
+        xi0, xi1, xi2 = xs[i, 0], xs[i, 1], xs[i, 2]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        c = 0
+        for row in range(row_count(1)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, 1)):
+                if j != i and offset(xi0, xi1, xi2, xs, j)[3] < h2:
+                    c += 1
+        out[i] = c
+
+
+def neighbour_counts(positions, *, support_radius: float) -> np.ndarray:
+    """Number of other particles closer than ``support_radius`` to each particle.
+
+    Parameters
+    ----------
+    positions : array_like of float, shape (n, 3)
+        Particle centres [m], finite.
+    support_radius : float, keyword-only
+        h [m], positive; a neighbour at exactly h does not count (W(h) = 0).
+
+    Returns
+    -------
+    ndarray of int64, shape (n,)
+        In the input order.
+    """
+    x = np.ascontiguousarray(positions, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3:
+        raise ValueError(f"positions must have shape (n, 3), got {x.shape}")
+    h = float(support_radius)
+    if not (h > 0 and math.isfinite(h)):
+        raise ValueError(f"support_radius must be a positive finite length [m], got {support_radius!r}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("positions must be finite")
+    n = x.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    # The grid spans the bulk (0.1 % to 99.9 % quantiles): a particle that fell far away
+    # is clamped into a border cell, which keeps counts exact (clamping only brings cells
+    # closer) without a grid as long as its fall.
+    lo, hi = np.quantile(x, [0.001, 0.999], axis=0)
+    grid = CellGrid.covering(lo, hi, h)
+    order, cell_start = counting_sort(assign_cells(x, grid), grid)
+    counts = np.empty(n, dtype=np.int64)
+    _neighbour_counts(x[order], cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, h, counts)
+    out = np.empty(n, dtype=np.int64)
+    out[order] = counts
+    return out
+
+
+def spray_fraction(positions, *, support_radius: float, min_neighbours: int = SPRAY_NEIGHBOURS) -> float:
+    """Fraction of particles with fewer than ``min_neighbours`` neighbours closer than h.
+
+    Parameters
+    ----------
+    positions : array_like of float, shape (n, 3)
+        All fluid particles of a frame, every phase [m].
+    support_radius : float, keyword-only
+        h [m].
+    min_neighbours : int, keyword-only
+        Default :data:`SPRAY_NEIGHBOURS`.
+
+    Returns
+    -------
+    float in [0, 1]; nan without particles.
+    """
+    if int(min_neighbours) != min_neighbours or min_neighbours < 1:
+        raise ValueError(f"min_neighbours must be a positive integer, got {min_neighbours!r}")
+    counts = neighbour_counts(positions, support_radius=support_radius)
+    return float(np.mean(counts < min_neighbours)) if counts.size else float("nan")
+
+
 def frame_health(frame, container, mass) -> list:
     """Health rows of one frame, one per phase.
 
@@ -201,20 +298,94 @@ def frame_health(frame, container, mass) -> list:
     list of dict
         Keys time [s], phase, phase_name, rest_density [kg/m^3], n_particles,
         density_error_mean, density_error_max [1], particles_lost, kinetic_energy [J],
-        wrong_order_fraction [1], mean_height [m] (the per-frame values repeat on each phase row).
+        specific_kinetic_energy (kinetic energy / fluid mass) [J/kg],
+        wrong_order_fraction [1], spray_fraction [1] (all phases), mean_height [m] and
+        phase_spray_fraction [1] (the phase's particles that are spray); the per-frame
+        values repeat on each phase row.
     """
     n_ph = frame.n_phases
     nan2 = {p: (np.nan, np.nan) for p in range(n_ph)}
     if frame.positions.shape[0] == 0:
-        errs, lost, ke, wo = nan2, 0, 0.0, np.nan
+        errs, lost, ke, wo, spray = nan2, 0, 0.0, np.nan, np.nan
         heights = np.full(n_ph, np.nan)
+        is_spray = np.zeros(0, bool)
     else:
         errs = density_error(frame.density, frame.phase, frame.rest_density) if frame.density is not None else nan2
         lost = particles_lost(frame.positions, container, tol=0.5 * frame.particle_diameter)
         ke = kinetic_energy(frame.velocities, frame.phase, mass) if frame.velocities is not None else np.nan
         wo = wrong_order_fraction(frame.positions[:, 2], frame.phase, frame.rest_density)
         heights = phase_mean_heights(frame.positions[:, 2], frame.phase, n_ph)
+        is_spray = neighbour_counts(frame.positions, support_radius=frame.support_radius) < SPRAY_NEIGHBOURS
+        spray = float(is_spray.mean())
+    fluid_mass = float(np.sum(np.atleast_1d(np.asarray(mass, dtype=np.float64))[frame.phase]))
+    ske = ke / fluid_mass if fluid_mass > 0 else np.nan
+    phase_spray = [float(is_spray[frame.phase == p].mean()) if np.any(frame.phase == p) else np.nan
+                   for p in range(n_ph)]
     return [dict(time=frame.time, phase=p, phase_name=frame.phase_names[p], rest_density=float(frame.rest_density[p]),
                  n_particles=int(np.count_nonzero(frame.phase == p)), density_error_mean=errs[p][0],
-                 density_error_max=errs[p][1], particles_lost=lost, kinetic_energy=ke, wrong_order_fraction=wo,
-                 mean_height=heights[p]) for p in range(n_ph)]
+                 density_error_max=errs[p][1], particles_lost=lost, kinetic_energy=ke, specific_kinetic_energy=ske,
+                 wrong_order_fraction=wo,
+                 spray_fraction=spray, mean_height=heights[p], phase_spray_fraction=phase_spray[p])
+            for p in range(n_ph)]
+
+
+def _check_series(times, values, name):
+    t = np.asarray(times, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    if t.ndim != 1 or t.shape != v.shape:
+        raise ValueError(f"times and {name} must be 1-D of the same length, got {t.shape} and {v.shape}")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise ValueError("times must increase")
+    return t, v
+
+
+def settle_time(times, wrong_order, *, threshold: float = LAYERED_WRONG_ORDER) -> float:
+    """First time from which the wrong-order fraction stays below ``threshold`` to the end.
+
+    Parameters
+    ----------
+    times : array_like, shape (n_frames,)
+        Frame times [s], increasing.
+    wrong_order : array_like, shape (n_frames,)
+        :func:`wrong_order_fraction` of each frame [1]; nan (fewer than two phases present)
+        does not count as below.
+    threshold : float, keyword-only
+        [1], default :data:`LAYERED_WRONG_ORDER`.
+
+    Returns
+    -------
+    float
+        [s]; nan if the last frame is not below the threshold (never settled).
+    """
+    t, wo = _check_series(times, wrong_order, "wrong_order")
+    below = wo < threshold
+    if t.size == 0 or not below[-1]:
+        return float("nan")
+    above = np.flatnonzero(~below)
+    return float(t[above[-1] + 1] if above.size else t[0])
+
+
+def first_impact_time(times, specific_kinetic_energy) -> float:
+    """Time of the first impact: the frame of the largest kinetic energy per unit mass.
+
+    Released or poured fluid speeds up as it falls until it hits the floor, a wall or the
+    other fluid; the impact turns the fall into splash, waves and heat, after which the
+    kinetic energy per unit mass stays below that peak (the pool that a pour fills moves
+    slower than its jet).
+
+    Parameters
+    ----------
+    times : array_like, shape (n_frames,)
+        Frame times [s], increasing.
+    specific_kinetic_energy : array_like, shape (n_frames,)
+        Kinetic energy / fluid mass of each frame [J/kg]; nan frames (no particles) are skipped.
+
+    Returns
+    -------
+    float
+        [s]; nan if no frame has a finite value.
+    """
+    t, e = _check_series(times, specific_kinetic_energy, "specific_kinetic_energy")
+    if not np.any(np.isfinite(e)):
+        return float("nan")
+    return float(t[np.nanargmax(e)])

@@ -13,6 +13,7 @@ import pandas as pd
 import xarray as xr
 
 from .density_contrast import contrast_summary
+from .health import LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS, first_impact_time, settle_time
 
 __all__ = ["SUMMARY_QUANTITIES", "SWEEP_SCENES", "tidy_tables", "summarise", "sweep_summary", "metrics_dataset"]
 
@@ -60,6 +61,15 @@ SUMMARY_QUANTITIES = {
     "wrong_order_final": "fraction of heavier-above-lighter particle pairs in the last frame [1]",
     "wrong_order_initial": "the same in the first frame with two or more phases present [1]",
     "layer_order_final": "1 if the phases' mean heights in the last frame are ordered by rest density, else 0",
+    "settle_time": f"first time from which the wrong-order fraction stays below {LAYERED_WRONG_ORDER} to the last "
+                   "frame [s] (n/a: never)",
+    "end_time": "time of the last frame [s]",
+    "particles_lost_final": "particles outside the container in the last frame",
+    "first_impact_time": "time of the largest kinetic energy per unit mass (the first impact) [s]",
+    "spray_max_after_impact": f"largest fraction of particles with fewer than {SPRAY_NEIGHBOURS} neighbours within h "
+                              "(spray), from the first impact on [1]",
+    "spray_max_time": "time of that largest spray fraction [s]",
+    "spray_final": "spray fraction in the last frame [1]",
     "density_error_max": "largest per-phase max of rho/rho0 - 1 over all frames [1]",
     "density_error_mean_final": "largest per-phase mean of rho/rho0 - 1 in the last frame [1]",
     "kinetic_energy_final": "kinetic energy in the last frame [J]",
@@ -112,6 +122,18 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
         # bottom to top: rest densities must decrease
         order_ok = bool(np.all(np.diff(gl.sort_values("mean_height")["rest_density"].to_numpy()) < 0))
         rows.append((scene, "", "layer_order_final", float(order_ok)))
+        t = per_frame["time"].to_numpy()
+        rows.append((scene, "", "settle_time", settle_time(t, per_frame["wrong_order_fraction"].to_numpy())))
+        rows.append((scene, "", "end_time", float(t[-1])))
+        rows.append((scene, "", "particles_lost_final", float(per_frame.loc[last, "particles_lost"])))
+        t_imp = first_impact_time(t, per_frame["specific_kinetic_energy"].to_numpy())
+        spray = per_frame["spray_fraction"][t >= t_imp] if np.isfinite(t_imp) else per_frame["spray_fraction"][:0]
+        worst = spray.idxmax() if spray.notna().any() else None
+        rows.append((scene, "", "first_impact_time", t_imp))
+        rows.append((scene, "", "spray_max_after_impact", float(spray[worst]) if worst is not None else float("nan")))
+        rows.append((scene, "", "spray_max_time", float(per_frame.loc[worst, "time"]) if worst is not None
+                     else float("nan")))
+        rows.append((scene, "", "spray_final", float(per_frame.loc[last, "spray_fraction"])))
         rows.append((scene, "", "density_error_max", float(g["density_error_max"].max())))
         rows.append((scene, "", "density_error_mean_final", float(g[g.frame == last]["density_error_mean"].max())))
         rows.append((scene, "", "kinetic_energy_final", float(per_frame.loc[last, "kinetic_energy"])))
@@ -175,9 +197,9 @@ def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
     ds_surf = ds_surf.rename({v: f"total_{v}" for v in surf_vars if v != "time"})
     h = health.rename(columns={"frame": "step"})
     ds_h = h.set_index(["scene", "step", "phase"])[["density_error_mean", "density_error_max", "n_particles",
-                                                     "mean_height"]].to_xarray()
+                                                     "mean_height", "phase_spray_fraction"]].to_xarray()
     hs = h.groupby(["scene", "step"]).first()[["time", "particles_lost", "kinetic_energy",
-                                                "wrong_order_fraction"]].to_xarray()
+                                                "wrong_order_fraction", "spray_fraction"]].to_xarray()
     hs = hs.rename({"time": "step_time"})
     ds = xr.merge([ds_pair, ds_surf, ds_h, hs], join="outer", compat="no_conflicts")
     ds.attrs["description"] = "mpfluids metrics: interface defects per (scene, method, frame, pair); health per (scene, step, phase)"

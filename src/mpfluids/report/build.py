@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..metrics.health import LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS
 from ..metrics.params import MeasureParams
 from ..metrics.iso_sweep import ISO_RULE
 from ..metrics.summary import SUMMARY_QUANTITIES, SWEEP_SCENES
@@ -33,7 +34,8 @@ THRESHOLDS = dict(
     volume=0.05,           # partition: every phase's volume within 5 %
     density_sharp=0.02,    # modified density within 2 % of rho0 next to the interface: jump kept
     density_smeared=0.10,  # standard density off by more than 10 %: smeared
-    layered=0.10,          # heavier-above-lighter pair fraction below 0.10 in the last frame: layered
+    layered=LAYERED_WRONG_ORDER,  # heavier-above-lighter pair fraction below this in the last frame: layered
+    spray=0.05,            # target (paper profile): spray fraction below 5 % from the first impact on
 )
 
 CONFIRMED, PARTLY, NOT = "confirmed", "partly", "not confirmed"
@@ -189,9 +191,17 @@ def evaluate_claims(summary, scenes, methods) -> list:
     v = verdict(flags)
     if v == NOT and any(val(s, "", "wrong_order_final") < val(s, "", "wrong_order_initial") for s in sim_scenes):
         v = PARTLY  # moving towards layering without reaching it
+    def settled(s):
+        t = val(s, "", "settle_time")
+        if np.isfinite(t):
+            keys.append((s, "", "settle_time"))
+            return f"settled (below {fmt(T['layered'])} for good) at t = {fmt(t)} s"
+        return f"not settled by the end (t = {fmt(val(s, '', 'end_time'))} s)"
+
     parts = [f"{s}: wrong-order pairs {fmt(val(s, '', 'wrong_order_initial'))} -> {fmt(val(s, '', 'wrong_order_final'))}, "
-             f"layered by density {'yes' if val(s, '', 'layer_order_final') == 1.0 else 'no'}, "
+             f"{settled(s)}, layered by density {'yes' if val(s, '', 'layer_order_final') == 1.0 else 'no'}, "
              f"particles lost {fmt(val(s, '', 'particles_lost_max'))}" for s in sim_scenes]
+    keys += [(s, "", "end_time") for s in sim_scenes if not np.isfinite(val(s, "", "settle_time"))]
     claims.append(Claim(6, "Lighter phases float and the fluids settle in layers by density (Figs. 7 to 9)",
                         "; ".join(parts), v,
                         f"last-frame wrong-order fraction < {T['layered']}, mean heights ordered by density and "
@@ -241,6 +251,53 @@ def claims_table(claims) -> pd.DataFrame:
     """
     return pd.DataFrame([dict(claim=c.number, text=c.text, verdict=c.verdict, measured=c.measured, rule=c.rule,
                               keys=";".join(f"{k[0]}|{k[1]}|{k[2]}" for k in c.keys)) for c in claims])
+
+
+def _health_over_time(S, health, scenes, config) -> str:
+    """The spray and settling part of the health section: per scene, then over time."""
+    T = THRESHOLDS
+    md = ["### Spray and settling\n",
+          f"Spray: particles with fewer than {SPRAY_NEIGHBOURS} fluid neighbours (any phase) closer than h; a particle "
+          "inside a lattice has 26 (h = 2 d). Each becomes a blob of its own in a reconstructed surface. The first "
+          "impact is the frame of the largest kinetic energy per unit mass (the falling fluid at its fastest). The "
+          f"target, set for the paper profile, is a spray fraction below {fmt(100 * T['spray'])} % from the first "
+          "impact on. A poured jet counts as spray where its fall has stretched it to fewer neighbours. Settled: the "
+          f"first time from which the wrong-order fraction stays below {fmt(T['layered'])} to the last frame.\n"]
+    rows = []
+    for s in scenes:
+        q = {k: S.get((s, "", k), float("nan")) for k in (
+            "first_impact_time", "spray_max_after_impact", "spray_max_time", "spray_final", "settle_time",
+            "end_time", "wrong_order_final", "particles_lost_max", "particles_lost_final")}
+        target = "n/a" if not np.isfinite(q["spray_max_after_impact"]) else (
+            "met" if q["spray_max_after_impact"] < T["spray"] else "not met")
+        settle = fmt(q["settle_time"]) if np.isfinite(q["settle_time"]) else f"not settled by {fmt(q['end_time'])} s"
+        rows.append((s, fmt(q["first_impact_time"]), fmt(q["spray_max_after_impact"]), fmt(q["spray_max_time"]),
+                     fmt(q["spray_final"]), target, settle, fmt(q["wrong_order_final"]), fmt(q["particles_lost_max"]),
+                     fmt(q["particles_lost_final"])))
+    md.append(_table(["Scene", "first impact [s]", "spray max after it", "at t [s]", "spray (last)",
+                      f"spray < {fmt(100 * T['spray'])} % after impact", "settled at [s]", "wrong-order (last)",
+                      "lost (max)", "lost (last)"], rows))
+    md.append("")
+    md.append("Over time (every 0.5 s and at the extracted times; from `health.csv`; per phase: the share of that "
+              "phase's particles that are spray):\n")
+    rows = []
+    for s in scenes:
+        g = health[health.scene == s]
+        if g.empty:
+            continue
+        per_frame = g.groupby("frame").first()
+        t = per_frame["time"].to_numpy()
+        want = set(np.round(np.arange(0.0, t.max() + 1e-9, 0.5), 6)) | set(config["scenes"][s].get("extract_times", []))
+        keep = [k for k, tk in zip(per_frame.index, t) if any(abs(tk - w) < 1e-6 for w in want)]
+        for k in keep:
+            r = per_frame.loc[k]
+            phases = ", ".join(f"{p.phase_name} {fmt(p.phase_spray_fraction)}"
+                               for p in g[g.frame == k].itertuples())
+            rows.append((s, fmt(r["time"]), fmt(r["spray_fraction"]), phases, fmt(r["wrong_order_fraction"]),
+                         fmt(r["particles_lost"]), int(g[g.frame == k]["n_particles"].sum())))
+    md.append(_table(["Scene", "t [s]", "spray", "spray per phase", "wrong-order", "lost", "particles"], rows))
+    md.append("")
+    return "\n".join(md)
 
 
 def report_markdown(summary, interface, health, *, figures: dict, config: dict, scenes: dict, runtimes,
@@ -422,6 +479,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
                       "wrong-order pairs (first)", "wrong-order pairs (last)", "kinetic energy max [J]",
                       "kinetic energy last [J]"], rows))
     md.append("")
+    md.append(_health_over_time(S, health, scenes, config))
 
     md.append("## Figures\n")
     for s in scenes:
