@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from mpfluids.metrics.health import LAYERED_WRONG_ORDER, first_impact_time, settle_time
+from mpfluids.metrics.health import LAYERED_WRONG_ORDER, first_impact_time, inflow_end_time, settle_time
 from mpfluids.metrics.params import MeasureParams
 from mpfluids.metrics.summary import summarise
 from mpfluids.report.build import PARTLY, report_markdown
@@ -29,12 +29,21 @@ def test_first_impact_is_the_peak_of_the_kinetic_energy_per_mass():
         first_impact_time(t[::-1], np.ones(5))
 
 
-def health_rows(scene, times, spray, wrong_order, lost, ske):
+def test_inflow_ends_when_the_particle_count_stops_changing():
+    t = np.arange(5) * 0.5
+    assert inflow_end_time(t, [10, 20, 30, 30, 30]) == 1.0
+    assert inflow_end_time(t, [30] * 5) == 0.0
+    assert inflow_end_time(t, [10, 20, 30, 40, 50]) == 2.0
+    assert np.isnan(inflow_end_time([], []))
+
+
+def health_rows(scene, times, spray, wrong_order, lost, ske, n=None):
     """Two phases per frame (heavy 1000 below light 200 at the end)."""
     rows = []
     for k, t in enumerate(times):
         for p, (name, rho, z) in enumerate((("light", 200.0, 2.0), ("heavy", 1000.0, 1.0))):
-            rows.append(dict(scene=scene, frame=k, time=t, phase=p, phase_name=name, rest_density=rho, n_particles=100,
+            rows.append(dict(scene=scene, frame=k, time=t, phase=p, phase_name=name, rest_density=rho,
+                             n_particles=100 if n is None else n[k],
                              density_error_mean=0.0, density_error_max=0.01, particles_lost=lost[k],
                              kinetic_energy=ske[k] * 1200.0, specific_kinetic_energy=ske[k],
                              wrong_order_fraction=wrong_order[k], spray_fraction=spray[k], mean_height=z,
@@ -43,8 +52,9 @@ def health_rows(scene, times, spray, wrong_order, lost, ske):
 
 
 TIMES = np.round(np.arange(11) * 0.5, 6)
-# "jet": spray high while falling (before the impact at 1.5 s), then a splash peaking at 3 s
+# "jet": spray high while falling (before the impact at 1.5 s), then a splash peaking at 3 s; poured until 3.5 s
 JET = dict(spray=[0.0, 0.3, 0.4, 0.02, 0.03, 0.04, 0.08, 0.03, 0.02, 0.01, 0.01],
+           n=[10, 40, 70, 100, 130, 160, 180, 200, 200, 200, 200],
            wrong_order=[0.9, 0.8, 0.6, 0.4, 0.2, 0.09, 0.12, 0.08, 0.05, 0.04, 0.03],
            lost=[0] * 11, ske=[0.0, 10.0, 40.0, 50.0, 20.0, 10.0, 5.0, 2.0, 1.0, 0.5, 0.2])
 # never settles, loses particles, never above the spray target after the impact
@@ -77,6 +87,10 @@ def test_summary_spray_counts_only_from_the_first_impact_on(tables):
     assert q(s, "jet", "spray_final") == 0.01
     assert q(s, "mixed", "first_impact_time") == 0.5
     assert q(s, "mixed", "spray_max_after_impact") == 0.02
+    assert q(s, "jet", "inflow_end_time") == 3.5
+    assert q(s, "jet", "spray_max_after_inflow") == 0.03
+    assert q(s, "mixed", "inflow_end_time") == 0.0
+    assert q(s, "mixed", "spray_max_after_inflow") == 0.02
 
 
 def test_summary_settle_time_final_order_and_lost(tables):
@@ -112,11 +126,14 @@ def test_report_shows_spray_settling_and_lost_per_scene(tables):
     per_scene, over_time = section.split("Over time", 1)
     rows = {ln.split("|")[1].strip(): [c.strip() for c in ln.strip().strip("|").split("|")]
             for ln in per_scene.splitlines() if ln.startswith("| jet") or ln.startswith("| mixed")}
-    # scene, impact, spray max, at, last, target, settled, wrong-order last, lost max, lost last
-    assert rows["jet"] == ["jet", "1.5", "0.08", "3", "0.01", "not met", "3.5", "0.03", "0", "0"]
-    assert rows["mixed"] == ["mixed", "0.5", "0.02", "1", "0.01", "met", "not settled by 5 s", "0.5", "3", "1"]
+    # scene, impact, spray max, at, inflow end, spray max after both, last, target, settled, wrong-order last,
+    # lost max, lost last
+    assert rows["jet"] == ["jet", "1.5", "0.08", "3", "3.5", "0.03", "0.01", "after the pour only", "3.5", "0.03",
+                           "0", "0"]
+    assert rows["mixed"] == ["mixed", "0.5", "0.02", "1", "0", "0.02", "0.01", "met", "not settled by 5 s", "0.5",
+                             "3", "1"]
     assert len([ln for ln in over_time.splitlines() if ln.startswith("| jet |")]) == 11   # every 0.5 s
-    assert "| jet | 3 | 0.08 | light 0.12, heavy 0.04 | 0.12 | 0 | 200 |" in over_time
+    assert "| jet | 3 | 0.08 | light 0.12, heavy 0.04 | 0.12 | 0 | 360 |" in over_time
     c6 = next(c for c in claims if c.number == 6)
     assert "jet: wrong-order pairs 0.9 -> 0.03, settled (below 0.1 for good) at t = 3.5 s" in c6.measured
     assert "mixed: wrong-order pairs 0.5 -> 0.5, not settled by the end (t = 5 s)" in c6.measured

@@ -24,7 +24,9 @@ not counted) closer than the support radius h is *spray*: far too few for a kern
 (a particle inside a lattice at h = 2 d has 26), so it becomes a blob of its own in a
 reconstructed surface. The spray fraction of a frame is their share of all particles.
 It is judged after the first impact (:func:`first_impact_time`): before it, a column at
-rest has none, and a falling jet thins out along its fall.
+rest has none. A poured jet thins out along its fall (at 5 m/s and more, its layers are
+farther apart than h, so its particles count as spray), hence also after the inflow ends
+(:func:`inflow_end_time`).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, of
 
 __all__ = ["SPRAY_NEIGHBOURS", "density_error", "particles_lost", "drop_lost_particles", "kinetic_energy",
            "wrong_order_fraction", "phase_mean_heights", "neighbour_counts", "spray_fraction", "frame_health",
-           "LAYERED_WRONG_ORDER", "settle_time", "first_impact_time"]
+           "LAYERED_WRONG_ORDER", "settle_time", "first_impact_time", "inflow_end_time"]
 
 #: A particle with fewer fluid neighbours than this within h is spray (see the module docstring).
 SPRAY_NEIGHBOURS = 10
@@ -389,3 +391,25 @@ def first_impact_time(times, specific_kinetic_energy) -> float:
     if not np.any(np.isfinite(e)):
         return float("nan")
     return float(t[np.nanargmax(e)])
+
+
+def inflow_end_time(times, n_particles) -> float:
+    """First time from which the number of particles stays at its last value (emitters done).
+
+    Parameters
+    ----------
+    times : array_like, shape (n_frames,)
+        Frame times [s], increasing.
+    n_particles : array_like of int, shape (n_frames,)
+        Particles in each frame.
+
+    Returns
+    -------
+    float
+        [s]: the first frame's time without emitters; nan without frames.
+    """
+    t, n = _check_series(times, n_particles, "n_particles")
+    if t.size == 0:
+        return float("nan")
+    changed = np.flatnonzero(n != n[-1])
+    return float(t[changed[-1] + 1] if changed.size else t[0])

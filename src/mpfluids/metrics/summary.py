@@ -13,7 +13,7 @@ import pandas as pd
 import xarray as xr
 
 from .density_contrast import contrast_summary
-from .health import LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS, first_impact_time, settle_time
+from .health import LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS, first_impact_time, inflow_end_time, settle_time
 
 __all__ = ["SUMMARY_QUANTITIES", "SWEEP_SCENES", "tidy_tables", "summarise", "sweep_summary", "metrics_dataset"]
 
@@ -70,6 +70,8 @@ SUMMARY_QUANTITIES = {
                               "(spray), from the first impact on [1]",
     "spray_max_time": "time of that largest spray fraction [s]",
     "spray_final": "spray fraction in the last frame [1]",
+    "inflow_end_time": "first time from which the number of particles no longer changes (the emitters are done) [s]",
+    "spray_max_after_inflow": "largest spray fraction from the first impact and the end of the inflow on [1]",
     "density_error_max": "largest per-phase max of rho/rho0 - 1 over all frames [1]",
     "density_error_mean_final": "largest per-phase mean of rho/rho0 - 1 in the last frame [1]",
     "kinetic_energy_final": "kinetic energy in the last frame [J]",
@@ -83,6 +85,15 @@ SUMMARY_QUANTITIES = {
     "modified_max_error": "two-layer lattice 1000/200: largest abs(rho/rho0 - 1) within h of the interface, modified",
     "standard_max_error": "the same with the standard density",
 }
+
+
+def _largest_from(t, values, t0):
+    """(time, value) of the largest finite value at t >= t0; (nan, nan) if none (or t0 is nan)."""
+    ok = (t >= t0) & np.isfinite(values)
+    if not np.any(ok):
+        return float("nan"), float("nan")
+    k = np.flatnonzero(ok)[np.argmax(values[ok])]
+    return float(t[k]), float(values[k])
 
 
 def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
@@ -127,12 +138,14 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
         rows.append((scene, "", "end_time", float(t[-1])))
         rows.append((scene, "", "particles_lost_final", float(per_frame.loc[last, "particles_lost"])))
         t_imp = first_impact_time(t, per_frame["specific_kinetic_energy"].to_numpy())
-        spray = per_frame["spray_fraction"][t >= t_imp] if np.isfinite(t_imp) else per_frame["spray_fraction"][:0]
-        worst = spray.idxmax() if spray.notna().any() else None
+        t_in = inflow_end_time(t, g.groupby("frame")["n_particles"].sum().to_numpy())
+        worst, spray_max = _largest_from(t, per_frame["spray_fraction"].to_numpy(), t_imp)
         rows.append((scene, "", "first_impact_time", t_imp))
-        rows.append((scene, "", "spray_max_after_impact", float(spray[worst]) if worst is not None else float("nan")))
-        rows.append((scene, "", "spray_max_time", float(per_frame.loc[worst, "time"]) if worst is not None
-                     else float("nan")))
+        rows.append((scene, "", "spray_max_after_impact", spray_max))
+        rows.append((scene, "", "spray_max_time", worst))
+        rows.append((scene, "", "inflow_end_time", t_in))
+        rows.append((scene, "", "spray_max_after_inflow", _largest_from(t, per_frame["spray_fraction"].to_numpy(),
+                                                                         max(t_imp, t_in))[1]))
         rows.append((scene, "", "spray_final", float(per_frame.loc[last, "spray_fraction"])))
         rows.append((scene, "", "density_error_max", float(g["density_error_max"].max())))
         rows.append((scene, "", "density_error_mean_final", float(g[g.frame == last]["density_error_mean"].max())))

@@ -261,22 +261,29 @@ def _health_over_time(S, health, scenes, config) -> str:
           "inside a lattice has 26 (h = 2 d). Each becomes a blob of its own in a reconstructed surface. The first "
           "impact is the frame of the largest kinetic energy per unit mass (the falling fluid at its fastest). The "
           f"target, set for the paper profile, is a spray fraction below {fmt(100 * T['spray'])} % from the first "
-          "impact on. A poured jet counts as spray where its fall has stretched it to fewer neighbours. Settled: the "
-          f"first time from which the wrong-order fraction stays below {fmt(T['layered'])} to the last frame.\n"]
+          "impact on. A poured jet counts as spray where its fall has stretched it (its layers farther apart than h), "
+          "so for a pour the largest spray fraction after the inflow has ended is given too (\"after the pour only\": "
+          "the target is met once the jet is gone). Settled: the first time from which the wrong-order fraction "
+          f"stays below {fmt(T['layered'])} to the last frame.\n"]
     rows = []
     for s in scenes:
         q = {k: S.get((s, "", k), float("nan")) for k in (
-            "first_impact_time", "spray_max_after_impact", "spray_max_time", "spray_final", "settle_time",
-            "end_time", "wrong_order_final", "particles_lost_max", "particles_lost_final")}
-        target = "n/a" if not np.isfinite(q["spray_max_after_impact"]) else (
-            "met" if q["spray_max_after_impact"] < T["spray"] else "not met")
+            "first_impact_time", "spray_max_after_impact", "spray_max_time", "inflow_end_time",
+            "spray_max_after_inflow", "spray_final", "settle_time", "end_time", "wrong_order_final",
+            "particles_lost_max", "particles_lost_final")}
+        if not np.isfinite(q["spray_max_after_impact"]):
+            target = "n/a"
+        elif q["spray_max_after_impact"] < T["spray"]:
+            target = "met"
+        else:
+            target = "after the pour only" if q["spray_max_after_inflow"] < T["spray"] else "not met"
         settle = fmt(q["settle_time"]) if np.isfinite(q["settle_time"]) else f"not settled by {fmt(q['end_time'])} s"
         rows.append((s, fmt(q["first_impact_time"]), fmt(q["spray_max_after_impact"]), fmt(q["spray_max_time"]),
-                     fmt(q["spray_final"]), target, settle, fmt(q["wrong_order_final"]), fmt(q["particles_lost_max"]),
-                     fmt(q["particles_lost_final"])))
-    md.append(_table(["Scene", "first impact [s]", "spray max after it", "at t [s]", "spray (last)",
-                      f"spray < {fmt(100 * T['spray'])} % after impact", "settled at [s]", "wrong-order (last)",
-                      "lost (max)", "lost (last)"], rows))
+                     fmt(q["inflow_end_time"]), fmt(q["spray_max_after_inflow"]), fmt(q["spray_final"]), target,
+                     settle, fmt(q["wrong_order_final"]), fmt(q["particles_lost_max"]), fmt(q["particles_lost_final"])))
+    md.append(_table(["Scene", "first impact [s]", "spray max after it", "at t [s]", "inflow ends [s]",
+                      "spray max after both", "spray (last)", f"spray < {fmt(100 * T['spray'])} % after impact",
+                      "settled at [s]", "wrong-order (last)", "lost (max)", "lost (last)"], rows))
     md.append("")
     md.append("Over time (every 0.5 s and at the extracted times; from `health.csv`; per phase: the share of that "
               "phase's particles that are spray):\n")
