@@ -1,23 +1,27 @@
-# Default profile: the three paper scenes scaled down so that `snakemake -j2` finishes in
-# about 6 minutes on 2 cores (measured: see results/report/report.md, "Runtimes").
+# Default profile: the three paper scenes at a quarter of the paper's particle counts or more
+# (Tables 1 and 2, Figure 9), d = 0.15-0.16 m. Meant for `snakemake -j2` on 2 cores in about
+# 30 minutes; the simulations are about 600 M particle-steps (dam break 320 M, cocktail 210 M,
+# cylinder 70 M), 10 minutes at 1 M particle-steps/s.
+# End times: where the phases lie in layers (wrong-order fraction below 0.1 for good, measured
+# at scale 0.05: dam break from 4 s, cylinder from 5 s, cocktail from 9 s; see the scene files).
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
 profile: default
 results: results
 scenes:
   dam_break_2phase:
     file: config/scenes/dam_break_2phase.yaml
-    scale: 0.05          # 5,940 + 6,270 particles, d = 0.27 m
-    end: 4.0
-    extract_times: [0.5, 1.5, 2.5, 4.0]   # falling, mixing, separating, settling
+    scale: 0.26          # 31,768 blue + 31,616 yellow particles, d = 0.157 m
+    end: 6.0
+    extract_times: [0.5, 1.5, 3.0, 6.0]   # collapsing, mixing, separating, layered
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
-    scale: 0.2           # 8,280 particles, d = 0.17 m
-    end: 4.0
-    extract_times: [0.0, 0.5, 1.5, 4.0]   # stacked in reverse, collapsing, mixing, settling
+    scale: 0.3           # 3,672 red + 4,131 blue + 4,131 yellow particles, d = 0.149 m
+    end: 7.0
+    extract_times: [0.0, 0.5, 1.5, 7.0]   # stacked in reverse, collapsing, mixing, layered
   cocktail:
     file: config/scenes/cocktail.yaml
-    scale: 0.05          # up to 1,500 yellow + 5,490 red particles
-    end: 8.0
-    extract_times: [2.0, 5.0, 8.0]        # yellow poured, red pouring, red through the yellow
+    scale: 0.26          # 7,801 yellow + 28,548 red particles, d = 0.157 m
+    end: 12.0
+    extract_times: [2.0, 5.0, 12.0]       # yellow poured, red pouring through it, layered
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}       # gap counted deeper than 1 h below the free surface

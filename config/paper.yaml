@@ -1,26 +1,30 @@
 # Paper profile: scale 1, the paper's particle counts (Tables 1 and 2: 2 x 126,000;
-# 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m. Meant for a cluster
-# (see README.md, "Cluster"): `snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml`.
+# 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m. Runs on this 2-core machine:
+# `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours. The simulations are
+# about 3.6 G particle-steps (dam break 2.0 G, cocktail 1.3 G, cylinder 0.35 G), 60 minutes
+# at 1 M particle-steps/s.
+# End times: where the phases lie in layers (wrong-order fraction below 0.1 for good, measured
+# at scale 0.05: dam break from 4 s, cylinder from 5 s, cocktail from 9 s; see the scene files).
 profile: paper
 results: results/paper
 scenes:
   dam_break_2phase:
     file: config/scenes/dam_break_2phase.yaml
     scale: 1.0
-    end: 10.0
-    extract_times: [0.5, 1.5, 3.0, 6.0, 10.0]   # falling, mixing, separating, settling, settled
+    end: 6.0
+    extract_times: [0.5, 1.5, 3.0, 6.0]   # collapsing, mixing, separating, layered
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 1.0
-    end: 10.0
-    extract_times: [0.5, 1.5, 4.0, 10.0]
+    end: 7.0
+    extract_times: [0.0, 0.5, 1.5, 7.0]   # stacked in reverse, collapsing, mixing, layered
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 1.0
-    end: 14.0
-    extract_times: [2.0, 5.0, 9.0, 14.0]
+    end: 12.0
+    extract_times: [2.0, 5.0, 8.0, 12.0]  # yellow poured, red pouring, pour ended, layered
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}
-resources:
-  simulate: {runtime: 2880}   # minutes; hours to days at 252k particles on one node
-  extract: {runtime: 240}
+resources:                   # cluster requests [min] (workflow/profiles/slurm); not used by -j2
+  simulate: {runtime: 120}
+  extract: {runtime: 30}

@@ -2,6 +2,23 @@
 # then 109,802 red ones (1000 kg/m^3); the heavier red must sink below the yellow.
 # The goblet's inner wall is the profile [radius, height] revolved about the z axis;
 # it holds about 232 m^3 and the two fluids fill it to about z = 5 m.
+#
+# Changes against the first version of this scene (issue 12: no particle may leave the
+# goblet; paper counts and densities kept). That version poured from z = 8 m (1 m above
+# the rim) at 5 m/s through discs of 1 m and lost 288 of 5,300 particles at scale 0.05:
+# the jet hit the bottom at 12.7 m/s and threw the light yellow over the rim.
+# - The pour starts inside the goblet, 1 m below its rim and 1 m above the final level:
+#   discs at z = 6.0 m (were 8.0 m) of radius 1.6 m (was 1.0 m) at 2.5 m/s (was 5 m/s),
+#   so the jet falls 5 m at most and hits at 10 m/s. The flow, about 19 m^3/s at scale 1,
+#   is 1.2x the old one: yellow pours for 1.6 s, red from t = 2.0 s (was 2.5 s) for 5.8 s.
+#   From z = 7.3 m, just above the rim, 3 particles still left over the rim at t = 10.5 s
+#   (scale 0.05), when the light yellow layer sloshed on the settling red.
+# - viscosity 0.01 -> 0.2 m^2/s (both phases): with 0.01 the first particles to hit the
+#   bottom were squeezed out at twice their impact speed (up to 35 m high) and 134 left.
+# - speed_of_sound 60 -> 40 m/s: 1.5x fewer steps once the pool is calm; max rho/rho0 - 1 0.25.
+# Measured at scale 0.05 to t = 12 s: 0 lost; wrong-order fraction < 0.1 from t = 9 s on;
+# spray after the pour ends < 0.5 % (the falling jet itself counts as spray: stretched by its
+# fall, its layers lie farther apart than h).
 name: cocktail
 particle_diameter: 0.1
 support_radius: 0.2
@@ -11,11 +28,11 @@ container:
   center: [0, 0]
   profile: [[0, 1.0], [1.5, 1.1], [2.6, 1.6], [3.4, 2.6], [3.8, 4.0], [3.9, 5.5], [3.8, 7.0]]
 phases:
-  - {name: yellow, rest_density: 300, viscosity: 0.01, color: [1.0, 0.8, 0.1]}
-  - {name: red, rest_density: 1000, viscosity: 0.01, color: [0.85, 0.1, 0.15]}
+  - {name: yellow, rest_density: 300, viscosity: 0.2, color: [1.0, 0.8, 0.1]}
+  - {name: red, rest_density: 1000, viscosity: 0.2, color: [0.85, 0.1, 0.15]}
 fluid: []
 emitters:
-  - {phase: yellow, center: [0, 0, 8.0], normal: [0, 0, -1], radius: 1.0, speed: 5.0, start: 0.0, max_particles: 30005}
-  - {phase: red, center: [0.8, 0, 8.0], normal: [0, 0, -1], radius: 1.0, speed: 5.0, start: 2.5, max_particles: 109802}
-physics: {gravity: [0, 0, -9.81], speed_of_sound: 60, interfacial_tension: 0.5, cfl: 0.4}
-time: {end: 14.0, frame_interval: 0.1}
+  - {phase: yellow, center: [0, 0, 6.0], normal: [0, 0, -1], radius: 1.6, speed: 2.5, start: 0.0, max_particles: 30005}
+  - {phase: red, center: [0.8, 0, 6.0], normal: [0, 0, -1], radius: 1.6, speed: 2.5, start: 2.0, max_particles: 109802}
+physics: {gravity: [0, 0, -9.81], speed_of_sound: 40, interfacial_tension: 0.5, cfl: 0.4}
+time: {end: 12.0, frame_interval: 0.1}
