@@ -28,3 +28,11 @@ measure: {free_surface_margin: 1.0}
 resources:                   # cluster requests [min] (workflow/profiles/slurm); not used by -j2
   simulate: {runtime: 120}
   extract: {runtime: 30}
+# Every method on the same grid, cells of d/2 = 0.05 m (partition's default; the others default
+# to d/4): a fair comparison, and an 8x smaller grid for the measures at 252k particles
+# (measured on a 330k-particle stand-in frame: extract 9 s and measure about 30 s per method
+# and frame at d/2 on one thread, against 35 s and 155 s at d/4).
+extract:
+  symmetric: {cell_size: 0.05}
+  anisotropic: {cell_size: 0.05}
+  multiphase: {cell_size: 0.05}

@@ -114,7 +114,7 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
         figs[name] = f"figures/{name}.png"
     md, claims = report_markdown(
         summary, pd.read_csv(tables_dir / "interface.csv"), pd.read_csv(tables_dir / "health.csv"), figures=figs,
-        config=config, scenes=scenes, runtimes=stage_runtimes(benchmark_dir),
+        config=config, scenes=scenes, runtimes=stage_runtimes(benchmark_dir), run_span=run_span(benchmark_dir),
         measure=MeasureParams.from_mapping(config.get("measure"), where="config: measure"), machine=machine_info(),
         packages=package_versions(), generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
     report = out_dir / "report.md"

@@ -1,0 +1,35 @@
+"""The report's runtime facts from Snakemake benchmark files of known times."""
+
+import os
+
+import pytest
+
+from mpfluids.pipeline.report import run_span, stage_runtimes
+
+HEADER = "s\th:m:s\tmax_rss\n"
+
+
+def _bench(path, seconds, end):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(HEADER + f"{seconds}\t0:00:00\t100.0\n")
+    os.utime(path, (end, end))
+
+
+def test_run_span_is_first_start_to_last_end(tmp_path):
+    # simulate 0 -> 600 s, two extracts in parallel 600 -> 640 and 600 -> 660, report inputs done at 700
+    _bench(tmp_path / "simulate" / "dam.tsv", 600.0, 1_000_600.0)
+    _bench(tmp_path / "extract" / "a.tsv", 40.0, 1_000_640.0)
+    _bench(tmp_path / "extract" / "b.tsv", 60.0, 1_000_660.0)
+    _bench(tmp_path / "measure_frame" / "a.tsv", 40.0, 1_000_700.0)
+    span = run_span(tmp_path)
+    assert span["wall_s"] == pytest.approx(700.0, abs=1e-3)
+    assert span["start"] == pytest.approx(1_000_000.0, abs=1e-3)
+    rt = stage_runtimes(tmp_path).set_index("rule")
+    assert rt.loc["extract", "jobs"] == 2 and rt.loc["extract", "total_s"] == pytest.approx(100.0)
+    assert rt["total_s"].sum() == pytest.approx(740.0)  # more than the wall time: jobs overlapped
+
+
+def test_run_span_without_files_is_nan(tmp_path):
+    (tmp_path / "junk").mkdir()
+    (tmp_path / "junk" / "bad.tsv").write_text("not a benchmark\n")
+    assert run_span(tmp_path)["wall_s"] != run_span(tmp_path)["wall_s"]  # NaN
