@@ -19,20 +19,26 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_w, lattice_number_density
-from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, neighbour_row, offset, point_cell, row_count
+from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 
 __all__ = ["densities_both"]
 
+#: Cells of h / REACH, searched REACH cells deep: with 2, about 125 / 216 of the candidates
+#: of cells of h. A compile-time constant, so that the row arithmetic of
+#: :func:`mpfluids.neighbors.neighbour_row` divides by a constant (a runtime reach made the
+#: passes about 30% slower).
+REACH = 2
+
 
 @nb.njit(cache=True, parallel=True)
-def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, reach, h,
+def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, h,
                  mass, rest_density, tait_b, gamma, delta_lattice, modified,
                  delta, density, volume, pressure, nbr, nbr_count):
     """Fill delta, density (the model's), volume and clamped pressure of the first n particles,
     and the fluid neighbour list the later passes of the step reuse.
 
     ``x``/``phase`` are cell-sorted with ``cell_start``; ``bx``/``bvol`` likewise with
-    ``bcell_start`` on the same grid. ``nbr[i, :nbr_count[i]]`` receives the fluid
+    ``bcell_start`` on the same grid of cells of h / REACH. ``nbr[i, :nbr_count[i]]`` receives the fluid
     neighbours j with |x_ij| < h (i itself included), in the order of the cell search;
     ``nbr_count[i]`` counts them all, also beyond ``nbr.shape[1]`` (then the caller must
     enlarge ``nbr`` and call again). Each iteration writes only particle i.
@@ -46,9 +52,10 @@ def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_ce
         cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
         sum_w = 0.0
         sum_mw = 0.0
+        sum_bw = 0.0
         count = 0
-        for row in range(row_count(reach)):
-            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
+        for row in range(row_count(REACH)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, REACH)):
                 r2 = offset(xi0, xi1, xi2, x, j)[3]
                 if r2 < h2:
                     w = cubic_w(math.sqrt(r2), h)
@@ -57,7 +64,10 @@ def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_ce
                     if count < stride:
                         nbr[i, count] = j
                     count += 1
-        sum_bw = kernel_sum(xi0, xi1, xi2, bx, bvol, bcell_start, dims, cx, cy, cz, reach, h)
+            for b in range(*neighbour_row(bcell_start, dims, cx, cy, cz, row, REACH)):
+                r2 = offset(xi0, xi1, xi2, bx, b)[3]
+                if r2 < h2:
+                    sum_bw += bvol[b] * cubic_w(math.sqrt(r2), h)
         nbr_count[i] = count
         k = phase[i]
         dl = sum_w + delta_lattice * sum_bw
@@ -90,7 +100,7 @@ def _check_particles(positions, phase, rest_density):
 
 def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary_volumes, *, modified, tait_b,
                       gamma, slots):
-    """Cell-sort checked particles (and boundary) on cells of h and run :func:`_density_pass`.
+    """Cell-sort checked particles (and boundary) on cells of h / REACH and run :func:`_density_pass`.
 
     Returns a dict of the sorted state: ``order`` (sorted slot -> input index), ``x``,
     ``phase``, ``grid``, ``bx``, ``bv``, ``bcs``, ``mass``, ``delta_lattice`` and the
@@ -101,7 +111,7 @@ def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary
     if bxp.ndim != 2 or bxp.shape[1] != 3 or bv.shape != (bxp.shape[0],):
         raise ValueError(f"boundary_positions must be (nb, 3) and boundary_volumes (nb,), got {bxp.shape}, {bv.shape}")
     allp = np.vstack([x, bxp]) if len(bxp) else x
-    grid = CellGrid.covering(allp.min(axis=0), allp.max(axis=0), h)
+    grid = CellGrid.covering(allp.min(axis=0), allp.max(axis=0), h / REACH)
     order, cs = counting_sort(assign_cells(x, grid), grid)
     border, bcs = counting_sort(assign_cells(bxp, grid), grid) if len(bxp) else \
         (np.zeros(0, np.int64), np.zeros(grid.n_cells + 1, np.int64))
@@ -113,7 +123,7 @@ def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary
     st["nbr_count"] = np.empty(n, np.int32)
     while True:
         st["nbr"] = np.empty((n, slots), np.int32)
-        _density_pass(n, st["x"], st["phase"], cs, st["bx"], st["bv"], bcs, grid.origin, 1.0 / h, grid.dims, 1, h,
+        _density_pass(n, st["x"], st["phase"], cs, st["bx"], st["bv"], bcs, grid.origin, 1.0 / grid.cell_size, grid.dims, h,
                       st["mass"], rest_density, tait_b, gamma, dlat, modified, st["delta"], st["density"],
                       st["volume"], st["pressure"], st["nbr"], st["nbr_count"])
         most = int(st["nbr_count"].max()) if n else 0

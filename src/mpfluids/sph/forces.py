@@ -30,7 +30,7 @@ import numpy as np
 
 from ..kernels import cubic_dw, cubic_w
 from ..neighbors import kernel_gradient_sum, offset, point_cell
-from .density import _check_particles, _sorted_densities
+from .density import REACH, _check_particles, _sorted_densities
 
 __all__ = ["accelerations"]
 
@@ -98,7 +98,7 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
 
 @nb.njit(cache=True, parallel=True)
 def _force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bvol, bcell_start,
-               origin, inv_cell, dims, reach, h, mass, dyn_viscosity, delta_lattice, modified,
+               origin, inv_cell, dims, h, mass, dyn_viscosity, delta_lattice, modified,
                sigma, normal, nhat, shepard, curvature, gravity, accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
 
@@ -167,7 +167,7 @@ def _force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, b
                 for k in range(1, n_phases):
                     curvature[i, k] += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
         f0, f1, f2 = kernel_gradient_sum(f0, f1, f2, xi0, xi1, xi2, bx, bvol, -delta_lattice, 2.0 * pvi,
-                                         bcell_start, dims, cx, cy, cz, reach, h)
+                                         bcell_start, dims, cx, cy, cz, REACH, h)
         if tension:
             curvature[i, 0] = kappa0
             for k in range(n_phases):
@@ -265,7 +265,7 @@ def accelerations(positions, velocities, phase, rest_density, kinematic_viscosit
     a = np.empty((n, 3))
     grid = st["grid"]
     _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["density"], st["pressure"], nbr, cnt, st["bx"], st["bv"],
-                st["bcs"], grid.origin, 1.0 / h, grid.dims, 1, h, st["mass"], rho0 * nu, st["delta_lattice"], modified,
+                st["bcs"], grid.origin, 1.0 / grid.cell_size, grid.dims, h, st["mass"], rho0 * nu, st["delta_lattice"], modified,
                 sigma, normal, nhat, shepard, curvature, g, a)
     acc, p = np.empty_like(a), np.empty(n)
     acc[st["order"]], p[st["order"]] = a, st["pressure"]

@@ -26,7 +26,7 @@ from ..parallel import set_threads  # noqa: F401  (re-exported: the simulator's 
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
-from .density import _density_pass
+from .density import REACH, _density_pass
 from .emitter import Emitter
 from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
 from .initial import fluid_particles
@@ -129,9 +129,8 @@ class Simulator:
             lo, hi = np.minimum(lo, e.sites.min(axis=0)), np.maximum(hi, e.sites.max(axis=0))
         if len(x0):
             lo, hi = np.minimum(lo, x0.min(axis=0)), np.maximum(hi, x0.max(axis=0))
-        # Cells of h / 2 searched two cells deep: fewer candidate pairs than cells of h.
-        self.reach = 2
-        self.grid = CellGrid.covering(lo, hi, h / self.reach, margin_cells=2 * self.reach)
+        # Cells of h / REACH searched REACH cells deep: fewer candidate pairs than cells of h.
+        self.grid = CellGrid.covering(lo, hi, h / REACH, margin_cells=2 * REACH)
         self.boundary = build_boundary(scene.container, self.grid, particle_diameter=d, support_radius=h)
 
         rho0 = scene.rest_densities
@@ -211,7 +210,7 @@ class Simulator:
         g, b, n = self.grid, self.boundary, self.n
         while True:
             _density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
-                         g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass, self.rest_density,
+                         g.origin, 1.0 / g.cell_size, g.dims, self.h, self.mass, self.rest_density,
                          self.tait_b, self.scene.gamma, self.delta_lattice, self.modified,
                          self.delta, self.density, self.volume, self.pressure, self._nbr, self._nbr_count)
             most = int(self._nbr_count[:n].max()) if n else 0
@@ -234,7 +233,7 @@ class Simulator:
                         self.normal, self.nhat)
         _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
                    self._nbr, self._nbr_count,
-                   b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.reach, self.h, self.mass,
+                   b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.h, self.mass,
                    self.dyn_viscosity, self.delta_lattice, self.modified, sigma if self.tension else 0.0,
                    self.normal, self.nhat, self.shepard, self.curvature, self.scene.gravity, self.accel)
 
