@@ -218,6 +218,23 @@ def _envelope_1d(f, n, out, v, z):
 
 
 @nb.njit(cache=True, parallel=True)
+def _envelope_along_axis1(d2):
+    """d2[i, :, k] <- its lower envelope of parabolas, for every line along the middle axis."""
+    n0, n1, n2 = d2.shape
+    for i in nb.prange(n0):
+        f = np.empty(n1)
+        out = np.empty(n1)
+        v = np.empty(n1, np.int64)
+        z = np.empty(n1 + 1)
+        for k in range(n2):
+            for j in range(n1):
+                f[j] = d2[i, j, k]
+            _envelope_1d(f, n1, out, v, z)
+            for j in range(n1):
+                d2[i, j, k] = min(out[j], _FAR)
+
+
+@nb.njit(cache=True, parallel=True)
 def _squared_edt(foreground):
     """Squared Euclidean distance [samples^2] from every sample to the nearest background
     (False) sample; _FAR where an array has none. Exact: three separable 1D passes."""
@@ -236,29 +253,8 @@ def _squared_edt(foreground):
                     last = k
                 if last >= 0 and (last - k) ** 2 < d2[i, j, k]:
                     d2[i, j, k] = (last - k) ** 2
-    m = max(nx, ny)
-    for i in nb.prange(nx):  # along y
-        f = np.empty(m)
-        out = np.empty(m)
-        v = np.empty(m, np.int64)
-        z = np.empty(m + 1)
-        for k in range(nz):
-            for j in range(ny):
-                f[j] = d2[i, j, k]
-            _envelope_1d(f, ny, out, v, z)
-            for j in range(ny):
-                d2[i, j, k] = min(out[j], _FAR)
-    for j in nb.prange(ny):  # along x
-        f = np.empty(m)
-        out = np.empty(m)
-        v = np.empty(m, np.int64)
-        z = np.empty(m + 1)
-        for k in range(nz):
-            for i in range(nx):
-                f[i] = d2[i, j, k]
-            _envelope_1d(f, nx, out, v, z)
-            for i in range(nx):
-                d2[i, j, k] = min(out[i], _FAR)
+    _envelope_along_axis1(d2)  # along y
+    _envelope_along_axis1(d2.transpose(1, 0, 2))  # along x
     return d2
 
 
