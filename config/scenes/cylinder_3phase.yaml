@@ -10,8 +10,9 @@
 # - viscosity 0.01 -> 0.5 m^2/s (all phases): the collapsing column runs up the far,
 #   curved wall and throws the lightest phase (yellow, 100 kg/m^3, 9x lighter than blue)
 #   into the air: 0.2 m^2/s gives 9.0 % (8.0 %) spray, 0.5 m^2/s for yellow alone 7.3 %,
-#   0.5 m^2/s for all phases 3.0 %. The phases lie in layers (wrong-order fraction < 0.1) from t = 4.5 s on (4.0 s
-#   at 0.2 m^2/s). At h = 0.2 m and c = 50 m/s, Monaghan's alpha = 10 nu / (h c) = 0.5.
+#   0.5 m^2/s for all phases 3.0 % (2.9 %). The phases lie in layers (wrong-order fraction
+#   < 0.1) from t = 4.5 s on (4.0 s at 0.2 m^2/s). At h = 0.2 m and c = 50 m/s this is
+#   Monaghan's alpha = 10 nu / (h c) = 0.5.
 name: cylinder_3phase
 particle_diameter: 0.1
 support_radius: 0.2

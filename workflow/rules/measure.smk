@@ -1,7 +1,8 @@
 # Stage 3: metrics. One job per extraction (interface defects, free surface, volumes,
 # smoothness, cut-away labels), one per scene for the simulation's health over every
-# frame, one for the density-contrast lattice (Figure 2); then the tidy tables, the
-# summary the report quotes and the netCDF Dataset.
+# frame (density error, lost particles, separation, spray), one for the density-contrast
+# lattice (Figure 2); then the tidy tables, the summary the report quotes and the netCDF
+# Dataset.
 rule measure_frame:
     input:
         frames=f"{OUT}/simulate/{{scene}}.h5",
