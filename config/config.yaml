@@ -1,9 +1,10 @@
 # Default profile: the three paper scenes at a quarter of the paper's particle counts or more
 # (Tables 1 and 2, Figure 9), d = 0.15-0.16 m. Meant for `snakemake -j2` on 2 cores in about
-# 30 minutes; the simulations are about 570 M particle-steps (dam break 280 M, cocktail 210 M,
+# 30 minutes; the simulations are about 610 M particle-steps (dam break 320 M, cocktail 210 M,
 # cylinder 80 M; from runs at scale 0.05-0.25 times n and 1/d), 10 minutes at 1 M particle-steps/s.
 # End times: where the phases lie in layers (wrong-order fraction below 0.1 for good, measured
-# at scale 0.05: dam break from 4 s, cylinder from 5 s, cocktail from 9 s; see the scene files).
+# at scale 0.05 (cylinder 0.1): dam break from 4 s, cylinder from 4.5 s, cocktail from 8.7 s,
+# its pour ends at 8.1 s; see the scene files).
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
 profile: default
 results: results

@@ -16,9 +16,10 @@
 # - viscosity 0.01 -> 0.2 m^2/s (both phases): with 0.01 the first particles to hit the
 #   bottom were squeezed out at twice their impact speed (up to 35 m high) and 134 left.
 # - speed_of_sound 60 -> 40 m/s: 1.5x fewer steps once the pool is calm; max rho/rho0 - 1 0.25.
-# Measured at scale 0.05 to t = 12 s: 0 lost; wrong-order fraction < 0.1 from t = 9 s on;
-# spray after the pour ends < 0.5 % (the falling jet itself counts as spray: stretched by its
-# fall, its layers lie farther apart than h).
+# Measured at scale 0.05 to t = 12 s: 0 lost; the pour ends at 8.1 s, the wrong-order
+# fraction stays < 0.1 from 8.7 s on (0.014 at 12 s); spray after the pour < 0.3 % (the
+# falling jet itself counts as spray: stretched by its fall, its layers lie farther apart
+# than h). At scale 0.25 to t = 9 s: 0 lost, wrong-order 0.10 at 9 s.
 name: cocktail
 particle_diameter: 0.1
 support_radius: 0.2

@@ -12,7 +12,9 @@
 #   raised 2 m, z = 2 .. 7, and fell 7 m onto the blue); the blue column is 6 m x 6 m x
 #   3.5 m (60 x 60 x 35; was 4.2 x 6 x 5 m, 42 x 60 x 50), so the gap is 1.8 m (was 3.6 m)
 #   and the heavy column is the taller one. Spray at viscosity 0.2, c = 40: raised 2 m
-#   6.5 % (c = 60), raised 0.5 m 5.6 %, both on the floor at 5 m 4.8 %, this layout 1.7 %.
+#   6.5 % (c = 60), raised 0.5 m 5.6 %, both on the floor at 5 m 4.8 %, this layout 1.7 %
+#   (1.3 % at scale 0.25). The phases lie in layers (wrong-order fraction < 0.1) from
+#   t = 4 s on (scale 0.05), 0.005 at 6 s.
 # - viscosity 0.01 -> 0.2 m^2/s (both phases): raised layout 24 % -> 6.5 % spray (the
 #   light blue was thrown up to the lid: 0.05 m^2/s 12 %). At h = 0.2 m and c = 40 m/s
 #   this is Monaghan's alpha = 10 nu / (h c) = 0.25, a usual WCSPH artificial viscosity.
