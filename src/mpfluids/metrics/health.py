@@ -24,9 +24,9 @@ not counted) closer than the support radius h is *spray*: far too few for a kern
 (a particle inside a lattice at h = 2 d has 26), so it becomes a blob of its own in a
 reconstructed surface. The spray fraction of a frame is their share of all particles.
 It is judged after the first impact (:func:`first_impact_time`): before it, a column at
-rest has none. A poured jet thins out along its fall (at 5 m/s and more, its layers are
-farther apart than h, so its particles count as spray), hence also after the inflow ends
-(:func:`inflow_end_time`).
+rest has none. A poured jet thins out along its fall (once it falls twice as fast as it
+left the emitter, its layers lie farther apart than h = 2 d and its particles count as
+spray), hence also after the inflow ends (:func:`inflow_end_time`).
 """
 
 from __future__ import annotations
