@@ -26,7 +26,7 @@ import numpy as np
 
 from .kernels import cubic_dw, cubic_w
 
-__all__ = ["CellGrid", "assign_cells", "counting_sort", "neighbor_pairs"]
+__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbor_pairs"]
 
 
 @dataclass(frozen=True)
@@ -267,6 +267,51 @@ def counting_sort(cell_of: np.ndarray, grid: CellGrid, *, n: int | None = None,
         order = np.empty(n, dtype=np.int64)
     _counting_sort(cell_of, n, cell_start, order)
     return order, cell_start
+
+
+@nb.njit(cache=True, parallel=True)
+def _cells_near(cell_start, dims, reach, out):
+    nx = dims[0]
+    ny = dims[1]
+    for cz in nb.prange(dims[2]):
+        for cy in range(ny):
+            for cx in range(nx):
+                found = False
+                for row in range(row_count(reach)):
+                    s, e = neighbour_row(cell_start, dims, cx, cy, cz, row, reach)
+                    if e > s:
+                        found = True
+                        break
+                out[cx + nx * (cy + ny * cz)] = found
+
+
+def cells_near_points(cell_start: np.ndarray, grid: CellGrid, *, reach: int) -> np.ndarray:
+    """Which cells have a point of a cell-sorted set within ``reach`` cells (the (2 reach + 1)^3 block).
+
+    A loop over neighbours within ``reach`` cells can skip its search of that set for a
+    point in a cell marked false (e.g. the simulation's static boundary particles, which
+    most fluid particles are far from).
+
+    Parameters
+    ----------
+    cell_start : ndarray of int64, shape (n_cells + 1,)
+        The set's cell starts (:func:`counting_sort` on ``grid``).
+    grid : CellGrid
+    reach : int, keyword-only
+        Cells searched on every side, >= 0.
+
+    Returns
+    -------
+    ndarray of bool, shape (n_cells,)
+    """
+    if cell_start.shape != (grid.n_cells + 1,) or cell_start.dtype != np.int64:
+        raise ValueError(f"cell_start must be int64 of shape ({grid.n_cells + 1},), got {cell_start.dtype} "
+                         f"{cell_start.shape}")
+    if reach < 0:
+        raise ValueError(f"reach must be >= 0, got {reach}")
+    out = np.empty(grid.n_cells, dtype=np.bool_)
+    _cells_near(cell_start, grid.dims, int(reach), out)
+    return out
 
 
 @nb.njit(cache=True, parallel=True)

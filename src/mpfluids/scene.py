@@ -73,6 +73,9 @@ class Scene:
     """A validated scene. Lengths in m, densities in kg/m^3, times in s.
 
     ``particle_diameter`` and ``support_radius`` already include the ``scale`` factor.
+    ``wall_friction`` is ``"free_slip"`` (default) or ``"no_slip"`` (physics.wall_friction);
+    ``symmetry_faces`` names the box faces (``"x-"`` ... ``"z+"``) that stay free-slip
+    (physics.symmetry_faces: a slab standing for a 2D flow).
     """
 
     name: str
@@ -89,6 +92,8 @@ class Scene:
     gravity: np.ndarray
     speed_of_sound: float
     interfacial_tension: float
+    wall_friction: str
+    symmetry_faces: tuple
     cfl: float
     density_model: str
     gamma: float
@@ -355,6 +360,9 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
 
     _require(bool(fluid) or bool(emitters), source, "fluid", "the scene has no fluid blocks and no emitters")
     phys, time = data["physics"], data["time"]
+    symmetry = tuple(phys.get("symmetry_faces", ()))
+    _require(not symmetry or data["container"]["shape"] == "box", source, "physics.symmetry_faces",
+             f"only a box container has faces; this container is a {data['container']['shape']}")
     budget_gib = float(data.get("memory_budget_gib", 16.0))
     _require(float(time["frame_interval"]) <= float(time["end"]), source, "time.frame_interval",
              f"{time['frame_interval']} must not exceed time.end {time['end']}")
@@ -364,6 +372,7 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
         jitter=float(data.get("jitter", 0.0)), container=container, phases=phases, fluid=tuple(fluid),
         emitters=tuple(emitters), gravity=np.asarray(phys.get("gravity", [0.0, 0.0, -9.81]), float),
         speed_of_sound=float(phys["speed_of_sound"]), interfacial_tension=float(phys.get("interfacial_tension", 0.0)),
+        wall_friction=str(phys.get("wall_friction", "free_slip")), symmetry_faces=symmetry,
         cfl=float(phys.get("cfl", 0.4)), density_model=str(phys.get("density_model", "modified")),
         gamma=float(phys.get("gamma", 7.0)), max_time_step=float(phys.get("max_time_step", math.inf)),
         end_time=float(time["end"]), frame_interval=float(time["frame_interval"]),

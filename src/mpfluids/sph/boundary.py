@@ -10,7 +10,10 @@ that a flat wall sampled at the lattice spacing d, d from the fluid's outermost 
 acts exactly as the next lattice layer. To a
 fluid particle's number density it adds (V_b / V0) W_ib, V0 = 1 / delta_lattice being the
 rest volume of a fluid particle; its pressure force mirrors the fluid particle's own
-pressure (p_b = p_i, V_b' = V_i). Walls are free-slip (no boundary viscosity).
+pressure (p_b = p_i, V_b' = V_i). Walls are free-slip unless the scene asks for no-slip
+walls (physics.wall_friction): then the fluid's artificial viscosity (Eq. 6) also acts
+between a fluid particle and the boundary particles, which are at rest (Akinci et al.
+2012, Eq. 11, with the fluid's own viscosity), except on a box's symmetry faces.
 
 The pressure force only repels particles with positive pressure, and an isolated splash
 particle has too little density for that (its pressure is clamped to zero), so it could
@@ -33,7 +36,10 @@ from ..lattice import site_offsets
 from ..containers import Box, Cylinder, Goblet
 from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 
-__all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside"]
+__all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside", "BOX_FACES"]
+
+#: The faces of a box container, as physics.symmetry_faces names them.
+BOX_FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 
 def wall_volume_factor(particle_diameter: float, support_radius: float) -> float:
@@ -74,19 +80,25 @@ class BoundarySet:
         Their volumes [m^3].
     grid : CellGrid
         The grid to sort them into.
+    no_slip : ndarray of bool, shape (nb,), optional
+        Which of them hold the fluid by viscosity (no-slip walls); default none.
 
     Attributes
     ----------
     positions : ndarray, shape (nb, 3) [m], cell-sorted
     volumes : ndarray, shape (nb,) [m^3]
+    friction_volumes : ndarray, shape (nb,) [m^3]
+        ``volumes`` on no-slip walls, 0 elsewhere (the viscous term's weights).
     cell_start : ndarray of int64, shape (n_cells + 1,)
     """
 
-    def __init__(self, positions: np.ndarray, volumes: np.ndarray, grid: CellGrid):
+    def __init__(self, positions: np.ndarray, volumes: np.ndarray, grid: CellGrid, no_slip: np.ndarray | None = None):
         cell_of = assign_cells(positions, grid)
         order, cell_start = counting_sort(cell_of, grid)
         self.positions = np.ascontiguousarray(positions[order])
         self.volumes = np.ascontiguousarray(volumes[order])
+        held = np.zeros(len(volumes), bool) if no_slip is None else np.asarray(no_slip, bool)
+        self.friction_volumes = np.where(held[order], self.volumes, 0.0)
         self.cell_start = cell_start
 
     def __len__(self):
@@ -129,7 +141,8 @@ def boundary_volumes(positions, support_radius: float, *, gamma: float = 1.0) ->
     return vol
 
 
-def build_boundary(container, grid: CellGrid, *, particle_diameter: float, support_radius: float) -> BoundarySet:
+def build_boundary(container, grid: CellGrid, *, particle_diameter: float, support_radius: float,
+                   no_slip: bool = False, symmetry_faces=()) -> BoundarySet:
     """Sample the container's walls, give them Akinci volumes and sort them into ``grid``.
 
     Parameters
@@ -140,6 +153,11 @@ def build_boundary(container, grid: CellGrid, *, particle_diameter: float, suppo
         The simulation's cell grid.
     particle_diameter, support_radius : float, keyword-only
         Lattice spacing d (the wall sampling) and kernel support h [m].
+    no_slip : bool, optional, keyword-only
+        No-slip walls (physics.wall_friction ``"no_slip"``).
+    symmetry_faces : sequence of str, optional, keyword-only
+        Faces of a Box (:data:`BOX_FACES`) that stay free-slip. A boundary particle beyond
+        several faces (an edge) is no-slip if any of them is.
 
     Returns
     -------
@@ -147,7 +165,23 @@ def build_boundary(container, grid: CellGrid, *, particle_diameter: float, suppo
     """
     d, h = float(particle_diameter), float(support_radius)
     pos = np.ascontiguousarray(container.sample_wall(d), dtype=np.float64)
-    return BoundarySet(pos, boundary_volumes(pos, h, gamma=wall_volume_factor(d, h)), grid)
+    faces = tuple(symmetry_faces)
+    bad = [f for f in faces if f not in BOX_FACES]
+    if bad or (faces and not isinstance(container, Box)):
+        raise ValueError(f"symmetry_faces must name faces of a box container ({', '.join(BOX_FACES)}); got {list(faces)} "
+                         f"for a {type(container).__name__}")
+    held = np.full(len(pos), bool(no_slip))
+    if no_slip and faces:
+        beyond_slip = np.zeros(len(pos), bool)
+        beyond_held = np.zeros(len(pos), bool)
+        for axis in range(3):
+            for side, outside in (("-", pos[:, axis] < container.lower[axis]), ("+", pos[:, axis] > container.upper[axis])):
+                if "xyz"[axis] + side in faces:
+                    beyond_slip |= outside
+                else:
+                    beyond_held |= outside
+        held = beyond_held | ~beyond_slip
+    return BoundarySet(pos, boundary_volumes(pos, h, gamma=wall_volume_factor(d, h)), grid, no_slip=held)
 
 
 @nb.njit(cache=True, parallel=True)

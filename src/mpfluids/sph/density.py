@@ -18,30 +18,47 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_w, lattice_number_density
-from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
+from ..kernels import cubic_dw, cubic_w, lattice_number_density
+from ..neighbors import CellGrid, assign_cells, counting_sort, offset
+from .verlet import REACH, CandidateLists, boundary_near
 
 __all__ = ["densities_both"]
 
-#: Cells of h / REACH, searched REACH cells deep: with 2, about 125 / 216 of the candidates
-#: of cells of h. A compile-time constant, so that the row arithmetic of
-#: :func:`mpfluids.neighbors.neighbour_row` divides by a constant (a runtime reach made the
-#: passes about 30% slower).
-REACH = 2
+#: LLVM flags of the neighbour-pair passes: FMA contraction and x / y as x * (1 / y) where
+#: y is loop-invariant (7-16% faster). Deterministic like any compiled code (the bits do not
+#: depend on the thread count); no reassociation, so the sums keep the order of the lists,
+#: and NaN/inf keep their meaning for the stability checks.
+PAIR_FASTMATH = {"arcp", "contract"}
+
+@nb.njit(cache=True, inline="always")
+def _power(x, gamma):
+    """x ** gamma, by three multiplications for the usual gamma = 7 (pow() took 7% of the density pass)."""
+    if gamma == 7.0:
+        x2 = x * x
+        x3 = x2 * x
+        return x3 * x3 * x
+    return x ** gamma
 
 
-@nb.njit(cache=True, parallel=True)
-def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_cell, dims, h,
-                 mass, rest_density, tait_b, gamma, delta_lattice, modified,
-                 delta, density, volume, pressure, nbr, nbr_count):
+@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mass, rest_density, tait_b, gamma,
+                  delta_lattice, modified, delta, density, volume, pressure, bgrad, nbr, nbr_count, pair_w, pair_g):
     """Fill delta, density (the model's), volume and clamped pressure of the first n particles,
-    and the fluid neighbour list the later passes of the step reuse.
+    the boundary's kernel gradient sum, and the fluid neighbour list with its kernel values,
+    which the later passes of the step reuse.
 
-    ``x``/``phase`` are cell-sorted with ``cell_start``; ``bx``/``bvol`` likewise with
-    ``bcell_start`` on the same grid of cells of h / REACH. ``nbr[i, :nbr_count[i]]`` receives the fluid
-    neighbours j with |x_ij| < h (i itself included), in the order of the cell search;
-    ``nbr_count[i]`` counts them all, also beyond ``nbr.shape[1]`` (then the caller must
-    enlarge ``nbr`` and call again). Each iteration writes only particle i.
+    Candidates come from the step's lists (:class:`mpfluids.sph.verlet.CandidateLists`):
+    fluid ``cand[i, :cand_count[i]]`` and boundary ``bcand[bstart[i]:bstart[i + 1]]``,
+    indices into ``x`` and ``bx``. ``bgrad[i]`` receives sum_b V_b grad W_ib [1/m], which
+    the force pass scales by the particle's own pressure (the boundary term needs nothing
+    else of the step).
+
+    ``nbr[i, :nbr_count[i]]`` receives the fluid neighbours j with |x_ij| < h (i itself
+    included), in the order of the candidates, and ``pair_w``/``pair_g`` (float32, the
+    shape of ``nbr``) their W_ij and dW/dr / r (0 for r = 0, so grad W_ij = pair_g x_ij):
+    each pair's kernel is evaluated once a step. ``nbr_count[i]`` counts them all, also
+    beyond ``nbr.shape[1]`` (then the caller must widen the three and call again). Each
+    iteration writes only particle i.
     """
     h2 = h * h
     stride = nbr.shape[1]
@@ -49,26 +66,41 @@ def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_ce
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
-        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
         sum_w = 0.0
         sum_mw = 0.0
-        sum_bw = 0.0
         count = 0
-        for row in range(row_count(REACH)):
-            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, REACH)):
-                r2 = offset(xi0, xi1, xi2, x, j)[3]
-                if r2 < h2:
-                    w = cubic_w(math.sqrt(r2), h)
-                    sum_w += w
-                    sum_mw += mass[phase[j]] * w
-                    if count < stride:
-                        nbr[i, count] = j
-                    count += 1
-            for b in range(*neighbour_row(bcell_start, dims, cx, cy, cz, row, REACH)):
-                r2 = offset(xi0, xi1, xi2, bx, b)[3]
-                if r2 < h2:
-                    sum_bw += bvol[b] * cubic_w(math.sqrt(r2), h)
+        for a in range(cand_count[i]):
+            j = cand[i, a]
+            r2 = offset(xi0, xi1, xi2, x, j)[3]
+            if r2 < h2:
+                r = math.sqrt(r2)
+                w = cubic_w(r, h)
+                sum_w += w
+                sum_mw += mass[phase[j]] * w
+                if count < stride:
+                    nbr[i, count] = j
+                    pair_w[i, count] = w
+                    pair_g[i, count] = cubic_dw(r, h) / r if r2 > 0.0 else 0.0
+                count += 1
         nbr_count[i] = count
+        sum_bw = 0.0
+        b0 = 0.0
+        b1 = 0.0
+        b2 = 0.0
+        for a in range(bstart[i], bstart[i + 1]):
+            b = bcand[a]
+            d0, d1, d2, r2 = offset(xi0, xi1, xi2, bx, b)
+            if r2 < h2:
+                r = math.sqrt(r2)
+                sum_bw += bvol[b] * cubic_w(r, h)
+                if r2 > 0.0:
+                    c = bvol[b] * cubic_dw(r, h) / r
+                    b0 += c * d0
+                    b1 += c * d1
+                    b2 += c * d2
+        bgrad[i, 0] = b0
+        bgrad[i, 1] = b1
+        bgrad[i, 2] = b2
         k = phase[i]
         dl = sum_w + delta_lattice * sum_bw
         delta[i] = dl
@@ -78,7 +110,7 @@ def _density_pass(n, x, phase, cell_start, bx, bvol, bcell_start, origin, inv_ce
             rho = sum_mw + mass[k] * delta_lattice * sum_bw  # Eq. 3, boundary mirrors rho0_i
         density[i] = rho
         volume[i] = mass[k] / rho
-        p = tait_b[k] * ((rho / rest_density[k]) ** gamma - 1.0)
+        p = tait_b[k] * (_power(rho / rest_density[k], gamma) - 1.0)
         pressure[i] = p if p > 0.0 else 0.0
 
 
@@ -99,12 +131,13 @@ def _check_particles(positions, phase, rest_density):
 
 
 def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary_volumes, *, modified, tait_b,
-                      gamma, slots):
+                      gamma):
     """Cell-sort checked particles (and boundary) on cells of h / REACH and run :func:`_density_pass`.
 
     Returns a dict of the sorted state: ``order`` (sorted slot -> input index), ``x``,
     ``phase``, ``grid``, ``bx``, ``bv``, ``bcs``, ``mass``, ``delta_lattice`` and the
-    pass's ``delta``, ``density``, ``volume``, ``pressure``, ``nbr``, ``nbr_count``.
+    pass's ``delta``, ``density``, ``volume``, ``pressure``, ``bgrad``, ``nbr``,
+    ``nbr_count``, ``pair_w``, ``pair_g``.
     """
     bxp = np.zeros((0, 3)) if boundary_positions is None else np.ascontiguousarray(boundary_positions, float)
     bv = np.zeros(0) if boundary_volumes is None else np.ascontiguousarray(boundary_volumes, float)
@@ -119,17 +152,19 @@ def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary
     n = len(x)
     st = dict(order=order, x=x[order], phase=phase[order], grid=grid, bx=bxp[border], bv=bv[border], bcs=bcs,
               mass=rest_density / dlat, delta_lattice=dlat)
+    lists = CandidateLists(n, 48)
+    lists.build(n, st["x"], cs, grid, st["bx"], bcs, boundary_near(bcs, grid), h)
     st.update((k, np.empty(n)) for k in ("delta", "density", "volume", "pressure"))
+    st["bgrad"] = np.empty((n, 3))
     st["nbr_count"] = np.empty(n, np.int32)
-    while True:
-        st["nbr"] = np.empty((n, slots), np.int32)
-        _density_pass(n, st["x"], st["phase"], cs, st["bx"], st["bv"], bcs, grid.origin, 1.0 / grid.cell_size, grid.dims, h,
-                      st["mass"], rest_density, tait_b, gamma, dlat, modified, st["delta"], st["density"],
-                      st["volume"], st["pressure"], st["nbr"], st["nbr_count"])
-        most = int(st["nbr_count"].max()) if n else 0
-        if slots == 0 or most <= slots:
-            return st
-        slots = most
+    slots = lists.fluid.shape[1]  # never fewer than the candidates
+    st["nbr"] = np.empty((n, slots), np.int32)
+    st["pair_w"], st["pair_g"] = np.empty((n, slots), np.float32), np.empty((n, slots), np.float32)
+    _density_pass(n, st["x"], st["phase"], lists.fluid, lists.fluid_count, st["bx"], st["bv"], lists.boundary_start,
+                  lists.boundary, h, st["mass"], rest_density, tait_b, gamma, dlat, modified, st["delta"],
+                  st["density"], st["volume"], st["pressure"], st["bgrad"], st["nbr"], st["nbr_count"],
+                  st["pair_w"], st["pair_g"])
+    return st
 
 
 def densities_both(positions, phase, rest_density, *, particle_diameter, support_radius,
@@ -166,7 +201,7 @@ def densities_both(positions, phase, rest_density, *, particle_diameter, support
     out = {}
     for model, flag in (("modified", True), ("standard", False)):
         st = _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary_volumes, modified=flag,
-                               tait_b=tait_b, gamma=7.0, slots=0)  # no neighbour list needed
+                               tait_b=tait_b, gamma=7.0)
         res = np.empty(len(x))
         res[st["order"]] = st["density"]
         out[model] = res

@@ -28,9 +28,9 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_dw, cubic_w
-from ..neighbors import kernel_gradient_sum, offset, point_cell
-from .density import REACH, _check_particles, _sorted_densities
+from ..kernels import cubic_dw
+from ..neighbors import offset
+from .density import PAIR_FASTMATH, _check_particles, _sorted_densities
 
 __all__ = ["accelerations"]
 
@@ -41,11 +41,12 @@ def _independent_indicators(n_phases):
     return 1 if n_phases == 2 else n_phases
 
 
-@nb.njit(cache=True, parallel=True)
-def _colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
+@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+def _colour_pass(n, phase, volume, nbr, nbr_count, pair_w, colour, shepard):
     """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij.
 
-    ``nbr``/``nbr_count``: the step's fluid neighbour list (see ``density_pass``).
+    ``nbr``/``nbr_count``/``pair_w``: the step's fluid neighbour list and its W_ij (see
+    ``_density_pass``).
     """
     n_phases = colour.shape[1]
     for i in nb.prange(n):
@@ -54,8 +55,7 @@ def _colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
         den = 0.0
         for a in range(nbr_count[i]):
             j = nbr[i, a]
-            r2 = offset(x[i, 0], x[i, 1], x[i, 2], x, j)[3]
-            vw = volume[j] * cubic_w(math.sqrt(r2), h)
+            vw = volume[j] * pair_w[i, a]
             den += vw
             colour[i, phase[j]] += vw
         for k in range(n_phases):
@@ -63,50 +63,57 @@ def _colour_pass(n, x, phase, volume, nbr, nbr_count, h, colour, shepard):
         shepard[i] = den
 
 
-@nb.njit(cache=True, parallel=True)
-def _normal_pass(n, x, volume, colour, nbr, nbr_count, h, normal, nhat):
+@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, h, normal, nhat):
     """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h).
 
     With two phases only phase 0's is computed: the Shepard-normalised indicators sum to
-    one, so phase 1's normal is minus phase 0's.
+    one, so phase 1's normal is minus phase 0's. ``pair_g``: the step's dW/dr / r per pair.
     """
     n_phases = _independent_indicators(colour.shape[1])
     threshold = 0.1 / h
     for i in nb.prange(n):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
         for k in range(n_phases):
-            normal[i, k, 0] = 0.0
-            normal[i, k, 1] = 0.0
-            normal[i, k, 2] = 0.0
-        for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            d0, d1, d2, r2 = offset(x[i, 0], x[i, 1], x[i, 2], x, j)
-            if r2 > 0.0:
-                r = math.sqrt(r2)
-                g = volume[j] * cubic_dw(r, h) / r
-                for k in range(n_phases):
-                    dc = g * (colour[j, k] - colour[i, k])
-                    normal[i, k, 0] += dc * d0
-                    normal[i, k, 1] += dc * d1
-                    normal[i, k, 2] += dc * d2
-        for k in range(n_phases):
-            mag = math.sqrt(normal[i, k, 0] ** 2 + normal[i, k, 1] ** 2 + normal[i, k, 2] ** 2)
+            # One sweep of the list per indicator keeps the sums in registers.
+            ci = colour[i, k]
+            n0 = 0.0
+            n1 = 0.0
+            n2 = 0.0
+            for a in range(nbr_count[i]):
+                j = nbr[i, a]
+                d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+                dc = volume[j] * pair_g[i, a] * (colour[j, k] - ci)
+                n0 += dc * d0
+                n1 += dc * d1
+                n2 += dc * d2
+            normal[i, k, 0] = n0
+            normal[i, k, 1] = n1
+            normal[i, k, 2] = n2
+            mag = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
             inv = 1.0 / mag if mag > threshold else 0.0
-            nhat[i, k, 0] = normal[i, k, 0] * inv
-            nhat[i, k, 1] = normal[i, k, 1] * inv
-            nhat[i, k, 2] = normal[i, k, 2] * inv
+            nhat[i, k, 0] = n0 * inv
+            nhat[i, k, 1] = n1 * inv
+            nhat[i, k, 2] = n2 * inv
 
 
-@nb.njit(cache=True, parallel=True)
-def _force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, bvol, bcell_start,
-               origin, inv_cell, dims, h, mass, dyn_viscosity, delta_lattice, modified,
-               sigma, normal, nhat, shepard, curvature, gravity, accel):
+@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count, pair_g, bx, bfriction, bstart, bcand,
+                h, mass, dyn_viscosity, delta_lattice, modified, no_slip, sigma, normal, nhat, shepard, curvature, gravity,
+                accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
 
-    Fluid neighbours come from the step's list (``nbr``/``nbr_count``, see
-    ``density_pass``); boundary neighbours from the cell search over ``bcell_start``.
+    Fluid neighbours and their dW/dr / r come from the step's list (``nbr``/``nbr_count``/
+    ``pair_g``, see ``_density_pass``; i itself has pair_g 0), the boundary's pressure
+    force from ``bgrad`` (sum_b V_b grad W_ib). With ``no_slip``, Eq. 6 also runs over the
+    boundary candidates ``bcand[bstart[i]:bstart[i + 1]]`` (points ``bx`` at rest) with
+    ``bfriction`` as their volumes (0 on free-slip faces) and the particle's own mu.
 
     Tension is off when ``sigma == 0`` (then ``normal``, ``nhat``, ``shepard``,
-    ``curvature`` are not read and may be dummies).
+    ``curvature`` are not read and may be dummies); ``curvature[i, k]`` is computed where
+    ``nhat[i, k]`` is not zero (0 elsewhere).
     """
     h2 = h * h
     eta2 = 0.01 * h2
@@ -119,28 +126,21 @@ def _force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, b
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
-        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        vi0 = v[i, 0]
+        vi1 = v[i, 1]
+        vi2 = v[i, 2]
         ki = phase[i]
         mi = mass[ki]
+        mui = dyn_viscosity[ki]
         vi = volume[i]
         pvi = pressure[i] * vi * vi
         f0 = 0.0
         f1 = 0.0
         f2 = 0.0
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        kappa0 = 0.0
-        if tension:
-            for k in range(n_phases):
-                curvature[i, k] = 0.0
         for a in range(nbr_count[i]):
             j = nbr[i, a]
             d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
-            if r2 == 0.0:  # i itself
-                continue
-            r = math.sqrt(r2)
-            g = cubic_dw(r, h) / r  # grad W_ij = g * x_ij
+            g = pair_g[i, a]  # grad W_ij = g * x_ij; 0 for i itself
             kj = phase[j]
             vj = volume[j]
             pvj = pressure[j] * vj * vj
@@ -149,35 +149,62 @@ def _force_pass(n, x, v, phase, volume, density, pressure, nbr, nbr_count, bx, b
             else:
                 mj = mass[kj]
                 cp = pvi * mj / mi + pvj * mi / mj  # Eq. 5
-            vd = (v[i, 0] - v[j, 0]) * d0 + (v[i, 1] - v[j, 1]) * d1 + (v[i, 2] - v[j, 2]) * d2
-            mu = 0.5 * (dyn_viscosity[ki] + dyn_viscosity[kj])
+            vd = (vi0 - v[j, 0]) * d0 + (vi1 - v[j, 1]) * d1 + (vi2 - v[j, 2]) * d2
+            mu = 0.5 * (mui + dyn_viscosity[kj])
             cv = visc_factor * mu * vi * vj * vd / (r2 + eta2)  # Eq. 6
             c = (cv - cp) * g
             f0 += c * d0
             f1 += c * d1
             f2 += c * d2
-            if tension:
-                # Eq. 21's sum_j V_j (nhat_j - nhat_i) . grad W_ij, split so that the nhat_i
-                # part is one vector sum s for all indicators; the first one stays in a register.
-                vg = vj * g
-                s0 += vg * d0
-                s1 += vg * d1
-                s2 += vg * d2
-                kappa0 += vg * (nhat[j, 0, 0] * d0 + nhat[j, 0, 1] * d1 + nhat[j, 0, 2] * d2)
-                for k in range(1, n_phases):
-                    curvature[i, k] += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
-        f0, f1, f2 = kernel_gradient_sum(f0, f1, f2, xi0, xi1, xi2, bx, bvol, -delta_lattice, 2.0 * pvi,
-                                         bcell_start, dims, cx, cy, cz, REACH, h)
+        cb = -2.0 * delta_lattice * pvi  # boundary: p_b = p_i, V_b / V0 (Akinci)
+        f0 += cb * bgrad[i, 0]
+        f1 += cb * bgrad[i, 1]
+        f2 += cb * bgrad[i, 2]
+        if no_slip:
+            w0 = 0.0
+            w1 = 0.0
+            w2 = 0.0
+            for a in range(bstart[i], bstart[i + 1]):
+                b = bcand[a]
+                d0, d1, d2, r2 = offset(xi0, xi1, xi2, bx, b)
+                if r2 < h2 and r2 > 0.0 and bfriction[b] > 0.0:
+                    r = math.sqrt(r2)
+                    c = bfriction[b] * (vi0 * d0 + vi1 * d1 + vi2 * d2) / (r2 + eta2) * cubic_dw(r, h) / r
+                    w0 += c * d0
+                    w1 += c * d1
+                    w2 += c * d2
+            cw = visc_factor * mui * vi  # Eq. 6 with v_b = 0, mu_ib = mu_i
+            f0 += cw * w0
+            f1 += cw * w1
+            f2 += cw * w2
         if tension:
-            curvature[i, 0] = kappa0
             for k in range(n_phases):
-                curvature[i, k] = -(curvature[i, k] - (nhat[i, k, 0] * s0 + nhat[i, k, 1] * s1 + nhat[i, k, 2] * s2))
-                if nhat[i, k, 0] != 0.0 or nhat[i, k, 1] != 0.0 or nhat[i, k, 2] != 0.0:
-                    kappa = curvature[i, k] / shepard[i]  # Eq. 21
-                    st = sigma_k * kappa * vi  # Eq. 18, half per indicator
-                    f0 += st * normal[i, k, 0]
-                    f1 += st * normal[i, k, 1]
-                    f2 += st * normal[i, k, 2]
+                n0 = nhat[i, k, 0]
+                n1 = nhat[i, k, 1]
+                n2 = nhat[i, k, 2]
+                if n0 == 0.0 and n1 == 0.0 and n2 == 0.0:
+                    curvature[i, k] = 0.0  # no interface here: no tension, no curvature needed
+                    continue
+                # Eq. 21's sum_j V_j (nhat_j - nhat_i) . grad W_ij, one sweep per indicator at
+                # interface particles only (the bulk has nhat = 0).
+                kappa = 0.0
+                s0 = 0.0
+                s1 = 0.0
+                s2 = 0.0
+                for a in range(nbr_count[i]):
+                    j = nbr[i, a]
+                    d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+                    vg = volume[j] * pair_g[i, a]
+                    s0 += vg * d0
+                    s1 += vg * d1
+                    s2 += vg * d2
+                    kappa += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
+                kappa = -(kappa - (n0 * s0 + n1 * s1 + n2 * s2))
+                curvature[i, k] = kappa
+                st = sigma_k * kappa / shepard[i] * vi  # Eqs. 21 and 18, half per indicator
+                f0 += st * normal[i, k, 0]
+                f1 += st * normal[i, k, 1]
+                f2 += st * normal[i, k, 2]
         accel[i, 0] = f0 / mi + gravity[0]
         accel[i, 1] = f1 / mi + gravity[1]
         accel[i, 2] = f2 / mi + gravity[2]
@@ -254,19 +281,20 @@ def accelerations(positions, velocities, phase, rest_density, kinematic_viscosit
                          f"interfacial_tension >= 0; got {d}, {h}, {speed_of_sound}, {sigma}")
     modified = density_model == "modified"
     st = _sorted_densities(x, ph, rho0, d, h, None, None, modified=modified,
-                           tait_b=rho0 * float(speed_of_sound) ** 2 / gamma, gamma=float(gamma), slots=64)
+                           tait_b=rho0 * float(speed_of_sound) ** 2 / gamma, gamma=float(gamma))
     n, P = len(x), len(rho0)
     xs, ps, nbr, cnt = st["x"], st["phase"], st["nbr"], st["nbr_count"]
     colour, shepard = np.zeros((n, P)), np.zeros(n)
     normal, nhat, curvature = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
+    pw, pg = st["pair_w"], st["pair_g"]
     if sigma > 0:
-        _colour_pass(n, xs, ps, st["volume"], nbr, cnt, h, colour, shepard)
-        _normal_pass(n, xs, st["volume"], colour, nbr, cnt, h, normal, nhat)
+        _colour_pass(n, ps, st["volume"], nbr, cnt, pw, colour, shepard)
+        _normal_pass(n, xs, st["volume"], colour, nbr, cnt, pg, h, normal, nhat)
     a = np.empty((n, 3))
-    grid = st["grid"]
-    _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["density"], st["pressure"], nbr, cnt, st["bx"], st["bv"],
-                st["bcs"], grid.origin, 1.0 / grid.cell_size, grid.dims, h, st["mass"], rho0 * nu, st["delta_lattice"], modified,
-                sigma, normal, nhat, shepard, curvature, g, a)
+    none = np.zeros(0, np.int32)
+    _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["density"], st["pressure"], st["bgrad"], nbr, cnt, pg,
+                np.zeros((0, 3)), np.zeros(0), np.zeros(n + 1, np.int64), none, h, st["mass"], rho0 * nu,
+                st["delta_lattice"], modified, False, sigma, normal, nhat, shepard, curvature, g, a)
     acc, p = np.empty_like(a), np.empty(n)
     acc[st["order"]], p[st["order"]] = a, st["pressure"]
     return acc, p, st["mass"][ph]

@@ -2,11 +2,15 @@
 
 Every per-particle operation is a numba kernel over preallocated arrays (sized for the
 fluid plus everything the emitters can add), so a step allocates nothing per particle.
-Particles are re-sorted by cell every step with a stable counting sort; the density pass
-searches the cells once and stores each particle's fluid neighbours, which the colour,
-normal and force passes of the step reuse. Each kernel writes only its own particle with
-a fixed neighbour order: a rerun of the same scene gives bitwise-identical frames, with
-any thread count.
+Particles are sorted by cell with a stable counting sort whenever the Verlet lists
+(:mod:`mpfluids.sph.verlet`: candidates within h + skin) are rebuilt: when some particle
+has moved half the skin since the last build, when particles were emitted, and at every
+frame. Each step's density pass filters the candidates and stores each particle's fluid
+neighbours with their kernel values, which the colour, normal and force passes of the
+step reuse. Each kernel writes only its own particle with a fixed neighbour order: a
+rerun of the same scene gives bitwise-identical frames, with any thread count, and since
+a checkpoint is taken at a frame, where the lists are rebuilt anyway, a resumed run
+repeats the uninterrupted one bit for bit.
 """
 
 from __future__ import annotations
@@ -26,16 +30,22 @@ from ..parallel import set_threads  # noqa: F401  (re-exported: the simulator's 
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
-from .density import REACH, _density_pass
+from .density import _density_pass
 from .emitter import Emitter
 from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
 from .initial import fluid_particles
+from .verlet import REACH, SKIN, CandidateLists, boundary_near
 
 __all__ = ["Simulator", "SimulationError", "RunStats", "set_threads"]
 
 
-#: Initial width of the per-particle neighbour list (int32 slots: 192 B per particle).
+#: Initial width of the per-particle neighbour list (int32 index, float32 W and dW/dr / r:
+#: 576 B per particle).
 NEIGHBOUR_SLOTS = 48
+
+#: Initial width of the per-particle Verlet list (int32: 256 B per particle); a lattice
+#: particle has 57 sites within h + skin (h = 2d).
+CANDIDATE_SLOTS = 64
 
 
 class SimulationError(RuntimeError):
@@ -78,6 +88,8 @@ class RunStats:
         Time steps, particle updates (sum of n over steps) and frames of this run.
     wall_seconds : float
         Wall time [s].
+    list_builds : int
+        Cell sorts and Verlet list builds of this run.
     note : str
         What :func:`simulate_to_file` wants the user to know (e.g. a resume that found no
         checkpoint and started from t = 0), or "".
@@ -87,6 +99,7 @@ class RunStats:
     particle_steps: int = 0
     wall_seconds: float = 0.0
     frames: int = 0
+    list_builds: int = 0
     note: str = ""
 
     @property
@@ -129,9 +142,13 @@ class Simulator:
             lo, hi = np.minimum(lo, e.sites.min(axis=0)), np.maximum(hi, e.sites.max(axis=0))
         if len(x0):
             lo, hi = np.minimum(lo, x0.min(axis=0)), np.maximum(hi, x0.max(axis=0))
-        # Cells of h / REACH searched REACH cells deep: fewer candidate pairs than cells of h.
-        self.grid = CellGrid.covering(lo, hi, h / REACH, margin_cells=2 * REACH)
-        self.boundary = build_boundary(scene.container, self.grid, particle_diameter=d, support_radius=h)
+        # Cells of (h + skin) / REACH searched REACH cells deep: fewer candidates than cells of h + skin.
+        self.list_radius = (1.0 + SKIN) * h
+        self.grid = CellGrid.covering(lo, hi, self.list_radius / REACH, margin_cells=2 * REACH)
+        self.no_slip = scene.wall_friction == "no_slip"
+        self.boundary = build_boundary(scene.container, self.grid, particle_diameter=d, support_radius=h,
+                                       no_slip=self.no_slip, symmetry_faces=scene.symmetry_faces)
+        self._boundary_near = boundary_near(self.boundary.cell_start, self.grid)
 
         rho0 = scene.rest_densities
         self.rest_density = rho0
@@ -155,12 +172,16 @@ class Simulator:
         self._cell_of = np.zeros(cap, np.int64)
         self._order = np.zeros(cap, np.int64)
         self._cell_start = np.zeros(self.grid.n_cells + 1, np.int64)
-        # Fluid neighbour list, filled by the density pass and reused by the colour, normal
-        # and force passes (each would otherwise repeat the search over 125 cells for about
-        # 4x as many candidates as neighbours). 48 slots hold a lattice's 27 neighbours with
-        # room for compression; a step that needs more widens it once (then it stays wide).
-        self._nbr = np.zeros((cap, NEIGHBOUR_SLOTS), np.int32)
+        # Fluid neighbour list and each pair's W and dW/dr / r (float32: relative error 6e-8
+        # per term), filled by the density pass and reused by the colour, normal and force
+        # passes (each would otherwise repeat the search over 125 cells for about 4x as many
+        # candidates as neighbours, and the kernel). 48 slots hold a lattice's 27 neighbours
+        # with room for compression; a step that needs more widens them once (then they stay wide).
         self._nbr_count = np.zeros(cap, np.int32)
+        self._widen_neighbour_list(NEIGHBOUR_SLOTS)
+        self._lists = CandidateLists(cap, CANDIDATE_SLOTS)
+        self._lists_valid = False
+        self._bgrad = np.zeros((cap, 3), f8)
         self.tension = scene.interfacial_tension > 0
         pt = cap if self.tension else 1
         self.colour = np.zeros((pt, P), f8)
@@ -190,6 +211,12 @@ class Simulator:
 
     # -- one step, in pieces -------------------------------------------------------
 
+    def _widen_neighbour_list(self, slots: int):
+        cap = self.capacity
+        self._nbr = np.zeros((cap, slots), np.int32)
+        self._pair_w = np.zeros((cap, slots), np.float32)
+        self._pair_g = np.zeros((cap, slots), np.float32)
+
     def _emit(self):
         for e in self.emitters:
             k = e.emit_into(self.t, self.x, self.v, self.phase, self.ids, self.n, self.next_id)
@@ -207,16 +234,16 @@ class Simulator:
         self.ids, self._ids2 = self._ids2, self.ids
 
     def _density(self):
-        g, b, n = self.grid, self.boundary, self.n
+        b, n, lists = self.boundary, self.n, self._lists
         while True:
-            _density_pass(n, self.x, self.phase, self._cell_start, b.positions, b.volumes, b.cell_start,
-                         g.origin, 1.0 / g.cell_size, g.dims, self.h, self.mass, self.rest_density,
-                         self.tait_b, self.scene.gamma, self.delta_lattice, self.modified,
-                         self.delta, self.density, self.volume, self.pressure, self._nbr, self._nbr_count)
+            _density_pass(n, self.x, self.phase, lists.fluid, lists.fluid_count, b.positions, b.volumes,
+                          lists.boundary_start, lists.boundary, self.h, self.mass, self.rest_density, self.tait_b,
+                          self.scene.gamma, self.delta_lattice, self.modified, self.delta, self.density, self.volume,
+                          self.pressure, self._bgrad, self._nbr, self._nbr_count, self._pair_w, self._pair_g)
             most = int(self._nbr_count[:n].max()) if n else 0
             if most <= self._nbr.shape[1]:
                 break
-            self._nbr = np.zeros((self.capacity, most + 16), np.int32)  # rare: a strongly compressed cluster
+            self._widen_neighbour_list(most + 16)  # rare: a strongly compressed cluster
         if self.n:
             worst, err = _worst_density_error(self.n, self.density, self.phase, self.rest_density)
             if not err <= self.max_density_error:  # also catches NaN
@@ -224,18 +251,17 @@ class Simulator:
                            "(physics.limits.max_density_error)", particle=worst)
 
     def _forces(self):
-        g, b, n = self.grid, self.boundary, self.n
+        n, b, lists = self.n, self.boundary, self._lists
         sigma = self.scene.interfacial_tension
         if self.tension:
-            _colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self.h,
-                        self.colour, self.shepard)
-            _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self.h,
-                        self.normal, self.nhat)
-        _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure,
-                   self._nbr, self._nbr_count,
-                   b.positions, b.volumes, b.cell_start, g.origin, 1.0 / g.cell_size, g.dims, self.h, self.mass,
-                   self.dyn_viscosity, self.delta_lattice, self.modified, sigma if self.tension else 0.0,
-                   self.normal, self.nhat, self.shepard, self.curvature, self.scene.gravity, self.accel)
+            _colour_pass(n, self.phase, self.volume, self._nbr, self._nbr_count, self._pair_w, self.colour, self.shepard)
+            _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self._pair_g, self.h,
+                         self.normal, self.nhat)
+        _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure, self._bgrad,
+                    self._nbr, self._nbr_count, self._pair_g, b.positions, b.friction_volumes, lists.boundary_start,
+                    lists.boundary, self.h, self.mass, self.dyn_viscosity, self.delta_lattice, self.modified,
+                    self.no_slip, sigma if self.tension else 0.0,
+                    self.normal, self.nhat, self.shepard, self.curvature, self.scene.gravity, self.accel)
 
     def _time_step(self, limit: float) -> float:
         n = self.n
@@ -271,10 +297,28 @@ class Simulator:
 
     # -- public ----------------------------------------------------------------------
 
-    def prepare(self):
-        """Emit, sort and evaluate densities at the current time (no time advance)."""
+    def _build_lists(self):
+        b = self.boundary
+        self._lists.build(self.n, self.x, self._cell_start, self.grid, b.positions, b.cell_start, self._boundary_near,
+                          self.list_radius)
+        self._lists_valid = True
+        self.stats.list_builds += 1
+
+    def prepare(self, *, rebuild: bool = False):
+        """Emit, (when due) sort and build the Verlet lists, and evaluate densities at the current time (no time advance).
+
+        Parameters
+        ----------
+        rebuild : bool, optional, keyword-only
+            Sort and build the lists even if they are still valid (:meth:`run` does at
+            every frame, so that a run resumed from a frame's checkpoint repeats it).
+        """
+        n_before = self.n
         self._emit()
-        self._sort()
+        if (rebuild or not self._lists_valid or self.n != n_before
+                or not self._lists.max_shift(self.n, self.x) <= 0.5 * (self.list_radius - self.h)):
+            self._sort()
+            self._build_lists()
         self._density()
 
     def advance(self, limit: float = math.inf) -> float:
@@ -360,6 +404,7 @@ class Simulator:
         self.step_count = int(state["step_count"])
         self.next_frame = int(state["next_frame"])
         self.next_id = int(state["next_id"])
+        self._lists_valid = False  # the positions changed under the lists
         for e, emitted, nt in zip(self.emitters, state["emitted"], state["emit_next_time"]):
             e.emitted, e.next_time = int(emitted), float(nt)
 
@@ -382,8 +427,9 @@ class Simulator:
         steps0 = self.step_count
         try:
             while True:
-                self.prepare()
-                if self.t >= self.next_frame * interval - tol:
+                frame_due = self.t >= self.next_frame * interval - tol
+                self.prepare(rebuild=frame_due)
+                if frame_due:
                     frame = self.next_frame
                     self.next_frame += 1
                     if writer is not None:

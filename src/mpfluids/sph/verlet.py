@@ -1,0 +1,172 @@
+"""Verlet lists: the neighbour candidates of a step, searched with a skin and kept for several steps.
+
+The cell search finds a particle's 33 or so fluid neighbours among about 125 candidates
+(cells of h / 2, two deep), and costs about half of a step's density pass. A list of the
+candidates within h + skin, built after a cell sort, holds every pair that can come
+within h until some particle has moved skin / 2 from where it was at the build (two
+particles closing in on each other cover at most the skin between them). Until then each
+step's density pass only filters the list (about 50 candidates for a skin of 0.15 h)
+and the particles keep their memory order; then the simulator sorts by cell and builds
+anew.
+
+Static boundary particles get the same treatment as CSR lists (most fluid particles
+have none).
+
+Every kernel writes only particle i, in the order of the cell search, so the lists (and
+the sums over them) do not depend on the thread count.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..neighbors import CellGrid, cells_near_points, neighbour_row, offset, point_cell, row_count
+
+__all__ = ["CandidateLists"]
+
+#: Skin of the lists as a fraction of the support radius h.
+SKIN = 0.15
+
+#: Cells of (h + skin) / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
+#: candidates of cells of h + skin. A compile-time constant, so that the row arithmetic of
+#: :func:`mpfluids.neighbors.neighbour_row` divides by a constant (a runtime reach made
+#: the search about 30% slower).
+REACH = 2
+
+
+@nb.njit(cache=True, parallel=True)
+def _fluid_candidates(n, x, cell_start, origin, inv_cell, dims, radius, cand, cand_count):
+    """cand[i, :cand_count[i]] = the cell-sorted points within ``radius`` of x_i (i included).
+
+    ``cand_count[i]`` counts them all, also beyond ``cand.shape[1]`` (then the caller must
+    widen ``cand`` and call again).
+    """
+    r2max = radius * radius
+    stride = cand.shape[1]
+    for i in nb.prange(n):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        count = 0
+        for row in range(row_count(REACH)):
+            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, REACH)):
+                if offset(xi0, xi1, xi2, x, j)[3] < r2max:
+                    if count < stride:
+                        cand[i, count] = j
+                    count += 1
+        cand_count[i] = count
+
+
+@nb.njit(cache=True, parallel=True)
+def _boundary_candidates(n, x, bx, bcell_start, bnear, origin, inv_cell, dims, radius, fill, start, cand, count):
+    """Boundary points within ``radius`` of each x_i, as CSR: count them (``fill`` False, into
+    ``count``), or write them (``fill`` True) into ``cand[start[i]:start[i + 1]]``.
+
+    ``bnear[c]`` false: no boundary point within REACH cells of cell c (nothing to search).
+    """
+    r2max = radius * radius
+    for i in nb.prange(n):
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        k = start[i] if fill else 0
+        if bnear[cx + dims[0] * (cy + dims[1] * cz)]:
+            for row in range(row_count(REACH)):
+                for b in range(*neighbour_row(bcell_start, dims, cx, cy, cz, row, REACH)):
+                    if offset(xi0, xi1, xi2, bx, b)[3] < r2max:
+                        if fill:
+                            cand[k] = b
+                        k += 1
+        if not fill:
+            count[i] = k
+
+
+@nb.njit(cache=True)
+def _exclusive_scan(count, n, start):
+    """start[0] = 0, start[i + 1] = start[i] + count[i] for the first n entries; returns the total."""
+    total = 0
+    start[0] = 0
+    for i in range(n):
+        total += count[i]
+        start[i + 1] = total
+    return total
+
+
+@nb.njit(cache=True, parallel=True)
+def _shift2(n, x, x_built, out):
+    """out[i] = |x_i - x_built_i|^2 [m^2] for the first n particles."""
+    for i in nb.prange(n):
+        out[i] = offset(x[i, 0], x[i, 1], x[i, 2], x_built, i)[3]
+
+
+class CandidateLists:
+    """The fluid and boundary candidates of every particle within a radius, for the steps until a rebuild.
+
+    Parameters
+    ----------
+    capacity : int
+        Particles the lists can hold.
+    slots : int
+        Initial width of the fluid list (widened when a build needs more; then it stays wide).
+
+    Attributes
+    ----------
+    fluid : ndarray of int32, shape (capacity, slots)
+        ``fluid[i, :fluid_count[i]]``: cell-sorted fluid indices within the radius of i
+        (i included), in the order of the cell search.
+    fluid_count : ndarray of int32, shape (capacity,)
+    boundary_start : ndarray of int64, shape (capacity + 1,)
+    boundary : ndarray of int32
+        ``boundary[boundary_start[i]:boundary_start[i + 1]]``: boundary particle indices
+        within the radius of i (grown when a build needs more).
+    x_built : ndarray of float64, shape (capacity, 3)
+        The positions [m] the lists were built for.
+    """
+
+    def __init__(self, capacity: int, slots: int):
+        self.capacity = capacity
+        self.fluid = np.zeros((capacity, slots), np.int32)
+        self.fluid_count = np.zeros(capacity, np.int32)
+        self.boundary_start = np.zeros(capacity + 1, np.int64)
+        self.boundary = np.zeros(max(capacity, 1), np.int32)
+        self._boundary_count = np.zeros(capacity, np.int64)
+        self.x_built = np.zeros((capacity, 3), np.float64)
+        self._shift2 = np.zeros(capacity, np.float64)
+
+    def build(self, n, x, cell_start, grid: CellGrid, bx, bcell_start, bnear, radius: float):
+        """Search the candidates of the first n cell-sorted particles ``x`` within ``radius`` [m].
+
+        ``cell_start`` sorts ``x`` and ``bcell_start`` the boundary points ``bx`` into
+        ``grid`` (cells of at least radius / REACH); ``bnear`` is
+        :func:`mpfluids.neighbors.cells_near_points` of the boundary with reach REACH.
+        """
+        args = (grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius))
+        while True:
+            _fluid_candidates(n, x, cell_start, *args, self.fluid, self.fluid_count)
+            most = int(self.fluid_count[:n].max()) if n else 0
+            if most <= self.fluid.shape[1]:
+                break
+            self.fluid = np.zeros((self.capacity, most + 8), np.int32)  # rare: a compressed cluster
+        _boundary_candidates(n, x, bx, bcell_start, bnear, *args, False, self.boundary_start, self.boundary,
+                             self._boundary_count)
+        total = _exclusive_scan(self._boundary_count, n, self.boundary_start)
+        if total > self.boundary.shape[0]:
+            self.boundary = np.zeros(total + total // 4, np.int32)
+        _boundary_candidates(n, x, bx, bcell_start, bnear, *args, True, self.boundary_start, self.boundary,
+                             self._boundary_count)
+        self.x_built[:n] = x[:n]
+
+    def max_shift(self, n, x) -> float:
+        """Largest distance [m] any of the first n particles has moved since :meth:`build`."""
+        if n == 0:
+            return 0.0
+        _shift2(n, x, self.x_built, self._shift2)
+        return float(np.sqrt(self._shift2[:n].max()))
+
+
+def boundary_near(bcell_start, grid: CellGrid):
+    """Cells with a boundary particle within REACH cells (:func:`mpfluids.neighbors.cells_near_points`)."""
+    return cells_near_points(bcell_start, grid, reach=REACH)
