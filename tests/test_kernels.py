@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from mpfluids.kernels import cubic_dw, cubic_w, kernel_gradient, kernel_value, lattice_number_density
+from mpfluids.kernels import cubic_dw, cubic_pair, cubic_w, kernel_gradient, kernel_value, lattice_number_density
 from mpfluids.lattice import site_offsets
 
 
@@ -89,3 +89,15 @@ def test_lattice_sum_close_to_inverse_volume():
 def test_rejects_bad_support():
     with pytest.raises(ValueError, match="support radius"):
         kernel_value(np.ones(3), 0.0)
+
+
+def test_pair_form_equals_value_and_derivative_over_r(rng):
+    # The simulation's one-sqrt pair form against the two scalar functions, on both pieces
+    # of the spline, at its joint q = 1/2 and at r = 0 (no self-force).
+    h = 0.2
+    r = np.concatenate([rng.uniform(0, h, 2000), [0.5 * h, 1e-9 * h, 0.999999 * h]])
+    for ri in r:
+        w, g = cubic_pair(ri * ri, h)
+        assert w == pytest.approx(cubic_w(ri, h), rel=1e-12, abs=1e-12)
+        assert g == pytest.approx(cubic_dw(ri, h) / ri, rel=1e-9, abs=1e-6)
+    assert cubic_pair(0.0, h) == (cubic_w(0.0, h), 0.0)

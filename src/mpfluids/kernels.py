@@ -23,7 +23,7 @@ import numpy as np
 
 from .lattice import site_offsets
 
-__all__ = ["cubic_w", "cubic_dw", "kernel_value", "kernel_gradient", "lattice_kernel_sum",
+__all__ = ["cubic_w", "cubic_dw", "cubic_pair", "kernel_value", "kernel_gradient", "lattice_kernel_sum",
            "lattice_number_density"]
 
 
@@ -77,6 +77,42 @@ def cubic_dw(r: float, h: float) -> float:
         f = 1.0 - q
         return -6.0 * k * f * f / h
     return 0.0
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def cubic_pair(r2: float, h: float):
+    """W and (dW/dr) / r of :func:`cubic_w` for a pair at squared distance ``r2`` < h^2.
+
+    The inner-loop form of the simulation's pair passes: one square root and, outside
+    q = 1/2, one division, where ``cubic_w`` and ``cubic_dw(r, h) / r`` take four. The
+    gradient is ``g * r_vec``.
+
+    Parameters
+    ----------
+    r2 : float
+        Squared distance [m^2], 0 <= r2 < h^2 (not checked).
+    h : float
+        Support radius [m], positive (not checked).
+
+    Returns
+    -------
+    w : float
+        W [1/m^3].
+    g : float
+        dW/dr / r [1/m^5]; 0 at r = 0 (a particle and itself exert no force).
+    """
+    r = math.sqrt(r2)
+    q = r / h
+    kw = 8.0 / (math.pi * h * h * h)
+    kg = kw / (h * h)  # dW/dr / r = (k / h^2) W'(q) / q
+    if q <= 0.5:
+        w = kw * ((6.0 * q - 6.0) * q * q + 1.0)
+        g = kg * (18.0 * q - 12.0) if r2 > 0.0 else 0.0
+    else:
+        f = 1.0 - q
+        w = 2.0 * kw * f * f * f
+        g = -6.0 * kg * f * f / q
+    return w, g
 
 
 @nb.njit(cache=True)

@@ -18,7 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_dw, cubic_w, lattice_number_density
+from ..kernels import cubic_pair, lattice_number_density
 from ..neighbors import CellGrid, assign_cells, counting_sort, offset
 from .verlet import REACH, CandidateLists, boundary_near
 
@@ -42,10 +42,10 @@ def _power(x, gamma):
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
 def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mass, rest_density, tait_b, gamma,
-                  delta_lattice, modified, delta, density, volume, pressure, bgrad, nbr, nbr_count, pair_w, pair_g):
+                  delta_lattice, modified, delta, density, volume, pressure, bgrad, nbr, nbr_count, pair_g, mixed):
     """Fill delta, density (the model's), volume and clamped pressure of the first n particles,
-    the boundary's kernel gradient sum, and the fluid neighbour list with its kernel values,
-    which the later passes of the step reuse.
+    the boundary's kernel gradient sum, and the fluid neighbour list with its kernel
+    gradients, which the later passes of the step reuse.
 
     Candidates come from the step's lists (:class:`mpfluids.sph.verlet.CandidateLists`):
     fluid ``cand[i, :cand_count[i]]`` and boundary ``bcand[bstart[i]:bstart[i + 1]]``,
@@ -54,11 +54,15 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
     else of the step).
 
     ``nbr[i, :nbr_count[i]]`` receives the fluid neighbours j with |x_ij| < h (i itself
-    included), in the order of the candidates, and ``pair_w``/``pair_g`` (float32, the
-    shape of ``nbr``) their W_ij and dW/dr / r (0 for r = 0, so grad W_ij = pair_g x_ij):
-    each pair's kernel is evaluated once a step. ``nbr_count[i]`` counts them all, also
-    beyond ``nbr.shape[1]`` (then the caller must widen the three and call again). Each
-    iteration writes only particle i.
+    included), in the order of the candidates, and ``pair_g`` (float32, the shape of
+    ``nbr``) their dW/dr / r (0 for r = 0, so grad W_ij = pair_g x_ij): each pair's kernel
+    gradient is evaluated once a step. W_ij is not kept: only the colour of particles at an
+    interface needs it again, and storing it for every pair cost more memory traffic than
+    recomputing it there. ``nbr_count[i]`` counts them all, also beyond ``nbr.shape[1]``
+    (then the caller must widen both and call again).
+    ``mixed[i]`` (uint8) receives 1 where a fluid neighbour is of another phase than i: the
+    colour and normal passes skip the neighbour sums where the result is known without
+    them. Each iteration writes only particle i.
     """
     h2 = h * h
     stride = nbr.shape[1]
@@ -69,20 +73,24 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
         sum_w = 0.0
         sum_mw = 0.0
         count = 0
+        ki = phase[i]
+        other = 0
         for a in range(cand_count[i]):
             j = cand[i, a]
             r2 = offset(xi0, xi1, xi2, x, j)[3]
             if r2 < h2:
-                r = math.sqrt(r2)
-                w = cubic_w(r, h)
+                w, g = cubic_pair(r2, h)
+                kj = phase[j]
                 sum_w += w
-                sum_mw += mass[phase[j]] * w
+                sum_mw += mass[kj] * w
+                if kj != ki:
+                    other = 1
                 if count < stride:
                     nbr[i, count] = j
-                    pair_w[i, count] = w
-                    pair_g[i, count] = cubic_dw(r, h) / r if r2 > 0.0 else 0.0
+                    pair_g[i, count] = g
                 count += 1
         nbr_count[i] = count
+        mixed[i] = other
         sum_bw = 0.0
         b0 = 0.0
         b1 = 0.0
@@ -91,10 +99,10 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
             b = bcand[a]
             d0, d1, d2, r2 = offset(xi0, xi1, xi2, bx, b)
             if r2 < h2:
-                r = math.sqrt(r2)
-                sum_bw += bvol[b] * cubic_w(r, h)
+                w, g = cubic_pair(r2, h)
+                sum_bw += bvol[b] * w
                 if r2 > 0.0:
-                    c = bvol[b] * cubic_dw(r, h) / r
+                    c = bvol[b] * g
                     b0 += c * d0
                     b1 += c * d1
                     b2 += c * d2
@@ -137,7 +145,7 @@ def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary
     Returns a dict of the sorted state: ``order`` (sorted slot -> input index), ``x``,
     ``phase``, ``grid``, ``bx``, ``bv``, ``bcs``, ``mass``, ``delta_lattice`` and the
     pass's ``delta``, ``density``, ``volume``, ``pressure``, ``bgrad``, ``nbr``,
-    ``nbr_count``, ``pair_w``, ``pair_g``.
+    ``nbr_count``, ``pair_g``, ``mixed``.
     """
     bxp = np.zeros((0, 3)) if boundary_positions is None else np.ascontiguousarray(boundary_positions, float)
     bv = np.zeros(0) if boundary_volumes is None else np.ascontiguousarray(boundary_volumes, float)
@@ -159,11 +167,12 @@ def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary
     st["nbr_count"] = np.empty(n, np.int32)
     slots = lists.fluid.shape[1]  # never fewer than the candidates
     st["nbr"] = np.empty((n, slots), np.int32)
-    st["pair_w"], st["pair_g"] = np.empty((n, slots), np.float32), np.empty((n, slots), np.float32)
+    st["pair_g"] = np.empty((n, slots), np.float32)
+    st["mixed"] = np.empty(n, np.uint8)
     _density_pass(n, st["x"], st["phase"], lists.fluid, lists.fluid_count, st["bx"], st["bv"], lists.boundary_start,
                   lists.boundary, h, st["mass"], rest_density, tait_b, gamma, dlat, modified, st["delta"],
                   st["density"], st["volume"], st["pressure"], st["bgrad"], st["nbr"], st["nbr_count"],
-                  st["pair_w"], st["pair_g"])
+                  st["pair_g"], st["mixed"])
     return st
 
 

@@ -28,7 +28,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..kernels import cubic_dw
+from ..kernels import cubic_dw, cubic_w
 from ..neighbors import offset
 from .density import PAIR_FASTMATH, _check_particles, _sorted_densities
 
@@ -42,37 +42,57 @@ def _independent_indicators(n_phases):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
-def _colour_pass(n, phase, volume, nbr, nbr_count, pair_w, colour, shepard):
-    """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k], shepard[i] = sum V_j W_ij.
+def _colour_pass(n, x, phase, volume, nbr, nbr_count, mixed, h, colour):
+    """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k].
 
-    ``nbr``/``nbr_count``/``pair_w``: the step's fluid neighbour list and its W_ij (see
-    ``_density_pass``).
+    ``nbr``/``nbr_count``/``mixed``: the step's fluid neighbour list and which particles
+    have a neighbour of another phase (see ``_density_pass``). Where
+    every neighbour is of i's own phase the colour is that phase's indicator exactly, with
+    no sum (most particles of a layered flow).
     """
     n_phases = colour.shape[1]
     for i in nb.prange(n):
         for k in range(n_phases):
             colour[i, k] = 0.0
+        if not mixed[i]:
+            colour[i, phase[i]] = 1.0
+            continue
+        xi0 = x[i, 0]
+        xi1 = x[i, 1]
+        xi2 = x[i, 2]
         den = 0.0
         for a in range(nbr_count[i]):
             j = nbr[i, a]
-            vw = volume[j] * pair_w[i, a]
+            vw = volume[j] * cubic_w(math.sqrt(offset(xi0, xi1, xi2, x, j)[3]), h)
             den += vw
             colour[i, phase[j]] += vw
         for k in range(n_phases):
             colour[i, k] /= den
-        shepard[i] = den
 
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
-def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, h, normal, nhat):
+def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal, nhat):
     """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h).
 
     With two phases only phase 0's is computed: the Shepard-normalised indicators sum to
     one, so phase 1's normal is minus phase 0's. ``pair_g``: the step's dW/dr / r per pair.
+    Where neither i nor any neighbour is ``mixed``, every neighbour has i's indicator
+    colour exactly (``_colour_pass``), so the gradient is zero without the sum.
     """
     n_phases = _independent_indicators(colour.shape[1])
     threshold = 0.1 / h
     for i in nb.prange(n):
+        near = mixed[i] != 0
+        a = 0
+        while not near and a < nbr_count[i]:
+            near = mixed[nbr[i, a]] != 0
+            a += 1
+        if not near:
+            for k in range(n_phases):
+                for c in range(3):
+                    normal[i, k, c] = 0.0
+                    nhat[i, k, c] = 0.0
+            continue
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
@@ -100,8 +120,7 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, h, normal, nhat):
 
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
-def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count, pair_g, bx, bfriction, bstart, bcand,
-                h, mass, dyn_viscosity, delta_lattice, modified, no_slip, sigma, normal, nhat, shepard, curvature, gravity,
+def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count, pair_g, bx, bfriction, bstart, bcand, h, mass, dyn_viscosity, delta_lattice, modified, no_slip, sigma, normal, nhat, curvature, gravity,
                 accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
 
@@ -111,8 +130,8 @@ def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count
     boundary candidates ``bcand[bstart[i]:bstart[i + 1]]`` (points ``bx`` at rest) with
     ``bfriction`` as their volumes (0 on free-slip faces) and the particle's own mu.
 
-    Tension is off when ``sigma == 0`` (then ``normal``, ``nhat``, ``shepard``,
-    ``curvature`` are not read and may be dummies); ``curvature[i, k]`` is computed where
+    Tension is off when ``sigma == 0`` (then ``normal``, ``nhat``, ``curvature`` are not
+    read and may be dummies); ``curvature[i, k]`` is computed where
     ``nhat[i, k]`` is not zero (0 elsewhere).
     """
     h2 = h * h
@@ -188,12 +207,14 @@ def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count
                 # Eq. 21's sum_j V_j (nhat_j - nhat_i) . grad W_ij, one sweep per indicator at
                 # interface particles only (the bulk has nhat = 0).
                 kappa = 0.0
+                shepard = 0.0
                 s0 = 0.0
                 s1 = 0.0
                 s2 = 0.0
                 for a in range(nbr_count[i]):
                     j = nbr[i, a]
                     d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+                    shepard += volume[j] * cubic_w(math.sqrt(r2), h)
                     vg = volume[j] * pair_g[i, a]
                     s0 += vg * d0
                     s1 += vg * d1
@@ -201,7 +222,7 @@ def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count
                     kappa += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
                 kappa = -(kappa - (n0 * s0 + n1 * s1 + n2 * s2))
                 curvature[i, k] = kappa
-                st = sigma_k * kappa / shepard[i] * vi  # Eqs. 21 and 18, half per indicator
+                st = sigma_k * kappa / shepard * vi  # Eqs. 21 and 18, half per indicator
                 f0 += st * normal[i, k, 0]
                 f1 += st * normal[i, k, 1]
                 f2 += st * normal[i, k, 2]
@@ -284,17 +305,17 @@ def accelerations(positions, velocities, phase, rest_density, kinematic_viscosit
                            tait_b=rho0 * float(speed_of_sound) ** 2 / gamma, gamma=float(gamma))
     n, P = len(x), len(rho0)
     xs, ps, nbr, cnt = st["x"], st["phase"], st["nbr"], st["nbr_count"]
-    colour, shepard = np.zeros((n, P)), np.zeros(n)
+    colour = np.zeros((n, P))
     normal, nhat, curvature = np.zeros((n, P, 3)), np.zeros((n, P, 3)), np.zeros((n, P))
-    pw, pg = st["pair_w"], st["pair_g"]
+    pg = st["pair_g"]
     if sigma > 0:
-        _colour_pass(n, ps, st["volume"], nbr, cnt, pw, colour, shepard)
-        _normal_pass(n, xs, st["volume"], colour, nbr, cnt, pg, h, normal, nhat)
+        _colour_pass(n, xs, ps, st["volume"], nbr, cnt, st["mixed"], h, colour)
+        _normal_pass(n, xs, st["volume"], colour, nbr, cnt, pg, st["mixed"], h, normal, nhat)
     a = np.empty((n, 3))
     none = np.zeros(0, np.int32)
     _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["density"], st["pressure"], st["bgrad"], nbr, cnt, pg,
                 np.zeros((0, 3)), np.zeros(0), np.zeros(n + 1, np.int64), none, h, st["mass"], rho0 * nu,
-                st["delta_lattice"], modified, False, sigma, normal, nhat, shepard, curvature, g, a)
+                st["delta_lattice"], modified, False, sigma, normal, nhat, curvature, g, a)
     acc, p = np.empty_like(a), np.empty(n)
     acc[st["order"]], p[st["order"]] = a, st["pressure"]
     return acc, p, st["mass"][ph]

@@ -39,8 +39,8 @@ from .verlet import REACH, SKIN, CandidateLists, boundary_near
 __all__ = ["Simulator", "SimulationError", "RunStats", "set_threads"]
 
 
-#: Initial width of the per-particle neighbour list (int32 index, float32 W and dW/dr / r:
-#: 576 B per particle).
+#: Initial width of the per-particle neighbour list (int32 index and float32 dW/dr / r:
+#: 384 B per particle).
 NEIGHBOUR_SLOTS = 48
 
 #: Initial width of the per-particle Verlet list (int32: 256 B per particle); a lattice
@@ -172,12 +172,12 @@ class Simulator:
         self._cell_of = np.zeros(cap, np.int64)
         self._order = np.zeros(cap, np.int64)
         self._cell_start = np.zeros(self.grid.n_cells + 1, np.int64)
-        # Fluid neighbour list and each pair's W and dW/dr / r (float32: relative error 6e-8
-        # per term), filled by the density pass and reused by the colour, normal and force
-        # passes (each would otherwise repeat the search over 125 cells for about 4x as many
-        # candidates as neighbours, and the kernel). 48 slots hold a lattice's 27 neighbours
+        # Fluid neighbour list and each pair's dW/dr / r (float32: relative error 6e-8 per
+        # term), filled by the density pass and reused by the colour, normal and force passes
+        # (each would otherwise repeat the search and the kernel). 48 slots hold a lattice's 27 neighbours
         # with room for compression; a step that needs more widens them once (then they stay wide).
         self._nbr_count = np.zeros(cap, np.int32)
+        self._mixed = np.zeros(cap, np.uint8)  # a neighbour of another phase (density pass)
         self._widen_neighbour_list(NEIGHBOUR_SLOTS)
         self._lists = CandidateLists(cap, CANDIDATE_SLOTS)
         self._lists_valid = False
@@ -185,7 +185,6 @@ class Simulator:
         self.tension = scene.interfacial_tension > 0
         pt = cap if self.tension else 1
         self.colour = np.zeros((pt, P), f8)
-        self.shepard = np.zeros(pt, f8)
         self.normal = np.zeros((pt, P, 3), f8)
         self.nhat = np.zeros((pt, P, 3), f8)
         self.curvature = np.zeros((pt, P), f8)
@@ -214,7 +213,6 @@ class Simulator:
     def _widen_neighbour_list(self, slots: int):
         cap = self.capacity
         self._nbr = np.zeros((cap, slots), np.int32)
-        self._pair_w = np.zeros((cap, slots), np.float32)
         self._pair_g = np.zeros((cap, slots), np.float32)
 
     def _emit(self):
@@ -239,7 +237,7 @@ class Simulator:
             _density_pass(n, self.x, self.phase, lists.fluid, lists.fluid_count, b.positions, b.volumes,
                           lists.boundary_start, lists.boundary, self.h, self.mass, self.rest_density, self.tait_b,
                           self.scene.gamma, self.delta_lattice, self.modified, self.delta, self.density, self.volume,
-                          self.pressure, self._bgrad, self._nbr, self._nbr_count, self._pair_w, self._pair_g)
+                          self.pressure, self._bgrad, self._nbr, self._nbr_count, self._pair_g, self._mixed)
             most = int(self._nbr_count[:n].max()) if n else 0
             if most <= self._nbr.shape[1]:
                 break
@@ -254,14 +252,14 @@ class Simulator:
         n, b, lists = self.n, self.boundary, self._lists
         sigma = self.scene.interfacial_tension
         if self.tension:
-            _colour_pass(n, self.phase, self.volume, self._nbr, self._nbr_count, self._pair_w, self.colour, self.shepard)
-            _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self._pair_g, self.h,
-                         self.normal, self.nhat)
+            _colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self._mixed, self.h, self.colour)
+            _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self._pair_g, self._mixed,
+                         self.h, self.normal, self.nhat)
         _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure, self._bgrad,
                     self._nbr, self._nbr_count, self._pair_g, b.positions, b.friction_volumes, lists.boundary_start,
                     lists.boundary, self.h, self.mass, self.dyn_viscosity, self.delta_lattice, self.modified,
                     self.no_slip, sigma if self.tension else 0.0,
-                    self.normal, self.nhat, self.shepard, self.curvature, self.scene.gravity, self.accel)
+                    self.normal, self.nhat, self.curvature, self.scene.gravity, self.accel)
 
     def _time_step(self, limit: float) -> float:
         n = self.n
