@@ -96,22 +96,24 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal,
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
+        # One sweep of the list for all indicators (three or more phases accumulate in
+        # normal[i], which stays in L1; a sweep per indicator repeated every gather).
         for k in range(n_phases):
-            # One sweep of the list per indicator keeps the sums in registers.
-            ci = colour[i, k]
-            n0 = 0.0
-            n1 = 0.0
-            n2 = 0.0
-            for a in range(nbr_count[i]):
-                j = nbr[i, a]
-                d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
-                dc = volume[j] * pair_g[i, a] * (colour[j, k] - ci)
-                n0 += dc * d0
-                n1 += dc * d1
-                n2 += dc * d2
-            normal[i, k, 0] = n0
-            normal[i, k, 1] = n1
-            normal[i, k, 2] = n2
+            for c in range(3):
+                normal[i, k, c] = 0.0
+        for a in range(nbr_count[i]):
+            j = nbr[i, a]
+            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+            vg = volume[j] * pair_g[i, a]
+            for k in range(n_phases):
+                dc = vg * (colour[j, k] - colour[i, k])
+                normal[i, k, 0] += dc * d0
+                normal[i, k, 1] += dc * d1
+                normal[i, k, 2] += dc * d2
+        for k in range(n_phases):
+            n0 = normal[i, k, 0]
+            n1 = normal[i, k, 1]
+            n2 = normal[i, k, 2]
             mag = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
             inv = 1.0 / mag if mag > threshold else 0.0
             nhat[i, k, 0] = n0 * inv
@@ -197,16 +199,15 @@ def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count
             f1 += cw * w1
             f2 += cw * w2
         if tension:
+            # Eq. 21's sum_j V_j (nhat_j - nhat_i) . grad W_ij for every indicator with an
+            # interface here (the bulk has nhat = 0), in one sweep of the list: the nhat_i part
+            # is one vector sum s for all of them, and so is the Shepard sum.
+            interface = False
             for k in range(n_phases):
-                n0 = nhat[i, k, 0]
-                n1 = nhat[i, k, 1]
-                n2 = nhat[i, k, 2]
-                if n0 == 0.0 and n1 == 0.0 and n2 == 0.0:
-                    curvature[i, k] = 0.0  # no interface here: no tension, no curvature needed
-                    continue
-                # Eq. 21's sum_j V_j (nhat_j - nhat_i) . grad W_ij, one sweep per indicator at
-                # interface particles only (the bulk has nhat = 0).
-                kappa = 0.0
+                curvature[i, k] = 0.0
+                if nhat[i, k, 0] != 0.0 or nhat[i, k, 1] != 0.0 or nhat[i, k, 2] != 0.0:
+                    interface = True
+            if interface:
                 shepard = 0.0
                 s0 = 0.0
                 s1 = 0.0
@@ -219,13 +220,21 @@ def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count
                     s0 += vg * d0
                     s1 += vg * d1
                     s2 += vg * d2
-                    kappa += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
-                kappa = -(kappa - (n0 * s0 + n1 * s1 + n2 * s2))
-                curvature[i, k] = kappa
-                st = sigma_k * kappa / shepard * vi  # Eqs. 21 and 18, half per indicator
-                f0 += st * normal[i, k, 0]
-                f1 += st * normal[i, k, 1]
-                f2 += st * normal[i, k, 2]
+                    for k in range(n_phases):
+                        curvature[i, k] += vg * (nhat[j, k, 0] * d0 + nhat[j, k, 1] * d1 + nhat[j, k, 2] * d2)
+                for k in range(n_phases):
+                    n0 = nhat[i, k, 0]
+                    n1 = nhat[i, k, 1]
+                    n2 = nhat[i, k, 2]
+                    if n0 == 0.0 and n1 == 0.0 and n2 == 0.0:
+                        curvature[i, k] = 0.0  # no interface of this indicator here
+                        continue
+                    kappa = -(curvature[i, k] - (n0 * s0 + n1 * s1 + n2 * s2))
+                    curvature[i, k] = kappa
+                    st = sigma_k * kappa / shepard * vi  # Eqs. 21 and 18, half per indicator
+                    f0 += st * normal[i, k, 0]
+                    f1 += st * normal[i, k, 1]
+                    f2 += st * normal[i, k, 2]
         accel[i, 0] = f0 / mi + gravity[0]
         accel[i, 1] = f1 / mi + gravity[1]
         accel[i, 2] = f2 / mi + gravity[2]
