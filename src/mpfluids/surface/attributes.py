@@ -21,7 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..grid import Grid
+from ..grid import Grid, bounding_box
 from ..kernels import cubic_w
 from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 from .colour_field import particle_volumes
@@ -177,7 +177,8 @@ def _interpolate(pts, xs, ws, vals, cell_start, origin, inv_cell, dims, h, out, 
 
 def _interpolate_radius(pts, x, vol, vals, h):
     # Points far outside the particles' box clamp to border cells and find no neighbour: fine.
-    cg = CellGrid.covering(np.minimum(x.min(axis=0), pts.min(axis=0)), np.maximum(x.max(axis=0), pts.max(axis=0)), h)
+    (xlo, xhi), (plo, phi) = bounding_box(x), bounding_box(pts)
+    cg = CellGrid.covering(np.minimum(xlo, plo), np.maximum(xhi, phi), h)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     out = np.empty((pts.shape[0], vals.shape[1]))
     weight = np.empty(pts.shape[0])

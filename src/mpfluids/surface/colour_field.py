@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..grid import Grid
+from ..grid import Grid, bounding_box
 from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 from .narrowband import splat_narrow
 from .splat import splat, splat_sparse
@@ -24,11 +24,18 @@ __all__ = ["check_positions", "check_particles", "number_density", "particle_vol
            "covering_grid", "band_levels", "per_phase_fields"]
 
 
+#: The number density searches cells of h / 2, two deep: the 125 cells hold 42% fewer
+#: candidates than the 27 cells of h around a particle. A compile-time constant, so that
+#: the row arithmetic divides by a constant (as the simulator's search, whose runtime
+#: reach cost it about 30%).
+_DENSITY_REACH = 2
+
+
 @nb.njit(cache=True, parallel=True)
 def _number_density(xs, ones, cell_start, origin, inv_cell, dims, h, out):
     for i in nb.prange(xs.shape[0]):
         cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, ones, cell_start, dims, cx, cy, cz, 1, h)
+        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, ones, cell_start, dims, cx, cy, cz, _DENSITY_REACH, h)
 
 
 def check_positions(positions) -> np.ndarray:
@@ -111,7 +118,7 @@ def number_density(positions, support_radius: float) -> np.ndarray:
     n = x.shape[0]
     if n == 0:
         return np.zeros(0)
-    cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), support_radius)
+    cg = CellGrid.covering(*bounding_box(x), support_radius / _DENSITY_REACH)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     out_sorted = np.empty(n)
     _number_density(x[order], np.ones(x.shape[0]), cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, float(support_radius), out_sorted)
@@ -204,9 +211,8 @@ def covering_grid(positions, centres, extent, cell_size: float) -> Grid:
     -------
     Grid covering both boxes plus the largest (possibly stretched) support and one cell.
     """
-    lower = np.minimum(positions.min(axis=0), centres.min(axis=0))
-    upper = np.maximum(positions.max(axis=0), centres.max(axis=0))
-    return Grid.covering(lower, upper, cell_size, float(extent.max()) + cell_size)
+    (plo, phi), (clo, chi) = bounding_box(positions), bounding_box(centres)
+    return Grid.covering(np.minimum(plo, clo), np.maximum(phi, chi), cell_size, float(extent.max()) + cell_size)
 
 
 def band_levels(iso: float) -> dict:

@@ -29,6 +29,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..grid import bounding_box
 from .colour_field import check_particles, covering_grid, particle_volumes
 from .iso import default_iso
 from .marching import march
@@ -121,7 +122,8 @@ def _check_grid_budget(x, n_phases, cell_size, support_radius, budget_gib):
     # The widest support any method uses: stretched anisotropic kernels reach about k_r / k_n
     # times less far than 2 h; two supports is a safe upper bound for the margin.
     margin = 2.0 * support_radius
-    extent = x.max(axis=0) - x.min(axis=0) + 2 * margin
+    lower, upper = bounding_box(x)
+    extent = upper - lower + 2 * margin
     samples = float(np.prod(np.floor(extent / cell_size) + 2))
     need = samples * 4 * (n_phases + 3)  # float32 field per phase plus working arrays
     if need > budget_gib * 2**30:
@@ -203,6 +205,7 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
     timings["volumes"] = time.perf_counter() - t
+    t = time.perf_counter()
     kernels = model.kernels(x, ph, p)
     timings["kernels"] = time.perf_counter() - t
     t = time.perf_counter()

@@ -61,7 +61,7 @@ from .multilabel import KUHN_CONNECTIVITY, edge_samples, multilabel_triangles, s
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 from .result import SurfaceResult
 from .sparse import SparseField
-from ..grid import Grid
+from ..grid import Grid, bounding_box
 
 __all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
@@ -356,7 +356,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     c, metric, det, extent = isotropic_kernels(x, support_radius)
     timings["kernels"] = time.perf_counter() - t
     t = time.perf_counter()
-    grid = Grid.covering(x.min(axis=0), x.max(axis=0), float(cell_size), float(support_radius) + float(cell_size))
+    grid = Grid.covering(*bounding_box(x), float(cell_size), float(support_radius) + float(cell_size))
     phi = []
     for k in range(n_phases):
         sel = ph == k

@@ -141,10 +141,14 @@ def _splat_slabs(c, m, wdet, ext, slab_start, reach, origin, s, field):
                 _accumulate_row(flat, (i * ny + j) * nz, klo, klo, khi, origin[2] + klo * s - c[p, 2], s, a, b, cc, wk)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, parallel=True)
 def _touch(c, ext, origin, s, B, n0, n1, n2, touched):
-    """Mark every block that the support box of a kernel (widened by one sample) reaches."""
-    for p in range(c.shape[0]):
+    """Mark every block that the support box of a kernel (widened by one sample) reaches.
+
+    Threads may mark the same block at once; they all store the same 1, so the result
+    does not depend on the order.
+    """
+    for p in nb.prange(c.shape[0]):
         i0 = max(0, int(math.ceil((c[p, 0] - ext[p, 0] - origin[0]) / s)) - 1)
         i1 = min(n0 - 1, int(math.floor((c[p, 0] + ext[p, 0] - origin[0]) / s)) + 1)
         j0 = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) / s)) - 1)

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ...grid import bounding_box
 from ...neighbors import CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
@@ -272,7 +273,7 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
         return out
     h = float(support_radius)
     reach = NEIGHBOUR_REACH
-    cg = CellGrid.covering(x.min(axis=0), x.max(axis=0), 2.0 * h / reach)
+    cg = CellGrid.covering(*bounding_box(x), 2.0 * h / reach)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     sorted_out = AnisotropicKernels(np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n),
                                     np.empty((n, 3)), np.empty(n, dtype=np.int64))
