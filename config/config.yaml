@@ -1,7 +1,8 @@
 # Default profile: the three paper scenes at a quarter of the paper's particle counts or more
 # (Tables 1 and 2, Figure 9), d = 0.15-0.16 m. Meant for `snakemake -j2` on 2 cores in about
-# 30 minutes; the simulations are about 610 M particle-steps (dam break 320 M, cocktail 210 M,
-# cylinder 80 M; from runs at scale 0.05-0.25 times n and 1/d), 10 minutes at 1 M particle-steps/s.
+# 30 minutes; measured 2026-12-16: 38.3 min, 27.5 of them simulation (dam break 4,765 steps
+# in 783 s, cocktail 9,109 in 645 s, cylinder 6,377 in 225 s: 0.33-0.39 M particle-steps/s
+# on 2 threads). About 600 M particle-steps in all.
 # End times: where the phases lie in layers (wrong-order fraction below 0.1 for good, measured
 # at scale 0.05 (cylinder 0.1): dam break from 4 s, cylinder from 4.5 s, cocktail from 8.7 s,
 # its pour ends at 8.1 s; see the scene files).

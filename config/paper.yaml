@@ -1,8 +1,10 @@
 # Paper profile: scale 1, the paper's particle counts (Tables 1 and 2: 2 x 126,000;
-# 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m. Runs on this 2-core machine:
+# 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m. Meant for this 2-core machine:
 # `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours. The simulations are
 # about 3.6 G particle-steps (dam break 2.0 G, cocktail 1.3 G, cylinder 0.4 G; from runs at
-# scale 0.05-0.25 times n and 1/d), an hour at 1 M particle-steps/s.
+# scale 0.05-0.25 times n and 1/d): at the 0.33-0.39 M particle-steps/s the solver reached
+# on the default profile's scenes (2026-12-16) that is 2.6-3 hours, so the 2-hour target
+# needs a faster solver first.
 # End times: where the phases lie in layers (wrong-order fraction below 0.1 for good, measured
 # at scale 0.05 (cylinder 0.1): dam break from 4 s, cylinder from 4.5 s, cocktail from 8.7 s,
 # its pour ends at 8.1 s; see the scene files).
