@@ -5,10 +5,13 @@ The same two-phase dam break as the peer script (benchmarks/peers/splishsplash_w
 a tank 3 nx d long, heavy block (1000) at one end and light block (200) at the other, each
 nx x ny x nz particles at d = 0.1 m, h = 0.2 m, cubic spline, Akinci boundary particles,
 a fixed time step of 5e-4 s, 2 threads. Our solver runs with interfacial tension off and
-on (the peer has no inter-phase tension). Prints particle-steps per second and the ratio,
-and writes benchmarks/results/sph.json.
+on (the peer has no inter-phase tension). Every repetition runs ours and the peer each in a
+fresh process, interleaved (this VM's speed varies by up to 30% from one process to the
+next, so one process decides nothing); the ratio is of the medians over the repetitions.
+Prints particle-steps per second and the ratio, and writes benchmarks/results/sph.json.
 
-    python benchmarks/bench_sph.py                  # 20k, 126k, 252k
+    python benchmarks/bench_sph.py                  # 20k, 126k, 252k, 3 repetitions
+    python benchmarks/bench_sph.py --sizes 126000 --repeat 5
     python benchmarks/bench_sph.py --sizes 20000 --steps 50 --smoke
 """
 
@@ -122,6 +125,35 @@ def run_peer(n_total: int, steps: int, warmup: int) -> dict | None:
     return None
 
 
+def run_ours_process(n_total: int, steps: int, warmup: int, threads: int) -> dict:
+    """:func:`run_ours` with tension off and on, in a fresh Python process.
+
+    Returns
+    -------
+    dict
+        ``{"ours_tension_off": ..., "ours_tension_on": ...}``, each as :func:`run_ours`.
+    """
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--ours-only", "--sizes", str(n_total), "--steps", str(steps),
+           "--warmup", str(warmup), "--threads", str(threads)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    for line in proc.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[len("RESULT "):])
+    raise RuntimeError(f"our benchmark process failed (exit {proc.returncode}): {proc.stderr[-2000:]}")
+
+
+def _median_of(runs: list, key: str) -> dict:
+    """The run whose ``key`` is the median (the lower middle one for an even count), with every run's value."""
+    ordered = sorted(runs, key=lambda r: r[key])
+    med = dict(ordered[(len(ordered) - 1) // 2])
+    med["runs_" + key] = [r[key] for r in runs]
+    return med
+
+
+def _mps(res: dict) -> str:
+    return ", ".join(f"{v / 1e6:.3f}" for v in res["runs_particle_steps_per_s"])
+
+
 def main(argv=None):
     """Command line (``--help``); writes ``results/sph.json`` unless ``--smoke``; returns the rows (list of dict)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -130,29 +162,52 @@ def main(argv=None):
     ap.add_argument("--warmup", type=int, default=10)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-peer", action="store_true")
-    ap.add_argument("--smoke", action="store_true", help="tiny run, no result file")
+    ap.add_argument("--repeat", type=int, default=None, help="repetitions, each in fresh processes (default 3, smoke 1)")
+    ap.add_argument("--smoke", action="store_true", help="tiny run in this process, no result file")
+    ap.add_argument("--ours-only", action="store_true", help=argparse.SUPPRESS)  # the child of run_ours_process
     ap.add_argument("--out", type=Path, default=HERE / "results" / "sph.json")
     a = ap.parse_args(argv)
     from mpfluids.sph.simulate import set_threads
 
     set_threads(a.threads)
+    if a.ours_only:
+        (n,) = a.sizes
+        print("RESULT " + json.dumps({"ours_tension_off": run_ours(n, a.steps, a.warmup, 0.0),
+                                      "ours_tension_on": run_ours(n, a.steps, a.warmup, 0.5)}), flush=True)
+        return []
+    repeat = a.repeat or (1 if a.smoke else 3)
+    if repeat < 1:
+        ap.error(f"--repeat must be at least 1, got {repeat}")
     rows = []
     for n in a.sizes:
-        row = {"n_requested": n}
-        row["ours_tension_off"] = run_ours(n, a.steps, a.warmup, 0.0)
-        row["ours_tension_on"] = run_ours(n, a.steps, a.warmup, 0.5)
-        row["splishsplash"] = None if a.no_peer else run_peer(n, a.steps, a.warmup)
+        ours_runs, peer_runs = [], []
+        for _ in range(repeat):  # interleaved: ours and the peer see the same machine
+            if a.smoke:
+                ours_runs.append({"ours_tension_off": run_ours(n, a.steps, a.warmup, 0.0),
+                                  "ours_tension_on": run_ours(n, a.steps, a.warmup, 0.5)})
+            else:
+                ours_runs.append(run_ours_process(n, a.steps, a.warmup, a.threads))
+            if not a.no_peer:
+                res = run_peer(n, a.steps, a.warmup)
+                if res is not None:
+                    peer_runs.append(res)
+        row = {"n_requested": n, "repeat": repeat}
+        for key in ("ours_tension_off", "ours_tension_on"):
+            row[key] = _median_of([r[key] for r in ours_runs], "particle_steps_per_s")
+        row["splishsplash"] = _median_of(peer_runs, "particle_steps_per_s") if peer_runs else None
         peer = row["splishsplash"]["particle_steps_per_s"] if row["splishsplash"] else float("nan")
         for key in ("ours_tension_off", "ours_tension_on"):
             row[key]["ratio_vs_peer"] = row[key]["particle_steps_per_s"] / peer
         rows.append(row)
         print(f"{row['ours_tension_off']['n_particles']:>8d} particles: ours {row['ours_tension_off']['particle_steps_per_s'] / 1e6:.3f} M/s "
               f"(tension on {row['ours_tension_on']['particle_steps_per_s'] / 1e6:.3f}), SPlisHSPlasH {peer / 1e6:.3f} M/s, "
-              f"ratio {row['ours_tension_off']['ratio_vs_peer']:.2f} / {row['ours_tension_on']['ratio_vs_peer']:.2f}", flush=True)
+              f"ratio {row['ours_tension_off']['ratio_vs_peer']:.2f} / {row['ours_tension_on']['ratio_vs_peer']:.2f}"
+              f" (medians of {repeat}; M/s per run: off {_mps(row['ours_tension_off'])}, on {_mps(row['ours_tension_on'])}, "
+              f"peer {_mps(row['splishsplash']) if row['splishsplash'] else '-'})", flush=True)
     if not a.smoke:
         a.out.parent.mkdir(parents=True, exist_ok=True)
-        a.out.write_text(json.dumps({"benchmark": "sph", "threads": a.threads, "dt": DT, "machine": machine_info(),
-                                     "rows": rows}, indent=1))
+        a.out.write_text(json.dumps({"benchmark": "sph", "threads": a.threads, "dt": DT, "repeat": repeat,
+                                     "machine": machine_info(), "rows": rows}, indent=1))
     return rows
 
 
