@@ -11,8 +11,8 @@ margin so that this only happens to particles that have left the domain.
 The inlined ``@njit`` helpers are the one neighbour loop of every kernel (simulation and
 surfaces): :func:`point_cell` (a point's cell), :func:`row_count` / :func:`neighbour_row`
 (the rows of cells within ``reach``), :func:`offset` (x_i - y_j and its squared length),
-and the two sums built from them, :func:`kernel_sum` (sum_j w_j W_ij, Eq. 7's form) and
-:func:`kernel_gradient_sum` (sum_j w_j grad W_ij). They are not in ``__all__``: they take
+and the sum built from them, :func:`kernel_sum` (sum_j w_j W_ij, Eq. 7's form). They are
+not in ``__all__``: they take
 the cell-sorted arrays of :func:`counting_sort` and check nothing.
 """
 
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .kernels import cubic_dw, cubic_w
+from .kernels import cubic_w
 
 __all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbor_pairs"]
 
@@ -164,27 +164,6 @@ def kernel_sum(xi0, xi1, xi2, y, weight, cell_start, dims, cx, cy, cz, reach, h)
             if r2 < h2:
                 acc += weight[j] * cubic_w(math.sqrt(r2), h)
     return acc
-
-
-@nb.njit(cache=True, inline="always")
-def kernel_gradient_sum(g0, g1, g2, xi0, xi1, xi2, y, weight, pre, post, cell_start, dims, cx, cy, cz, reach, h):
-    """(g0, g1, g2) plus sum_j (pre weight_j) post grad W(x_i - y_j, h) over y_j with 0 < |x_i - y_j| < h.
-
-    Added term by term to the given sums, in the order of the cell search (so a caller
-    that accumulated other terms first gets the bits of one combined loop).
-    """
-    h2 = h * h
-    for row in range(row_count(reach)):
-        for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, y, j)
-            if r2 >= h2 or r2 == 0.0:
-                continue
-            r = math.sqrt(r2)
-            c = pre * weight[j] * post * cubic_dw(r, h) / r
-            g0 += c * d0
-            g1 += c * d1
-            g2 += c * d2
-    return g0, g1, g2
 
 
 @nb.njit(cache=True, parallel=True)

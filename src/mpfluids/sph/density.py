@@ -13,8 +13,6 @@ rho' = rho0 exactly (METHOD-NOTES).
 
 from __future__ import annotations
 
-import math
-
 import numba as nb
 import numpy as np
 
