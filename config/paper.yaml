@@ -1,31 +1,34 @@
 # Paper profile: scale 1, the paper's particle counts (Tables 1 and 2: 2 x 126,000;
 # 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m. Meant for this 2-core machine:
 # `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours. The simulations are
-# about 3.6 G particle-steps (dam break 2.0 G, cocktail 1.3 G, cylinder 0.4 G; from runs at
-# scale 0.05-0.25 times n and 1/d): at the 0.33-0.39 M particle-steps/s the solver reached
-# on the default profile's scenes (2026-12-16) that is 2.6-3 hours, so the 2-hour target
-# needs a faster solver first.
-# End times: where the phases lie in layers (wrong-order fraction below 0.1 for good, measured
-# at scale 0.05 (cylinder 0.1): dam break from 4 s, cylinder from 4.5 s, cocktail from 8.7 s,
-# its pour ends at 8.1 s; see the scene files).
+# about 3.6 G particle-steps to the first ends (6, 7, 12 s; dam break 2.0 G, cocktail 1.3 G,
+# cylinder 0.4 G; from runs at scale 0.05-0.25 times n and 1/d); at the 0.37-0.53 M
+# particle-steps/s the solver reaches on these scenes (2026-12-16, blocked list build) that
+# was 2-2.3 hours of simulation alone.
+# End times: half a second to a second after the phases lie in layers for good (wrong-order
+# fraction below 0.1 from then on), measured at two resolutions: dam break from 4.0 s
+# (scale 0.05) and 3.8 s (scale 0.26), cylinder from 4.5 s (0.1) and 4.3 s (0.3), cocktail
+# from 8.7 s (0.05) and 9.2 s (0.26), its pour ends at 8.1 s. The settling time hardly moves
+# with resolution (the viscosity is a kinematic one, not tied to h), so the paper profile
+# ends at 4.5 s, 5 s and 10 s (6, 7 and 12 s before: about 1.25x the particle-steps).
 profile: paper
 results: results/paper
 scenes:
   dam_break_2phase:
     file: config/scenes/dam_break_2phase.yaml
     scale: 1.0
-    end: 6.0
-    extract_times: [0.5, 1.5, 3.0, 6.0]   # collapsing, mixing, separating, layered
+    end: 4.5
+    extract_times: [0.5, 1.5, 3.0, 4.5]   # collapsing, mixing, separating, layered
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 1.0
-    end: 7.0
-    extract_times: [0.0, 0.5, 1.5, 7.0]   # stacked in reverse, collapsing, mixing, layered
+    end: 5.0
+    extract_times: [0.0, 0.5, 1.5, 5.0]   # stacked in reverse, collapsing, mixing, layered
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 1.0
-    end: 12.0
-    extract_times: [2.0, 5.0, 8.0, 12.0]  # yellow poured, red pouring, pour ended, layered
+    end: 10.0
+    extract_times: [2.0, 5.0, 8.0, 10.0]  # yellow poured, red pouring, pour ended, layered
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}
 resources:                   # cluster requests [min] (workflow/profiles/slurm); not used by -j2

@@ -53,3 +53,35 @@ def test_a_rebuild_comes_when_a_particle_moved_half_the_skin():
     assert sim.stats.list_builds == builds + 1
     sim.prepare(rebuild=True)
     assert sim.stats.list_builds == builds + 2
+
+
+def test_blocked_candidate_search_equals_its_cell_by_cell_twin():
+    """The gathered-block search gives the naive search's lists exactly, also when its buffers must widen."""
+    from mpfluids.neighbors import CellGrid, assign_cells, counting_sort
+    from mpfluids.sph import verlet
+
+    rng = np.random.default_rng(7)
+    # A uniform cloud with a dense clump (more points per block than the first buffers hold).
+    x = np.vstack([rng.uniform(0, 1.0, (4000, 3)), rng.normal(0.5, 0.01, (600, 3))])
+    radius = 0.07
+    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), radius / verlet.REACH)
+    order, cell_start = counting_sort(assign_cells(x, grid), grid)
+    xs = np.ascontiguousarray(x[order])
+    n = len(xs)
+    lists = verlet.CandidateLists(n, 8)
+    lists._gather_buffers(64)  # forces both widenings: buffers and list width
+    empty_boundary = np.zeros((0, 3))
+    bcs = np.zeros(grid.n_cells + 1, np.int64)
+    lists.build(n, xs, cell_start, grid, empty_boundary, bcs, verlet.boundary_near(bcs, grid), radius)
+    ref = np.zeros((n, lists.fluid.shape[1]), np.int32)
+    ref_count = np.zeros(n, np.int32)
+    verlet._fluid_candidates_naive(n, xs, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, radius,
+                                   ref, ref_count)
+    assert ref_count.max() > 8 and lists._gathered_j.shape[1] > 64
+    np.testing.assert_array_equal(lists.fluid_count[:n], ref_count)
+    for i in range(n):
+        np.testing.assert_array_equal(lists.fluid[i, :ref_count[i]], ref[i, :ref_count[i]])
+    # and the naive search is right: every point within the radius, by brute force
+    for i in range(0, n, 37):
+        inside = np.flatnonzero(((xs - xs[i]) ** 2).sum(axis=1) < radius * radius)
+        np.testing.assert_array_equal(np.sort(ref[i, :ref_count[i]]), inside)

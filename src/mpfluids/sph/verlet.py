@@ -35,13 +35,100 @@ SKIN = 0.15
 REACH = 2
 
 
+#: Work units of the blocked search (rows of blocks, dealt out in turn so that both
+#: threads get fluid wherever it lies); each has its own gather buffer.
+CHUNKS = 64
+
+
 @nb.njit(cache=True, parallel=True)
-def _fluid_candidates(n, x, cell_start, origin, inv_cell, dims, radius, cand, cand_count):
-    """cand[i, :cand_count[i]] = the cell-sorted points within ``radius`` of x_i (i included).
+def _fluid_candidates(x, cell_start, dims, radius, gathered_x, gathered_j, r2, cand, cand_count, need):
+    """cand[i, :cand_count[i]] = the cell-sorted points within ``radius`` of x_i (i included), ascending.
+
+    Blocks of 2 x 2 x 2 cells (cells of at least radius / 2): the points of the 6 x 6 x 6
+    cells around a block are gathered once into a contiguous buffer, and each of the
+    block's particles filters that buffer in two tight loops (squared distances, which
+    vectorise, then a branch-free compaction). The cell-by-cell search
+    (:func:`_fluid_candidates_naive`, its twin in the tests) spends most of its time in
+    loop overhead and mispredicted branches on rows of one or two points. The same lists:
+    the buffer holds the cells in ascending order, a superset of the naive search's.
 
     ``cand_count[i]`` counts them all, also beyond ``cand.shape[1]`` (then the caller must
-    widen ``cand`` and call again).
+    widen ``cand`` and call again); ``need[c] > 0``: chunk c met a block whose
+    neighbourhood holds ``need[c]`` points, more than the buffers' width (its particles are
+    not written; widen and call again).
     """
+    r2max = radius * radius
+    nx = dims[0]
+    ny = dims[1]
+    nz = dims[2]
+    bxn = (nx + 1) // 2
+    byn = (ny + 1) // 2
+    units = byn * ((nz + 1) // 2)
+    chunks = gathered_j.shape[0]
+    cap = gathered_j.shape[1]
+    last = cand.shape[1] - 1
+    for ch in nb.prange(chunks):
+        need[ch] = 0
+        gx = gathered_x[ch, 0]
+        gy = gathered_x[ch, 1]
+        gz = gathered_x[ch, 2]
+        gj = gathered_j[ch]
+        rr = r2[ch]
+        for u in range(ch, units, chunks):
+            cy0 = 2 * (u % byn)
+            cz0 = 2 * (u // byn)
+            cy1 = min(cy0 + 1, ny - 1)
+            cz1 = min(cz0 + 1, nz - 1)
+            for bx in range(bxn):
+                cx0 = 2 * bx
+                cx1 = min(cx0 + 1, nx - 1)
+                occupied = False
+                for cz in range(cz0, cz1 + 1):
+                    for cy in range(cy0, cy1 + 1):
+                        base = nx * (cy + ny * cz)
+                        if cell_start[base + cx1 + 1] > cell_start[base + cx0]:
+                            occupied = True
+                if not occupied:
+                    continue
+                xlo = max(cx0 - 2, 0)
+                xhi = min(cx1 + 2, nx - 1)
+                m = 0
+                for cz in range(max(cz0 - 2, 0), min(cz1 + 2, nz - 1) + 1):
+                    for cy in range(max(cy0 - 2, 0), min(cy1 + 2, ny - 1) + 1):
+                        base = nx * (cy + ny * cz)
+                        for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
+                            if m < cap:
+                                gx[m] = x[j, 0]
+                                gy[m] = x[j, 1]
+                                gz[m] = x[j, 2]
+                                gj[m] = j
+                            m += 1
+                if m > cap:
+                    need[ch] = max(need[ch], m)
+                    continue
+                for cz in range(cz0, cz1 + 1):
+                    for cy in range(cy0, cy1 + 1):
+                        base = nx * (cy + ny * cz)
+                        for i in range(cell_start[base + cx0], cell_start[base + cx1 + 1]):
+                            xi0 = x[i, 0]
+                            xi1 = x[i, 1]
+                            xi2 = x[i, 2]
+                            for k in range(m):
+                                d0 = xi0 - gx[k]
+                                d1 = xi1 - gy[k]
+                                d2 = xi2 - gz[k]
+                                rr[k] = d0 * d0 + d1 * d1 + d2 * d2
+                            count = 0
+                            row = cand[i]
+                            for k in range(m):
+                                row[min(count, last)] = gj[k]  # overwritten unless inside: no branch
+                                count += rr[k] < r2max
+                            cand_count[i] = count
+
+
+@nb.njit(cache=True, parallel=True)
+def _fluid_candidates_naive(n, x, cell_start, origin, inv_cell, dims, radius, cand, cand_count):
+    """:func:`_fluid_candidates` particle by particle through its 125 cells (the tests' twin)."""
     r2max = radius * radius
     stride = cand.shape[1]
     for i in nb.prange(n):
@@ -135,6 +222,13 @@ class CandidateLists:
         self._boundary_count = np.zeros(capacity, np.int64)
         self.x_built = np.zeros((capacity, 3), np.float64)
         self._shift2 = np.zeros(capacity, np.float64)
+        self._gather_buffers(768)
+
+    def _gather_buffers(self, width: int):
+        self._gathered_x = np.zeros((CHUNKS, 3, width), np.float64)
+        self._gathered_j = np.zeros((CHUNKS, width), np.int32)
+        self._r2 = np.zeros((CHUNKS, width), np.float64)
+        self._need = np.zeros(CHUNKS, np.int64)
 
     def build(self, n, x, cell_start, grid: CellGrid, bx, bcell_start, bnear, radius: float):
         """Search the candidates of the first n cell-sorted particles ``x`` within ``radius`` [m].
@@ -143,10 +237,17 @@ class CandidateLists:
         ``grid`` (cells of at least radius / REACH); ``bnear`` is
         :func:`mpfluids.neighbors.cells_near_points` of the boundary with reach REACH.
         """
+        if grid.cell_size * REACH < radius * (1 - 1e-12):
+            raise ValueError(f"cells of {grid.cell_size:g} m are smaller than radius / {REACH} ({radius:g} m / {REACH})")
         args = (grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius))
-        while True:
-            _fluid_candidates(n, x, cell_start, *args, self.fluid, self.fluid_count)
-            most = int(self.fluid_count[:n].max()) if n else 0
+        while n:
+            _fluid_candidates(x, cell_start, grid.dims, float(radius), self._gathered_x, self._gathered_j, self._r2,
+                              self.fluid, self.fluid_count, self._need)
+            wider = int(self._need.max())
+            if wider:  # rare: a compressed cluster
+                self._gather_buffers(wider + wider // 4)
+                continue
+            most = int(self.fluid_count[:n].max())
             if most <= self.fluid.shape[1]:
                 break
             self.fluid = np.zeros((self.capacity, most + 8), np.int32)  # rare: a compressed cluster
