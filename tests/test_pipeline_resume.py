@@ -21,8 +21,10 @@ SCENE = "cylinder_3phase"
 def config(tmp_path, results):
     cfg = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
     cfg["results"] = str(results)
-    cfg["scenes"][SCENE]["end"] = 0.6
-    cfg["scenes"][SCENE]["extract_times"] = [0.6]
+    # Long enough that the kill lands mid-run: the smoke cylinder to 0.6 s took 4 s once
+    # the list build got faster, and finished before the Ctrl-C.
+    cfg["scenes"][SCENE]["end"] = 2.0
+    cfg["scenes"][SCENE]["extract_times"] = [2.0]
     path = tmp_path / f"{Path(results).name}.yaml"
     path.write_text(yaml.safe_dump(cfg))
     return path, cfg
@@ -61,4 +63,4 @@ def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
     assert p.returncode == 0, out[-3000:]
     log = (tmp_path / "killed" / "logs" / "simulate" / f"{SCENE}.log").read_text()
     assert "resum" in log.lower(), log
-    assert frames_equal(ref_target, target) == 7  # t = 0 .. 0.6 s every 0.1 s
+    assert frames_equal(ref_target, target) == 21  # t = 0 .. 2 s every 0.1 s
