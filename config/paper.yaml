@@ -2,9 +2,9 @@
 # 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m. Meant for this 2-core machine:
 # `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours. The simulations are
 # about 3.6 G particle-steps to the first ends (6, 7, 12 s; dam break 2.0 G, cocktail 1.3 G,
-# cylinder 0.4 G; from runs at scale 0.05-0.25 times n and 1/d); at the 0.37-0.53 M
-# particle-steps/s the solver reaches on these scenes (2026-12-16, blocked list build) that
-# was 2-2.3 hours of simulation alone.
+# cylinder 0.4 G; from runs at scale 0.05-0.25 times n and 1/d); at the 0.34-0.47 M
+# particle-steps/s the solver reached in this profile's run (2026-12-16: cylinder 0.336,
+# cocktail 0.395, dam break 0.470) that would be 2.2-2.5 hours of simulation alone.
 # End times: half a second to a second after the phases lie in layers for good (wrong-order
 # fraction below 0.1 from then on), measured at two resolutions: dam break from 4.0 s
 # (scale 0.05) and 3.8 s (scale 0.26), cylinder from 4.5 s (0.1) and 4.3 s (0.3), cocktail

@@ -44,10 +44,10 @@ CHUNKS = 64
 def _fluid_candidates(x, cell_start, dims, radius, gathered_x, gathered_j, r2, cand, cand_count, need):
     """cand[i, :cand_count[i]] = the cell-sorted points within ``radius`` of x_i (i included), ascending.
 
-    Blocks of 2 x 2 x 2 cells (cells of at least radius / 2): the points of the 6 x 6 x 6
-    cells around a block are gathered once into a contiguous buffer, and each of the
-    block's particles filters that buffer in two tight loops (squared distances, which
-    vectorise, then a branch-free compaction). The cell-by-cell search
+    Blocks of 2 x 2 x 2 cells (cells of at least radius / REACH): the points of the cells
+    within REACH of a block (6 x 6 x 6 for REACH 2) are gathered once into a contiguous
+    buffer, and each of the block's particles filters that buffer in two tight loops
+    (squared distances, which vectorise, then a branch-free compaction). The cell-by-cell search
     (:func:`_fluid_candidates_naive`, its twin in the tests) spends most of its time in
     loop overhead and mispredicted branches on rows of one or two points. The same lists:
     the buffer holds the cells in ascending order, a superset of the naive search's.
@@ -90,11 +90,11 @@ def _fluid_candidates(x, cell_start, dims, radius, gathered_x, gathered_j, r2, c
                             occupied = True
                 if not occupied:
                     continue
-                xlo = max(cx0 - 2, 0)
-                xhi = min(cx1 + 2, nx - 1)
+                xlo = max(cx0 - REACH, 0)
+                xhi = min(cx1 + REACH, nx - 1)
                 m = 0
-                for cz in range(max(cz0 - 2, 0), min(cz1 + 2, nz - 1) + 1):
-                    for cy in range(max(cy0 - 2, 0), min(cy1 + 2, ny - 1) + 1):
+                for cz in range(max(cz0 - REACH, 0), min(cz1 + REACH, nz - 1) + 1):
+                    for cy in range(max(cy0 - REACH, 0), min(cy1 + REACH, ny - 1) + 1):
                         base = nx * (cy + ny * cz)
                         for j in range(cell_start[base + xlo], cell_start[base + xhi + 1]):
                             if m < cap:
