@@ -30,11 +30,17 @@ def config(tmp_path, results):
     return path, cfg
 
 
+def _default_sigint():
+    # A shell without job control starts `cmd &` with SIGINT ignored, and children inherit
+    # that: CI started in the background would make snakemake deaf to the test's Ctrl-C.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def snakemake(path, target, **kw):
     # The target first: --configfile takes every value that follows it.
     return subprocess.Popen([sys.executable, "-m", "snakemake", str(target), "-j1", "--configfile", str(path)],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True, **kw)
+                            start_new_session=True, preexec_fn=_default_sigint, **kw)
 
 
 def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
