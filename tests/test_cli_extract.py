@@ -158,7 +158,7 @@ def test_cli_and_workflow_rule_write_the_same_bits_with_lost_particles(tmp_path,
     assert main(["extract", str(src), "--method", method, "--frame", "0", "--fields", "--out", str(cli_out),
                  "--quiet"]) == 0
     run_rule_script(src, rule_out, method=method, frame=0)
-    assert "(3 lost ones left out)" in Path(str(rule_out) + ".log").read_text()
+    assert "(3 left out: outside the container" in Path(str(rule_out) + ".log").read_text()
     assert sorted(p.name for p in rule_out.iterdir()) == ["fields.npz", "phase_0.ply", "phase_1.ply"]
     assert sorted(p.name for p in cli_out.iterdir()) == ["fields_0000.npz", "oil_0000.ply", "water_0000.ply"]
     for cli_name, rule_name in (("water_0000.ply", "phase_0.ply"), ("oil_0000.ply", "phase_1.ply"),

@@ -202,7 +202,8 @@ class ExtractSummary:
     def lines(self) -> list[str]:
         nx, ny, nz = self.grid_shape
         out = [f"{self.particles} frame {self.frame} (t = {self.time:g} s): {self.n_particles} particles "
-               f"({self.n_lost} lost ones left out), method {self.method}, grid {nx}x{ny}x{nz} cells of "
+               f"({self.n_lost} left out: outside the container, or above its open rim by more than a quarter "
+               f"of its size), method {self.method}, grid {nx}x{ny}x{nz} cells of "
                f"{self.cell_size:g} m"]
         for k, (name, tri, path) in enumerate(zip(self.phase_names, self.triangles, self.files)):
             out.append(f"  phase {k} ({name}): {tri} triangles -> {path}")
