@@ -254,3 +254,19 @@ def test_version_is_the_installed_distribution(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"mpfluids {version('mpfluids')}"
+
+
+def test_run_skips_the_teardown_only_when_no_hdf5_file_is_open(monkeypatch, tmp_path):
+    import h5py
+
+    from mpfluids import cli
+
+    exits = []
+    monkeypatch.setattr(cli, "main", lambda: 3)
+    monkeypatch.setattr(cli.os, "_exit", lambda code: exits.append(code))
+    cli.run()
+    assert exits == [3]  # the command's code, at once
+    with h5py.File(tmp_path / "open.h5", "w"):
+        with pytest.raises(SystemExit) as e:
+            cli.run()  # an open HDF5 file: the usual exit, so that HDF5 closes it
+    assert e.value.code == 3 and exits == [3]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -461,5 +462,28 @@ def main(argv=None) -> int:
     return int(args.func(args) or 0)
 
 
+def _hdf5_files_open() -> bool:
+    h5py = sys.modules.get("h5py")
+    return h5py is not None and len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE)) > 0
+
+
+def run() -> None:
+    """The ``mpfluids`` command: :func:`main`, then exit without the interpreter's teardown.
+
+    When a command returns, everything it wrote is closed and in place (written to a
+    temporary name, then renamed); what is left is the interpreter freeing numba's compiler
+    state, about 0.3-0.4 s per process here (0.39 s after one kernel call, 0.06 s with
+    numpy alone), a tenth of a one-frame extraction. So after flushing the streams it exits
+    at once, unless an HDF5 file is still open (then as usual, so that HDF5 closes it).
+    Errors, ``--help`` and Ctrl-C leave as usual too.
+    """
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if _hdf5_files_open():
+        sys.exit(code)
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
