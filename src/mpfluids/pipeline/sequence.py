@@ -32,7 +32,6 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from tqdm import tqdm
 
 from ..io.frame import ParticleFileError
 from ..io.mesh import MESH_FORMATS, read_mesh
@@ -309,6 +308,16 @@ class SequenceSummary:
     seconds: float = 0.0
 
 
+class _NoBar:
+    """The progress bar of a quiet run: counts nothing, shows nothing."""
+
+    def update(self, n=1):
+        pass
+
+    def close(self):
+        pass
+
+
 def extract_sequence(frames, out_dir, *, method: str, params=None, container=None, selection=None,
                      fmt: str = "ply", normals: bool = False, attributes=(), smooth_iterations: int = 0,
                      decimate: float | None = None, usd=None, fields: bool = False, progress: bool = True,
@@ -420,7 +429,12 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         if on_frame is not None:
             on_frame(number, summary.files[number])
 
-    bar = tqdm(total=len(todo), unit="frame", desc="extract", disable=not progress, file=sys.stderr)
+    if progress:
+        from tqdm import tqdm  # only where a bar is shown: its import is about 30 ms of a quiet run
+
+        bar = tqdm(total=len(todo), unit="frame", desc="extract", file=sys.stderr)
+    else:
+        bar = _NoBar()
     try:
         # With jobs, the first frame here: it compiles what is not cached yet, once, for the workers.
         here, rest = (todo[:1], todo[1:]) if jobs > 1 else (todo, [])

@@ -258,14 +258,15 @@ def per_phase_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *
     """
     fields = []
     for k in range(n_phases):
-        sel = phase == k
+        # One phase holds every particle: no copies of the kernel data.
+        kernels = ((centres, metric, det, extent, volumes) if n_phases == 1 else
+                   tuple(a[phase == k] for a in (centres, metric, det, extent, volumes)))
         if narrow_band:
             st = {}
-            fields.append(splat_narrow(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel],
-                                       offset=np.float32(iso), stats=st, sparse=True, **band_levels(iso)))
+            fields.append(splat_narrow(grid, *kernels, offset=np.float32(iso), stats=st, sparse=True,
+                                       **band_levels(iso)))
             if stats is not None:
                 stats[f"phase_{k}"] = st
         else:
-            fields.append(splat_sparse(grid, centres[sel], metric[sel], det[sel], extent[sel], volumes[sel],
-                                       offset=np.float32(iso)))
+            fields.append(splat_sparse(grid, *kernels, offset=np.float32(iso)))
     return fields

@@ -105,7 +105,8 @@ def _mc_count(index, fill, data, B, n0, n1, n2, vis, tri_count, cases, nv, nt):
     """Cases of every cell of every visited block, and its numbers of owned vertices and triangles.
 
     Block (bx, by, bz) holds the cells whose lower corner is a sample of that block (up to
-    sample n - 2 along each axis); a cell owns the three edges from its lower corner.
+    sample n - 2 along each axis); a cell owns the three edges from its lower corner. A block
+    whose (B + 1)^3 samples all have one sign gets case 0 in every cell.
     """
     for t in nb.prange(vis.shape[0]):
         L = np.empty((B + 1, B + 1, B + 1), dtype=np.float32)
@@ -113,6 +114,18 @@ def _mc_count(index, fill, data, B, n0, n1, n2, vis, tri_count, cases, nv, nt):
         j0 = vis[t, 1] * B
         k0 = vis[t, 2] * B
         _gather_cube(index, fill, data, B, i0, j0, k0, L)
+        # One sign on all the samples (most visited blocks, beside the band): no cell is
+        # crossed, and case 0 stands for 255 too (neither has vertices or triangles).
+        n_in = 0
+        for a in range(B + 1):
+            for b in range(B + 1):
+                for c in range(B + 1):
+                    n_in += 1 if L[a, b, c] > 0.0 else 0
+        if n_in == 0 or n_in == (B + 1) ** 3:
+            cases[t] = 0
+            nv[t] = 0
+            nt[t] = 0
+            continue
         v_ = 0
         tr = 0
         for a in range(B):

@@ -71,6 +71,11 @@ UNTOUCHED, HIGH, LOW, BAND, ZERO = 0, 1, 2, 3, 4
 def _largest_semi_axis(m, out):
     """Largest semi-axis 1/sqrt(lambda_min(M)) of every support ellipsoid r^T M r <= 1."""
     for p in nb.prange(m.shape[0]):
+        if m[p, 1] == 0.0 and m[p, 2] == 0.0 and m[p, 4] == 0.0:
+            # Diagonal (the isotropic kernels): Jacobi would stop at once with these eigenvalues.
+            lam = min(m[p, 0], min(m[p, 3], m[p, 5]))
+            out[p] = (1.0 + 1e-6) / math.sqrt(lam) if lam > 0.0 else np.inf
+            continue
         a = np.empty((3, 3))
         v = np.empty((3, 3))
         a[0, 0] = m[p, 0]

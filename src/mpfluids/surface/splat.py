@@ -46,6 +46,8 @@ __all__ = ["DEFAULT_BLOCK", "check_kernels", "splat", "splat_sparse", "splat_cor
 DEFAULT_BLOCK = 4
 
 _K1 = 8.0 / math.pi  # cubic spline normalisation of unit support, cubic_w(q, 1) = _K1 P~(q)
+#: q^2 beyond which a kernel is skipped: 1 plus a margin far above the rounding of q^2.
+_SKIP_Q2 = 1.0 + 1e-9
 
 
 @nb.njit(cache=True, inline="always")
@@ -229,6 +231,12 @@ def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, 
         by = blocks[t, 1]
         bz = blocks[t, 2]
         i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
+        x0 = origin[0] + i0 * s
+        x1 = origin[0] + i1 * s
+        y0 = origin[1] + j0 * s
+        y1 = origin[1] + (j0 + 3) * s
+        z0 = origin[2] + k0 * s
+        z1 = origin[2] + (k0 + 3) * s
         acc = np.zeros(64)
         # Per kernel, the (y, z) part of q^2 on the B x B lanes of an x-slice of the block.
         T = np.empty(16)
@@ -252,6 +260,17 @@ def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, 
                             int(math.floor((cpz + ext[p, 2] - origin[2]) * inv_s)) < k0:
                         continue
                     m00, m01, m02, m11, m12, m22 = _metric(m, p)
+                    # A lower bound of |G r|^2 / |r|^2 (Gershgorin's, exact for isotropic
+                    # kernels): where the squared distance to the block (or to one x-slice of
+                    # it) times it passes 1, with a margin far above rounding, every q^2 there
+                    # clamps to 1 and adds exactly 0, so the kernel (or slice) is skipped.
+                    lam = min(m00 - abs(m01) - abs(m02), min(m11 - abs(m01) - abs(m12), m22 - abs(m02) - abs(m12)))
+                    dy = max(0.0, max(y0 - cpy, cpy - y1))
+                    dz = max(0.0, max(z0 - cpz, cpz - z1))
+                    dyz2 = dy * dy + dz * dz
+                    dx = max(0.0, max(x0 - cpx, cpx - x1))
+                    if lam > 0.0 and (dx * dx + dyz2) * lam >= _SKIP_Q2:
+                        continue
                     w = wk[p]
                     for l in range(16):
                         ry = origin[1] + (j0 + (l >> 2)) * s - cpy
@@ -260,6 +279,8 @@ def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, 
                         U[l] = 2.0 * (m01 * ry + m02 * rz)
                     for i in range(ilo, ihi + 1):
                         rx = origin[0] + i * s - cpx
+                        if lam > 0.0 and (rx * rx + dyz2) * lam >= _SKIP_Q2:
+                            continue
                         A = m00 * rx * rx
                         base = np.uint64((i - i0) * 16)
                         # Every lane, in or out of the support (q clamped to 1 adds exactly 0):
