@@ -60,7 +60,7 @@ import numpy as np
 from ..grid import Grid
 from .eigen3 import jacobi_eigen3
 from .sparse import SparseField
-from .splat import DEFAULT_BLOCK, BlockSplatter, block_reach, block_samples, check_kernels, spline_unit, splat_corners, touched_blocks
+from .splat import DEFAULT_BLOCK, BlockSplatter, block_reach, block_samples, check_kernels, spline_unit, touched_blocks
 
 __all__ = ["splat_narrow", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO"]
 
@@ -308,10 +308,10 @@ def _band(grid, c, metric, det, extent, weights, B, hi_level, hi_thr, hi_fill, l
     # 1. Blocks the supports reach.
     touched = touched_blocks(grid, c, extent, block=B)
     # 2. The exact field on the block corners (a coarse grid of spacing B s).
-    coarse = splat_corners(grid, c, metric, wdet, extent, block=B)
+    splatter = BlockSplatter(grid, c, metric, wdet, extent, B)
+    coarse = splatter.corners()
     # 3. The classes from the corners; then, for the blocks left as band, rigorous bounds
     #    over the block (for the zero class).
-    splatter = BlockSplatter(grid, c, metric, wdet, extent, B)
     # Margin for the rounding of the float32 sums.
     zero_hi = float(hi_level) - 1e-4 * abs(float(hi_level)) - 1e-6
     zero_lo = (float(lo_level) + 1e-4 * abs(float(lo_level)) + 1e-6) if has_lo else -np.inf

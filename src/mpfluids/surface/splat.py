@@ -25,8 +25,8 @@ loop is branch-free over unsigned offsets, so LLVM vectorises it (no fast-math: 
 lane computes what the scalar loop would).
 
 :func:`splat_corners` evaluates the same sum on a coarse grid (the block corners of the
-narrow band's classification, :mod:`mpfluids.surface.narrowband`), x-slab by x-slab with
-z-rows cut to the support's chord.
+narrow band's classification, :mod:`mpfluids.surface.narrowband`) with the same kernel,
+in tiles of 4^3 corners.
 """
 
 from __future__ import annotations
@@ -77,70 +77,8 @@ def _spline_q2(q2):
 
 
 @nb.njit(cache=True, inline="always")
-def _accumulate_row(flat, base, klo, k0, k1, z_lo, s, a, b, cc, wk):
-    """flat[base + k] += wk P~(q) for k in k0..k1, q^2 = a rz^2 + 2 b rz + cc, rz = z_lo + (k - klo) s.
-
-    ``flat`` is the field raveled (C order), ``base`` the flat index of sample (i, j, 0);
-    wk carries 8/pi. Branch-free over unsigned offsets so that LLVM vectorises it.
-    """
-    start = np.uint64(base + klo)
-    for kk in range(np.uint64(k0 - klo), np.uint64(k1 + 1 - klo)):
-        rz = z_lo + np.float64(kk) * s
-        flat[start + kk] += wk * _spline_q2(a * rz * rz + 2.0 * b * rz + cc)
-
-
-@nb.njit(cache=True, inline="always")
-def _row_chord(rx, ry, cz, m00, m01, m02, m11, m12, m22, inv_a, oz, inv_s, nz):
-    """Samples klo..khi of the z-row at offset (rx, ry) inside a particle's support.
-
-    |G r|^2 = r^T M r <= 1 is a quadratic in rz along the row, a rz^2 + 2 b rz + cc <= 1;
-    only the chord inside the support is visited. Returns (a, b, cc, klo, khi), with
-    klo > khi when the row misses the support.
-    """
-    a = m22
-    b = m02 * rx + m12 * ry
-    cc = m00 * rx * rx + 2.0 * m01 * rx * ry + m11 * ry * ry
-    disc = b * b - a * (cc - 1.0)
-    if disc <= 0.0:
-        return a, b, cc, 1, 0
-    sq = math.sqrt(disc)
-    zlo = cz + (-b - sq) * inv_a
-    zhi = cz + (-b + sq) * inv_a
-    klo = max(0, int(math.ceil((zlo - oz) * inv_s)))
-    khi = min(nz - 1, int(math.floor((zhi - oz) * inv_s)))
-    return a, b, cc, klo, khi
-
-
-@nb.njit(cache=True, inline="always")
 def _metric(m, p):
     return m[p, 0], m[p, 1], m[p, 2], m[p, 3], m[p, 4], m[p, 5]
-
-
-@nb.njit(cache=True, parallel=True)
-def _splat_slabs(c, m, wdet, ext, slab_start, reach, origin, s, field):
-    nx, ny, nz = field.shape
-    flat = field.reshape(nx * ny * nz)
-    inv_s = 1.0 / s
-    for i in nb.prange(nx):
-        px = origin[0] + i * s
-        lo = max(0, i - reach)
-        hi = min(nx - 1, i + reach)
-        for p in range(slab_start[lo], slab_start[hi + 1]):
-            rx = px - c[p, 0]
-            if abs(rx) > ext[p, 0]:
-                continue
-            jlo = max(0, int(math.ceil((c[p, 1] - ext[p, 1] - origin[1]) * inv_s)))
-            jhi = min(ny - 1, int(math.floor((c[p, 1] + ext[p, 1] - origin[1]) * inv_s)))
-            m00, m01, m02, m11, m12, m22 = _metric(m, p)
-            inv_a = 1.0 / m22
-            wk = wdet[p] * _K1
-            for j in range(jlo, jhi + 1):
-                ry = origin[1] + j * s - c[p, 1]
-                a, b, cc, klo, khi = _row_chord(rx, ry, c[p, 2], m00, m01, m02, m11, m12, m22, inv_a,
-                                                origin[2], inv_s, nz)
-                if klo > khi:
-                    continue
-                _accumulate_row(flat, (i * ny + j) * nz, klo, klo, khi, origin[2] + klo * s - c[p, 2], s, a, b, cc, wk)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -189,42 +127,46 @@ def block_samples(bx, by, bz, B, n0, n1, n2):
 
 
 @nb.njit(cache=True, inline="always")
-def block_reach(bx, by, bz, R, nbx, nby, nbz):
+def block_reach(bx, by, bz, R, nbx, nby, nbz, span=1):
     """The block cells whose kernels a block gathers (a numba device function).
 
     Parameters
     ----------
     bx, by, bz : int
-        Block coordinates.
+        Block coordinates (of its first cell, when it spans several).
     R : int
         Reach in blocks (at least the largest support extent over the block size).
     nbx, nby, nbz : int
         Number of blocks per axis.
+    span : int
+        Cells per axis that the gathering block covers (1: one block).
 
     Returns
     -------
     (x0, x1, y0, y1, czlo, czhi) : int, cells cx in [x0, x1), cy in [y0, y1), and the
     ``cell_start`` rows ``(cx * nby + cy) * nbz + czlo .. czhi`` (:class:`BlockSplatter`'s order).
     """
-    return (max(0, bx - R), min(nbx, bx + R + 1), max(0, by - R), min(nby, by + R + 1), max(0, bz - R),
-            min(nbz - 1, bz + R))
+    return (max(0, bx - R), min(nbx, bx + span + R), max(0, by - R), min(nby, by + span + R), max(0, bz - R),
+            min(nbz - 1, bz + span - 1 + R))
 
 
 @nb.njit(cache=True, parallel=True)
-def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, data):
+def _splat_blocks4(c, m, wk, ext, cell_start, R, cpb, nbx, nby, nbz, origin, s, n0, n1, n2, blocks, data):
     """data[t] = the kernel sum at every sample of block blocks[t] (blocks of 4^3 samples, 16 lanes
     known at compile time).
 
-    Kernels come sorted by the block (cell of 4 samples per axis) their centre lies in, C
-    order, with ``cell_start`` the start of each cell's kernels: a block gathers the kernels
-    of the cells within ``R`` cells (``R`` at least the largest support extent over the cell
-    size) and adds each one's contributions in that fixed order into a float64 accumulator
-    rounded once to float32. ``wk`` is w det(G) 8/pi; q^2 = r^T M r with r = sample - centre.
-    For a kernel whose support box meets the block, every x-slice within that box is
-    evaluated on all 16 (y, z) lanes at once (lanes outside the support add exactly 0).
+    The samples are those of a grid of spacing ``s`` and shape (n0, n1, n2) from ``origin``:
+    the field's grid, or the coarse grid of the block corners. Kernels come sorted by the
+    cell (of ``4 s / cpb``, in a grid of nbx x nby x nbz cells) their centre lies in, C
+    order, with ``cell_start`` the start of each cell's kernels: a block (``cpb`` cells per
+    axis) gathers the kernels of the cells within ``R`` cells of its own (``R`` at least the
+    largest support extent over the cell size) and adds each one's contributions in that
+    fixed order into a float64 accumulator rounded once to float32. ``wk`` is w det(G) 8/pi;
+    q^2 = r^T M r with r = sample - centre. For a kernel whose support box meets the block,
+    every x-slice within that box is evaluated on all 16 (y, z) lanes at once (lanes outside
+    the support add exactly 0).
     """
     B = 4
-    nbx, nby, nbz = (n0 + B - 1) // B, (n1 + B - 1) // B, (n2 + B - 1) // B
     inv_s = 1.0 / s
     for t in nb.prange(blocks.shape[0]):
         bx = blocks[t, 0]
@@ -241,7 +183,8 @@ def _splat_blocks4(c, m, wk, ext, cell_start, R, origin, s, n0, n1, n2, blocks, 
         # Per kernel, the (y, z) part of q^2 on the B x B lanes of an x-slice of the block.
         T = np.empty(16)
         U = np.empty(16)
-        x_lo, x_hi, y_lo, y_hi, czlo, czhi = block_reach(bx, by, bz, R, nbx, nby, nbz)
+        x_lo, x_hi, y_lo, y_hi, czlo, czhi = block_reach(bx * cpb, by * cpb, bz * cpb, R, nbx, nby, nbz,
+                                                         span=cpb)
         for cx in range(x_lo, x_hi):
             for cy in range(y_lo, y_hi):
                 row = (cx * nby + cy) * nbz
@@ -332,10 +275,30 @@ class BlockSplatter:
         B = self.B
         data = np.empty((blocks.shape[0], B, B, B), dtype=np.float32)
         if blocks.shape[0]:
-            n0, n1, n2 = self.grid.shape
-            _splat_blocks4(self.c, self.m, self.wk, self.ext, self.cell_start, self.R, self.grid.origin,
-                           float(self.grid.spacing), n0, n1, n2, blocks, data)
+            _splat_blocks4(self.c, self.m, self.wk, self.ext, self.cell_start, self.R, 1, *self.nbs,
+                           self.grid.origin, float(self.grid.spacing), *self.grid.shape, blocks, data)
         return data
+
+    def corners(self):
+        """The exact sums on the block corners: float32, shape (nbx + 1, nby + 1, nbz + 1), sample
+        (a, b, c) at ``grid.origin + B * spacing * (a, b, c)`` (:func:`splat_corners`).
+
+        The same block kernel on the coarse grid of the corners, in tiles of 4^3 corners (each
+        tile spans 4 cells per axis): float64 sums rounded once, 16 lanes at a time.
+        """
+        B = self.B
+        cshape = tuple(n + 1 for n in self.nbs)
+        tiles_shape = tuple((n + B - 1) // B for n in cshape)
+        tiles = np.indices(tiles_shape).reshape(3, -1).T.astype(np.int64)
+        data = np.empty((tiles.shape[0], B, B, B), dtype=np.float32)
+        if self.c.shape[0]:
+            _splat_blocks4(self.c, self.m, self.wk, self.ext, self.cell_start, self.R, B, *self.nbs,
+                           self.grid.origin, B * float(self.grid.spacing), *cshape, tiles, data)
+        else:
+            data[:] = 0.0
+        t0, t1, t2 = tiles_shape
+        full = data.reshape(t0, t1, t2, B, B, B).transpose(0, 3, 1, 4, 2, 5).reshape(t0 * B, t1 * B, t2 * B)
+        return np.ascontiguousarray(full[:cshape[0], :cshape[1], :cshape[2]])
 
 
 def check_kernels(centres, metric, det, extent, weights):
@@ -478,21 +441,11 @@ def splat_corners(grid: Grid, centres, metric, wdet, extent, *, block: int = DEF
     wdet : ndarray, shape (n,), float64
         w_j det(G_j) [1/m^3 m^3 = 1].
     block : int
-        Block edge in samples.
+        Block edge in samples (4, as :class:`BlockSplatter`).
 
     Returns
     -------
     ndarray of float32, shape (ceil(nx / block) + 1, ...) [1]: sample (a, b, c) at
     ``grid.origin + block * spacing * (a, b, c)``.
     """
-    B = int(block)
-    cs = B * float(grid.spacing)
-    cshape = tuple((n + B - 1) // B + 1 for n in grid.shape)
-    coarse = np.zeros(cshape, dtype=np.float32)
-    slab = np.clip(np.floor((centres[:, 0] - grid.origin[0]) / cs), 0, cshape[0] - 1).astype(np.int64)
-    order = np.argsort(slab, kind="stable")  # stable: fixed summation order per sample
-    slab_start = np.searchsorted(slab[order], np.arange(cshape[0] + 1)).astype(np.int64)
-    reach = int(math.ceil(extent[:, 0].max() / cs)) + 1
-    _splat_slabs(centres[order], metric[order], wdet[order], extent[order], slab_start, reach, grid.origin, cs,
-                 coarse)
-    return coarse
+    return BlockSplatter(grid, centres, metric, wdet, extent, int(block)).corners()
