@@ -56,7 +56,7 @@ class MeshData:
     attributes: dict = field(default_factory=dict)
 
 
-def _check(vertices, faces, normals, attributes):
+def _check(vertices, faces, normals, attributes, *, int32_faces: bool = True):
     v = np.ascontiguousarray(vertices, dtype=np.float32)
     f = np.asarray(faces)
     if v.ndim != 2 or v.shape[1] != 3:
@@ -81,7 +81,7 @@ def _check(vertices, faces, normals, attributes):
         if not str(name).isidentifier():
             raise ValueError(f"attribute name {name!r} must be an identifier (letters, digits, '_')")
         attrs[str(name)] = a
-    return v, f.astype(np.int32, copy=False), n, attrs
+    return v, (f.astype(np.int32, copy=False) if int32_faces else f), n, attrs
 
 
 def _one_line(comment) -> str:
@@ -110,7 +110,7 @@ def write_ply(path, vertices, faces, *, comment: str | None = None, normals=None
     -------
     Path of the written file.
     """
-    v, f, n, attrs = _check(vertices, faces, normals, attributes)
+    v, f, n, attrs = _check(vertices, faces, normals, attributes, int32_faces=False)
     path = Path(path)
     m, nf = v.shape[0], f.shape[0]
     names = ["x", "y", "z"] + (["nx", "ny", "nz"] if n is not None else [])
@@ -125,10 +125,11 @@ def write_ply(path, vertices, faces, *, comment: str | None = None, normals=None
     # A vertex record is its float32 properties back to back: the rows of one (m, k) array.
     columns = [v] + ([n] if n is not None else []) + [a.reshape(m, -1) for a in attrs.values()]
     vblock = np.ascontiguousarray(v if len(columns) == 1 else np.concatenate(columns, axis=1), dtype="<f4")
-    # A face record is 13 packed bytes: the count 3 (uchar), then three little-endian int32.
-    fblock = np.empty((nf, 13), dtype=np.uint8)
-    fblock[:, 0] = 3
-    fblock[:, 1:] = np.ascontiguousarray(f, dtype="<i4").view(np.uint8).reshape(nf, 12)
+    # A face record is 13 packed bytes: the count 3 (uchar), then three little-endian int32
+    # (cast on assignment, checked to fit by _check).
+    fblock = np.empty(nf, dtype=np.dtype([("count", "u1"), ("index", "<i4", (3,))]))
+    fblock["count"] = 3
+    fblock["index"] = f
     with atomic_file(path) as tmp, open(tmp, "wb") as fh:
         fh.write(("\n".join(header) + "\n").encode("ascii"))
         fh.write(vblock.data)  # the arrays' own memory, no copy into bytes

@@ -153,10 +153,12 @@ def _mc_count(index, fill, data, B, n0, n1, n2, vis, tri_count, cases, nv, nt):
 
 
 @nb.njit(cache=True, parallel=True)
-def _mc_vertices(index, fill, data, B, vis, cases, voff, origin, s, vid, verts):
+def _mc_vertices(index, fill, data, B, vis, cases, voff, origin, s, vrow, vid, verts):
+    """Vertices of every visited block's owned crossing edges; vid[vrow[t]] = their local numbers."""
     for t in nb.prange(vis.shape[0]):
         if voff[t + 1] == voff[t]:
             continue
+        row = vrow[t]
         L = np.empty((B + 1, B + 1, B + 1), dtype=np.float32)
         i0 = vis[t, 0] * B
         j0 = vis[t, 1] * B
@@ -190,13 +192,13 @@ def _mc_vertices(index, fill, data, B, vis, cases, voff, origin, s, vid, verts):
                         verts[n, 0] = x + (w * s if ax == 0 else 0.0)
                         verts[n, 1] = y + (w * s if ax == 1 else 0.0)
                         verts[n, 2] = z + (w * s if ax == 2 else 0.0)
-                        vid[t, a, b, c, ax] = local
+                        vid[row, a, b, c, ax] = local
                         local += 1
                         n += 1
 
 
 @nb.njit(cache=True, parallel=True)
-def _mc_faces(B, vis, cbindex, cases, voff, toff, vid, tri_count, tri_edges, edge_origin, edge_axis, faces):
+def _mc_faces(B, vis, cbindex, cases, voff, toff, vrow, vid, tri_count, tri_edges, edge_origin, edge_axis, faces):
     for t in nb.prange(vis.shape[0]):
         n = toff[t]
         if toff[t + 1] == n:
@@ -221,7 +223,7 @@ def _mc_faces(B, vis, cbindex, cases, voff, toff, vid, tri_count, tri_edges, edg
                                 pa = 0 if pa == B else pa
                                 pb = 0 if pb == B else pb
                                 pc = 0 if pc == B else pc
-                            faces[n, r] = voff[u] + vid[u, pa, pb, pc, edge_axis[e]]
+                            faces[n, r] = voff[u] + vid[vrow[u], pa, pb, pc, edge_axis[e]]
                         n += 1
 
 
@@ -293,12 +295,18 @@ def _march_sparse(field: SparseField) -> Mesh:
     np.cumsum(nt, out=toff[1:])
     if toff[-1] == 0:
         return Mesh.empty()
-    vid = np.empty((nvis, B, B, B, 3), dtype=np.int16)
+    # Local vertex numbers only for the blocks that own vertices (a triangle's edges are owned
+    # by blocks that have them), in a byte each where a block's 3 B^3 edges fit.
+    owns = nv > 0
+    vrow = np.full(nvis, -1, dtype=np.int64)
+    vrow[owns] = np.arange(int(np.count_nonzero(owns)))
+    vid = np.empty((int(np.count_nonzero(owns)), B, B, B, 3), dtype=np.uint8 if 3 * B**3 <= 256 else np.int16)
     verts = np.empty((int(voff[-1]), 3), dtype=np.float64)
-    _mc_vertices(field.index, field.fill, field.data, B, vis, cases, voff, grid.origin, float(grid.spacing), vid,
-                 verts)
+    _mc_vertices(field.index, field.fill, field.data, B, vis, cases, voff, grid.origin, float(grid.spacing), vrow,
+                 vid, verts)
     faces = np.empty((int(toff[-1]), 3), dtype=np.int64)
-    _mc_faces(B, vis, cbindex, cases, voff, toff, vid, _TRI_COUNT, _TRI_EDGES, _EDGE_ORIGIN, _EDGE_AXIS, faces)
+    _mc_faces(B, vis, cbindex, cases, voff, toff, vrow, vid, _TRI_COUNT, _TRI_EDGES, _EDGE_ORIGIN, _EDGE_AXIS,
+              faces)
     return Mesh(verts, faces)
 
 
