@@ -20,13 +20,11 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import multiprocessing
 import os
 import re
 import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -467,6 +465,9 @@ def _worker_frame(frames, number, mesh_files, fields_file, options):
 
 def _extract_in_workers(frames, numbers, files, options, *, jobs: int, record):
     """Frames ``numbers`` in ``jobs`` processes, each with 1/jobs of the threads; ``record`` them as they finish."""
+    import multiprocessing  # only with --jobs: a one-process run does without both imports
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
     threads = max(1, numba.get_num_threads() // jobs)
     # Fresh interpreters ("spawn"): forking a process whose numba threads are running is unsafe.
     with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),

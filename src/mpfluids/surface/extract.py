@@ -36,7 +36,6 @@ from .marching import march
 from .methods import mueller2003, wang2019, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
 from .params import ExtractParams
-from .partition import partition_surfaces
 from .result import SurfaceResult
 
 __all__ = ["SurfaceResult", "Method", "METHODS", "extract_surfaces", "default_phase_order"]
@@ -90,6 +89,8 @@ class Method:
 
 
 def _partition(x, ph, rest, p, compute_meshes):
+    from .partition import partition_surfaces  # with its multi-label and smoothing modules, only when used
+
     return partition_surfaces(x, ph, rest, particle_diameter=p["particle_diameter"],
                               support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],
                               smoothing_iterations=p["smoothing_iterations"], smoothing_weight=p["smoothing_weight"],
