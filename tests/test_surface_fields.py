@@ -7,8 +7,8 @@ import pytest
 from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels, default_k_s
 from mpfluids.surface.methods.wang2019 import binary_tree_fields
 from mpfluids.surface.colour_field import number_density
-from mpfluids.surface.colour_field import symmetric_colour_field
-from mpfluids.surface.splat import splat
+from mpfluids.surface.colour_field import isotropic_kernels, symmetric_colour_field
+from mpfluids.surface.splat import splat, splat_corners
 from mpfluids.grid import Grid
 from reference_surface import naive_field, naive_kernels, naive_w
 
@@ -126,3 +126,24 @@ def test_checked_wrappers_name_the_parameter(blob):
     with pytest.raises(ValueError, match="eps"):
         binary_tree_fields(grid, phase, x, np.zeros((len(x), 6)), np.ones(len(x)), np.ones((len(x), 3)),
                            np.ones(len(x)), order=[0, 1], eps=0.5)
+
+
+@pytest.mark.parametrize("kind", ["isotropic", "anisotropic"])
+def test_block_corners_match_naive(blob, kind):
+    """The narrow band's block corners (tiles of the coarse grid) are the field at those points."""
+    x, phase, grid, _, _ = blob
+    vol = 1.0 / number_density(x, H)
+    if kind == "isotropic":
+        cen, met, det, ext = isotropic_kernels(x, H)
+        g = np.broadcast_to(np.eye(3) / H, (x.shape[0], 3, 3))
+    else:
+        ak = anisotropic_kernels(x, phase, support_radius=H, particle_diameter=D, neighbours="all_phases")
+        cen, met, det, ext, g = ak.centres, ak.metric, ak.det, ak.extent, ak.G
+    coarse = splat_corners(grid, cen, met, vol * det, ext, block=4)
+    nbs = tuple((n + 3) // 4 for n in grid.shape)
+    assert coarse.shape == tuple(n + 1 for n in nbs)
+    idx = np.stack(np.meshgrid(*(np.arange(n) for n in coarse.shape), indexing="ij"), -1).reshape(-1, 3)
+    pts = grid.origin + 4 * grid.spacing * idx
+    ref = naive_field(pts, cen, g, vol)
+    assert ref.max() > 0.5 and (ref == 0).any()  # inside, at the surface and outside
+    np.testing.assert_allclose(coarse.reshape(-1), ref, rtol=1e-5, atol=1e-6)
