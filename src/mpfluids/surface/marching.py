@@ -298,9 +298,10 @@ def _march_sparse(field: SparseField) -> Mesh:
     # Local vertex numbers only for the blocks that own vertices (a triangle's edges are owned
     # by blocks that have them), in a byte each where a block's 3 B^3 edges fit.
     owns = nv > 0
+    n_owners = int(np.count_nonzero(owns))
     vrow = np.full(nvis, -1, dtype=np.int64)
-    vrow[owns] = np.arange(int(np.count_nonzero(owns)))
-    vid = np.empty((int(np.count_nonzero(owns)), B, B, B, 3), dtype=np.uint8 if 3 * B**3 <= 256 else np.int16)
+    vrow[owns] = np.arange(n_owners)
+    vid = np.empty((n_owners, B, B, B, 3), dtype=np.uint8 if 3 * B**3 <= 256 else np.int16)
     verts = np.empty((int(voff[-1]), 3), dtype=np.float64)
     _mc_vertices(field.index, field.fill, field.data, B, vis, cases, voff, grid.origin, float(grid.spacing), vrow,
                  vid, verts)

@@ -74,21 +74,20 @@ def _largest_semi_axis(m, out):
         if m[p, 1] == 0.0 and m[p, 2] == 0.0 and m[p, 4] == 0.0:
             # Diagonal (the isotropic kernels): Jacobi would stop at once with these eigenvalues.
             lam = min(m[p, 0], min(m[p, 3], m[p, 5]))
-            out[p] = (1.0 + 1e-6) / math.sqrt(lam) if lam > 0.0 else np.inf
-            continue
-        a = np.empty((3, 3))
-        v = np.empty((3, 3))
-        a[0, 0] = m[p, 0]
-        a[0, 1] = m[p, 1]
-        a[0, 2] = m[p, 2]
-        a[1, 1] = m[p, 3]
-        a[1, 2] = m[p, 4]
-        a[2, 2] = m[p, 5]
-        a[1, 0] = a[0, 1]
-        a[2, 0] = a[0, 2]
-        a[2, 1] = a[1, 2]
-        jacobi_eigen3(a, v)
-        lam = min(a[0, 0], min(a[1, 1], a[2, 2]))
+        else:
+            a = np.empty((3, 3))
+            v = np.empty((3, 3))
+            a[0, 0] = m[p, 0]
+            a[0, 1] = m[p, 1]
+            a[0, 2] = m[p, 2]
+            a[1, 1] = m[p, 3]
+            a[1, 2] = m[p, 4]
+            a[2, 2] = m[p, 5]
+            a[1, 0] = a[0, 1]
+            a[2, 0] = a[0, 2]
+            a[2, 1] = a[1, 2]
+            jacobi_eigen3(a, v)
+            lam = min(a[0, 0], min(a[1, 1], a[2, 2]))
         # 1e-6 relative slack: Jacobi's eigenvalue is accurate to rounding, the bound must hold.
         out[p] = (1.0 + 1e-6) / math.sqrt(lam) if lam > 0.0 else np.inf
 
