@@ -492,6 +492,8 @@ def _start_numba_target() -> None:
         from numba.core.registry import cpu_target
 
         cpu_target.target_context.refresh()
+    except (ImportError, AttributeError):
+        pass  # numba's internals moved, or a newer numba needs these: it sets up at the first kernel
     finally:
         for name in hidden:
             if name in sys.modules and sys.modules[name] is None:
