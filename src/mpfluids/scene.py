@@ -277,9 +277,10 @@ def estimate_memory(scene: "Scene") -> dict:
         n_fluid += min(e.max_particles, sites * layers)
     lo, hi = scene.container.bounds()
     ext = hi - lo + 2 * d
-    area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
-    n_boundary = area / (d * d)
-    n_cells = float(np.prod(np.ceil(ext / (0.5 * h)) + 8))
+    with np.errstate(over="ignore", divide="ignore"):  # extreme sizes give inf, refused by the caller
+        area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
+        n_boundary = area / (d * d)
+        n_cells = float(np.prod(np.ceil(ext / (0.5 * h)) + 8))
     total = n_fluid * _BYTES_PER_PARTICLE + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
     return {"fluid_particles": n_fluid, "boundary_particles": n_boundary, "cells": n_cells, "bytes": total}
 
@@ -378,7 +379,7 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
         end_time=float(time["end"]), frame_interval=float(time["frame_interval"]),
         limits=_limits(phys.get("limits", {}), d, float(phys["speed_of_sound"]), float(phys.get("cfl", 0.4))), raw=data)
     need = estimate_memory(scene)
-    if need["bytes"] > budget_gib * 2**30:
+    if not need["bytes"] <= budget_gib * 2**30:  # NaN (inf / inf at extreme sizes) refused too
         raise SceneError(
             f"{source}: particle_diameter: {d:g} m (after scale {scale:g}) would need about {need['bytes'] / 2**30:.3g} GiB "
             f"({need['fluid_particles']:.3g} fluid and {need['boundary_particles']:.3g} boundary particles, "
