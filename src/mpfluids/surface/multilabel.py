@@ -31,6 +31,8 @@ import itertools
 import numba as nb
 import numpy as np
 
+from .morphology import dilate_box
+
 __all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
@@ -373,8 +375,6 @@ def multilabel_triangles(fields, *, iso: float):
     pairs : ndarray int64, shape (T, 2)
         Labels (a, b) each triangle separates (air = n_phases), its normal pointing from a to b.
     """
-    from scipy.ndimage import binary_dilation  # here, not at import: the other methods need no scipy
-
     if len(fields) == 0:
         raise ValueError("at least one phase field is needed")
     grid = fields[0].grid
@@ -384,7 +384,7 @@ def multilabel_triangles(fields, *, iso: float):
     stored = (index >= 0).any(axis=0)
     # A cell block uses the samples of blocks c and c + 1 per axis; visit every block next to
     # a stored one (both sides: a label combines several phases' band decisions).
-    vis_mask = binary_dilation(stored, structure=np.ones((3, 3, 3), dtype=bool))
+    vis_mask = dilate_box(stored)
     vis = np.argwhere(vis_mask).astype(np.int64)
     nvis = vis.shape[0]
     counts = np.zeros(nvis, dtype=np.int64)

@@ -235,27 +235,54 @@ def _neighbours(n, faces, masks):
     return nstart, nbr
 
 
+#: Regions bordering another region (not only the air) solved together as one dense system
+#: up to this many (a millisecond to a tenth of a second); more go to scipy's sparse solver.
+DENSE_SOLVE_MAX = 1000
+
+
+def _volume_pressures(a, ra, rb, n_regions: int, rhs):
+    """p solving sum over neighbours l of a_kl (p_k - p_l) = rhs_k, with p_air = 0.
+
+    A graph Laplacian grounded at the air. Most regions (droplets) border only the air:
+    their rows are p_k = rhs_k / diag_k. The regions bordering each other (layered pools,
+    a drop inside a pool) form one small dense system, solved directly; scipy's sparse
+    solver (whose import alone costs 0.3-0.5 s) only beyond ``DENSE_SOLVE_MAX`` of them.
+    """
+    diag = (np.bincount(ra, weights=a, minlength=n_regions + 1)[:n_regions]
+            + np.bincount(rb, weights=a, minlength=n_regions + 1)[:n_regions])
+    # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
+    diag = diag + 1e-12 * max(float(diag.max()), 1e-300)
+    both = (ra < n_regions) & (rb < n_regions)
+    p = rhs / diag
+    if not both.any():
+        return p
+    i, j, w = ra[both], rb[both], a[both]
+    nodes, local = np.unique(np.concatenate([i, j]), return_inverse=True)
+    m = nodes.size
+    if m > DENSE_SOLVE_MAX:
+        from scipy import sparse
+        from scipy.sparse.linalg import spsolve
+
+        off = sparse.coo_matrix((-w, (i, j)), shape=(n_regions, n_regions))
+        return np.atleast_1d(spsolve((off + off.T + sparse.diags(diag)).tocsc(), rhs))
+    li, lj = local[:i.size], local[i.size:]
+    off = np.bincount(li * m + lj, weights=w, minlength=m * m).reshape(m, m)
+    M = -(off + off.T)
+    M[np.arange(m), np.arange(m)] += diag[nodes]
+    p[nodes] = np.linalg.solve(M, rhs[nodes])
+    return p
+
+
 def _restore(x, faces, regions, n_regions, target, rounds, max_step, tol=1e-4):
     """Move every interface along its normal until each region encloses its target volume."""
-    from scipy import sparse  # here, not at import: only the partition method needs scipy
-    from scipy.sparse.linalg import spsolve
-
     ra, rb = regions[:, 0], regions[:, 1]
-    both = (ra < n_regions) & (rb < n_regions)
     for _ in range(rounds):
         vol_t, area2, nrm = _measures(x, faces)
         vol = _region_sums(vol_t, regions, n_regions)
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
-        # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k,
-        # p_air = 0: a graph Laplacian grounded at the air, sparse (a region touches a few others).
-        a = 0.5 * area2
-        diag = (np.bincount(ra, weights=a, minlength=n_regions + 1)[:n_regions]
-                + np.bincount(rb, weights=a, minlength=n_regions + 1)[:n_regions])
-        off = sparse.coo_matrix((-a[both], (ra[both], rb[both])), shape=(n_regions, n_regions))
-        # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
-        M = (off + off.T + sparse.diags(diag + 1e-12 * max(float(diag.max()), 1e-300))).tocsc()
-        p = np.append(np.atleast_1d(spsolve(M, target - vol)), 0.0)
+        # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
+        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol), 0.0)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
         dl = np.clip(p[np.minimum(ra, n_regions)] - p[np.minimum(rb, n_regions)], -max_step, max_step)
         acc = np.zeros_like(x)
