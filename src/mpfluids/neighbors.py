@@ -26,7 +26,7 @@ import numpy as np
 
 from .kernels import cubic_w
 
-__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbor_pairs"]
+__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbor_pairs", "nearest_points"]
 
 
 @dataclass(frozen=True)
@@ -357,3 +357,98 @@ def neighbor_pairs(positions, radius: float):
     shift = np.repeat(offsets_sorted[inverse] - offsets[:-1], counts_orig)
     neighbors = order[nbr_sorted[np.arange(offsets[-1]) + shift]]
     return offsets, neighbors
+
+
+@nb.njit(cache=True, parallel=True)
+def _nearest(xs, order, cell_start, origin, cell, dims, queries, index, dist2):
+    inv_cell = 1.0 / cell
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    widest = max(nx, max(ny, nz))
+    for i in nb.prange(queries.shape[0]):
+        q0, q1, q2 = queries[i, 0], queries[i, 1], queries[i, 2]
+        cx, cy, cz = point_cell(q0, q1, q2, origin, inv_cell, dims)
+        best = np.inf
+        best_j = -1
+        for r in range(widest + 1):
+            # The cells at Chebyshev distance r from the query's (its shell): each row of x
+            # cells whole where y or z is on the shell, else only its two ends.
+            for z in range(max(cz - r, 0), min(cz + r, nz - 1) + 1):
+                for y in range(max(cy - r, 0), min(cy + r, ny - 1) + 1):
+                    whole = abs(z - cz) == r or abs(y - cy) == r
+                    for x in range(max(cx - r, 0), min(cx + r, nx - 1) + 1):
+                        if not whole and abs(x - cx) != r:
+                            continue
+                        c = x + nx * (y + ny * z)
+                        for j in range(cell_start[c], cell_start[c + 1]):
+                            d0 = xs[j, 0] - q0
+                            d1 = xs[j, 1] - q1
+                            d2 = xs[j, 2] - q2
+                            dd = d0 * d0 + d1 * d1 + d2 * d2
+                            if dd < best or (dd == best and order[j] < best_j):
+                                best = dd
+                                best_j = order[j]
+            # Every point not yet seen lies in a farther shell, at least r cells away.
+            reach = r * cell
+            if best_j >= 0 and best <= reach * reach:
+                break
+        index[i] = best_j
+        dist2[i] = best
+
+
+_MAX_CELL_VISITS = 2e8
+
+
+def nearest_points(points, queries):
+    """The nearest of ``points`` to each query: exact, ties to the lowest index.
+
+    Cells of a uniform grid searched shell by shell around each query's cell, until no
+    farther shell can hold a nearer point (:func:`_nearest`); the queries run in parallel.
+    Queries far from the points (more than about 2e8 cell visits in all) go to scipy's
+    k-d tree instead (ties there: either). The tests compare both with the brute force.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 3), n >= 1
+        Points [m].
+    queries : array_like, shape (q, 3)
+        Query points [m]; anywhere (inside the points' box or not).
+
+    Returns
+    -------
+    index : ndarray of int64, shape (q,)
+        Index into ``points`` of each query's nearest point.
+    distance : ndarray of float64, shape (q,)
+        Its distance [m].
+    """
+    x = np.ascontiguousarray(points, dtype=np.float64)
+    q = np.ascontiguousarray(queries, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] == 0:
+        raise ValueError(f"points must have shape (n, 3) with n >= 1, got {x.shape}")
+    if q.ndim != 2 or q.shape[1] != 3:
+        raise ValueError(f"queries must have shape (q, 3), got {q.shape}")
+    n = x.shape[0]
+    lo = np.array([x[:, k].min() for k in range(3)])
+    hi = np.array([x[:, k].max() for k in range(3)])
+    ext = hi - lo
+    # About four points per cell of the box, on a grid of at most ~4 n + 64 cells (points
+    # on a surface leave most cells empty; they only make the shells wider, never wrong).
+    cell = max(float(np.cbrt(np.prod(np.maximum(ext, 1e-12)) * 4.0 / n)), float(ext.max()) / 1024, 1e-12)
+    while np.prod(np.ceil(ext / cell) + 1) > 4 * n + 64:
+        cell *= 1.5
+    # The shells reach as far as a query's nearest point: far queries (as far as the box is
+    # wide, in cells) would visit millions of cells each. Bounded from above by the nearest of
+    # up to 256 of the points; past ~2e8 cell visits a k-d tree (scipy's) answers instead.
+    upper2 = np.full(q.shape[0], np.inf)
+    for s in x[:: max(n // 256, 1)][:256]:
+        np.minimum(upper2, ((q - s) ** 2).sum(axis=1), out=upper2)
+    if float(((2 * np.ceil(np.sqrt(upper2) / cell) + 3) ** 3).sum()) > _MAX_CELL_VISITS:
+        from scipy.spatial import cKDTree
+
+        distance, index = cKDTree(x).query(q)
+        return np.asarray(index, dtype=np.int64), np.asarray(distance, dtype=np.float64)
+    grid = CellGrid.covering(lo, hi, cell, margin_cells=0)
+    order, cell_start = counting_sort(assign_cells(x, grid), grid)
+    index = np.empty(q.shape[0], dtype=np.int64)
+    dist2 = np.empty(q.shape[0])
+    _nearest(x[order], order, cell_start, grid.origin, grid.cell_size, grid.dims, q, index, dist2)
+    return index, np.sqrt(dist2)

@@ -57,11 +57,13 @@ from . import calibration
 from .colour_field import check_particles, isotropic_kernels, particle_volumes
 from .marching import Mesh
 from .narrowband import splat_narrow
+from .morphology import label_regions
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 from .result import SurfaceResult
 from .sparse import SparseField
 from ..grid import Grid, bounding_box
+from ..neighbors import nearest_points
 
 __all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
@@ -154,8 +156,6 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     holding each particle's nearest sample (or the nearest of its 26 neighbours that is of
     the particle's phase), -1 where none is.
     """
-    from scipy.ndimage import label as connected_regions  # here: only the partition method needs scipy
-
     n_shells = shell_phase.shape[0]
     lo, hi = edge_samples(vertex_keys, fields[0].grid.shape)
     shell_piece = np.arange(n_shells)
@@ -170,7 +170,7 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
         if mine.size == 0:
             continue
         inside = (f.dense() > 0).ravel()
-        comp, n_comp = connected_regions(inside.reshape(f.grid.shape), structure=KUHN_CONNECTIVITY)
+        comp, n_comp = label_regions(inside.reshape(f.grid.shape), structure=KUHN_CONNECTIVITY)
         comp = comp.ravel()
         v = np.nonzero((vertex_shell[k] >= 0) & (lo >= 0))[0]
         sample = np.where(inside[lo[v]], lo[v], hi[v])
@@ -233,15 +233,13 @@ def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, parti
     -------
     ndarray float64, shape (n_pieces,)
     """
-    from scipy.spatial import cKDTree  # here, not at import: only the partition method needs scipy
-
     count = np.bincount(particle_piece[particle_piece >= 0], minlength=n_pieces)[:n_pieces]
     for k in range(vertex_piece.shape[0]):
         on = np.nonzero(vertex_piece[k] >= 0)[0]
         mine = positions[(phase == k) & (particle_piece < 0)]
         if on.size == 0 or mine.shape[0] == 0:
             continue
-        _, nearest = cKDTree(vertices[on]).query(mine)
+        nearest, _ = nearest_points(vertices[on], mine)
         count += np.bincount(vertex_piece[k, on[nearest]], minlength=n_pieces)
     return count * float(particle_volume)
 
