@@ -47,7 +47,8 @@ Prints a table and writes ``benchmarks/results/surface.json`` (or ``--out``).
 ``block_256k`` written once as PLY point files: ``mpfluids extract fluid=block.ply
 --particle-radius r --method symmetric`` against ``pysplashsurf reconstruct block.ply -r r
 -l 2 -c 0.5`` (one phase, both at their defaults, which agree: support 4r, cell r/2),
-and ``--method partition`` against ``--method symmetric`` on the same particles as three
+the same command with no ``--method`` (the default, ``partition``, at its own default cell
+of d/2 = r), and ``--method partition`` against ``--method symmetric`` on the same particles as three
 phases (three files, thirds by height), and both tools' start-up alone (``mpfluids extract
 --help``, ``pysplashsurf reconstruct --help``). Medians of ``--reps`` interleaved repetitions
 with a warm numba cache, plus the first process with an empty ``NUMBA_CACHE_DIR``
@@ -434,6 +435,8 @@ def bench_process(n: int, reps: int, *, splashsurf: bool, compile_run: bool) -> 
     cmds = {
         "mpfluids_symmetric": lambda: ours + [f"fluid={one}", "--particle-radius", repr(r), "--method", "symmetric",
                                               "--quiet", "--out", out()],
+        # The command with its defaults: the partition method (no --method), as a user first types it.
+        "mpfluids_default": lambda: ours + [f"fluid={one}", "--particle-radius", repr(r), "--quiet", "--out", out()],
         "pysplashsurf": lambda: pss + ["reconstruct", str(one), "-r", repr(r), "-l", "2.0", "-c", "0.5",
                                        "-q", "-o", out() + ".ply"],
         "mpfluids_symmetric_3": lambda: ours + [f"p{k}={f}" for k, f in enumerate(three)] + [
@@ -468,6 +471,7 @@ def bench_process(n: int, reps: int, *, splashsurf: bool, compile_run: bool) -> 
                ratios={"partition_3_over_symmetric_3": round(med["mpfluids_partition_3"] / med["mpfluids_symmetric_3"], 3)})
     if splashsurf:
         res["ratios"]["mpfluids_over_pysplashsurf"] = round(med["mpfluids_symmetric"] / med["pysplashsurf"], 3)
+        res["ratios"]["default_over_pysplashsurf"] = round(med["mpfluids_default"] / med["pysplashsurf"], 3)
         res["ratios"]["start_up_mpfluids_over_pysplashsurf"] = round(
             med["start_up_mpfluids"] / med["start_up_pysplashsurf"], 3)
     res["environment"] = dict(bytecode="cached (PYTHONDONTWRITEBYTECODE unset for the commands)",

@@ -66,6 +66,7 @@ def test_bench_surface_process_smoke(tmp_path):
     assert data["results"] == ["kept"]  # the in-process results stay
     proc = data["process"]
     assert proc["n_particles"] > 1000 and len(proc["load_average_before"].split()) == 3
-    names = {"mpfluids_symmetric", "mpfluids_symmetric_3", "mpfluids_partition_3"} | ({"pysplashsurf"} if has_pss else set())
+    names = ({"mpfluids_symmetric", "mpfluids_default", "mpfluids_symmetric_3", "mpfluids_partition_3"}
+             | ({"pysplashsurf"} if has_pss else set()))
     assert set(proc["seconds"]) == names and all(t > 0 for t in proc["seconds"].values())
     assert proc["ratios"]["partition_3_over_symmetric_3"] > 0
