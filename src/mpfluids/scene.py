@@ -262,26 +262,27 @@ def estimate_memory(scene: "Scene") -> dict:
     dict
         ``fluid_particles``, ``boundary_particles``, ``cells`` (float counts) and ``bytes``.
     """
-    d, h = scene.particle_diameter, scene.support_radius
-    n_fluid = 0.0
-    for b in scene.fluid:
-        if b["shape"] == "box":
-            n_fluid += float(np.prod(np.floor((np.asarray(b["max"]) - np.asarray(b["min"])) / d + 1e-6)))
-        else:
-            rd = b["radius"] / d  # products, not powers: an overflow gives inf (refused below), not an error
-            n_fluid += math.pi * rd * rd * math.floor(b["height"] / d + 1e-6)
-    for e in scene.emitters:
-        rd = e.radius / d
-        sites = max(math.pi * rd * rd, 1.0)
-        layers = max(min(e.stop, scene.end_time) - e.start, 0.0) * e.speed / d + 1
-        n_fluid += min(e.max_particles, sites * layers)
-    lo, hi = scene.container.bounds()
-    ext = hi - lo + 2 * d
-    with np.errstate(over="ignore", divide="ignore"):  # extreme sizes give inf, refused by the caller
+    # Extreme sizes give inf (or NaN), which the caller refuses: no numpy warnings on the way.
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        d, h = scene.particle_diameter, scene.support_radius
+        n_fluid = 0.0
+        for b in scene.fluid:
+            if b["shape"] == "box":
+                n_fluid += float(np.prod(np.floor((np.asarray(b["max"]) - np.asarray(b["min"])) / d + 1e-6)))
+            else:
+                rd = b["radius"] / d  # products, not powers: an overflow gives inf (refused by the caller), not an error
+                n_fluid += math.pi * rd * rd * math.floor(b["height"] / d + 1e-6)
+        for e in scene.emitters:
+            rd = e.radius / d
+            sites = max(math.pi * rd * rd, 1.0)
+            layers = max(min(e.stop, scene.end_time) - e.start, 0.0) * e.speed / d + 1
+            n_fluid += min(e.max_particles, sites * layers)
+        lo, hi = scene.container.bounds()
+        ext = hi - lo + 2 * d
         area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
         n_boundary = area / (d * d)
         n_cells = float(np.prod(np.ceil(ext / (0.5 * h)) + 8))
-    total = n_fluid * _BYTES_PER_PARTICLE + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
+        total = n_fluid * _BYTES_PER_PARTICLE + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
     return {"fluid_particles": n_fluid, "boundary_particles": n_boundary, "cells": n_cells, "bytes": total}
 
 
