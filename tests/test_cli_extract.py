@@ -277,8 +277,8 @@ def test_the_command_sets_up_numba_without_scipy_blas_and_linear_algebra_still_c
     # importing scipy.linalg or cffi, and a kernel calling BLAS (np.dot) compiles afterwards.
     probe = (
         "import sys\n"
-        "from mpfluids import cli\n"
-        "cli._start_numba_target()\n"
+        "from mpfluids.parallel import start_numba_target\n"
+        "start_numba_target()\n"
         "print(sorted(n for n in ('scipy.linalg', 'scipy.linalg.cython_blas', 'cffi') if n in sys.modules))\n"
         "import numba, numpy as np\n"
         "dot = numba.njit(lambda a, b: np.dot(a, b))\n"

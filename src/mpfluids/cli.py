@@ -458,46 +458,22 @@ def main(argv=None, *, own_process: bool = False) -> int:
     """Parse ``argv`` (default ``sys.argv[1:]``) and run the command; returns its exit code.
 
     ``own_process``: the interpreter runs nothing but this command (the ``mpfluids``
-    script), so numba's CPU target may be set up as :func:`_start_numba_target` does.
+    script), so numba's CPU target may be set up as
+    :func:`mpfluids.parallel.start_numba_target` does.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     # The command is the first word that is not an option (the top level has only flags).
     command = next((a for a in argv if not a.startswith("-")), None)
     args = build_parser(command if command in _BUILDERS else None).parse_args(argv)
     if own_process and args.command in _KERNEL_COMMANDS:
-        _start_numba_target()
+        from .parallel import start_numba_target
+
+        start_numba_target()
     return int(args.func(args) or 0)
 
 
 # The commands that call numba kernels (render draws with VTK only).
 _KERNEL_COMMANDS = ("simulate", "extract", "measure")
-# Imported by numba when it sets up its CPU target (at the first kernel call), for features no
-# kernel of ours uses: scipy's BLAS for np.correlate and np.convolve, cffi for calling cffi
-# functions from kernels. Importing them is 0.4-0.5 s of a 3 s one-frame extraction here.
-_NOT_USED_BY_KERNELS = ("scipy.linalg.cython_blas", "cffi")
-
-
-def _start_numba_target() -> None:
-    """Set up numba's CPU target with the modules of ``_NOT_USED_BY_KERNELS`` hidden.
-
-    A ``None`` entry in ``sys.modules`` makes ``import`` raise ImportError, which numba takes
-    as "not installed" (np.correlate then uses its own loop; linear algebra, np.dot included,
-    imports scipy's BLAS when a kernel using it is compiled). The entries are removed again
-    at once, so that anything imported later sees the modules as they are.
-    """
-    hidden = [name for name in _NOT_USED_BY_KERNELS if name not in sys.modules]
-    for name in hidden:
-        sys.modules[name] = None
-    try:
-        from numba.core.registry import cpu_target
-
-        cpu_target.target_context.refresh()
-    except (ImportError, AttributeError):
-        pass  # numba's internals moved, or a newer numba needs these: it sets up at the first kernel
-    finally:
-        for name in hidden:
-            if name in sys.modules and sys.modules[name] is None:
-                del sys.modules[name]
 
 
 def _hdf5_files_open() -> bool:
