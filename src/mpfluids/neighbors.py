@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from .grid import bounding_box
 from .kernels import cubic_w
 
 __all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbor_pairs", "nearest_points"]
@@ -427,8 +428,7 @@ def nearest_points(points, queries):
     if q.ndim != 2 or q.shape[1] != 3:
         raise ValueError(f"queries must have shape (q, 3), got {q.shape}")
     n = x.shape[0]
-    lo = np.array([x[:, k].min() for k in range(3)])
-    hi = np.array([x[:, k].max() for k in range(3)])
+    lo, hi = bounding_box(x)
     ext = hi - lo
     # About four points per cell of the box, on a grid of at most ~4 n + 64 cells (points
     # on a surface leave most cells empty; they only make the shells wider, never wrong).
