@@ -30,6 +30,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .morphology import _root  # the one union-find root search (path halving)
+
 __all__ = ["label_masks", "smooth_partition", "phase_volumes", "region_volumes", "phase_pieces"]
 
 
@@ -299,14 +301,8 @@ def _union(faces, root):
     root[v] is the lowest vertex of v's connected shell (for the vertices of ``faces``)."""
     for t in range(faces.shape[0]):
         for r in range(1, 3):
-            a = faces[t, 0]
-            while root[a] != a:
-                root[a] = root[root[a]]
-                a = root[a]
-            b = faces[t, r]
-            while root[b] != b:
-                root[b] = root[root[b]]
-                b = root[b]
+            a = _root(root, faces[t, 0])
+            b = _root(root, faces[t, r])
             if a < b:
                 root[b] = a
             elif b < a:
