@@ -26,8 +26,8 @@ def test_a_misspelt_key_is_refused_naming_where_the_key_and_the_allowed_ones():
 
 
 @pytest.mark.parametrize("key, value, words", [("free_surface_margin", -0.5, ">= 0"),
-                                               ("subsamples", 0, "[1, 16]"), ("subsamples", 17, "[1, 16]"),
-                                               ("contact_level", 1.5, "[0.0, 1.0]"),
+                                               ("subsamples", 0, ">= 1 and <= 16"), ("subsamples", 17, ">= 1 and <= 16"),
+                                               ("contact_level", 1.5, ">= 0 and <= 1"),
                                                ("subsamples", 2.5, "integer"),
                                                ("free_surface_margin", float("nan"), "finite")])
 def test_out_of_range_values_name_the_key_and_the_range(key, value, words):

@@ -156,23 +156,16 @@ def _param_flag(f) -> str:
 
 
 def _param_help(f) -> str:
+    from .surface.params import range_text
+
     md = f.metadata
     text = md.get("help", "")
     unit = md.get("unit")
-    rng = []
-    if md.get("exclusive_minimum") is not None:
-        rng.append(f"> {md['exclusive_minimum']:g}")
-    elif md.get("minimum") is not None:
-        rng.append(f">= {md['minimum']:g}")
-    if md.get("maximum") is not None:
-        rng.append(f"<= {md['maximum']:g}")
-    if md.get("exclusive_maximum") is not None:
-        rng.append(f"< {md['exclusive_maximum']:g}")
     parts = [text]
     if unit and unit != "1":
         parts.append(f"[{unit}]")
-    if rng:
-        parts.append("(" + ", ".join(rng) + ")")
+    if md.get("minimum") is not None or md.get("maximum") is not None:
+        parts.append(f"({range_text(f, with_null=False)})")
     default = f.default
     parts.append(f"(default: {'method default' if default is None else default})")
     methods = md.get("methods")

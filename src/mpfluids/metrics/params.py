@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any, Mapping
 
+from ..surface.params import range_text
+
 __all__ = ["MeasureParams"]
 
 
@@ -55,7 +57,7 @@ class MeasureParams:
             lo, hi = f.metadata["minimum"], f.metadata["maximum"]
             if (lo is not None and value < lo) or (hi is not None and value > hi):
                 unit = f.metadata["unit"]
-                raise ValueError(f"{f.name}: {value!r} is out of range, must be {_range(lo, hi)} [{unit}]")
+                raise ValueError(f"{f.name}: {value!r} is out of range, must be {range_text(f)} [{unit}]")
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None, *, where: str) -> "MeasureParams":
@@ -89,9 +91,3 @@ class MeasureParams:
         return {f.name: dict(default=f.default, **f.metadata) for f in fields(cls)}
 
 
-def _range(lo, hi) -> str:
-    if hi is None:
-        return f">= {lo}"
-    if lo is None:
-        return f"<= {hi}"
-    return f"[{lo}, {hi}]"

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ExtractParams", "PARAM_SPECS"]
+__all__ = ["ExtractParams", "PARAM_SPECS", "range_text"]
 
 _ALL = ("symmetric", "anisotropic", "multiphase", "partition")
 _PER_PHASE = ("symmetric", "anisotropic")
@@ -175,7 +175,7 @@ class ExtractParams:
         -------
         list of tuple (name, type, default, unit, range text, help), one per field, in field order.
         """
-        return [(f.name, _type_name(f), f.default, f.metadata["unit"], _range_text(f), f.metadata["help"])
+        return [(f.name, _type_name(f), f.default, f.metadata["unit"], range_text(f), f.metadata["help"])
                 for f in dataclasses.fields(cls)]
 
     def replace(self, **changes) -> "ExtractParams":
@@ -217,20 +217,38 @@ def _kind(f):
     return "float"
 
 
-def _range_text(f) -> str:
+def range_text(f, *, with_null: bool = True) -> str:
+    """The allowed values of a parameter field, as the errors, the CLI's help and the docs print them.
+
+    Parameters
+    ----------
+    f : dataclasses.Field
+        A field whose metadata has ``minimum`` and ``maximum`` (None: unbounded) and
+        optionally ``exclusive_minimum`` / ``exclusive_maximum`` (bools: open ends) and
+        ``optional`` (None allowed): those of :class:`ExtractParams` and of
+        :class:`mpfluids.metrics.params.MeasureParams`.
+
+    with_null : bool
+        Append ", or null (default)" for an optional field (the config's and the API's
+        spelling; a command-line flag is optional by being left out).
+
+    Returns
+    -------
+    str, e.g. ``"> 0 and <= 1"``, ``"integer >= 0, or null (default)"``.
+    """
     md = f.metadata
-    lo, hi = md["minimum"], md["maximum"]
+    lo, hi = md.get("minimum"), md.get("maximum")
     parts = []
     if lo is not None:
-        parts.append(("> " if md["exclusive_minimum"] else ">= ") + f"{lo:g}")
+        parts.append(("> " if md.get("exclusive_minimum") else ">= ") + f"{lo:g}")
     if hi is not None:
-        parts.append(("< " if md["exclusive_maximum"] else "<= ") + f"{hi:g}")
+        parts.append(("< " if md.get("exclusive_maximum") else "<= ") + f"{hi:g}")
     kind = _kind(f)
     text = " and ".join(parts) if parts else {"bool": "true or false", "tuple": "a permutation of the phase indices"
                                               }.get(kind, "any")
     if kind == "int" and parts:
         text = "integer " + text
-    if md["optional"]:
+    if with_null and md.get("optional"):
         text += ", or null (default)"
     return text
 
@@ -240,7 +258,7 @@ def _check(f, v, where: str) -> None:
     if v is None and md["optional"]:
         return
     kind = _kind(f)
-    bad = f"{where}: {f.name} = {v!r}: allowed {_range_text(f)}" + (f" [{md['unit']}]" if md["unit"] not in ("", "1")
+    bad = f"{where}: {f.name} = {v!r}: allowed {range_text(f)}" + (f" [{md['unit']}]" if md["unit"] not in ("", "1")
                                                                    else "")
     if kind == "bool":
         if not isinstance(v, bool):
@@ -282,5 +300,5 @@ def _coerce(f, v):
 
 
 #: name -> field metadata (unit, help, cli flag, methods, range), in field order.
-PARAM_SPECS = {f.name: dict(f.metadata, default=f.default, type=_type_name(f), range=_range_text(f))
+PARAM_SPECS = {f.name: dict(f.metadata, default=f.default, type=_type_name(f), range=range_text(f))
                for f in dataclasses.fields(ExtractParams)}
