@@ -31,9 +31,12 @@ import itertools
 import numba as nb
 import numpy as np
 
+from dataclasses import dataclass
+
 from .morphology import dilate_box
 
-__all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples"]
+__all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples",
+           "GridConstraints", "grid_constraints"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
 _FACE_TYPES = [(a, b) for a in range(1, 8) for b in range(1, 8) if a & b == 0 and (a | b) <= 7]  # 12
@@ -444,6 +447,117 @@ def edge_samples(vertex_keys, shape):
     n1, n2 = int(shape[1]), int(shape[2])
     step = (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
     return np.where(edge, base, -1), np.where(edge, base + step, -1)
+
+
+#: Edge parameters a constrained vertex keeps clear of either end sample (fraction of the edge):
+#: no two vertices near one sample coincide, so no triangle degenerates.
+EDGE_MARGIN = 0.02
+
+
+@nb.njit(cache=True, parallel=True)
+def _onto_edges(x, start, edge, lo_t, hi_t, on_edge):
+    for v in nb.prange(x.shape[0]):
+        if not on_edge[v]:
+            continue
+        ee = edge[v, 0] * edge[v, 0] + edge[v, 1] * edge[v, 1] + edge[v, 2] * edge[v, 2]
+        t = ((x[v, 0] - start[v, 0]) * edge[v, 0] + (x[v, 1] - start[v, 1]) * edge[v, 1]
+             + (x[v, 2] - start[v, 2]) * edge[v, 2]) / ee
+        t = min(hi_t, max(lo_t, t))
+        for c in range(3):
+            x[v, c] = start[v, c] + t * edge[v, c]
+
+
+@dataclass
+class GridConstraints:
+    """Where each vertex of a multi-label contour may go without changing what it separates.
+
+    An edge point stays on its grid edge, strictly between the two samples whose labels it
+    separates; a face point is the mean of its face's three edge points, a tet point the
+    mean of its four face points (as the contouring placed them). Every triangle then stays
+    inside its tetrahedron and every sample keeps its side: the mesh still separates
+    exactly the samples' labels, so smoothing can neither fold a thin sheet through itself
+    nor push a surface past a sample (which is what made the unconstrained smoothing's
+    meshes self-intersect). The edge points of faces with three labels (around a triple
+    line) stay where the contour put them: there two interface polygons of one tetrahedron
+    share a side, and moving their corners independently can fold one onto the other.
+
+    Attributes
+    ----------
+    start, edge : ndarray float64, shape (m, 3) [m]
+        An edge point's lower sample and the edge vector to the upper one (unused rows for
+        face and tet points).
+    on_edge : ndarray bool, shape (m,)
+    face_points : ndarray int64, shape (f,); face_edges : ndarray int64, shape (f, 3)
+    tet_points : ndarray int64, shape (q,); tet_faces : ndarray int64, shape (q, 4)
+    fixed : ndarray int64, shape (r,); fixed_at : ndarray float64, shape (r, 3) [m]
+        The edge points around triple lines and their contour positions.
+    """
+
+    start: np.ndarray
+    edge: np.ndarray
+    on_edge: np.ndarray
+    face_points: np.ndarray
+    face_edges: np.ndarray
+    tet_points: np.ndarray
+    tet_faces: np.ndarray
+    fixed: np.ndarray
+    fixed_at: np.ndarray
+
+    def apply(self, x) -> None:
+        """Move every vertex of ``x`` (float64, shape (m, 3), in place) to the nearest place allowed."""
+        _onto_edges(x, self.start, self.edge, EDGE_MARGIN, 1.0 - EDGE_MARGIN, self.on_edge)
+        x[self.fixed] = self.fixed_at
+        x[self.face_points] = x[self.face_edges].mean(axis=1)
+        x[self.tet_points] = x[self.tet_faces].mean(axis=1)
+
+
+def grid_constraints(vertices, vertex_keys, grid) -> GridConstraints:
+    """The :class:`GridConstraints` of a welded multi-label contour.
+
+    Parameters
+    ----------
+    vertices : ndarray float64, shape (m, 3) [m]
+        The contour's vertices from :func:`weld`.
+    vertex_keys : ndarray int64, shape (m,)
+        Their keys (ascending).
+    grid : mpfluids.grid.Grid
+        The grid that was contoured.
+    """
+    keys = np.asarray(vertex_keys, dtype=np.int64)
+    code = keys % KEY_STRIDE
+    base = keys // KEY_STRIDE
+    n1, n2 = int(grid.shape[1]), int(grid.shape[2])
+
+    def step(bits):
+        bits = np.asarray(bits, dtype=np.int64)
+        return (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
+
+    def lookup(wanted):
+        at = np.searchsorted(keys, wanted)
+        if wanted.size and not np.array_equal(keys[np.minimum(at, keys.size - 1)], wanted):
+            raise ValueError("vertex_keys are not those of one welded contour (a face or tet point lacks its edges)")
+        return at
+
+    lo, hi = edge_samples(keys, grid.shape)
+    on_edge = lo >= 0
+    shape = tuple(int(n) for n in grid.shape)
+    a = np.stack(np.unravel_index(np.where(on_edge, lo, 0), shape), axis=1)
+    b = np.stack(np.unravel_index(np.where(on_edge, hi, 0), shape), axis=1)
+    start = np.asarray(grid.origin, dtype=np.float64) + a * float(grid.spacing)
+    edge = ((b - a) * float(grid.spacing)).astype(np.float64)
+    # A face of type (s1, s2) has the corners base, base + s1, base + s1 + s2 (bit masks).
+    face = np.flatnonzero((code >= _CODE_FACE) & (code < _CODE_TET))
+    types = np.array(_FACE_TYPES, dtype=np.int64)[code[face] - _CODE_FACE]
+    s1, s2, fb = types[:, 0], types[:, 1], base[face]
+    face_edges = lookup(np.stack([fb * KEY_STRIDE + (s1 - 1), (fb + step(s1)) * KEY_STRIDE + (s2 - 1),
+                                  fb * KEY_STRIDE + ((s1 | s2) - 1)], axis=1))
+    tet = np.flatnonzero(code >= _CODE_TET)
+    tt = code[tet] - _CODE_TET
+    tet_faces = lookup((base[tet, None] + step(_FACE_BASE[tt])) * KEY_STRIDE + _FACE_CODE[tt])
+    face_edges = face_edges.reshape(-1, 3)
+    fixed = np.unique(face_edges)
+    return GridConstraints(start, edge, on_edge, face, face_edges, tet, tet_faces.reshape(-1, 4), fixed,
+                           np.array(vertices, dtype=np.float64)[fixed])
 
 
 #: Samples joined by an edge of the Kuhn tetrahedra (offsets c and -c, c in {0, 1}^3):

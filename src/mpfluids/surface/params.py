@@ -66,6 +66,10 @@ class ExtractParams:
         Laplacian smoothing steps of ``partition``, >= 0; None: 12 at cell size d/2.
     smoothing_weight : float
         Step size of ``partition``'s smoothing [1], in (0, 1].
+    keep_to_grid : bool
+        ``partition``: keep every vertex on its grid edge while smoothing and restoring the
+        volumes, so that the meshes never self-intersect (on any frame); the lattice
+        interfaces come out rougher than with free vertices (off by default).
     memory_budget_gib : float
         Refuse, before allocating, a grid needing more memory [GiB], > 0.
     """
@@ -102,6 +106,10 @@ class ExtractParams:
     smoothing_weight: float = _spec(
         0.75, unit="1", minimum=0.0, maximum=1.0, exclusive_minimum=True, methods=("partition",),
         cli="--smoothing-weight", help="step size of the Laplacian smoothing")
+    keep_to_grid: bool = _spec(
+        False, unit="", methods=("partition",), cli="--keep-to-grid",
+        help="keep every vertex on its grid edge while smoothing: never a self-intersecting mesh, rougher on "
+             "lattices")
     memory_budget_gib: float = _spec(8.0, unit="GiB", minimum=0.0, exclusive_minimum=True,
                                      cli="--memory-budget-gib",
                                      help="refuse a grid needing more memory, before allocating it")

@@ -58,7 +58,7 @@ from .colour_field import check_particles, isotropic_kernels, particle_volumes
 from .marching import Mesh
 from .narrowband import splat_narrow
 from .morphology import label_regions
-from .multilabel import KUHN_CONNECTIVITY, edge_samples, multilabel_triangles, stack_fields, weld
+from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 from .result import SurfaceResult
 from .sparse import SparseField
@@ -76,6 +76,9 @@ SMOOTHING_ITERATIONS_HALF_CELL = 12
 #: Factor on F - iso in psi_k: inside the fluid (F - iso about 0.4) the air term then never
 #: undercuts phi_k - phi_j (at most about 1), so psi_b = -psi_a across every interface.
 AIR_SCALE = 4.0
+#: Most volume rounds with ``keep_to_grid``: a vertex kept on its edge moves only along it, so
+#: each round gains less (8 rounds left the cylinder frame's phases 5-8% off, 24 within 1.6-5.7%).
+VOLUME_ROUNDS_KEPT = 24
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
 BAND_HIGH = 0.7
@@ -294,7 +297,7 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float = 0.75,
-                       compute_meshes: bool = True) -> SurfaceResult:
+                       keep_to_grid: bool = False, compute_meshes: bool = True) -> SurfaceResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
     Parameters
@@ -320,6 +323,13 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         about 20%.
     smoothing_weight : float in (0, 1]
         Step size of the Laplacian steps, default 0.75.
+    keep_to_grid : bool
+        Keep every vertex on its grid edge (:class:`~mpfluids.surface.multilabel.GridConstraints`)
+        through the smoothing and the volume rounds: the meshes cannot self-intersect (free
+        vertices fold thin sheets and spray that the volume step shrinks: 2-6% of the faces
+        of a splashing frame), but only the normal part of each Laplacian step acts, so
+        lattice interfaces stay rougher (tests/test_mesh_validity.py has the figures).
+        Default False.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.
 
@@ -346,7 +356,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     params = dict(method="partition", particle_diameter=float(particle_diameter),
                   support_radius=float(support_radius), cell_size=float(cell_size), iso=float(iso),
                   smoothing_iterations=int(smoothing_iterations), smoothing_weight=float(smoothing_weight),
-                  band_low=BAND_LOW, band_high=BAND_HIGH)
+                  keep_to_grid=bool(keep_to_grid), band_low=BAND_LOW, band_high=BAND_HIGH)
     timings, stats = {}, {}
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
@@ -381,7 +391,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
         vertices = smooth_partition(vertices, faces, pairs, n_phases, iterations=smoothing_iterations,
                                     weight=smoothing_weight, max_step=0.25 * float(cell_size), regions=regions,
-                                    target=target)
+                                    target=target, volume_rounds=VOLUME_ROUNDS_KEPT if keep_to_grid else 8,
+                                    constraints=grid_constraints(vertices, vertex_keys, grid) if keep_to_grid else None)
         stats["pieces"] = int(piece_phase.shape[0])
         timings["smoothing"] = time.perf_counter() - t
         t = time.perf_counter()

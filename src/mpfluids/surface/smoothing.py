@@ -20,6 +20,12 @@ once keeps every interface shared.
   tiny mesh that the Laplacian collapsed needs several rounds). Moving an interface gives
   one region what it takes from the other; per piece, no volume moves between a droplet
   and the pool it is not part of.
+- **Validity.** With ``constraints`` (:class:`~mpfluids.surface.multilabel.GridConstraints`,
+  what ``partition`` passes) every Laplacian step and every volume round ends with each
+  vertex put back on its grid edge, between the two samples it separates: the mesh keeps
+  separating the contoured labels, so no step folds a sheet or a droplet through itself.
+  Without them, a sheet thinner than the volume step's inward move turned inside out
+  (thousands of self-intersecting faces on a splashing frame).
 
 Every step reads the old positions and writes new ones, in parallel over vertices, the
 sums over triangles run in a fixed order: deterministic.
@@ -32,7 +38,7 @@ import numpy as np
 
 from .morphology import _root  # the one union-find root search (path halving)
 
-__all__ = ["label_masks", "smooth_partition", "phase_volumes", "region_volumes", "phase_pieces"]
+__all__ = ["label_masks", "smooth_partition", "region_volumes", "phase_pieces"]
 
 
 @nb.njit(cache=True)
@@ -82,6 +88,35 @@ def _laplace(x, start, nbr, w, out):
         out[v, 0] = x[v, 0] + w * (mx * inv - x[v, 0])
         out[v, 1] = x[v, 1] + w * (my * inv - x[v, 1])
         out[v, 2] = x[v, 2] + w * (mz * inv - x[v, 2])
+
+
+@nb.njit(cache=True, parallel=True)
+def _normal_laplace(x, start, nbr, w, vn, out):
+    """The umbrella step's component along each vertex's normal (vn, any length): the part that
+    smooths; the tangential part only slides a constrained vertex along its edge."""
+    for v in nb.prange(x.shape[0]):
+        a = start[v]
+        b = start[v + 1]
+        nn = vn[v, 0] * vn[v, 0] + vn[v, 1] * vn[v, 1] + vn[v, 2] * vn[v, 2]
+        out[v, 0] = x[v, 0]
+        out[v, 1] = x[v, 1]
+        out[v, 2] = x[v, 2]
+        if b == a or nn == 0.0:
+            continue
+        mx = 0.0
+        my = 0.0
+        mz = 0.0
+        for q in range(a, b):
+            u = nbr[q]
+            mx += x[u, 0]
+            my += x[u, 1]
+            mz += x[u, 2]
+        inv = 1.0 / (b - a)
+        s = w * ((mx * inv - x[v, 0]) * vn[v, 0] + (my * inv - x[v, 1]) * vn[v, 1]
+                 + (mz * inv - x[v, 2]) * vn[v, 2]) / nn
+        out[v, 0] += s * vn[v, 0]
+        out[v, 1] += s * vn[v, 1]
+        out[v, 2] += s * vn[v, 2]
 
 
 @nb.njit(cache=True)
@@ -206,23 +241,6 @@ def _region_sums(vol_t, regions, n_regions):
     return out
 
 
-def phase_volumes(vertices, faces, pairs, n_phases: int):
-    """Enclosed volume of every phase [m^3] and the area of every label pair [m^2] of a union mesh.
-
-    Returns
-    -------
-    vol : ndarray, shape (n_phases,)
-    area : ndarray, shape (n_phases + 1, n_phases + 1); area[a, b] for a < b (air = n_phases)
-    """
-    x = np.ascontiguousarray(vertices, dtype=np.float64)
-    faces = np.ascontiguousarray(faces, dtype=np.int64)
-    pairs = np.asarray(pairs, dtype=np.int64)
-    vol_t, area2, _ = _measures(x, faces)
-    L = n_phases + 1
-    area = np.bincount(pairs.min(axis=1) * L + pairs.max(axis=1), weights=0.5 * area2, minlength=L * L)
-    return _region_sums(vol_t, pairs, n_phases), area.reshape(L, L)
-
-
 def _neighbours(n, faces, masks):
     vstart = np.zeros(n + 1, dtype=np.int64)
     tris = np.empty(3 * faces.shape[0], dtype=np.int64)
@@ -275,8 +293,9 @@ def _volume_pressures(a, ra, rb, n_regions: int, rhs):
     return p
 
 
-def _restore(x, faces, regions, n_regions, target, rounds, max_step, tol=1e-4):
-    """Move every interface along its normal until each region encloses its target volume."""
+def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, tol=1e-4):
+    """Move every interface along its normal until each region encloses its target volume
+    (as far as ``constraints`` let it)."""
     ra, rb = regions[:, 0], regions[:, 1]
     for _ in range(rounds):
         vol_t, area2, nrm = _measures(x, faces)
@@ -292,6 +311,8 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, tol=1e-4):
         _offsets(faces, nrm, area2, dl, acc, wsum)
         # (wsum is 0 only at a vertex whose triangles are all degenerate: it stays.)
         x += np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
+        if constraints is not None:
+            constraints.apply(x)
     return x
 
 
@@ -368,7 +389,8 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
 
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float = 0.5,
-                     volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None):
+                     volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
+                     constraints=None):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
@@ -395,6 +417,9 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     target : ndarray float64, shape (n_regions,), optional
         Volume every region gets back [m^3] (required with ``regions``); default what each
         phase enclosed before smoothing.
+    constraints : GridConstraints, optional
+        Keep every vertex where it separates the same samples
+        (:func:`~mpfluids.surface.multilabel.grid_constraints` of the contour); default none.
 
     Returns
     -------
@@ -427,7 +452,19 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
                          f"and regions must be >= 0")
     start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]))
     y = np.empty_like(x)
+    if constraints is not None:
+        # Triangles oriented from the lower label to the higher: every triangle at an edge
+        # point separates the same two labels, so its normals add up.
+        up = pairs[:, 0] < pairs[:, 1]
+        ones = np.where(up, 1.0, -1.0)
     for _ in range(iterations):
-        _laplace(x, start, nbr, float(weight), y)
+        if constraints is None:
+            _laplace(x, start, nbr, float(weight), y)
+        else:
+            _, area2, nrm = _measures(x, faces)
+            vn = np.zeros_like(x)
+            _offsets(faces, nrm, area2, ones, vn, np.zeros(x.shape[0]))
+            _normal_laplace(x, start, nbr, float(weight), vn, y)
+            constraints.apply(y)
         x, y = y, x
-    return _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step))
+    return _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints)
