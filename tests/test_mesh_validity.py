@@ -10,9 +10,11 @@ kept through smoothing and volume rounds.
 Measured at this commit (``pytest -s``; self-intersecting faces of phase meshes by MeshLab):
 dam break 11,690 and 6,203 of 183,680 and 104,948 faces with free vertices (the default),
 0 and 0 kept to the grid; cylinder 17,241, 21,482 and 5,432 free, 0, 0 and 0 kept to the
-grid; the baselines 0 on both frames. Kept to the grid, the lattice interfaces are rougher:
-normal error on the droplet 22.0 deg (free: within 0.7 of symmetric's 14.9), on the wavy
-interface 11.3 deg (symmetric 15.4), so it is not yet the default.
+grid (phase volumes +0.9% and -1.4%; +4.5%, +4.2% and -3.7%); the baselines 0 on both
+frames. Kept to the grid, a vertex cannot leave its cell, so lattice terraces one cell high
+stay: normal error on the jittered-lattice droplet 12.1 deg (free vertices 6.7, symmetric
+14.9, anisotropic 17.6), on the wavy interface 10.0 deg (free 9.5, symmetric 15.4): it is
+not yet the default.
 """
 
 import numpy as np
@@ -55,12 +57,7 @@ def test_partition_kept_to_the_grid_is_valid_and_gap_free(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [
-    "dam_break_2phase",
-    # Measured +4.8%, +5.7%, -1.9%: the edge points around the triple lines stay put, and where
-    # the phases mix at the particle scale that is much of a phase's surface.
-    pytest.param("cylinder_3phase", marks=pytest.mark.xfail(strict=True, reason="phase 1 is 5.7% over its volume")),
-])
+@pytest.mark.parametrize("name", realistic.NAMES)
 def test_partition_kept_to_the_grid_keeps_each_phase_volume(name):
     fr, _, res = extraction(name, "partition", keep_to_grid=True)
     d = fr.particle_diameter

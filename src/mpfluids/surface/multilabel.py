@@ -454,14 +454,25 @@ def edge_samples(vertex_keys, shape):
 EDGE_MARGIN = 0.02
 
 
+#: Largest change of an edge parameter in one move: an edge nearly tangent to the surface
+#: would need a long slide for a small move along the normal.
+EDGE_STEP = 0.5
+
+
 @nb.njit(cache=True, parallel=True)
-def _onto_edges(x, start, edge, lo_t, hi_t, on_edge):
+def _along_edges(x, disp, start, edge, lo_t, hi_t, on_edge):
+    """Move each edge point along its edge so that it goes disp[v] along disp[v]'s direction
+    (as far as the edge's slope and ends allow)."""
     for v in nb.prange(x.shape[0]):
         if not on_edge[v]:
             continue
+        de = disp[v, 0] * edge[v, 0] + disp[v, 1] * edge[v, 1] + disp[v, 2] * edge[v, 2]
+        dd = disp[v, 0] * disp[v, 0] + disp[v, 1] * disp[v, 1] + disp[v, 2] * disp[v, 2]
         ee = edge[v, 0] * edge[v, 0] + edge[v, 1] * edge[v, 1] + edge[v, 2] * edge[v, 2]
         t = ((x[v, 0] - start[v, 0]) * edge[v, 0] + (x[v, 1] - start[v, 1]) * edge[v, 1]
              + (x[v, 2] - start[v, 2]) * edge[v, 2]) / ee
+        if de != 0.0:
+            t += min(EDGE_STEP, max(-EDGE_STEP, dd / de))
         t = min(hi_t, max(lo_t, t))
         for c in range(3):
             x[v, c] = start[v, c] + t * edge[v, c]
@@ -503,9 +514,15 @@ class GridConstraints:
     fixed: np.ndarray
     fixed_at: np.ndarray
 
-    def apply(self, x) -> None:
-        """Move every vertex of ``x`` (float64, shape (m, 3), in place) to the nearest place allowed."""
-        _onto_edges(x, self.start, self.edge, EDGE_MARGIN, 1.0 - EDGE_MARGIN, self.on_edge)
+    def move(self, x, disp) -> None:
+        """Move the vertices of ``x`` (in place) by ``disp`` (float64, shape (m, 3) [m], along the
+        surface normal) as far as allowed: each edge point slides along its edge until it has
+        gone |disp| in disp's direction (an edge at angle a to the normal slides |disp| / cos a),
+        so that a uniform offset of a surface stays uniform where the edges are oblique."""
+        _along_edges(x, disp, self.start, self.edge, EDGE_MARGIN, 1.0 - EDGE_MARGIN, self.on_edge)
+        self._dependants(x)
+
+    def _dependants(self, x):
         x[self.fixed] = self.fixed_at
         x[self.face_points] = x[self.face_edges].mean(axis=1)
         x[self.tet_points] = x[self.tet_faces].mean(axis=1)

@@ -76,8 +76,9 @@ SMOOTHING_ITERATIONS_HALF_CELL = 12
 #: Factor on F - iso in psi_k: inside the fluid (F - iso about 0.4) the air term then never
 #: undercuts phi_k - phi_j (at most about 1), so psi_b = -psi_a across every interface.
 AIR_SCALE = 4.0
-#: Most volume rounds with ``keep_to_grid``: a vertex kept on its edge moves only along it, so
-#: each round gains less (8 rounds left the cylinder frame's phases 5-8% off, 24 within 1.6-5.7%).
+#: Most volume rounds with ``keep_to_grid``: a vertex kept on its edge moves only along it and
+#: stops at its ends, so each round gains less (8 rounds left a phase of the cylinder frame
+#: 5.2% over its volume, 24 within 4.5%).
 VOLUME_ROUNDS_KEPT = 24
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
@@ -327,8 +328,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         Keep every vertex on its grid edge (:class:`~mpfluids.surface.multilabel.GridConstraints`)
         through the smoothing and the volume rounds: the meshes cannot self-intersect (free
         vertices fold thin sheets and spray that the volume step shrinks: 2-6% of the faces
-        of a splashing frame), but only the normal part of each Laplacian step acts, so
-        lattice interfaces stay rougher (tests/test_mesh_validity.py has the figures).
+        of a splashing frame), but a vertex cannot leave its cell, so the terraces of a
+        lattice stay rougher (tests/test_mesh_validity.py has the figures).
         Default False.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.

@@ -310,9 +310,11 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
         wsum = np.zeros(x.shape[0])
         _offsets(faces, nrm, area2, dl, acc, wsum)
         # (wsum is 0 only at a vertex whose triangles are all degenerate: it stays.)
-        x += np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
-        if constraints is not None:
-            constraints.apply(x)
+        disp = np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
+        if constraints is None:
+            x += disp
+        else:
+            constraints.move(x, disp)
     return x
 
 
@@ -455,16 +457,17 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     if constraints is not None:
         # Triangles oriented from the lower label to the higher: every triangle at an edge
         # point separates the same two labels, so its normals add up.
-        up = pairs[:, 0] < pairs[:, 1]
-        ones = np.where(up, 1.0, -1.0)
+        orient = np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0)
     for _ in range(iterations):
         if constraints is None:
             _laplace(x, start, nbr, float(weight), y)
+            x, y = y, x
         else:
+            # Only the normal part of the step: the tangential part would slide a vertex along
+            # its edge and move the surface with it.
             _, area2, nrm = _measures(x, faces)
             vn = np.zeros_like(x)
-            _offsets(faces, nrm, area2, ones, vn, np.zeros(x.shape[0]))
+            _offsets(faces, nrm, area2, orient, vn, np.zeros(x.shape[0]))
             _normal_laplace(x, start, nbr, float(weight), vn, y)
-            constraints.apply(y)
-        x, y = y, x
+            constraints.move(x, y - x)
     return _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints)
