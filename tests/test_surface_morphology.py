@@ -5,9 +5,9 @@ import pytest
 from scipy import ndimage, sparse
 from scipy.sparse.linalg import spsolve
 
-from mpfluids.surface import smoothing
-from mpfluids.surface.morphology import dilate_box, label_regions
-from mpfluids.surface.multilabel import KUHN_CONNECTIVITY
+from mpfluids.surface.methods.partition import smoothing
+from mpfluids.surface.methods.partition.morphology import dilate_box, label_regions
+from mpfluids.surface.methods.partition.multilabel import KUHN_CONNECTIVITY
 
 _ALONG_X_ONLY = np.zeros((3, 3, 3), dtype=bool)
 _ALONG_X_ONLY[:, 1, 1] = True  # no (0, 0, -1) offset: the run shortcut must stay off

@@ -15,7 +15,7 @@ import surface_cases as sc
 from mpfluids.metrics.defects import fluid_inside, interface_defects
 from mpfluids.metrics.interface import surface_heights
 from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
-from mpfluids.surface.partition import partition_surfaces
+from mpfluids.surface.methods.partition import partition_surfaces
 
 D, H = sc.D, sc.H
 THETA = np.radians(20.0)  # tilt of the tilted interface about the y axis
@@ -241,7 +241,7 @@ def test_bad_input_names_the_argument():
 def test_stored_half_cell_iso_is_the_calibration():
     """F is the symmetric field of all particles: its calibrated iso at cell d/2 is the stored one."""
     from mpfluids.surface.calibration import calibrate_iso
-    from mpfluids.surface.partition import ISO_HALF_CELL
+    from mpfluids.surface.methods.partition import ISO_HALF_CELL
 
     assert calibrate_iso("symmetric", cell_fraction=0.5) == pytest.approx(ISO_HALF_CELL, abs=1e-5)
 

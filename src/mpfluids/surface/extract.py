@@ -13,7 +13,7 @@ in the kernels and the field they splat:
 - ``"multiphase"``: the paper's method; the same kernels with neighbours of all phases
   (Eqs. 33 to 36) and the binary-tree signed colour field (section 6.2), surfaces at
   +eps / -eps.
-- ``"partition"``: this project's method (:mod:`mpfluids.surface.partition`): the phases
+- ``"partition"``: this project's method (:mod:`mpfluids.surface.methods.partition`): the phases
   partition the fluid, adjacent meshes share their interface vertices, the free surface
   sits where the particles' volume ends. It contours its own labels.
 
@@ -89,7 +89,7 @@ class Method:
 
 
 def _partition(x, ph, rest, p, compute_meshes):
-    from .partition import partition_surfaces  # with its multi-label and smoothing modules, only when used
+    from .methods.partition import partition_surfaces  # with its multi-label and smoothing modules, only when used
 
     return partition_surfaces(x, ph, rest, particle_diameter=p["particle_diameter"],
                               support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],

@@ -4,6 +4,8 @@
 - :mod:`.yu_turk2013`: Yu & Turk 2013, anisotropic kernels per phase (Eqs. 24 to 32).
 - :mod:`.wang2019`: Wang et al. 2019, all-phase anisotropic kernels (Eqs. 33 to 36) and the
   binary-tree signed colour field (section 6.2).
+- :mod:`.partition`: this project's method (no paper): the phases partition the fluid, with
+  its multi-label contouring, volume smoothing and morphology beside it.
 
 Each module provides ``kernels(positions, phase, p)`` (the kernel data of
 :mod:`mpfluids.surface.splat` for the resolved parameters ``p``); ``fields(grid, phase,

@@ -20,7 +20,7 @@ once keeps every interface shared.
   tiny mesh that the Laplacian collapsed needs several rounds). Moving an interface gives
   one region what it takes from the other; per piece, no volume moves between a droplet
   and the pool it is not part of.
-- **Validity.** With ``constraints`` (:class:`~mpfluids.surface.multilabel.GridConstraints`,
+- **Validity.** With ``constraints`` (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`,
   what ``partition`` passes) every Laplacian step and every volume round ends with each
   vertex put back on its grid edge, between the two samples it separates: the mesh keeps
   separating the contoured labels, so no step folds a sheet or a droplet through itself.
@@ -421,7 +421,7 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         phase enclosed before smoothing.
     constraints : GridConstraints, optional
         Keep every vertex where it separates the same samples
-        (:func:`~mpfluids.surface.multilabel.grid_constraints` of the contour); default none.
+        (:func:`~mpfluids.surface.methods.partition.multilabel.grid_constraints` of the contour); default none.
 
     Returns
     -------

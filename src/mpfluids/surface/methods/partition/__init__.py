@@ -1,5 +1,9 @@
 """The ``partition`` method: per-phase meshes that partition the fluid.
 
+Its modules: :mod:`.multilabel` (multi-label marching tetrahedra and the grid constraints of
+its vertices), :mod:`.smoothing` (the union mesh's volume-preserving smoothing),
+:mod:`.morphology` (box dilation and connected regions of the sample labels).
+
 Not in the paper; it is this project's answer to what the paper's figures ask for (no
 voids and no overlaps at the interfaces, a free surface where the particles end).
 
@@ -12,7 +16,7 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    iso is the symmetric method's calibrated value (:mod:`mpfluids.surface.calibration`:
    F is exactly that method's field of all particles as one phase), so a flat free
    surface sits half a spacing beyond the outermost centres.
-3. **Contouring.** Multi-label marching tetrahedra (:mod:`mpfluids.surface.multilabel`):
+3. **Contouring.** Multi-label marching tetrahedra (:mod:`mpfluids.surface.methods.partition.multilabel`):
    on an edge between two phases a and b, the one crossing point is the zero of
    phi_a - phi_b (linear along the edge); between a phase and air, the zero of F - iso.
    Both sides of every interface, and all three phases at a triple line, use the same
@@ -21,7 +25,7 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    once, interface vertices within their interface and triple lines along themselves,
    then every piece of every phase (the pool, each droplet: a connected volume labelled k,
    :func:`volume_pieces`) given its particles' rest volume n_c d^3 by moving each
-   interface along its normal (:mod:`mpfluids.surface.smoothing`): removes the
+   interface along its normal (:mod:`mpfluids.surface.methods.partition.smoothing`): removes the
    particle-scale noise, the lattice terraces and the tetrahedra's facets without
    shrinking, and keeps every interface shared. Per piece, so no volume moves between a
    droplet and the pool; the rest volume, not the contour's, because in splash the
@@ -53,17 +57,17 @@ import time
 import numba as nb
 import numpy as np
 
-from . import calibration
-from .colour_field import check_particles, isotropic_kernels, particle_volumes
-from .marching import Mesh
-from .narrowband import splat_narrow
+from ... import calibration
+from ...colour_field import check_particles, isotropic_kernels, particle_volumes
+from ...marching import Mesh
+from ...narrowband import splat_narrow
+from ...result import SurfaceResult
+from ...sparse import SparseField
+from ....grid import Grid, bounding_box
+from ....neighbors import nearest_points
 from .morphology import label_regions
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition
-from .result import SurfaceResult
-from .sparse import SparseField
-from ..grid import Grid, bounding_box
-from ..neighbors import nearest_points
 
 __all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
@@ -145,9 +149,9 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     fields : list of SparseField
         psi_k, positive exactly on the samples labelled k.
     vertex_keys : ndarray int64, shape (m,)
-        From :func:`~mpfluids.surface.multilabel.weld`.
+        From :func:`~mpfluids.surface.methods.partition.multilabel.weld`.
     shells : ndarray int64, shape (T, 2)
-        ``regions`` of :func:`~mpfluids.surface.smoothing.phase_pieces` (air = n_shells).
+        ``regions`` of :func:`~mpfluids.surface.methods.partition.smoothing.phase_pieces` (air = n_shells).
     shell_phase : ndarray int64, shape (n_shells,)
     vertex_shell : ndarray int64, shape (n_phases, m)
     positions : ndarray float64, shape (n, 3) [m]
@@ -155,7 +159,7 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
 
     Returns
     -------
-    regions, piece_phase, vertex_piece: as :func:`~mpfluids.surface.smoothing.phase_pieces`,
+    regions, piece_phase, vertex_piece: as :func:`~mpfluids.surface.methods.partition.smoothing.phase_pieces`,
     one piece per connected volume; particle_piece : ndarray int64, shape (n,), the piece
     holding each particle's nearest sample (or the nearest of its 26 neighbours that is of
     the particle's phase), -1 where none is.
@@ -224,7 +228,7 @@ def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, parti
     ----------
     vertices : ndarray float64, shape (m, 3) [m]
     vertex_piece : ndarray int64, shape (n_phases, m)
-        From :func:`~mpfluids.surface.smoothing.phase_pieces`.
+        From :func:`~mpfluids.surface.methods.partition.smoothing.phase_pieces`.
     n_pieces : int
     positions : ndarray float64, shape (n, 3) [m]
     phase : ndarray int, shape (n,)
@@ -317,7 +321,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         centres + d/2).
     smoothing_iterations : int >= 0, optional
         Laplacian steps on the union mesh, each phase's volume restored after them
-        (:func:`~mpfluids.surface.smoothing.smooth_partition`); 0 leaves the contour.
+        (:func:`~mpfluids.surface.methods.partition.smoothing.smooth_partition`); 0 leaves the contour.
         Default 12 (d / 2 / cell_size)^2, the same smoothing length (it grows as
         sqrt(iterations * weight) cells) at every cell size: with the default weight it damps
         wavelengths up to about 3 d (the lattice terraces) and flattens a wave of 12 d by
@@ -325,7 +329,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     smoothing_weight : float in (0, 1]
         Step size of the Laplacian steps, default 0.75.
     keep_to_grid : bool
-        Keep every vertex on its grid edge (:class:`~mpfluids.surface.multilabel.GridConstraints`)
+        Keep every vertex on its grid edge (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`)
         through the smoothing and the volume rounds: the meshes cannot self-intersect (free
         vertices fold thin sheets and spray that the volume step shrinks: 2-6% of the faces
         of a splashing frame), but a vertex cannot leave its cell, so the terraces of a
