@@ -44,7 +44,7 @@ def march_skimage(inside: np.ndarray, grid: Grid) -> Mesh:
 
 
 def naive_w(r, h):
-    """Cubic spline, support h (METHOD-NOTES "Kernel"), written out independently."""
+    """Cubic spline, support h (docs/method.md, "Kernel"), written out independently."""
     q = np.asarray(r, dtype=np.float64) / h
     k = 8.0 / (np.pi * h**3)
     return np.where(q <= 0.5, k * (6 * q**3 - 6 * q**2 + 1), np.where(q <= 1.0, 2 * k * (1 - q) ** 3, 0.0))

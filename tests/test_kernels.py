@@ -10,7 +10,7 @@ from mpfluids.lattice import site_offsets
 
 
 def twin_w(r, h):
-    """The spline as METHOD-NOTES writes it, one branch per piece, in plain Python."""
+    """The spline as docs/method.md writes it, one branch per piece, in plain Python."""
     q, k = r / h, 8.0 / (math.pi * h**3)
     if q <= 0.5:
         return k * (6 * q**3 - 6 * q**2 + 1)

@@ -73,7 +73,7 @@ def test_overlap_between_two_slabs_has_the_known_volume():
 def test_three_phases_attribute_each_gap_to_its_interface():
     # One function for the tested total and the reported one: before, the report summed the
     # pair gaps (metrics.surfaces.pair_defects) and the tests checked interface_defects' total.
-    # On the known cases (tests/surface_cases, h margin) both agreed to the bit except the
+    # On the known cases (tests/surface_cases.py, h margin) both agreed to the bit except the
     # anisotropic three-layer case: 0.7692382812500003 reported vs 0.7692382812500002 m^3 tested
     # (summation order, 1 ulp); the report now prints the tested total. Smoke profile: no change.
     g = grid()

@@ -23,7 +23,7 @@ def _nearest(x, target):
 
 
 def test_default_k_s_makes_bulk_kernels_identity_over_h():
-    """k_s sigma_1 = 1 for a fully surrounded lattice particle (METHOD-NOTES)."""
+    """k_s sigma_1 = 1 for a fully surrounded lattice particle (docs/method.md, "`anisotropic`")."""
     x = resting_lattice(12, 12, D)
     ak = anisotropic_kernels(x, np.zeros(len(x), dtype=np.int64), support_radius=H, particle_diameter=D)
     i = _nearest(x, [0.6, 0.6, 0.6])

@@ -1,4 +1,4 @@
-"""The stored iso values are what the calibration gives (METHOD-NOTES, "Iso values and fairness")."""
+"""The stored iso values are what the calibration gives (docs/method.md, "Iso values and fairness")."""
 
 import numpy as np
 import pytest

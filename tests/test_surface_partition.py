@@ -3,7 +3,7 @@
 Known answers: the interface and free-surface geometry each case is built from (flat,
 tilted, wavy, droplet, three layers), each phase's particle volume n_k d^3, a lone
 particle's volume d^3. Gap and overlap use the project's metric
-(:func:`mpfluids.metrics.interface.interface_defects`, "inside the fluid" = the symmetric
+(:func:`mpfluids.metrics.defects.interface_defects`, "inside the fluid" = the symmetric
 reconstruction of all particles, gap counted farther than h from its surface); the normal
 error compares mesh normals with the analytic interface normal, against ``symmetric``'s.
 """

@@ -8,7 +8,7 @@ from mpfluids.sph.simulate import Simulator
 
 G = 9.81
 
-# Martin & Moyce (1952), n^2 = 2 (METHOD-NOTES): T = t sqrt(2g/a), Z = front / a.
+# Martin & Moyce (1952), n^2 = 2 (docs/method.md, "Validation from outside the paper"): T = t sqrt(2g/a), Z = front / a.
 MARTIN_MOYCE = np.array([(0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134), (4.034, 4.944)])
 
 

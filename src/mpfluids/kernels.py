@@ -1,6 +1,6 @@
 """Cubic spline SPH kernel W(r, h) (paper Eq. 1's W) with compact support radius ``h``.
 
-The form SPlisHSPlasH uses (METHOD-NOTES, "Kernel"): with q = r / h and
+The form SPlisHSPlasH uses (docs/method.md, "Kernel"): with q = r / h and
 k = 8 / (pi h^3),
 
     W(q) = k (6 q^3 - 6 q^2 + 1)   for 0 <= q <= 1/2
@@ -29,7 +29,7 @@ __all__ = ["cubic_w", "cubic_dw", "cubic_pair", "kernel_value", "kernel_gradient
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def cubic_w(r: float, h: float) -> float:
-    """Kernel value W(r, h) of the cubic spline (Eq. 1's W; METHOD-NOTES, "Kernel").
+    """Kernel value W(r, h) of the cubic spline (Eq. 1's W; docs/method.md, "Kernel").
 
     Parameters
     ----------
@@ -207,7 +207,7 @@ def lattice_number_density(particle_diameter: float, support_radius: float) -> f
     """Number density delta (Eq. 7) of a particle fully surrounded by a cubic lattice.
 
     Each phase's mass is set to ``rest_density / lattice_number_density(d, h)`` so that
-    a particle at rest spacing has modified density exactly rho0 (Eq. 8; METHOD-NOTES).
+    a particle at rest spacing has modified density exactly rho0 (Eq. 8; docs/method.md, "Number density and the modified density").
 
     Parameters
     ----------

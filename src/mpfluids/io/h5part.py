@@ -166,7 +166,7 @@ def read_container(path):
 
     Returns
     -------
-    mpfluids.containers.Container or None
+    mpfluids.containers.Box, Cylinder or Goblet, or None
         None for a particle file without a ``scene`` attribute (another tool's file).
     """
     with h5py.File(path, "r") as f:

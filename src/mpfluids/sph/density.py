@@ -8,7 +8,7 @@
   negative pressures clamped to zero (the usual WCSPH choice at a free surface).
 
 The masses m_k = rho0_k / delta_lattice make a particle at rest lattice spacing have
-rho' = rho0 exactly (METHOD-NOTES).
+rho' = rho0 exactly (docs/method.md, "Number density and the modified density").
 """
 
 from __future__ import annotations

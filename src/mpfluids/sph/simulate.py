@@ -272,7 +272,7 @@ class Simulator:
             self._fail(f"speed {vmax:.4g} m/s beyond the limit {self.max_speed:g} m/s (physics.limits.max_speed)",
                        particle=int(np.argmax(self._speed2[:n])))
         sc = self.scene
-        dt = sc.cfl * self.d / (sc.speed_of_sound + vmax)  # CFL (METHOD-NOTES, "Time step")
+        dt = sc.cfl * self.d / (sc.speed_of_sound + vmax)  # CFL (docs/method.md, "Time step")
         if amax > 0:
             dt = min(dt, 0.25 * math.sqrt(self.d / amax))  # force criterion
         if self.max_kinematic_viscosity > 0:

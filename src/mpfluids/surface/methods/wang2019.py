@@ -13,7 +13,7 @@ is interpolated from those particles only. The split-off phase's region is S > +
 the remaining phases' region S < -eps. The next node recomputes S from the remaining
 phases alone, so on its own its field would spill into the phase split off before it:
 each child region is intersected with its parent's (the minimum of the two implicit
-functions, positive inside) before marching cubes (METHOD-NOTES; the paper does not
+functions, positive inside) before marching cubes (docs/method.md, "`multiphase`"; the paper does not
 spell this out). The last phase takes the remaining region of the last node.
 """
 

@@ -16,7 +16,7 @@ w_ij = 1 - (|x_i - x_j| / l)^3 inside l (Eq. 28):
 every phase (the paper's Eqs. 33 to 36), so that a particle at a liquid-liquid
 interface is an interior particle with a round kernel.
 
-Choices where the paper is loose (METHOD-NOTES, "Anisotropic kernels"): the neighbour
+Choices where the paper is loose (docs/method.md, "`anisotropic`"): the neighbour
 count N includes the particle itself; the smoothing of Eq. 24 is applied to every
 particle, isolated or not; and the default k_s is the reciprocal of sigma_1 of a fully
 surrounded particle of a cubic lattice (:func:`default_k_s`), which makes G = I/h in the
@@ -61,7 +61,7 @@ def default_k_s(particle_diameter: float, support_radius: float) -> float:
     sigma_1 is the largest eigenvalue of the weighted covariance (Eq. 26) of a particle
     of a cubic lattice of spacing ``particle_diameter`` with neighbour radius
     l = 2 ``support_radius``; by symmetry all three eigenvalues are equal. With this
-    k_s, Sigma~ = I and G = I/h in the bulk (METHOD-NOTES: "k_s sigma_1 is about 1").
+    k_s, Sigma~ = I and G = I/h in the bulk (docs/method.md, "`anisotropic`": k_s sigma_1 about 1).
 
     For h = 2d this gives k_s d^2 = 0.4151 (k_s = 41.51 m^-2 at d = 0.1 m).
     """
