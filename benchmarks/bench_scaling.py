@@ -56,7 +56,8 @@ def one(n_total: int, steps: int, extract: bool, threads: int) -> dict:
     import numpy as np
 
     from bench_sph import our_scene, step_times
-    from mpfluids.sph.simulate import Simulator, set_threads
+    from mpfluids.parallel import set_threads
+    from mpfluids.sph.simulate import Simulator
 
     set_threads(threads)
     warm = Simulator(our_scene(2000, 0.5))  # compile / load caches, outside the measurement

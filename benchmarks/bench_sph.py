@@ -167,7 +167,7 @@ def main(argv=None):
     ap.add_argument("--ours-only", action="store_true", help=argparse.SUPPRESS)  # the child of run_ours_process
     ap.add_argument("--out", type=Path, default=HERE / "results" / "sph.json")
     a = ap.parse_args(argv)
-    from mpfluids.sph.simulate import set_threads
+    from mpfluids.parallel import set_threads
 
     set_threads(a.threads)
     if a.ours_only:

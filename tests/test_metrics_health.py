@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from mpfluids.containers import Box
-from mpfluids.io.h5part import ParticleFrame
+from mpfluids.io.frame import ParticleFrame
 from mpfluids.lattice import lattice_indices, lattice_sites
 from mpfluids.metrics.density_contrast import contrast_summary, density_profile
 from mpfluids.metrics.health import (SPRAY_NEIGHBOURS, density_error, frame_health, kinetic_energy,

@@ -4,7 +4,8 @@ import h5py
 import numpy as np
 import pytest
 
-from mpfluids.io.h5part import ParticleFileError, read_frame
+from mpfluids.io.frame import ParticleFileError
+from mpfluids.io.h5part import read_frame
 
 
 def write(path, n=50, attrs=None, **datasets):

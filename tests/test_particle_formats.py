@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mpfluids.io.h5part import ParticleFileError
+from mpfluids.io.frame import ParticleFileError
 from mpfluids.io.particles import (PhaseSource, build_frame, common_frames, expand_pattern, from_z_up,
                                    parse_frames, parse_phase_source, read_bgeo, read_particles, read_ply_points,
                                    read_vtk_legacy, read_vtk_xml, select_frames, support_radius_from, to_z_up)

@@ -150,7 +150,7 @@ def test_resume_without_checkpoint_starts_from_zero(tmp_path, capsys):
 def test_set_threads_caps_at_numba_threads():
     import numba
 
-    from mpfluids.sph.simulate import set_threads
+    from mpfluids.parallel import set_threads
 
     before = numba.get_num_threads()
     try:

@@ -13,7 +13,8 @@ __all__ = ["main"]
 def _cmd_simulate(args) -> int:
     from .pipeline.simulate import simulate_to_file
     from .scene import SceneError, load_scene
-    from .sph.simulate import SimulationError, set_threads
+    from .parallel import set_threads
+    from .sph.simulate import SimulationError
 
     threads = set_threads(args.threads or None)
     overrides = {}
@@ -78,7 +79,7 @@ def _extraction_dir(meshes, *, particles=None, frame=None):
 
 
 def _cmd_measure(args) -> int:
-    from .io.h5part import ParticleFileError
+    from .io.frame import ParticleFileError
 
     try:
         view, frame = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
@@ -93,7 +94,8 @@ def _measure_dir(args, meshes, frame) -> int:
     import numpy as np
 
     from .io.fields import load_fields
-    from .io.h5part import ParticleFileError, frame_times
+    from .io.frame import ParticleFileError
+    from .io.h5part import frame_times
     from .metrics.params import MeasureParams
     from .pipeline.measure import measure_frame_files
 
@@ -137,7 +139,7 @@ def _measure_dir(args, meshes, frame) -> int:
 
 
 def _cmd_render(args) -> int:
-    from .io.h5part import ParticleFileError
+    from .io.frame import ParticleFileError
     from .pipeline.render import render_extraction
 
     try:

@@ -1,6 +1,6 @@
 """Adapter: two-layer lattice -> standard vs modified density profile (Figure 2)."""
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.measure import write_density_contrast
 
 sm = snakemake  # noqa: F821

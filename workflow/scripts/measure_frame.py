@@ -1,6 +1,6 @@
 """Adapter: one extraction directory + its frame -> measures JSON and cut-away labels."""
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.measure import measure_frame_files
 
 sm = snakemake  # noqa: F821

@@ -1,6 +1,6 @@
 """Adapter: H5Part frames -> health table (every frame: density error, lost, separation, spray)."""
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.measure import write_health
 
 sm = snakemake  # noqa: F821

@@ -1,6 +1,6 @@
 """Adapter: flat lattice + realistic frame -> the baselines' gap and overlap against iso."""
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.measure import write_iso_sweep
 
 sm = snakemake  # noqa: F821

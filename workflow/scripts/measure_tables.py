@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.measure import combine
 
 sm = snakemake  # noqa: F821

@@ -1,6 +1,6 @@
 """Adapter: metrics tables -> matplotlib plots."""
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.render import render_plots
 
 sm = snakemake  # noqa: F821

@@ -6,7 +6,7 @@ sm = snakemake  # noqa: F821
 # Mesa's software rasteriser starts its own threads: as many as the rule was given.
 os.environ["LP_NUM_THREADS"] = str(sm.threads)
 
-from mpfluids.pipeline import set_threads  # noqa: E402
+from mpfluids.parallel import set_threads  # noqa: E402
 from mpfluids.pipeline.render import render_scene_figure  # noqa: E402
 
 set_threads(sm.threads)

@@ -1,6 +1,6 @@
 """Adapter: a scene's cut-away labels -> the sections figure."""
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.render import render_sections_figure
 
 sm = snakemake  # noqa: F821

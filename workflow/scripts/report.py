@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from mpfluids.pipeline import set_threads
+from mpfluids.parallel import set_threads
 from mpfluids.pipeline.plan import Plan
 from mpfluids.pipeline.report import build_report
 

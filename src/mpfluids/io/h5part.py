@@ -31,7 +31,7 @@ from ..containers import make_container
 from .atomic import atomic_file
 from .frame import ParticleFileError, ParticleFrame
 
-__all__ = ["ParticleFrame", "ParticleFileError", "FrameWriter", "read_frame", "frame_count", "frame_times",
+__all__ = ["FrameWriter", "read_frame", "frame_count", "frame_times",
            "read_boundary", "read_container"]
 
 _STEP = re.compile(r"^Step#(\d+)$")

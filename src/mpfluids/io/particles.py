@@ -17,7 +17,7 @@ Readers (no dependency beyond numpy and the standard library):
 Every reader returns a :class:`ParticleData` (positions and named per-particle arrays).
 :func:`expand_pattern` turns ``dir/ParticleData_heavy_{}.vtk`` into the numbered files it
 matches; :func:`build_frame` joins one file per phase into one multiphase
-:class:`~mpfluids.io.h5part.ParticleFrame`.
+:class:`~mpfluids.io.frame.ParticleFrame`.
 
 Axes: ``up="y"`` (SPlisHSPlasH, Blender's import default for y-up files) turns the input
 into the z-up frame of the rest of the project by the rotation of +90 degrees about x,
@@ -863,7 +863,7 @@ def build_frame(sources, frame_number: int, *, particle_radius: float | None = N
                 particle_diameter: float | None = None, support_radius: float | None = None,
                 smoothing_length: float | None = None, rest_density: dict | None = None, up: str = "z",
                 frame_interval: float | None = None) -> ParticleFrame:
-    """One multiphase :class:`~mpfluids.io.h5part.ParticleFrame` from one file per phase.
+    """One multiphase :class:`~mpfluids.io.frame.ParticleFrame` from one file per phase.
 
     Parameters
     ----------

@@ -38,7 +38,7 @@ from ..grid import Grid
 from ..surface import (Mesh, column_crossings, default_iso, march, mesh_area, mesh_volume, particle_volumes,
                        symmetric_colour_field)
 
-__all__ = ["SUBSAMPLES", "LABEL_OUTSIDE", "LABEL_GAP", "LABEL_OVERLAP", "LABEL_FREE_SHELL", "pair_label",
+__all__ = ["SUBSAMPLES", "LABEL_GAP", "LABEL_OVERLAP", "LABEL_FREE_SHELL", "pair_label",
            "fluid_inside", "phase_colour_fields", "reference_interface_areas", "deep_region", "InterfaceDefects",
            "interface_defects", "interface_area_from_meshes", "free_surface_displacement", "phase_volumes",
            "section_labels"]
@@ -48,7 +48,6 @@ __all__ = ["SUBSAMPLES", "LABEL_OUTSIDE", "LABEL_GAP", "LABEL_OVERLAP", "LABEL_F
 SUBSAMPLES = 4
 
 #: Cross-section labels: 0 outside, 1..n phases (k + 1), then these codes.
-LABEL_OUTSIDE = 0
 LABEL_GAP = 250
 LABEL_OVERLAP = 251
 LABEL_FREE_SHELL = 252  # unclaimed samples inside the fluid but within the free-surface margin

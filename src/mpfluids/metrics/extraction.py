@@ -32,7 +32,7 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
 
     Parameters
     ----------
-    frame : mpfluids.io.h5part.ParticleFrame
+    frame : mpfluids.io.frame.ParticleFrame
         The particles extracted (positions (n, 3) [m], phase (n,), rest_density
         (n_phases,) [kg/m^3], particle_diameter and support_radius [m], phase_names, time [s]).
     inside : ndarray, shape (n_phases, nx, ny, nz)

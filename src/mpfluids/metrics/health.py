@@ -102,7 +102,7 @@ def drop_lost_particles(frame, container):
 
     Parameters
     ----------
-    frame : mpfluids.io.h5part.ParticleFrame
+    frame : mpfluids.io.frame.ParticleFrame
     container : object with ``contains(points, tol=)`` and ``bounds()``
 
     Returns
@@ -287,7 +287,7 @@ def frame_health(frame, container, mass) -> list:
 
     Parameters
     ----------
-    frame : mpfluids.io.h5part.ParticleFrame
+    frame : mpfluids.io.frame.ParticleFrame
         Positions (n, 3) [m], phase (n,), velocities (n, 3) [m/s] and density (n,)
         [kg/m^3] (either may be None), rest_density (n_phases,) [kg/m^3].
     container : object with ``contains(points, tol=)``

@@ -6,7 +6,3 @@ call the same function, so they write the same bits.
 """
 
 from __future__ import annotations
-
-from ..parallel import set_threads, start_numba_target
-
-__all__ = ["set_threads", "start_numba_target"]

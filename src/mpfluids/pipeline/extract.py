@@ -40,7 +40,7 @@ def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None
 
     Parameters
     ----------
-    frame : mpfluids.io.h5part.ParticleFrame
+    frame : mpfluids.io.frame.ParticleFrame
         Positions [m], phase indices, rest densities [kg/m^3], particle diameter and
         support radius [m].
     method : str

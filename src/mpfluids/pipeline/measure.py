@@ -51,7 +51,7 @@ def particle_masses(h5path, frame) -> np.ndarray:
     Parameters
     ----------
     h5path : path-like
-    frame : mpfluids.io.h5part.ParticleFrame
+    frame : mpfluids.io.frame.ParticleFrame
         A frame of that file (rest densities, d and h).
 
     Returns
@@ -79,7 +79,7 @@ def read_frame_inside(h5path, frame: int):
 
     Returns
     -------
-    frame : mpfluids.io.h5part.ParticleFrame
+    frame : mpfluids.io.frame.ParticleFrame
     n_lost : int
         Particles left out (:func:`mpfluids.metrics.health.drop_lost_particles`); 0 without a scene.
     container : container or None

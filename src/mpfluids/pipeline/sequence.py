@@ -1,7 +1,7 @@
 """Stage ``extract`` over a sequence: particle frames in, one mesh file per phase and frame out.
 
 :func:`extract_sequence` is what ``mpfluids extract`` runs over many frames: for each
-selected frame number it builds the :class:`~mpfluids.io.h5part.ParticleFrame` (from an
+selected frame number it builds the :class:`~mpfluids.io.frame.ParticleFrame` (from an
 H5Part file, :class:`H5PartFrames`, or from one file per phase, :class:`PatternFrames`),
 extracts every phase's surface with :func:`mpfluids.pipeline.extract.surfaces_of_frame`,
 optionally smooths, decimates, computes normals and interpolates particle attributes, and

@@ -21,7 +21,7 @@ import pyvista as pv
 from ..containers import Cylinder, Goblet
 from ..surface import Mesh
 
-__all__ = ["SceneView", "scene_view", "scene_camera", "container_mesh", "PanelRenderer", "render_panel"]
+__all__ = ["SceneView", "scene_view", "container_mesh", "PanelRenderer", "render_panel"]
 
 #: Viewing direction (from the focal point towards the camera, before normalising) per
 #: container kind: the box from the front-left and above (both columns, the floor and the
@@ -213,22 +213,6 @@ def scene_view(container=None, *, lower=None, upper=None, include=None, height: 
     camera = [tuple(focal + dist * direction), tuple(focal), (0.0, 0.0, 1.0)]
     return SceneView(camera=camera, view_angle=_VIEW_ANGLE, window_size=tuple(int(v) for v in window_size),
                      kind=kind, lower=lower, upper=upper, glass=glass)
-
-
-def scene_camera(lower, upper) -> list:
-    """Camera framing a box container's bounds from the front (-y), above and to the left.
-
-    Parameters
-    ----------
-    lower, upper : array_like, shape (3,)
-        Container bounds [m].
-
-    Returns
-    -------
-    list
-        [position, focal point, view up], each a 3-tuple [m] (view up: unit vector).
-    """
-    return scene_view(lower=lower, upper=upper).camera
 
 
 def _polydata(mesh: Mesh) -> pv.PolyData:

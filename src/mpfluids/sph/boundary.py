@@ -185,20 +185,17 @@ def build_boundary(container, grid: CellGrid, *, particle_diameter: float, suppo
 
 
 @nb.njit(cache=True, parallel=True)
-def _keep_in_box(n, x, v, lo, hi, closed, clearance):
+def _keep_in_box(n, x, v, lo, hi, closed):
     for i in nb.prange(n):
         for c in range(3):
-            a = lo[c] + clearance
-            if x[i, c] < a:
-                x[i, c] = a
+            if x[i, c] < lo[c]:
+                x[i, c] = lo[c]
                 if v[i, c] < 0.0:
                     v[i, c] = 0.0
-            if c < 2 or closed:
-                b = hi[c] - clearance
-                if x[i, c] > b:
-                    x[i, c] = b
-                    if v[i, c] > 0.0:
-                        v[i, c] = 0.0
+            if (c < 2 or closed) and x[i, c] > hi[c]:
+                x[i, c] = hi[c]
+                if v[i, c] > 0.0:
+                    v[i, c] = 0.0
 
 
 @nb.njit(cache=True, inline="always")
@@ -219,18 +216,17 @@ def _pull_in_radially(x, v, i, cx, cy, r_max):
 
 
 @nb.njit(cache=True, parallel=True)
-def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed, clearance):
-    r_max = radius - clearance
+def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed):
     for i in nb.prange(n):
-        if x[i, 2] < bottom + clearance:
-            x[i, 2] = bottom + clearance
+        if x[i, 2] < bottom:
+            x[i, 2] = bottom
             if v[i, 2] < 0.0:
                 v[i, 2] = 0.0
-        if closed and x[i, 2] > top - clearance:
-            x[i, 2] = top - clearance
+        if closed and x[i, 2] > top:
+            x[i, 2] = top
             if v[i, 2] > 0.0:
                 v[i, 2] = 0.0
-        _pull_in_radially(x, v, i, cx, cy, r_max)
+        _pull_in_radially(x, v, i, cx, cy, radius)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -308,12 +304,11 @@ def keep_inside(container, n: int, x: np.ndarray, v: np.ndarray, *, particle_dia
         raise ValueError(f"x and v must be C-contiguous float64 (cap, 3) arrays and 0 <= n <= cap; got "
                          f"{x.dtype} {x.shape}, {v.dtype} {v.shape}, n = {n}")
     d = float(particle_diameter)
-    clearance = 0.0
     if isinstance(container, Box):
-        _keep_in_box(n, x, v, container.lower, container.upper, container.closed, clearance)
+        _keep_in_box(n, x, v, container.lower, container.upper, container.closed)
     elif isinstance(container, Cylinder):
         _keep_in_cylinder(n, x, v, container.center[0], container.center[1], container.radius, container.bottom,
-                          container.bottom + container.height, container.closed, clearance)
+                          container.bottom + container.height, container.closed)
     elif isinstance(container, Goblet):
         _keep_in_goblet(n, x, v, container.center[0], container.center[1],
                         np.ascontiguousarray(container.profile[:, 0]), np.ascontiguousarray(container.profile[:, 1]),

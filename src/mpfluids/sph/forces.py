@@ -122,7 +122,7 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal,
 
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
-def _force_pass(n, x, v, phase, volume, density, pressure, bgrad, nbr, nbr_count, pair_g, bx, bfriction, bstart, bcand, h, mass, dyn_viscosity, delta_lattice, modified, no_slip, sigma, normal, nhat, curvature, gravity,
+def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g, bx, bfriction, bstart, bcand, h, mass, dyn_viscosity, delta_lattice, modified, no_slip, sigma, normal, nhat, curvature, gravity,
                 accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
 
@@ -322,7 +322,7 @@ def accelerations(positions, velocities, phase, rest_density, kinematic_viscosit
         _normal_pass(n, xs, st["volume"], colour, nbr, cnt, pg, st["mixed"], h, normal, nhat)
     a = np.empty((n, 3))
     none = np.zeros(0, np.int32)
-    _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["density"], st["pressure"], st["bgrad"], nbr, cnt, pg,
+    _force_pass(n, xs, v[st["order"]], ps, st["volume"], st["pressure"], st["bgrad"], nbr, cnt, pg,
                 np.zeros((0, 3)), np.zeros(0), np.zeros(n + 1, np.int64), none, h, st["mass"], rho0 * nu,
                 st["delta_lattice"], modified, False, sigma, normal, nhat, curvature, g, a)
     acc, p = np.empty_like(a), np.empty(n)

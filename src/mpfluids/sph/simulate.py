@@ -26,7 +26,6 @@ import numpy as np
 
 from .. import __version__
 from ..kernels import lattice_number_density
-from ..parallel import set_threads  # noqa: F401  (re-exported: the simulator's thread count)
 from ..neighbors import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
@@ -36,7 +35,7 @@ from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _square
 from .initial import fluid_particles
 from .verlet import REACH, SKIN, CandidateLists, boundary_near
 
-__all__ = ["Simulator", "SimulationError", "RunStats", "set_threads"]
+__all__ = ["Simulator", "SimulationError", "RunStats"]
 
 
 #: Initial width of the per-particle neighbour list (int32 index and float32 dW/dr / r:
@@ -255,7 +254,7 @@ class Simulator:
             _colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self._mixed, self.h, self.colour)
             _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self._pair_g, self._mixed,
                          self.h, self.normal, self.nhat)
-        _force_pass(n, self.x, self.v, self.phase, self.volume, self.density, self.pressure, self._bgrad,
+        _force_pass(n, self.x, self.v, self.phase, self.volume, self.pressure, self._bgrad,
                     self._nbr, self._nbr_count, self._pair_g, b.positions, b.friction_volumes, lists.boundary_start,
                     lists.boundary, self.h, self.mass, self.dyn_viscosity, self.delta_lattice, self.modified,
                     self.no_slip, sigma if self.tension else 0.0,
