@@ -66,10 +66,10 @@ def test_add_parser_registers_extract_with_every_parameter():
     args = build_parser().parse_args(["extract", "a=x_{}.vtk", "b=y_{}.vtk", "--out", "o", "--frames", "2:8:2",
                                       "--particle-radius", "0.05", "--smoothing-length", "2.5", "--rest-density",
                                       "a=1000", "--rest-density", "b=500", "--up", "y", "--format", "vtp",
-                                      "--normals", "--attributes", "velocity,density", "--smooth", "5",
+                                      "--normals", "--attributes", "velocity,density", "--taubin", "5",
                                       "--decimate", "0.5", "--usd", "s.usda", "--fields"])
     assert (args.inputs, args.method, args.frames, args.particle_radius, args.smoothing_length, args.rest_density,
-            args.up, args.format, args.normals, args.attributes, args.smooth, args.decimate, str(args.usd),
+            args.up, args.format, args.normals, args.attributes, args.taubin, args.decimate, str(args.usd),
             args.fields) == (["a=x_{}.vtk", "b=y_{}.vtk"], "partition", "2:8:2", 0.05, 2.5, ["a=1000", "b=500"], "y",
                              "vtp", True, "velocity,density", 5, 0.5, "s.usda", True)
 

@@ -59,7 +59,7 @@ def test_render_an_extraction_to_a_png(tmp_path, foreign, capsys):
     meshes = tmp_path / "r"
     assert main(["extract", str(foreign), "--method", "multiphase", "--out", str(meshes)]) == 0
     png = tmp_path / "r.png"
-    assert main(["render", str(meshes), "--out", str(png), "--size", "320", "240", "--frames", str(foreign)]) == 0
+    assert main(["render", str(meshes), "--out", str(png), "--size", "320", "240", "--particles", str(foreign)]) == 0
     img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
     assert img.shape == (240, 320, 3)
     # The two phases show in two different colours against the white background.

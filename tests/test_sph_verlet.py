@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from mpfluids.neighbors import neighbor_pairs
+from mpfluids.neighbours import neighbour_pairs
 from mpfluids.scene import scene_from_dict
 from mpfluids.sph.density import densities_both
 from mpfluids.sph.simulate import Simulator
@@ -28,7 +28,7 @@ def test_lists_hold_every_neighbour_and_the_densities_of_a_fresh_search():
     sim.prepare()
     assert sim.stats.list_builds >= 2
     n, x = sim.n, sim.x[:sim.n]
-    offsets, nbrs = neighbor_pairs(x, sim.h * (1 - 1e-12))  # r < h (W(h) = 0)
+    offsets, nbrs = neighbour_pairs(x, sim.h * (1 - 1e-12))  # r < h (W(h) = 0)
     counts = sim._nbr_count[:n]
     assert np.array_equal(np.diff(offsets), counts)
     for i in range(n):
@@ -57,7 +57,7 @@ def test_a_rebuild_comes_when_a_particle_moved_half_the_skin():
 
 def test_blocked_candidate_search_equals_its_cell_by_cell_twin():
     """The gathered-block search gives the naive search's lists exactly, also when its buffers must widen."""
-    from mpfluids.neighbors import CellGrid, assign_cells, counting_sort
+    from mpfluids.neighbours import CellGrid, assign_cells, counting_sort
     from mpfluids.sph import verlet
 
     rng = np.random.default_rng(7)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mpfluids.metrics.interface import surface_heights
+from surface_heights import surface_heights
 from mpfluids.surface import extract_surfaces, iso
 from mpfluids.surface.calibration import ISO_ANISOTROPIC, ISO_FLOOR, ISO_SYMMETRIC, calibrate_iso, resting_lattice
 

@@ -10,7 +10,7 @@ import pytest
 
 import surface_cases as sc
 from mpfluids.metrics.defects import fluid_inside, interface_area_from_meshes, interface_defects, phase_volumes
-from mpfluids.metrics.interface import surface_heights
+from surface_heights import surface_heights
 from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.marching import march
 

@@ -13,7 +13,7 @@ import pytest
 
 import surface_cases as sc
 from mpfluids.metrics.defects import fluid_inside, interface_defects
-from mpfluids.metrics.interface import surface_heights
+from surface_heights import surface_heights
 from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.methods.partition import partition_surfaces
 

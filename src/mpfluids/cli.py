@@ -82,7 +82,7 @@ def _cmd_measure(args) -> int:
     from .io.frame import ParticleFileError
 
     try:
-        view, frame = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
+        view, frame = _extraction_dir(args.meshes, particles=args.particles, frame=args.frame)
         with view as d:
             return _measure_dir(args, d, frame)
     except (OSError, ParticleFileError, ValueError) as exc:
@@ -109,9 +109,9 @@ def _measure_dir(args, meshes, frame) -> int:
         print(f"mpfluids measure: error: {fields} not found (run `mpfluids extract ... --fields`)", file=sys.stderr)
         return 2
     try:
-        times = frame_times(args.frames)
+        times = frame_times(args.particles)
     except (OSError, ParticleFileError) as exc:
-        print(f"mpfluids measure: error: {args.frames}: {exc}", file=sys.stderr)
+        print(f"mpfluids measure: error: {args.particles}: {exc}", file=sys.stderr)
         return 2
     _, _, meta = load_fields(fields)
     if frame is None:  # the frame the meshes were extracted from
@@ -119,20 +119,20 @@ def _measure_dir(args, meshes, frame) -> int:
     elif frame < 0:
         frame += len(times)
     if not 0 <= frame < len(times):
-        print(f"mpfluids measure: error: --frame {args.frame}: {args.frames} has frames 0 to {len(times) - 1}",
+        print(f"mpfluids measure: error: --frame {args.frame}: {args.particles} has frames 0 to {len(times) - 1}",
               file=sys.stderr)
         return 2
     out = Path(args.out)
     section = Path(args.section) if args.section else out.with_suffix(".section.npz")
     try:
-        doc = measure_frame_files(args.frames, meshes, out, section, scene=args.scene or Path(args.frames).stem,
+        doc = measure_frame_files(args.particles, meshes, out, section, scene=args.scene or Path(args.particles).stem,
                                   method=meta["method"], frame=frame,
                                   params=params)
     except (ParticleFileError, ValueError) as exc:
         print(f"mpfluids measure: error: {exc}", file=sys.stderr)
         return 2
     s = doc["surface"]
-    print(f"{args.frames} frame {frame}, method {meta['method']}: gap {s['gap_thickness_d']:.3g} d, overlap "
+    print(f"{args.particles} frame {frame}, method {meta['method']}: gap {s['gap_thickness_d']:.3g} d, overlap "
           f"{s['overlap_thickness_d']:.3g} d, free surface {s['free_surface_median_d']:+.3g} d, normal noise "
           f"{s['normal_noise_deg']:.3g} deg -> {out} (per pair and per phase inside), {section}")
     return 0
@@ -143,9 +143,9 @@ def _cmd_render(args) -> int:
     from .pipeline.render import render_extraction
 
     try:
-        view, _ = _extraction_dir(args.meshes, particles=args.frames, frame=args.frame)
+        view, _ = _extraction_dir(args.meshes, particles=args.particles, frame=args.frame)
         with view as d:
-            n = render_extraction(d, args.out, frames=args.frames, window_size=tuple(args.size), title=args.title)
+            n = render_extraction(d, args.out, frames=args.particles, window_size=tuple(args.size), title=args.title)
     except (OSError, ParticleFileError, ValueError) as exc:
         print(f"mpfluids render: error: {exc}", file=sys.stderr)
         return 2
@@ -258,7 +258,7 @@ def _cmd_extract(args) -> int:
             warnings.simplefilter("always")
             summary = extract_sequence(frames, args.out, method=args.method, params=params, container=container,
                                        selection=selection, fmt=args.format, normals=args.normals,
-                                       attributes=attributes, smooth_iterations=args.smooth,
+                                       attributes=attributes, smooth_iterations=args.taubin,
                                        decimate=args.decimate, usd=args.usd, fields=args.fields,
                                        progress=not args.quiet, jobs=args.jobs)
         for w in caught:
@@ -335,8 +335,8 @@ def _add_extract(sub):
     out.add_argument("--attributes", default=None, metavar="NAMES",
                      help=f"comma-separated particle quantities interpolated onto the vertices (SPH): "
                           f"{', '.join(ATTRIBUTES)} (not in OBJ)")
-    out.add_argument("--smooth", type=int, default=0, metavar="N",
-                     help="N iterations of volume-preserving Taubin smoothing (default: 0, off)")
+    out.add_argument("--taubin", type=int, default=0, metavar="N",
+                     help="N iterations of volume-preserving Taubin smoothing of every mesh (default: 0, off)")
     out.add_argument("--decimate", type=float, default=None, metavar="R",
                      help="remove the fraction R in (0, 1) of the triangles (default: off)")
     out.add_argument("--usd", type=Path, default=None, metavar="FILE",
@@ -381,7 +381,7 @@ def _add_measure(sub):
                                    "`mpfluids extract --fields`) against its particle frame: gap and overlap "
                                    "thickness per phase pair [d], free-surface offset [d], phase volumes, normal noise. "
                                    "Writes JSON and a cut-away section (labels on the y mid-plane, .npz).")
-    m.add_argument("frames", metavar="FRAMES.h5", help="the H5Part particle file the meshes came from")
+    m.add_argument("particles", metavar="FRAMES.h5", help="the H5Part particle file the meshes came from")
     m.add_argument("meshes", metavar="DIR", help="extraction directory: the workflow's (phase_<k>.ply, fields.npz) or "
                                                  "`mpfluids extract --fields` output (<phase>_<K:04d>.ply, "
                                                  "fields_<K:04d>.npz; frame K = --frame, default its last frame)")
@@ -405,7 +405,7 @@ def _add_render(sub):
     r.add_argument("--frame", type=int, default=None, metavar="K",
                    help="frame K of an `mpfluids extract` output (default: its last frame)")
     r.add_argument("--out", required=True, help="PNG file")
-    r.add_argument("--frames", metavar="FRAMES.h5", help="the particle file: phase colours and container")
+    r.add_argument("--particles", metavar="FRAMES.h5", help="the particle file: phase colours and container")
     r.add_argument("--size", type=int, nargs=2, default=[960, 720], metavar=("W", "H"), help="pixels")
     r.add_argument("--title", help="text in the image's corner")
     r.set_defaults(func=_cmd_render)

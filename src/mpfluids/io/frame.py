@@ -30,7 +30,7 @@ class ParticleFrame:
     particle_diameter, support_radius : float [m]
     time : float [s]
     phase_names : list of str
-    phase_colors : ndarray, shape (n_phases, 3), RGB in [0, 1]
+    phase_colours : ndarray, shape (n_phases, 3), RGB in [0, 1]
     velocities, density, pressure : ndarray or None (absent in foreign particle files)
     """
 
@@ -41,7 +41,7 @@ class ParticleFrame:
     support_radius: float
     time: float = 0.0
     phase_names: list | None = None
-    phase_colors: np.ndarray | None = None
+    phase_colours: np.ndarray | None = None
     velocities: np.ndarray | None = None
     density: np.ndarray | None = None
     pressure: np.ndarray | None = None

@@ -133,8 +133,8 @@ def read_frame(path, frame: int | None = None) -> ParticleFrame:
         names = f.attrs.get("phase_names")
         names = [n.decode() if isinstance(n, bytes) else str(n) for n in names] if names is not None else \
             [f"phase_{k}" for k in range(rest.shape[0])]
-        colors = f.attrs.get("phase_colors")
-        colors = np.asarray(colors, dtype=np.float64) if colors is not None else None
+        colours = f.attrs.get("phase_colors")
+        colours = np.asarray(colours, dtype=np.float64) if colours is not None else None
 
         def opt(*keys):
             if all(k in g for k in keys):
@@ -147,7 +147,7 @@ def read_frame(path, frame: int | None = None) -> ParticleFrame:
             particle_diameter=float(f.attrs["particle_diameter"]),
             support_radius=float(f.attrs["support_radius"]),
             time=float(g.attrs.get("TimeValue", 0.0)),
-            phase_names=names, phase_colors=colors,
+            phase_names=names, phase_colours=colours,
             velocities=opt("vx", "vy", "vz"), density=opt("density"), pressure=opt("pressure"), ids=opt("id"),
         )
 

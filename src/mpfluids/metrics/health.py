@@ -37,7 +37,7 @@ from dataclasses import replace
 import numba as nb
 import numpy as np
 
-from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
+from ..neighbours import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 
 __all__ = ["SPRAY_NEIGHBOURS", "density_error", "particles_lost", "drop_lost_particles", "kinetic_energy",
            "wrong_order_fraction", "phase_mean_heights", "neighbour_counts", "spray_fraction", "frame_health",

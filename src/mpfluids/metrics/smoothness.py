@@ -20,7 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..neighbors import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
+from ..neighbours import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 from ..surface import Mesh
 
 __all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms"]

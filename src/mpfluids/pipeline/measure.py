@@ -167,7 +167,7 @@ def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: st
                phases=[{**key, "time": fr.time, **r} for r in m["phases"]])
     with atomic_file(out_json) as tmp:
         Path(tmp).write_text(json.dumps(_clean(doc), indent=1))
-    colours = fr.phase_colors if fr.phase_colors is not None else np.full((fr.n_phases, 3), 0.5)
+    colours = fr.phase_colours if fr.phase_colours is not None else np.full((fr.n_phases, 3), 0.5)
     with atomic_file(out_section) as tmp:
         np.savez_compressed(tmp, labels=labels, extent=np.asarray(extent), y=np.float64(y_mid),
                             colors=np.asarray(colours), names=np.asarray(fr.phase_names), time=np.float64(fr.time))

@@ -117,7 +117,7 @@ def render_extraction(extract_dir, out_png, *, frames=None, window_size=(640, 48
     colours = container = None
     include = np.zeros((0, 3))
     if frames is not None:
-        colours = read_frame(frames, 0).phase_colors
+        colours = read_frame(frames, 0).phase_colours
         container = read_container(frames)
         include = _emitter_points(frames)
     lower = upper = None
@@ -166,7 +166,7 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
         ``out_png``.
     """
     first = read_frame(h5path, 0)
-    colours = _phase_colours(first.n_phases, first.phase_colors)
+    colours = _phase_colours(first.n_phases, first.phase_colours)
     names = first.phase_names or [f"phase {k}" for k in range(first.n_phases)]
     densities = first.rest_density
     times = frame_times(h5path)

@@ -235,7 +235,7 @@ def _stamp(method: str, vertex_data: bool) -> Path | None:
 
 def _kernel_sources() -> list:
     root = Path(__file__).resolve().parents[1]
-    return [root / "kernels.py", root / "neighbors.py", root / "grid.py", *sorted((root / "surface").glob("*.py"))]
+    return [root / "kernels.py", root / "neighbours.py", root / "grid.py", *sorted((root / "surface").glob("*.py"))]
 
 
 def kernels_cached(*, method: str, vertex_data: bool = False) -> bool:

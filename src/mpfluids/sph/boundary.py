@@ -34,7 +34,7 @@ import numpy as np
 from ..kernels import lattice_kernel_sum, lattice_number_density
 from ..lattice import site_offsets
 from ..containers import Box, Cylinder, Goblet
-from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from ..neighbours import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 
 __all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside", "BOX_FACES"]
 

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_pair, lattice_number_density
-from ..neighbors import CellGrid, assign_cells, counting_sort, offset
+from ..neighbours import CellGrid, assign_cells, counting_sort, offset
 from .verlet import REACH, CandidateLists, boundary_near
 
 __all__ = ["densities_both"]

@@ -29,7 +29,7 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_dw, cubic_w
-from ..neighbors import offset
+from ..neighbours import offset
 from .density import PAIR_FASTMATH, _check_particles, _sorted_densities
 
 __all__ = ["accelerations"]

@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import __version__
 from ..kernels import lattice_number_density
-from ..neighbors import CellGrid, assign_cells, counting_sort
+from ..neighbours import CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
 from .density import _density_pass

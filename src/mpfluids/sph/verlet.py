@@ -21,7 +21,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..neighbors import CellGrid, cells_near_points, neighbour_row, offset, point_cell, row_count
+from ..neighbours import CellGrid, cells_near_points, neighbour_row, offset, point_cell, row_count
 
 __all__ = ["CandidateLists"]
 
@@ -30,7 +30,7 @@ SKIN = 0.15
 
 #: Cells of (h + skin) / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
 #: candidates of cells of h + skin. A compile-time constant, so that the row arithmetic of
-#: :func:`mpfluids.neighbors.neighbour_row` divides by a constant (a runtime reach made
+#: :func:`mpfluids.neighbours.neighbour_row` divides by a constant (a runtime reach made
 #: the search about 30% slower).
 REACH = 2
 
@@ -235,7 +235,7 @@ class CandidateLists:
 
         ``cell_start`` sorts ``x`` and ``bcell_start`` the boundary points ``bx`` into
         ``grid`` (cells of at least radius / REACH); ``bnear`` is
-        :func:`mpfluids.neighbors.cells_near_points` of the boundary with reach REACH.
+        :func:`mpfluids.neighbours.cells_near_points` of the boundary with reach REACH.
         """
         if grid.cell_size * REACH < radius * (1 - 1e-12):
             raise ValueError(f"cells of {grid.cell_size:g} m are smaller than radius / {REACH} ({radius:g} m / {REACH})")
@@ -269,5 +269,5 @@ class CandidateLists:
 
 
 def boundary_near(bcell_start, grid: CellGrid):
-    """Cells with a boundary particle within REACH cells (:func:`mpfluids.neighbors.cells_near_points`)."""
+    """Cells with a boundary particle within REACH cells (:func:`mpfluids.neighbours.cells_near_points`)."""
     return cells_near_points(bcell_start, grid, reach=REACH)

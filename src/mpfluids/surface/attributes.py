@@ -23,7 +23,7 @@ import numpy as np
 
 from ..grid import Grid, bounding_box
 from ..kernels import cubic_w
-from ..neighbors import CellGrid, assign_cells, cell_coord, counting_sort, row_range
+from ..neighbours import CellGrid, assign_cells, cell_coord, counting_sort, row_range
 from .colour_field import particle_volumes
 from .sparse import SparseField
 

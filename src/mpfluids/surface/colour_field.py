@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 
 from ..grid import Grid, bounding_box
-from ..neighbors import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from ..neighbours import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 from .narrowband import splat_narrow
 from .splat import splat, splat_sparse
 

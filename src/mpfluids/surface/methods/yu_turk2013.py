@@ -35,7 +35,7 @@ import numba as nb
 import numpy as np
 
 from ...grid import bounding_box
-from ...neighbors import CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
+from ...neighbours import CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
 

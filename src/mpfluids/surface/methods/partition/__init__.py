@@ -64,7 +64,7 @@ from ...narrowband import splat_narrow
 from ...result import SurfaceResult
 from ...sparse import SparseField
 from ....grid import Grid, bounding_box
-from ....neighbors import nearest_points
+from ....neighbours import nearest_points
 from .morphology import label_regions
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition

@@ -1,11 +1,12 @@
-"""Free-surface heights of an implicit function: the topmost zero crossing of each grid column."""
+"""Free-surface heights of an implicit function: the topmost zero crossing of each grid column
+(the tests' measure of where a flat free surface lies)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..grid import Grid
-from ..surface import column_crossings
+from mpfluids.grid import Grid
+from mpfluids.surface import column_crossings
 
 __all__ = ["surface_heights"]
 

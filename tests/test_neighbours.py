@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from mpfluids import neighbors
-from mpfluids.neighbors import CellGrid, assign_cells, counting_sort, nearest_points, neighbor_pairs
+from mpfluids import neighbours
+from mpfluids.neighbours import CellGrid, assign_cells, counting_sort, nearest_points, neighbour_pairs
 
 
 def brute_force(points, radius):
@@ -15,7 +15,7 @@ def brute_force(points, radius):
 @pytest.mark.parametrize("n, radius, spread", [(1500, 0.1, 1.0), (800, 0.3, 1.0), (600, 0.05, 0.2), (300, 2.0, 1.0)])
 def test_equals_brute_force(rng, n, radius, spread):
     pts = rng.random((n, 3)) * spread + rng.normal(size=3) * 10
-    offsets, nbrs = neighbor_pairs(pts, radius)
+    offsets, nbrs = neighbour_pairs(pts, radius)
     ref = brute_force(pts, radius)
     got = [set(nbrs[offsets[i]:offsets[i + 1]].tolist()) for i in range(n)]
     assert got == ref
@@ -23,10 +23,10 @@ def test_equals_brute_force(rng, n, radius, spread):
 
 def test_clustered_and_degenerate(rng):
     pts = np.vstack([np.zeros((50, 3)), rng.normal(scale=0.01, size=(100, 3)), [[5.0, 5.0, 5.0]]])
-    offsets, nbrs = neighbor_pairs(pts, 0.02)
+    offsets, nbrs = neighbour_pairs(pts, 0.02)
     ref = brute_force(pts, 0.02)
     assert [set(nbrs[offsets[i]:offsets[i + 1]].tolist()) for i in range(len(pts))] == ref
-    o1, n1 = neighbor_pairs(np.zeros((1, 3)), 1.0)
+    o1, n1 = neighbour_pairs(np.zeros((1, 3)), 1.0)
     assert n1.tolist() == [0]
 
 
@@ -44,9 +44,9 @@ def test_counting_sort_is_stable_and_groups_cells(rng):
 
 def test_rejects_bad_input():
     with pytest.raises(ValueError, match="shape"):
-        neighbor_pairs(np.zeros((4, 2)), 1.0)
+        neighbour_pairs(np.zeros((4, 2)), 1.0)
     with pytest.raises(ValueError, match="radius"):
-        neighbor_pairs(np.zeros((4, 3)), -1.0)
+        neighbour_pairs(np.zeros((4, 3)), -1.0)
 
 
 def _nearest_brute_force(points, queries):
@@ -58,7 +58,7 @@ def _nearest_brute_force(points, queries):
 @pytest.mark.parametrize("grid_search", [True, False])
 def test_nearest_points_equal_brute_force(rng, case, grid_search, monkeypatch):
     # Either path for every case: the shells (however far) or the k-d tree of far queries.
-    monkeypatch.setattr(neighbors, "_MAX_CELL_VISITS", 1e15 if grid_search else 0)
+    monkeypatch.setattr(neighbours, "_MAX_CELL_VISITS", 1e15 if grid_search else 0)
     if case == "surface":  # a mesh's vertices: a sphere's surface, queries near it and inside
         u = rng.normal(size=(3000, 3))
         points = 1.5 * u / np.linalg.norm(u, axis=1, keepdims=True)

@@ -27,7 +27,7 @@ import numpy as np
 from .grid import bounding_box
 from .kernels import cubic_w
 
-__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbor_pairs", "nearest_points"]
+__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbour_pairs", "nearest_points"]
 
 
 @dataclass(frozen=True)
@@ -312,7 +312,7 @@ def _pairs(xs, cell_start, origin, inv_cell, dims, radius, fill, offsets, nbr, c
             counts[i] = k
 
 
-def neighbor_pairs(positions, radius: float):
+def neighbour_pairs(positions, radius: float):
     """All neighbours within ``radius`` of every point (itself included), as CSR.
 
     Parameters
@@ -325,9 +325,9 @@ def neighbor_pairs(positions, radius: float):
     Returns
     -------
     offsets : ndarray of int64, shape (n + 1,)
-    neighbors : ndarray of int64, shape (offsets[-1],)
+    neighbours : ndarray of int64, shape (offsets[-1],)
         Neighbours of point i (indices into ``positions``) are
-        ``neighbors[offsets[i]:offsets[i + 1]]``, in ascending order of cell.
+        ``neighbours[offsets[i]:offsets[i + 1]]``, in ascending order of cell.
     """
     x = np.ascontiguousarray(positions, dtype=np.float64)
     if x.ndim != 2 or x.shape[1] != 3:
@@ -356,8 +356,8 @@ def neighbor_pairs(positions, radius: float):
     np.cumsum(counts_orig, out=offsets[1:])
     # Gather each original particle's range of the sorted CSR, then renumber.
     shift = np.repeat(offsets_sorted[inverse] - offsets[:-1], counts_orig)
-    neighbors = order[nbr_sorted[np.arange(offsets[-1]) + shift]]
-    return offsets, neighbors
+    neighbours = order[nbr_sorted[np.arange(offsets[-1]) + shift]]
+    return offsets, neighbours
 
 
 @nb.njit(cache=True, parallel=True)
