@@ -31,9 +31,6 @@ scenes:
     extract_times: [2.0, 5.0, 8.0, 10.0]  # yellow poured, red pouring, pour ended, layered
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}
-resources:                   # cluster requests [min] (workflow/profiles/slurm); not used by -j2
-  simulate: {runtime: 120}
-  extract: {runtime: 30}
 # Every method on the same grid, cells of d/2 = 0.05 m (partition's default; the others default
 # to d/4): a fair comparison, and an 8x smaller grid for the measures at 252k particles
 # (measured on a 330k-particle stand-in frame: extract 9 s and measure about 30 s per method

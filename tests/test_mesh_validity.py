@@ -1,7 +1,7 @@
 """Valid meshes on splashing frames (issue 22, part 2), checked by MeshLab (tests/mesh_check.py).
 
 Known answer: a closed 2-manifold that does not cross itself. The realistic frames of
-tests/data/frames/ (spray, thin sheets) are where the partition method's free smoothing
+resources/frames/ (spray, thin sheets) are where the partition method's free smoothing
 folds: there its volume step shrinks every splash piece by 12-33% along its normals and
 turns sheets thinner than that inside out. ``keep_to_grid`` keeps every vertex on its grid
 edge, between the two samples whose labels it separates, so the contour's embedding is

@@ -34,8 +34,14 @@ def expected_files(cfg, out):
     from mpfluids.pipeline.plan import Plan
 
     plan = Plan(cfg, root=ROOT)
-    files = [Path(p) for p in plan.report_inputs(str(out)).values()]
+    tables = ("interface", "surfaces", "phases", "health", "summary")
+    plots = ("defects", "health", "density_contrast", "iso_sweep")
+    files = [out / "measure" / f"{t}.csv" for t in tables] + [out / "measure" / "metrics.nc"]
+    files += [out / "render" / "plots" / f"{p}.png" for p in plots]
+    figures = [f"plot_{p}" for p in plots]
     for s in plan.scene_names():
+        files += [out / "render" / s / "figure.png", out / "render" / s / "sections.png"]
+        figures += [f"figure_{s}", f"sections_{s}"]
         files.append(out / "simulate" / f"{s}.h5")
         files.append(out / "measure" / "health" / f"{s}.csv")
         for m in cfg["methods"]:
@@ -50,8 +56,7 @@ def expected_files(cfg, out):
     files += [out / "report" / "report.md", out / "report" / "claims.csv"]
     files += [out / "measure" / "iso_sweep.csv", out / "render" / "plots" / "iso_sweep.png",
               out / "report" / "figures" / "plot_iso_sweep.png"]
-    files += [out / "report" / "figures" / f"{k}.png" for k in plan.report_inputs(str(out))
-              if k.startswith(("figure_", "sections_", "plot_"))]
+    files += [out / "report" / "figures" / f"{k}.png" for k in figures]
     return files
 
 
@@ -60,7 +65,8 @@ def test_every_expected_file_exists(run):
     missing = [str(p) for p in expected_files(cfg, out) if not p.exists() or p.stat().st_size == 0]
     assert not missing
     assert not list(out.rglob("*.part*")), "a temporary file was left behind"
-    for rule in ("simulate", "extract", "measure_frame", "render_scene"):
+    for rule in ("simulate", "extract", "measure_frame", "measure_health", "measure_density_contrast",
+                 "measure_iso_sweep", "measure_tables", "render_scene", "render_sections", "render_plots", "report"):
         assert list((out / "benchmarks" / rule).rglob("*.tsv")), rule
 
 

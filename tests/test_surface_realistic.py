@@ -1,8 +1,8 @@
 """Every surface method on realistic frames of this project's own scenes (issue 11, part 4).
 
-tests/data/frames/: the two-phase dam break at t = 1.5 s (4928 particles) and the
+resources/frames/: the two-phase dam break at t = 1.5 s (4928 particles) and the
 three-phase cylinder at t = 1.0 s (4104 particles), written by ``mpfluids simulate``
-(tests/data/frames/make_frames.py), with splash: 19% and 29% of the particles have fewer
+(resources/frames/make_frames.py), with splash: 19% and 29% of the particles have fewer
 than 10 neighbours. "Inside the fluid" is the hull of all particles (the symmetric field of
 all particles as one phase, :func:`mpfluids.metrics.defects.fluid_inside`); gap, overlap,
 free surface and volume error are the report's measures
@@ -30,7 +30,7 @@ from mpfluids.metrics.health import drop_lost_particles
 from mpfluids.pipeline.measure import particle_masses
 from mpfluids.surface import METHODS, extract_surfaces, is_watertight, march, mesh_volume
 
-FRAMES = Path(__file__).parent / "data" / "frames"
+FRAMES = Path(__file__).resolve().parents[1] / "resources" / "frames"
 NAMES = ["dam_break_2phase", "cylinder_3phase"]
 
 

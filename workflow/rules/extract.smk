@@ -2,7 +2,7 @@
 # (fields.npz), one job per (scene, method, frame); written to DIR.part and renamed.
 rule extract:
     input:
-        f"{OUT}/simulate/{{scene}}.h5",
+        rules.simulate.output[0],
     output:
         directory(f"{OUT}/extract/{{scene}}/{{method}}/{{frame}}"),
     params:
@@ -11,7 +11,6 @@ rule extract:
     resources:
         mem_mb=4000,
         runtime=60,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/extract/{{scene}}/{{method}}/{{frame}}.log",
     benchmark:

@@ -5,8 +5,8 @@
 # Dataset.
 rule measure_frame:
     input:
-        frames=f"{OUT}/simulate/{{scene}}.h5",
-        meshes=f"{OUT}/extract/{{scene}}/{{method}}/{{frame}}",
+        frames=rules.simulate.output[0],
+        meshes=rules.extract.output[0],
     output:
         json=f"{OUT}/measure/frames/{{scene}}/{{method}}/{{frame}}.json",
         section=f"{OUT}/measure/frames/{{scene}}/{{method}}/{{frame}}.section.npz",
@@ -16,7 +16,6 @@ rule measure_frame:
     resources:
         mem_mb=6000,
         runtime=60,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/measure/frames/{{scene}}/{{method}}/{{frame}}.log",
     benchmark:
@@ -27,14 +26,13 @@ rule measure_frame:
 
 rule measure_health:
     input:
-        f"{OUT}/simulate/{{scene}}.h5",
+        rules.simulate.output[0],
     output:
         f"{OUT}/measure/health/{{scene}}.csv",
     threads: 1
     resources:
         mem_mb=4000,
         runtime=30,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/measure/health/{{scene}}.log",
     benchmark:
@@ -50,7 +48,6 @@ rule measure_density_contrast:
     resources:
         mem_mb=2000,
         runtime=10,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/measure/density_contrast.log",
     benchmark:
@@ -59,33 +56,11 @@ rule measure_density_contrast:
         "../scripts/measure_density_contrast.py"
 
 
-rule measure_tables:
-    input:
-        frames=PLAN.measure_jsons(OUT),
-        health=PLAN.health_csvs(OUT),
-        contrast=f"{OUT}/measure/density_contrast.csv",
-        sweep=f"{OUT}/measure/iso_sweep.csv",
-    output:
-        **{name: f"{OUT}/measure/{name}.csv" for name in ("interface", "surfaces", "phases", "health", "summary")},
-        dataset=f"{OUT}/measure/metrics.nc",
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=10,
-        cpus_per_task=1,
-    log:
-        f"{OUT}/logs/measure/tables.log",
-    benchmark:
-        f"{OUT}/benchmarks/measure_tables/all.tsv"
-    script:
-        "../scripts/measure_tables.py"
-
-
 # The baselines' gap and overlap against iso (fair baselines, issue 11): on a flat lattice
 # interface and on a committed realistic frame of this project's two-phase dam break.
 rule measure_iso_sweep:
     input:
-        frame=str(PLAN.root / "tests" / "data" / "frames" / "dam_break_2phase.h5"),
+        frame=str(PLAN.root / "resources" / "frames" / "dam_break_2phase.h5"),
     output:
         f"{OUT}/measure/iso_sweep.csv",
     params:
@@ -94,10 +69,30 @@ rule measure_iso_sweep:
     resources:
         mem_mb=4000,
         runtime=30,
-        cpus_per_task=2,
     log:
         f"{OUT}/logs/measure/iso_sweep.log",
     benchmark:
         f"{OUT}/benchmarks/measure_iso_sweep/all.tsv"
     script:
         "../scripts/measure_iso_sweep.py"
+
+
+rule measure_tables:
+    input:
+        frames=frame_measures,
+        health=health_tables,
+        contrast=rules.measure_density_contrast.output[0],
+        sweep=rules.measure_iso_sweep.output[0],
+    output:
+        **{name: f"{OUT}/measure/{name}.csv" for name in ("interface", "surfaces", "phases", "health", "summary")},
+        dataset=f"{OUT}/measure/metrics.nc",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    log:
+        f"{OUT}/logs/measure/tables.log",
+    benchmark:
+        f"{OUT}/benchmarks/measure_tables/all.tsv"
+    script:
+        "../scripts/measure_tables.py"

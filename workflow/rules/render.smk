@@ -3,8 +3,8 @@
 # containers), cut-aways with gaps and overlaps painted, plots.
 rule render_scene:
     input:
-        frames=f"{OUT}/simulate/{{scene}}.h5",
-        meshes=lambda w: PLAN.scene_extract_dirs(OUT, w.scene),
+        unpack(scene_extractions),
+        frames=rules.simulate.output[0],
     output:
         figure=report(f"{OUT}/render/{{scene}}/figure.png", category="Renders",
                       caption="../report/render_scene.rst"),
@@ -15,7 +15,6 @@ rule render_scene:
     resources:
         mem_mb=4000,
         runtime=60,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/render/{{scene}}.log",
     benchmark:
@@ -26,17 +25,16 @@ rule render_scene:
 
 rule render_sections:
     input:
-        lambda w: PLAN.scene_sections(OUT, w.scene),
+        unpack(scene_sections),
     output:
         report(f"{OUT}/render/{{scene}}/sections.png", category="Cut-aways", caption="../report/render_sections.rst"),
     params:
-        methods=config["methods"],
+        methods=METHODS,
         frames=lambda w: PLAN.frames(w.scene),
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/render/{{scene}}_sections.log",
     benchmark:
@@ -47,10 +45,10 @@ rule render_sections:
 
 rule render_plots:
     input:
-        surfaces=f"{OUT}/measure/surfaces.csv",
-        health=f"{OUT}/measure/health.csv",
-        contrast=f"{OUT}/measure/density_contrast.csv",
-        sweep=f"{OUT}/measure/iso_sweep.csv",
+        surfaces=rules.measure_tables.output.surfaces,
+        health=rules.measure_tables.output.health,
+        contrast=rules.measure_density_contrast.output[0],
+        sweep=rules.measure_iso_sweep.output[0],
     output:
         defects=report(f"{OUT}/render/plots/defects.png", category="Plots", caption="../report/plot_defects.rst"),
         health=report(f"{OUT}/render/plots/health.png", category="Plots", caption="../report/plot_health.rst"),
@@ -61,7 +59,6 @@ rule render_plots:
     resources:
         mem_mb=2000,
         runtime=10,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/render/plots.log",
     benchmark:

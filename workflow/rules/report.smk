@@ -3,9 +3,7 @@
 # marked with report() in the render rules.
 rule report:
     input:
-        **PLAN.report_inputs(OUT),
-        iso_sweep=f"{OUT}/measure/iso_sweep.csv",
-        plot_iso_sweep=f"{OUT}/render/plots/iso_sweep.png",
+        unpack(report_inputs),
     output:
         report=f"{OUT}/report/report.md",
         claims=f"{OUT}/report/claims.csv",
@@ -17,8 +15,9 @@ rule report:
     resources:
         mem_mb=2000,
         runtime=10,
-        cpus_per_task=1,
     log:
         f"{OUT}/logs/report.log",
+    benchmark:
+        f"{OUT}/benchmarks/report/all.tsv"
     script:
         "../scripts/report.py"

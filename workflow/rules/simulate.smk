@@ -13,8 +13,7 @@ rule simulate:
     threads: 2
     resources:
         mem_mb=4000,
-        runtime=lambda w: PLAN.runtime_minutes("simulate", w.scene),
-        cpus_per_task=2,
+        runtime=120,
     log:
         f"{OUT}/logs/simulate/{{scene}}.log",
     benchmark:

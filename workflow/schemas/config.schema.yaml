@@ -57,10 +57,3 @@ properties:
     description: >-
       fields of mpfluids.metrics.params.MeasureParams (checked against the dataclass when the
       workflow loads), e.g. free_surface_margin [h], subsamples, contact_level, min_interface_area [d^2]
-  resources:
-    type: object
-    description: "cluster requests per stage, e.g. simulate: {runtime: 120} [min]"
-    additionalProperties:
-      type: object
-      properties:
-        runtime: {type: integer, minimum: 1}

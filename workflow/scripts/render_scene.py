@@ -12,6 +12,6 @@ from mpfluids.pipeline.render import render_scene_figure  # noqa: E402
 set_threads(sm.threads)
 lay = sm.params.layout
 with open(sm.log[0], "w") as log:
-    dirs = dict(zip([(m, f) for m in lay["all_methods"] for f in lay["frames"]], sm.input.meshes))
+    dirs = {(m, f): sm.input[f"{m}_{f}"] for m in lay["all_methods"] for f in lay["frames"]}
     print(render_scene_figure(sm.input.frames, dirs, methods=lay["methods"], frames=lay["frames"], rows=lay["rows"],
                               out_png=sm.output.figure, panels_dir=sm.output.panels, title=lay["title"]), file=log)

@@ -77,28 +77,6 @@ class Plan:
         """The checked extraction parameters of ``method`` (the config's ``extract.<method>`` over the defaults)."""
         return self._extract[method]
 
-    def runtime_minutes(self, stage: str, name: str) -> int:
-        """Wall-time request for a cluster job [min]: from the config's ``resources`` or a default."""
-        res = self.config.get("resources", {}).get(stage, {}) or {}
-        return int(res.get("runtime", {"simulate": 120}.get(stage, 30)))
-
-    # --- measure / render / report -------------------------------------------------
-
-    def measure_jsons(self, out: str) -> list[str]:
-        return [f"{out}/measure/frames/{s}/{m}/{f}.json" for s in self._scenes for m in self.config["methods"]
-                for f in self.frames(s)]
-
-    def health_csvs(self, out: str) -> list[str]:
-        return [f"{out}/measure/health/{s}.csv" for s in self._scenes]
-
-    def scene_extract_dirs(self, out: str, name: str) -> list[str]:
-        """Extraction directories of a scene, methods outer, frames inner (the render script relies on it)."""
-        return [f"{out}/extract/{name}/{m}/{f}" for m in self.config["methods"] for f in self.frames(name)]
-
-    def scene_sections(self, out: str, name: str) -> list[str]:
-        return [f"{out}/measure/frames/{name}/{m}/{f}.section.npz" for m in self.config["methods"]
-                for f in self.frames(name)]
-
     def figure(self, name: str) -> dict:
         """Panel layout of a scene's figure: the config's ``figure`` entry over the defaults per paper scene."""
         defaults = figure_layout(name)
@@ -116,14 +94,3 @@ class Plan:
 
     def scene_names(self) -> list[str]:
         return list(self._scenes)
-
-    def report_inputs(self, out: str) -> dict:
-        files = {name: f"{out}/measure/{name}.csv" for name in ("interface", "surfaces", "phases", "health",
-                                                                 "summary", "density_contrast")}
-        files["dataset"] = f"{out}/measure/metrics.nc"
-        for s in self._scenes:
-            files[f"figure_{s}"] = f"{out}/render/{s}/figure.png"
-            files[f"sections_{s}"] = f"{out}/render/{s}/sections.png"
-        for p in ("defects", "health", "density_contrast"):
-            files[f"plot_{p}"] = f"{out}/render/plots/{p}.png"
-        return files

@@ -19,6 +19,11 @@ from ..report.machine import machine_info, package_versions
 __all__ = ["stage_runtimes", "run_span", "build_report"]
 
 
+#: The rule that writes the report: its own benchmark file (written after it) is not part of
+#: the run the report describes, so a rerun gives the same report.
+REPORT_RULE = "report"
+
+
 def stage_runtimes(benchmark_dir) -> pd.DataFrame:
     """Per rule: jobs, total and largest wall time from Snakemake's ``benchmark:`` files.
 
@@ -36,6 +41,8 @@ def stage_runtimes(benchmark_dir) -> pd.DataFrame:
     bdir = Path(benchmark_dir)
     for p in sorted(bdir.rglob("*.tsv")):
         rule = p.relative_to(bdir).parts[0]
+        if rule == REPORT_RULE:
+            continue
         try:
             df = pd.read_csv(p, sep="\t")
         except Exception:  # noqa: BLE001 - a malformed benchmark file is skipped, not fatal
@@ -69,6 +76,8 @@ def run_span(benchmark_dir) -> dict:
     """
     starts, ends = [], []
     for p in Path(benchmark_dir).rglob("*.tsv"):
+        if p.relative_to(benchmark_dir).parts[0] == REPORT_RULE:
+            continue
         try:
             seconds = float(pd.read_csv(p, sep="\t")["s"].iloc[-1])
         except Exception:  # noqa: BLE001 - a malformed benchmark file is skipped, not fatal

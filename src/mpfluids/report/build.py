@@ -460,7 +460,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         md.append("## Iso sweep: fair baselines\n")
         md.append("Gap and overlap of the per-phase baselines at every iso from 0.01 to 0.95 (log-spaced, denser "
                   "around 0.5), on a flat jittered two-layer lattice and on a committed realistic frame of this "
-                  "project's two-phase dam break (`tests/data/frames/dam_break_2phase.h5`), from "
+                  "project's two-phase dam break (`resources/frames/dam_break_2phase.h5`), from "
                   "`measure/iso_sweep.csv`. The minimum of gap + overlap over the sweep is what claims 1 and 2 are "
                   f"judged by. Default-iso rule: {ISO_RULE}; the rule's iso is the *best iso* on the lattice. The scene "
                   "tables above use the *current default iso*; where the rule's iso differs, the rows below give "

@@ -1,6 +1,6 @@
 """Regenerate the realistic test frames: small runs of this project's own paper scenes.
 
-    python tests/data/frames/make_frames.py
+    python resources/frames/make_frames.py
 
 Each output is one H5Part frame (the mpfluids layout, with the scene and its container)
 of a scaled paper scene at a moment with liquid-liquid interfaces, a free surface and
