@@ -35,7 +35,7 @@ from .iso import default_iso
 from .marching import march
 from .methods import mueller2003, wang2019, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
-from .params import ExtractParams
+from .params import CELL_FRACTION, PARTITION_CELL_FRACTION, ExtractParams
 from .result import SurfaceResult
 
 __all__ = ["SurfaceResult", "Method", "METHODS", "extract_surfaces", "default_phase_order"]
@@ -85,7 +85,7 @@ class Method:
     kernels: Callable | None = field(default=None, repr=False)
     fields: Callable | None = field(default=None, repr=False)
     extract: Callable | None = field(default=None, repr=False)
-    cell_fraction: float = 0.25
+    cell_fraction: float = CELL_FRACTION
 
 
 def _partition(x, ph, rest, p, compute_meshes):
@@ -112,7 +112,8 @@ METHODS = {m.name: m for m in (
            wang2019.kernels, wang2019.fields),
     Method("partition", "the phases partition the fluid: arg-max labels of the per-phase colour fields inside the "
            "all-phase surface, multi-label contouring with shared interface vertices, volume-preserving smoothing",
-           "this project (mpfluids); fields of Mueller et al. 2003", extract=_partition, cell_fraction=0.5),
+           "this project (mpfluids); fields of Mueller et al. 2003", extract=_partition,
+           cell_fraction=PARTITION_CELL_FRACTION),
 )}
 
 

@@ -60,6 +60,7 @@ import numpy as np
 from ... import calibration
 from ...colour_field import check_particles, isotropic_kernels, particle_volumes
 from ...marching import Mesh
+from ...params import PARTITION_CELL_FRACTION, ExtractParams
 from ...narrowband import splat_narrow
 from ...result import SurfaceResult
 from ...sparse import SparseField
@@ -301,7 +302,7 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
 
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
-                       smoothing_iterations: int | None = None, smoothing_weight: float = 0.75,
+                       smoothing_iterations: int | None = None, smoothing_weight: float | None = None,
                        keep_to_grid: bool = False, compute_meshes: bool = True) -> SurfaceResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
@@ -327,7 +328,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         wavelengths up to about 3 d (the lattice terraces) and flattens a wave of 12 d by
         about 20%.
     smoothing_weight : float in (0, 1]
-        Step size of the Laplacian steps, default 0.75.
+        Step size of the Laplacian steps; default ``ExtractParams``' (0.75).
     keep_to_grid : bool
         Keep every vertex on its grid edge (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`)
         through the smoothing and the volume rounds: the meshes cannot self-intersect (free
@@ -349,7 +350,9 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     t0 = time.perf_counter()
     x, ph, rest = check_particles(positions, phase, rest_density, particle_diameter, support_radius)
     n_phases = rest.shape[0]
-    cell_size = 0.5 * particle_diameter if cell_size is None else cell_size
+    cell_size = PARTITION_CELL_FRACTION * particle_diameter if cell_size is None else cell_size
+    if smoothing_weight is None:
+        smoothing_weight = ExtractParams.smoothing_weight
     if not cell_size > 0:
         raise ValueError(f"cell_size must be positive [m], got {cell_size!r}")
     if smoothing_iterations is None:

@@ -390,7 +390,7 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     return regions, np.array(piece_phase, dtype=np.int64), vertex_piece
 
 
-def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float = 0.5,
+def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
                      volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
                      constraints=None):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
