@@ -66,28 +66,32 @@ def label_masks(faces, pairs, n_vertices: int) -> np.ndarray:
     return out
 
 
+@nb.njit(cache=True, inline="always")
+def _ring_mean(x, start, nbr, v):
+    """Mean position of vertex v's ring of neighbours (v itself when it has none)."""
+    a = start[v]
+    b = start[v + 1]
+    if b == a:
+        return x[v, 0], x[v, 1], x[v, 2]
+    mx = 0.0
+    my = 0.0
+    mz = 0.0
+    for q in range(a, b):
+        u = nbr[q]
+        mx += x[u, 0]
+        my += x[u, 1]
+        mz += x[u, 2]
+    inv = 1.0 / (b - a)
+    return mx * inv, my * inv, mz * inv
+
+
 @nb.njit(cache=True, parallel=True)
 def _laplace(x, start, nbr, w, out):
     for v in nb.prange(x.shape[0]):
-        a = start[v]
-        b = start[v + 1]
-        if b == a:
-            out[v, 0] = x[v, 0]
-            out[v, 1] = x[v, 1]
-            out[v, 2] = x[v, 2]
-            continue
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        for q in range(a, b):
-            u = nbr[q]
-            mx += x[u, 0]
-            my += x[u, 1]
-            mz += x[u, 2]
-        inv = 1.0 / (b - a)
-        out[v, 0] = x[v, 0] + w * (mx * inv - x[v, 0])
-        out[v, 1] = x[v, 1] + w * (my * inv - x[v, 1])
-        out[v, 2] = x[v, 2] + w * (mz * inv - x[v, 2])
+        mx, my, mz = _ring_mean(x, start, nbr, v)
+        out[v, 0] = x[v, 0] + w * (mx - x[v, 0])
+        out[v, 1] = x[v, 1] + w * (my - x[v, 1])
+        out[v, 2] = x[v, 2] + w * (mz - x[v, 2])
 
 
 @nb.njit(cache=True, parallel=True)
@@ -95,28 +99,14 @@ def _normal_laplace(x, start, nbr, w, vn, out):
     """The umbrella step's component along each vertex's normal (vn, any length): the part that
     smooths; the tangential part only slides a constrained vertex along its edge."""
     for v in nb.prange(x.shape[0]):
-        a = start[v]
-        b = start[v + 1]
+        mx, my, mz = _ring_mean(x, start, nbr, v)
         nn = vn[v, 0] * vn[v, 0] + vn[v, 1] * vn[v, 1] + vn[v, 2] * vn[v, 2]
-        out[v, 0] = x[v, 0]
-        out[v, 1] = x[v, 1]
-        out[v, 2] = x[v, 2]
-        if b == a or nn == 0.0:
-            continue
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        for q in range(a, b):
-            u = nbr[q]
-            mx += x[u, 0]
-            my += x[u, 1]
-            mz += x[u, 2]
-        inv = 1.0 / (b - a)
-        s = w * ((mx * inv - x[v, 0]) * vn[v, 0] + (my * inv - x[v, 1]) * vn[v, 1]
-                 + (mz * inv - x[v, 2]) * vn[v, 2]) / nn
-        out[v, 0] += s * vn[v, 0]
-        out[v, 1] += s * vn[v, 1]
-        out[v, 2] += s * vn[v, 2]
+        s = 0.0
+        if nn > 0.0:
+            s = w * ((mx - x[v, 0]) * vn[v, 0] + (my - x[v, 1]) * vn[v, 1] + (mz - x[v, 2]) * vn[v, 2]) / nn
+        out[v, 0] = x[v, 0] + s * vn[v, 0]
+        out[v, 1] = x[v, 1] + s * vn[v, 1]
+        out[v, 2] = x[v, 2] + s * vn[v, 2]
 
 
 @nb.njit(cache=True)
