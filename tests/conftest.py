@@ -1,3 +1,11 @@
+"""Shared fixtures; the tests' own helpers (``surface_cases``, ``scene_cases``, ``mesh_check``, ...) live
+beside this file and are importable from every test folder."""
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 import numpy as np
 import pytest
 

@@ -365,7 +365,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
               "(figure *Iso sweep* below), where the claim holds if **no** iso value closes the interface. The "
               "scene values at the default iso are quoted beside them. Claim 4 is judged by the normal noise at "
               "the particle scale, the metric that ranks the methods as the error against the true normals does "
-              "on the lattice cases (`tests/test_metrics_smoothness.py`).\n")
+              "on the lattice cases (`tests/metrics/test_metrics_smoothness.py`).\n")
     failed = [c for c in claims if c.verdict != CONFIRMED]
     if failed:
         md.append("Where a claim does not (fully) hold: " + "; ".join(

@@ -17,7 +17,7 @@ the most favourable choice for the baseline.
 
 The constants below were obtained with ``calibrate_iso("symmetric")`` and
 ``calibrate_iso("anisotropic")`` at the defaults (h = 2d, cell size d/4, lambda = 0.9,
-k_r = 4, k_s = default_k_s, k_n = 0.5, N_eps = 25); ``tests/test_surface_calibration.py``
+k_r = 4, k_s = default_k_s, k_n = 0.5, N_eps = 25); ``tests/surface/test_surface_calibration.py``
 recomputes them and checks the stored values.
 """
 

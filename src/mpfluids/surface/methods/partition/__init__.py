@@ -32,7 +32,7 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    normalised field (V_j = 1/delta_j) fills the space between spread particles: on this
    project's dam-break and cylinder frames the contour encloses 12-33% more than the
    particles' volume, and the restored free surface lies 0.26-0.31 d inside the hull of
-   all particles (tests/test_surface_realistic.py); on a lattice the two agree.
+   all particles (tests/surface/test_surface_realistic.py); on a lattice the two agree.
 
 The fields are evaluated in a narrow band (:func:`~mpfluids.surface.narrowband.splat_narrow`):
 exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
@@ -315,7 +315,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         Grid spacing [m]; default d/2: the tetrahedra give about 3.5 times the triangles of
         marching cubes at the same spacing, so d/2 meshes about as finely as the other
         methods' d/4, and the volume, free-surface and normal accuracy hold there
-        (tests/test_surface_partition.py).
+        (tests/surface/test_surface_partition.py).
     iso : float in (0, 1), optional
         Level of the all-phase colour field F where the fluid ends [dimensionless]; default
         the symmetric method's calibrated value (a flat free surface at the outermost
@@ -334,7 +334,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         through the smoothing and the volume rounds: the meshes cannot self-intersect (free
         vertices fold thin sheets and spray that the volume step shrinks: 2-6% of the faces
         of a splashing frame), but a vertex cannot leave its cell, so the terraces of a
-        lattice stay rougher (tests/test_mesh_validity.py has the figures).
+        lattice stay rougher (tests/surface/test_mesh_validity.py has the figures).
         Default False.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.

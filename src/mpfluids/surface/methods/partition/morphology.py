@@ -2,7 +2,7 @@
 
 Our own rather than ``scipy.ndimage``'s: importing scipy.ndimage costs about 0.5 s of a
 4 s one-frame extraction here (scipy's array-API layer, which imports numpy.f2py), more
-than both operations take. Both give what scipy gives (``tests/test_surface_morphology.py``
+than both operations take. Both give what scipy gives (``tests/surface/test_surface_morphology.py``
 compares them with ``scipy.ndimage.binary_dilation`` and ``scipy.ndimage.label``).
 """
 

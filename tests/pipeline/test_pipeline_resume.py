@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from test_resume import frames_equal
+from h5_compare import frames_equal
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
 
 SCENE = "cylinder_3phase"

@@ -15,7 +15,7 @@ import pyvista as pv
 import surface_cases as sc
 from mpfluids.metrics.smoothness import combined_rms, normal_noise, truth_errors, vertex_normals
 from mpfluids.surface import METHODS, Mesh, extract_surfaces
-from test_surface_partition import true_interface, wavy
+from surface_cases import true_interface, wavy
 
 R = 1.0
 

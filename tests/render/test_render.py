@@ -15,7 +15,7 @@ from mpfluids.render.plots import compose_grid
 from mpfluids.render.scene import PanelRenderer, scene_view
 from mpfluids.surface import Mesh
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BLUE = (0.2, 0.4, 1.0)
 RED = (0.85, 0.1, 0.15)
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from h5_compare import frames_equal
 from mpfluids.io.h5part import frame_count, read_frame
 from mpfluids.scene import scene_from_dict
 import mpfluids.pipeline.simulate as S
@@ -33,17 +34,6 @@ SCENE = box_scene(
 def cli(*args, threads=2):
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
     return [sys.executable, "-m", "mpfluids.cli", *map(str, args)], env
-
-
-def frames_equal(a, b):
-    with h5py.File(a) as fa, h5py.File(b) as fb:
-        steps_a = sorted(k for k in fa if k.startswith("Step#"))
-        assert steps_a == sorted(k for k in fb if k.startswith("Step#"))
-        for step in steps_a:
-            assert fa[step].attrs["TimeValue"] == fb[step].attrs["TimeValue"]
-            for name in fa[step]:
-                assert np.array_equal(fa[step][name][...], fb[step][name][...]), (step, name)
-        return len(steps_a)
 
 
 @pytest.fixture
@@ -196,7 +186,7 @@ def test_soak_smoke_dam_break_ten_times_longer(tmp_path):
 
     from mpfluids.scene import load_scene
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     sc = load_scene(root / "config" / "scenes" / "dam_break_2phase.yaml", overrides={"scale": 0.004})
     end = 10 * 0.2
     sim = Simulator(sc)

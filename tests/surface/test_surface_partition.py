@@ -18,57 +18,6 @@ from mpfluids.surface import extract_surfaces, is_watertight, mesh_volume
 from mpfluids.surface.methods.partition import partition_surfaces
 
 D, H = sc.D, sc.H
-THETA = np.radians(20.0)  # tilt of the tilted interface about the y axis
-WAVE_A, WAVE_L = 1.5 * D, 12 * D  # amplitude and wavelength of the wavy interface [m]
-
-
-def tilted(n=(24, 24, 16)):
-    """Two phases split by the plane through the box centre with normal (sin 20deg, 0, cos 20deg)."""
-    pos, idx = sc.lattice(n, D, 0.1, seed=5)
-    c = 0.5 * np.asarray(n) * D
-    nrm = np.array([np.sin(THETA), 0.0, np.cos(THETA)])
-    phase = (((idx + 0.5) * D - c) @ nrm > 0).astype(np.int32)
-    area = n[0] * D / np.cos(THETA) * n[1] * D
-    return sc.Case("tilted", pos, phase, np.array([1000.0, 300.0]), D, H, area, n[2] * D, np.asarray(n) * D)
-
-
-def wavy(n=(24, 24, 16)):
-    """Two phases split by z = n_z d / 2 + A sin(2 pi x / L)."""
-    pos, idx = sc.lattice(n, D, 0.1, seed=6)
-    p = (idx + 0.5) * D
-    phase = (p[:, 2] > _wave(p[:, 0], n)).astype(np.int32)
-    x = np.linspace(0.0, n[0] * D, 4001)
-    slope = WAVE_A * 2 * np.pi / WAVE_L * np.cos(2 * np.pi * x / WAVE_L)
-    area = np.trapezoid(np.sqrt(1 + slope**2), x) * n[1] * D
-    return sc.Case("wavy", pos, phase, np.array([1000.0, 300.0]), D, H, area, n[2] * D, np.asarray(n) * D)
-
-
-def _wave(x, n):
-    return 0.5 * n[2] * D + WAVE_A * np.sin(2 * np.pi * x / WAVE_L)
-
-
-def true_interface(case, p):
-    """Signed distance-like offset of points p from the case's (first) interface [m] and its unit
-    normal there (out of phase 0)."""
-    if case.name == "droplet":
-        c = 0.5 * case.size
-        r = p - c
-        rn = np.linalg.norm(r, axis=1)
-        r_eq = np.sqrt(case.interface_area / (4 * np.pi))
-        return rn - r_eq, r / rn[:, None]
-    if case.name == "tilted":
-        nrm = np.array([np.sin(THETA), 0.0, np.cos(THETA)])
-        return (p - 0.5 * case.size) @ nrm, np.broadcast_to(nrm, p.shape)
-    if case.name == "wavy":
-        n = np.round(case.size / D).astype(int)
-        k = 2 * np.pi / WAVE_L
-        nrm = np.stack([-WAVE_A * k * np.cos(k * p[:, 0]), np.zeros(len(p)), np.ones(len(p))], axis=1)
-        nrm /= np.linalg.norm(nrm, axis=1)[:, None]
-        return (p[:, 2] - _wave(p[:, 0], n)) * nrm[:, 2], nrm
-    z_if = {"flat": 0.5 * case.size[2], "three_layer": 8 * D}[case.name]
-    return p[:, 2] - z_if, np.broadcast_to([0.0, 0.0, 1.0], p.shape)
-
-
 def normal_error(case, mesh) -> float:
     """Area-weighted RMS angle [deg] between phase 0's triangle normals and the true interface
     normal, over the triangles within d of the interface and away from the walls and free surface."""
@@ -79,7 +28,7 @@ def normal_error(case, mesh) -> float:
     ok = area > 0
     cen = (a + b + c)[ok] / 3.0
     nrm = cr[ok] / (2 * area[ok])[:, None]
-    off, truth = true_interface(case, cen)
+    off, truth = sc.true_interface(case, cen)
     sel = np.abs(off) < case.d
     if case.name != "droplet":
         w = 2 * case.h + case.d
@@ -110,7 +59,7 @@ def partition(case, **kw):
                             particle_diameter=case.d, support_radius=case.h, **kw)
 
 
-CASES = {"flat": sc.flat_interface, "tilted": tilted, "wavy": wavy, "droplet": sc.droplet,
+CASES = {"flat": sc.flat_interface, "tilted": sc.tilted, "wavy": sc.wavy, "droplet": sc.droplet,
          "three_layer": sc.three_layer}
 
 

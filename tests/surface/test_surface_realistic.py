@@ -13,7 +13,7 @@ of phase k is n_k m_k / rho0_k from the file's masses.
 Known answers: the particles' volumes and the hull. ``partition`` is held to the issue's
 acceptance; the baselines to what their construction implies (loose bounds that fail if a
 method changes character), and their figures are printed for the report
-(``pytest -s tests/test_surface_realistic.py``).
+(``pytest -s tests/surface/test_surface_realistic.py``).
 """
 
 import functools
@@ -30,7 +30,7 @@ from mpfluids.metrics.health import drop_lost_particles
 from mpfluids.pipeline.measure import particle_masses
 from mpfluids.surface import METHODS, extract_surfaces, is_watertight, march, mesh_volume
 
-FRAMES = Path(__file__).resolve().parents[1] / "resources" / "frames"
+FRAMES = Path(__file__).resolve().parents[2] / "resources" / "frames"
 NAMES = ["dam_break_2phase", "cylinder_3phase"]
 
 

@@ -22,7 +22,7 @@ from mpfluids.surface import is_watertight
 from mpfluids.cli import build_parser, main
 from mpfluids.surface import Mesh
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data" / "splishsplash"
 EXPECTED = json.loads((DATA / "expected.json").read_text())
 

@@ -12,7 +12,7 @@ from mpfluids.io.particles import (PhaseSource, build_frame, common_frames, expa
                                    parse_frames, parse_phase_source, read_bgeo, read_particles, read_ply_points,
                                    read_vtk_legacy, read_vtk_xml, select_frames, support_radius_from, to_z_up)
 
-DATA = Path(__file__).parent / "data" / "splishsplash"
+DATA = Path(__file__).resolve().parents[1] / "data" / "splishsplash"
 EXPECTED = json.loads((DATA / "expected.json").read_text())
 
 vtk = pytest.importorskip("vtk")

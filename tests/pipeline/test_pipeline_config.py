@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 from mpfluids.pipeline.plan import Plan  # noqa: E402
 from mpfluids.surface import METHODS, ExtractParams  # noqa: E402
 from mpfluids.metrics.params import MeasureParams  # noqa: E402

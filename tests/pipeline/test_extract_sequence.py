@@ -14,7 +14,7 @@ from mpfluids.surface import Mesh, is_watertight
 from mpfluids.pipeline.sequence import (PatternFrames, extract_sequence, kernels_cached, mesh_path,
                                        open_frames, parse_rest_densities)
 
-DATA = Path(__file__).parent / "data" / "splishsplash"
+DATA = Path(__file__).resolve().parents[1] / "data" / "splishsplash"
 EXPECTED = json.loads((DATA / "expected.json").read_text())
 
 
@@ -196,10 +196,10 @@ def test_first_process_says_it_compiles_and_the_second_does_not(tmp_path):
 
     from mpfluids.pipeline.sequence import _cache_places
 
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import test_extract_sequence as t; "
+    code = ("import os, sys; sys.path[:0] = [sys.argv[1], os.path.dirname(sys.argv[1])]; import test_extract_sequence as t; "
             "s = t.extract_sequence(t._frames(), sys.argv[2], method='symmetric', selection=sys.argv[3], "
             "progress=False); print('computed', s.computed, 'compiled', s.compiled)")
-    src = Path(__file__).parents[1] / "src"
+    src = Path(__file__).resolve().parents[2] / "src"
     env = dict(os.environ, PYTHONPATH=str(src))
     places = _cache_places(src / "mpfluids" / "surface")
     session_cache_empty = not any(p.is_dir() and any(p.glob("*.nbi")) for p in places)
