@@ -15,6 +15,9 @@ def summary(**over):
             ("s", "multiphase", "normal_noise_deg"): 5.0,
             ("s", "partition", "gap_thickness_d"): 0.001, ("s", "partition", "overlap_thickness_d"): 0.0,
             ("s", "partition", "free_surface_median_d"): 0.02, ("s", "partition", "volume_error_max_abs"): 0.01,
+            ("s", "partition", "self_intersecting_faces_max"): 0.0,
+            ("s", "partition", "normal_noise_bulk_deg"): 4.0, ("s", "symmetric", "normal_noise_bulk_deg"): 9.0,
+            ("s", "anisotropic", "normal_noise_bulk_deg"): 4.5, ("s", "multiphase", "normal_noise_bulk_deg"): 4.8,
             ("density_contrast", "", "modified_max_error"): 0.0, ("density_contrast", "", "standard_max_error"): 0.6,
             ("s", "", "wrong_order_initial"): 0.9, ("s", "", "wrong_order_final"): 0.02,
             ("s", "", "layer_order_final"): 1.0, ("s", "", "particles_lost_max"): 0.0}
@@ -33,6 +36,17 @@ def verdicts(df):
 
 def test_all_claims_confirmed_on_an_ideal_summary():
     assert verdicts(summary()) == {k: CONFIRMED for k in range(1, 8)}
+
+
+def test_partition_must_be_valid_and_as_smooth_as_the_smoothest_other_method():
+    def with_partition(quantity, value):
+        df = summary()
+        df.loc[(df.method == "partition") & (df.quantity == quantity), "value"] = value
+        return verdicts(df)[7]
+
+    assert with_partition("self_intersecting_faces_max", 1.0) == NOT
+    assert with_partition("normal_noise_bulk_deg", 4.6) == NOT  # above anisotropic's 4.5
+    assert with_partition("normal_noise_bulk_deg", 4.5) == CONFIRMED  # a tie is enough
 
 
 def test_verdicts_flip_at_the_thresholds():

@@ -20,7 +20,7 @@ not yet the default.
 import numpy as np
 import pytest
 
-import test_surface_realistic as realistic
+import realistic_frames as realistic
 from mesh_check import is_valid, mesh_defects
 from mpfluids.metrics.extraction import measure_extraction
 from mpfluids.surface import extract_surfaces, mesh_volume

@@ -17,28 +17,15 @@ method changes character), and their figures are printed for the report
 """
 
 import functools
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
-from mpfluids.io.h5part import read_container, read_frame
 from mpfluids.metrics.extraction import measure_extraction
-from mpfluids.metrics.health import drop_lost_particles
-from mpfluids.pipeline.measure import particle_masses
 from mpfluids.surface import METHODS, extract_surfaces, is_watertight, march, mesh_volume
-
-FRAMES = Path(__file__).resolve().parents[2] / "resources" / "frames"
-NAMES = ["dam_break_2phase", "cylinder_3phase"]
-
-
-@functools.lru_cache(maxsize=None)
-def frame(name):
-    path = FRAMES / f"{name}.h5"
-    fr, _ = drop_lost_particles(read_frame(path, 0), read_container(path))
-    return fr, particle_masses(path, fr)
+from realistic_frames import NAMES, frame
 
 
 def mesh_free_surface_offset(meshes, fluid, grid, d):

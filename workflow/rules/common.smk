@@ -58,5 +58,5 @@ def report_inputs(wildcards):
     for s in PLAN.scene_names():
         files[f"figure_{s}"] = rules.render_scene.output.figure.format(scene=s)
         files[f"sections_{s}"] = rules.render_sections.output[0].format(scene=s)
-    files.update({f"plot_{name}": path for name, path in rules.render_plots.output.items()})
+    files.update({f"plot_{Path(path).stem}": path for path in rules.render_plots.output})
     return files

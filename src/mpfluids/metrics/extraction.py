@@ -1,9 +1,10 @@
 """All measures of one extraction (one scene, method and frame) on its shared grid.
 
 The definitions are those of :mod:`mpfluids.metrics.defects` (gap, overlap, thickness,
-free surface, volume error) and :mod:`mpfluids.metrics.smoothness` (normal noise
-within one support radius); the
-report states them again.
+free surface, volume error), :mod:`mpfluids.metrics.smoothness` (normal noise within one
+support radius, over the whole meshes and over their pieces of at least
+``BULK_PIECE_VOLUME`` d^3) and :mod:`mpfluids.metrics.validity` (self-intersecting faces,
+open and non-manifold edges); the report states them again.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from ..surface import default_iso
 from .defects import (free_surface_displacement, interface_defects, pair_label, phase_colour_fields, phase_volumes,
                       reference_interface_areas)
 from .params import MeasureParams
-from .smoothness import combined_rms, normal_noise
+from .smoothness import BULK_PIECE_VOLUME, combined_rms, normal_noise, piece_volumes
+from .validity import mesh_validity
 
 __all__ = ["measure_extraction"]
 
@@ -82,10 +84,18 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
     counts = np.bincount(np.asarray(ph, dtype=np.int64), minlength=n_ph)[:n_ph]
     vols = phase_volumes(meshes, counts, mass, frame.rest_density)
     noise = [normal_noise(m, radius=h, samples=params.normal_noise_samples) for m in meshes]
+    bulk = []
+    for m in meshes:
+        piece, vol = piece_volumes(m)
+        bulk.append(normal_noise(m, radius=h, samples=params.normal_noise_samples,
+                                 select=vol[piece] >= BULK_PIECE_VOLUME * d ** 3) if m.n_triangles else (np.nan, 0.0))
+    valid = [mesh_validity(m) for m in meshes]
     phases = [dict(phase=k, phase_name=names[k], n_particles=int(counts[k]),
                    particle_volume=float(vols["particle_volume"][k]), mesh_volume=float(vols["mesh_volume"][k]),
                    volume_error=float(vols["volume_error"][k]), normal_noise_deg=noise[k][0],
-                   n_triangles=meshes[k].n_triangles) for k in range(n_ph)]
+                   normal_noise_bulk_deg=bulk[k][0], n_triangles=meshes[k].n_triangles,
+                   self_intersecting_faces=valid[k]["self_intersecting_faces"], open_edges=valid[k]["open_edges"],
+                   non_manifold_edges=valid[k]["non_manifold_edges"]) for k in range(n_ph)]
     fs = free_surface_displacement(inside, fluid, grid)
     surface = dict(method=method, time=frame.time, n_particles=int(x.shape[0]), gap_volume=defects.gap_volume,
                    overlap_volume=defects.overlap_volume, interface_area=area_all,
@@ -93,6 +103,9 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
                    overlap_thickness_d=_thickness_d(defects.overlap_volume, area_all, particle_diameter=d,
                                                     min_area=min_area),
                    free_surface_median_d=fs["median"] / d, free_surface_mean_d=fs["mean"] / d,
-                   fluid_area=areas["fluid"], normal_noise_deg=combined_rms(noise), cell_size=grid.spacing,
+                   fluid_area=areas["fluid"], normal_noise_deg=combined_rms(noise),
+                   normal_noise_bulk_deg=combined_rms(bulk),
+                   self_intersecting_faces=sum(v["self_intersecting_faces"] for v in valid),
+                   invalid_edges=sum(v["open_edges"] + v["non_manifold_edges"] for v in valid), cell_size=grid.spacing,
                    particle_diameter=d, support_radius=h, free_surface_margin=margin)
     return dict(pairs=pairs, phases=phases, surface=surface, fluid=fluid, region=defects.region)

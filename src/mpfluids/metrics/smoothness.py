@@ -23,7 +23,11 @@ import numpy as np
 from ..neighbours import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 from ..surface import Mesh
 
-__all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms"]
+__all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms", "piece_volumes", "BULK_PIECE_VOLUME"]
+
+#: Smallest piece counted by the bulk normal noise [d^3]: a droplet kept at its particles'
+#: volume is smaller, so rounder-and-noisier by this metric, than an inflated one.
+BULK_PIECE_VOLUME = 50.0
 
 
 def vertex_normals(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
@@ -176,6 +180,37 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
     _local_mean_angles(xs, ns, ws, at, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, _REACH,
                        float(radius), ang)
     return float(np.degrees(np.sqrt(np.average(ang ** 2, weights=ws[at])))), area
+
+
+def piece_volumes(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The connected pieces of a closed mesh and the volume each encloses.
+
+    Parameters
+    ----------
+    mesh : mpfluids.surface.Mesh
+        Vertices (m, 3) [m], faces (f, 3), outward orientation.
+
+    Returns
+    -------
+    piece : ndarray of int64, shape (m,)
+        The piece of every vertex (vertices joined by faces are one piece).
+    volume : ndarray of float64, shape (n_pieces,)
+        Enclosed volume of each piece [m^3] (divergence theorem over its faces).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    m = v.shape[0]
+    if f.shape[0] == 0:
+        return np.arange(m, dtype=np.int64), np.zeros(m)
+    g = coo_matrix((np.ones(2 * f.shape[0]), (np.r_[f[:, 0], f[:, 1]], np.r_[f[:, 1], f[:, 2]])), shape=(m, m))
+    n, piece = connected_components(g, directed=False)
+    c = v.mean(axis=0)
+    a, b, d = v[f[:, 0]] - c, v[f[:, 1]] - c, v[f[:, 2]] - c
+    tet = np.einsum("ij,ij->i", a, np.cross(b, d)) / 6.0
+    return piece.astype(np.int64), np.bincount(piece[f[:, 0]], weights=tet, minlength=n)
 
 
 def combined_rms(per_mesh) -> float:

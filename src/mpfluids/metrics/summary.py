@@ -53,6 +53,9 @@ SUMMARY_QUANTITIES = {
     "gap_thickness_max_d": "largest gap thickness of any frame [d]",
     "overlap_thickness_max_d": "largest overlap thickness of any frame [d]",
     "normal_noise_deg": "mean over frames of the RMS angle between vertex normals and their mean within h [deg]",
+    "normal_noise_bulk_deg": "the same over the mesh pieces enclosing at least 50 d^3 (no droplets) [deg]",
+    "self_intersecting_faces_max": "largest number of faces crossing another face of the same phase mesh, any frame",
+    "invalid_edges_max": "largest number of open or non-manifold edges of the phase meshes, any frame",
     "free_surface_median_d": "mean over frames of the median free-surface displacement vs the reference [d]",
     "volume_error_max_abs": "largest abs(mesh volume / particle volume - 1) of any phase and frame [1]",
     "volume_error_min": "most negative mesh volume / particle volume - 1 of any phase and frame [1]",
@@ -114,8 +117,11 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
     """
     rows = []
     for (scene, method), g in surfaces.groupby(["scene", "method"], sort=True):
-        for q in ("gap_thickness_d", "overlap_thickness_d", "normal_noise_deg", "free_surface_median_d"):
+        for q in ("gap_thickness_d", "overlap_thickness_d", "normal_noise_deg", "normal_noise_bulk_deg",
+                  "free_surface_median_d"):
             rows.append((scene, method, q, float(g[q].mean())))
+        rows.append((scene, method, "self_intersecting_faces_max", float(g["self_intersecting_faces"].max())))
+        rows.append((scene, method, "invalid_edges_max", float(g["invalid_edges"].max())))
         rows.append((scene, method, "gap_thickness_max_d", float(g["gap_thickness_d"].max())))
         rows.append((scene, method, "overlap_thickness_max_d", float(g["overlap_thickness_d"].max())))
         p = phases[(phases.scene == scene) & (phases.method == method)]
@@ -205,7 +211,8 @@ def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
     pair_vars = ["gap_volume", "overlap_volume", "interface_area", "gap_thickness_d", "overlap_thickness_d"]
     ds_pair = interface.set_index(["scene", "method", "frame", "pair"])[pair_vars].to_xarray()
     surf_vars = ["time", "gap_volume", "overlap_volume", "gap_thickness_d", "overlap_thickness_d",
-                 "free_surface_median_d", "free_surface_mean_d", "normal_noise_deg"]
+                 "free_surface_median_d", "free_surface_mean_d", "normal_noise_deg", "normal_noise_bulk_deg",
+                 "self_intersecting_faces"]
     ds_surf = surfaces.set_index(["scene", "method", "frame"])[surf_vars].to_xarray()
     ds_surf = ds_surf.rename({v: f"total_{v}" for v in surf_vars if v != "time"})
     h = health.rename(columns={"frame": "step"})
@@ -218,7 +225,8 @@ def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
     ds.attrs["description"] = "mpfluids metrics: interface defects per (scene, method, frame, pair); health per (scene, step, phase)"
     for v, u in (("gap_volume", "m^3"), ("overlap_volume", "m^3"), ("interface_area", "m^2"),
                  ("gap_thickness_d", "particle diameters"), ("overlap_thickness_d", "particle diameters"),
-                 ("kinetic_energy", "J"), ("step_time", "s"), ("time", "s"), ("normal_noise_deg", "deg")):
+                 ("kinetic_energy", "J"), ("step_time", "s"), ("time", "s"), ("normal_noise_deg", "deg"),
+                 ("normal_noise_bulk_deg", "deg")):
         for name in (v, f"total_{v}"):
             if name in ds:
                 ds[name].attrs["units"] = u

@@ -206,24 +206,37 @@ def evaluate_claims(summary, scenes, methods) -> list:
                         "; ".join(parts), v,
                         f"last-frame wrong-order fraction < {T['layered']}, mean heights ordered by density and "
                         "no particle lost, every scene (partly: closer to layered than at the start)", keys))
-    # 7 this project's method
+    # 7 this project's method: exact, valid and as smooth as the smoothest of the others
     if "partition" in methods:
+        rivals = [m for m in methods if m != "partition"]
         keys = [(s, "partition", q) for s in scenes for q in ("gap_thickness_d", "overlap_thickness_d",
-                                                              "free_surface_median_d", "volume_error_max_abs")]
+                                                              "free_surface_median_d", "volume_error_max_abs",
+                                                              "self_intersecting_faces_max", "normal_noise_bulk_deg")]
+        keys += [(s, m, "normal_noise_bulk_deg") for s in scenes for m in rivals]
+
+        def smoothest(s):
+            return min((val(s, m, "normal_noise_bulk_deg") for m in rivals), default=float("inf"))
+
         flags = [val(s, "partition", "gap_thickness_d") + val(s, "partition", "overlap_thickness_d")
                  < T["defect_absent"] and abs(val(s, "partition", "free_surface_median_d")) <= T["free_surface"]
-                 and val(s, "partition", "volume_error_max_abs") <= T["volume"] for s in scenes
+                 and val(s, "partition", "volume_error_max_abs") <= T["volume"]
+                 and val(s, "partition", "self_intersecting_faces_max") == 0
+                 and val(s, "partition", "normal_noise_bulk_deg") <= smoothest(s) for s in scenes
                  if has_interface(s, "partition")]
         claims.append(Claim(7, "(this project, not the paper) `partition`: no gap, no overlap, free surface where "
-                            "the particles end, every phase keeps its volume",
+                            "the particles end, every phase keeps its volume, valid meshes, as smooth as the "
+                            "smoothest other method",
                             quote(keys), verdict(flags),
-                            f"gap + overlap < {T['defect_absent']} d, abs(free surface) <= {T['free_surface']} d and "
-                            f"max abs volume error <= {T['volume']}, every scene{note}", keys))
+                            f"gap + overlap < {T['defect_absent']} d, abs(free surface) <= {T['free_surface']} d, "
+                            f"max abs volume error <= {T['volume']}, no self-intersecting face and bulk normal noise "
+                            f"<= the smallest of the other methods', every scene{note}", keys))
     return claims
 
 
 _QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "normal_noise_deg": "normal noise [deg]",
-          "free_surface_median_d": "free surface [d]", "volume_error_max_abs": "max abs volume error"}
+          "free_surface_median_d": "free surface [d]", "volume_error_max_abs": "max abs volume error",
+          "normal_noise_bulk_deg": "bulk normal noise [deg]",
+          "self_intersecting_faces_max": "self-intersecting faces (max)"}
 
 
 #: Rules in pipeline order (the runtimes table).
@@ -440,9 +453,18 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
             rows.append((s, m, *(fmt(S.get((s, m, q))) for q in ("gap_thickness_d", "gap_thickness_max_d",
                                                                   "overlap_thickness_d", "overlap_thickness_max_d",
                                                                   "free_surface_median_d", "volume_error_min",
-                                                                  "volume_error_max", "normal_noise_deg"))))
+                                                                  "volume_error_max", "normal_noise_deg",
+                                                                  "normal_noise_bulk_deg",
+                                                                  "self_intersecting_faces_max", "invalid_edges_max"))))
     md.append(_table(["Scene", "Method", "gap [d] mean", "gap [d] max", "overlap [d] mean", "overlap [d] max",
-                      "free surface [d]", "volume error min", "volume error max", "normal noise [deg]"], rows))
+                      "free surface [d]", "volume error min", "volume error max", "normal noise [deg]",
+                      "bulk normal noise [deg]", "self-intersecting faces (max)", "open or non-manifold edges (max)"],
+                     rows))
+    md.append("\nBulk normal noise: over the mesh pieces enclosing at least 50 d^3 (droplets kept at their "
+              "particles' volume are small and round, so noisier by this metric than inflated ones). "
+              "Self-intersecting faces: faces of a phase mesh crossing another face of the same mesh that shares "
+              "no vertex with them (the largest count of any frame); such meshes break booleans, remeshing and a "
+              "renderer's volumes.")
     md.append("\nVolume error: mesh volume / particle volume - 1 over the phases and frames (negative: the mesh "
               "encloses less than the particles). The paper's `multiphase` is run as the paper describes it; its "
               "free-surface shrink and volume loss are the columns above.")

@@ -1,0 +1,18 @@
+"""The two realistic splashing frames of resources/frames/ (the tests' and the workflow's)."""
+
+import functools
+from pathlib import Path
+
+from mpfluids.io.h5part import read_container, read_frame
+from mpfluids.metrics.health import drop_lost_particles
+from mpfluids.pipeline.measure import particle_masses
+
+FRAMES = Path(__file__).resolve().parents[1] / "resources" / "frames"
+NAMES = ["dam_break_2phase", "cylinder_3phase"]
+
+
+@functools.lru_cache(maxsize=None)
+def frame(name):
+    path = FRAMES / f"{name}.h5"
+    fr, _ = drop_lost_particles(read_frame(path, 0), read_container(path))
+    return fr, particle_masses(path, fr)
