@@ -36,6 +36,10 @@ def test_two_triangles_crossing_like_an_x_and_touching_ones():
     assert self_intersecting_faces(v, np.array([[0, 1, 2], [3, 4, 5]])).all()
     w = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1e-3], [1, 0, 1e-3], [0, 1, 1e-3]], dtype=float)
     assert not self_intersecting_faces(w, np.array([[0, 1, 2], [3, 4, 5]])).any()
+    # Two faces meeting at one point through two vertices at that position (marching cubes
+    # writes such a pair where a sample lies exactly on the level): touching, not crossing.
+    t = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [-1, 0, 0.5], [0, -1, -0.5]], dtype=float)
+    assert not self_intersecting_faces(t, np.array([[0, 1, 2], [3, 4, 5]])).any()
 
 
 @pytest.mark.slow

@@ -7,8 +7,8 @@ edge on exactly two faces, and no face crossing another face of the same mesh.
 - **Self-intersections.** Faces that share no vertex are tested in pairs found through a
   uniform grid over their bounding boxes (cells about two mean edge lengths wide); a pair
   is tested exactly (Moeller 1997's interval test, in float64) when the boxes overlap.
-  Faces that share a vertex are not tested against each other (they meet by
-  construction), nor are coplanar pairs (their planes' distance test is zero both ways), as
+  Faces that share a vertex, or a vertex position, are not tested against each other (they
+  meet by construction), nor are coplanar pairs (their planes' distance test is zero both ways), as
   the mesh checkers of MeshLab and VTK do alike for the meshes here; the tests compare the
   counts with MeshLab's.
 """
@@ -128,7 +128,7 @@ def _cell_entries(v, f, lo, inv, dims, count_only, cells, tris):
 
 
 @nb.njit(cache=True, parallel=True)
-def _mark_crossings(v, f, start, tris, eps, hit):
+def _mark_crossings(v, f, f_at, start, tris, eps, hit):
     for cell in nb.prange(start.shape[0] - 1):
         a = start[cell]
         b = start[cell + 1]
@@ -139,7 +139,7 @@ def _mark_crossings(v, f, start, tris, eps, hit):
                 shared = False
                 for r in range(3):
                     for w in range(3):
-                        if f[s, r] == f[t, w]:
+                        if f_at[s, r] == f_at[t, w]:
                             shared = True
                 if shared:
                     continue
@@ -159,7 +159,7 @@ def _mark_crossings(v, f, start, tris, eps, hit):
 
 
 def self_intersecting_faces(vertices, faces, *, eps: float = 1e-12) -> np.ndarray:
-    """Which faces cross another face of the same mesh that shares no vertex with them.
+    """Which faces cross another face of the same mesh that shares no vertex (position) with them.
 
     Parameters
     ----------
@@ -177,6 +177,10 @@ def self_intersecting_faces(vertices, faces, *, eps: float = 1e-12) -> np.ndarra
     hit = np.zeros(f.shape[0], dtype=np.bool_)
     if f.shape[0] < 2:
         return hit
+    # Vertices at one position count as one (marching cubes writes two where a sample lies
+    # exactly on the level): faces meeting there touch, they do not cross.
+    _, same = np.unique(v, axis=0, return_inverse=True)
+    f_at = np.ascontiguousarray(same.reshape(-1)[f], dtype=np.int64)
     edge = np.linalg.norm(v[f[:, 1]] - v[f[:, 0]], axis=1).mean()
     lo = v.min(axis=0)
     span = v.max(axis=0) - lo
@@ -192,7 +196,7 @@ def self_intersecting_faces(vertices, faces, *, eps: float = 1e-12) -> np.ndarra
     cells = cells[order]
     # One run per occupied cell.
     start = np.concatenate([[0], np.flatnonzero(np.diff(cells)) + 1, [n]]).astype(np.int64)
-    _mark_crossings(v, f, start, tris[order], float(eps), hit)
+    _mark_crossings(v, f, f_at, start, tris[order], float(eps), hit)
     return hit
 
 
