@@ -30,7 +30,7 @@ SOURCES = sorted(p for top in ("src", "tests", "benchmarks", "workflow", "docs")
                  if p.suffix in (".py", ".md", ".smk", ".yaml") and "__pycache__" not in p.parts
                  and p.name != "test_references.py") + [ROOT / "README.md", ROOT / "Snakefile"]
 DOTTED = re.compile(r"\bmpfluids(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
-PATH = re.compile(r"(?<![\w/.$-])((?:tests|docs|src|config|workflow|benchmarks|resources)/[A-Za-z0-9_./-]*[A-Za-z0-9_])")
+PATH = re.compile(r"(?<![\w/.$-])((?:tests|docs|src|config|workflow|benchmarks|resources)/[A-Za-z0-9_./{}*<>-]*[A-Za-z0-9_}])")
 SECTION = re.compile(r'docs/method\.md, "([^"]+)"')
 
 
