@@ -27,7 +27,15 @@ import numpy as np
 from .grid import bounding_box
 from .kernels import cubic_w
 
-__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbour_pairs", "nearest_points"]
+__all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbour_pairs", "nearest_points",
+           "REACH"]
+
+#: Cells of the search radius / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
+#: candidates of cells of one radius (measured best for the SPH lists, the number density and
+#: the anisotropic kernels; more reach means more row look-ups). A compile-time constant, so
+#: that :func:`neighbour_row`'s arithmetic divides by a constant (a runtime reach made the
+#: search about 30% slower).
+REACH = 2
 
 
 @dataclass(frozen=True)

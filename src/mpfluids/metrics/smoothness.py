@@ -20,7 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..neighbours import CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 from ..surface import Mesh
 
 __all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms", "piece_volumes", "BULK_PIECE_VOLUME"]
@@ -124,8 +124,6 @@ def _local_mean_angles(xs, ns, ws, at, cell_start, origin, inv_cell, dims, reach
             out[s] = np.pi / 2  # opposite normals cancel: a sheet thinner than the radius
 
 
-#: Cells of radius / _REACH, _REACH deep: about 125/216 of the candidates of cells of one radius.
-_REACH = 2
 
 
 def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None = None) -> tuple[float, float]:
@@ -161,7 +159,7 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
         raise ValueError(f"samples must be a positive integer or None, got {samples!r}")
     vn, va = vertex_normals(mesh)
     x = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
-    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), float(radius) / _REACH, margin_cells=_REACH)
+    grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), float(radius) / REACH, margin_cells=REACH)
     order, cell_start = counting_sort(assign_cells(x, grid), grid)
     xs, ns, ws = x[order], np.ascontiguousarray(vn[order]), va[order]
     ok = ws > 0
@@ -177,7 +175,7 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
     if samples is not None and at.size > samples:
         at = at[:: -(-at.size // int(samples))]
     ang = np.empty(at.size)
-    _local_mean_angles(xs, ns, ws, at, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, _REACH,
+    _local_mean_angles(xs, ns, ws, at, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, REACH,
                        float(radius), ang)
     return float(np.degrees(np.sqrt(np.average(ang ** 2, weights=ws[at])))), area
 

@@ -17,8 +17,8 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_pair, lattice_number_density
-from ..neighbours import CellGrid, assign_cells, counting_sort, offset
-from .verlet import REACH, CandidateLists, boundary_near
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, offset
+from .verlet import NEIGHBOUR_SLOTS, CandidateLists, boundary_near
 
 __all__ = ["densities_both"]
 
@@ -158,7 +158,7 @@ def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary
     n = len(x)
     st = dict(order=order, x=x[order], phase=phase[order], grid=grid, bx=bxp[border], bv=bv[border], bcs=bcs,
               mass=rest_density / dlat, delta_lattice=dlat)
-    lists = CandidateLists(n, 48)
+    lists = CandidateLists(n, NEIGHBOUR_SLOTS)
     lists.build(n, st["x"], cs, grid, st["bx"], bcs, boundary_near(bcs, grid), h)
     st.update((k, np.empty(n)) for k in ("delta", "density", "volume", "pressure"))
     st["bgrad"] = np.empty((n, 3))

@@ -26,21 +26,20 @@ import numpy as np
 
 from .. import __version__
 from ..kernels import lattice_number_density
-from ..neighbours import CellGrid, assign_cells, counting_sort
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
 from .density import _density_pass
 from .emitter import Emitter
 from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
 from .initial import fluid_particles
-from .verlet import REACH, SKIN, CandidateLists, boundary_near
+from .verlet import NEIGHBOUR_SLOTS, SKIN, CandidateLists, boundary_near
 
 __all__ = ["Simulator", "SimulationError", "RunStats"]
 
 
 #: Initial width of the per-particle neighbour list (int32 index and float32 dW/dr / r:
 #: 384 B per particle).
-NEIGHBOUR_SLOTS = 48
 
 #: Initial width of the per-particle Verlet list (int32: 256 B per particle); a lattice
 #: particle has 57 sites within h + skin (h = 2d).

@@ -21,18 +21,16 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..neighbours import CellGrid, cells_near_points, neighbour_row, offset, point_cell, row_count
+from ..neighbours import REACH, CellGrid, cells_near_points, neighbour_row, offset, point_cell, row_count
 
-__all__ = ["CandidateLists"]
+__all__ = ["CandidateLists", "NEIGHBOUR_SLOTS"]
 
 #: Skin of the lists as a fraction of the support radius h.
 SKIN = 0.15
 
-#: Cells of (h + skin) / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
-#: candidates of cells of h + skin. A compile-time constant, so that the row arithmetic of
-#: :func:`mpfluids.neighbours.neighbour_row` divides by a constant (a runtime reach made
-#: the search about 30% slower).
-REACH = 2
+#: Neighbour slots per particle at first (widened when a step needs more): a lattice's 27
+#: neighbours within h and the compression and mixing of the scenes.
+NEIGHBOUR_SLOTS = 48
 
 
 #: Work units of the blocked search (rows of blocks, dealt out in turn so that both

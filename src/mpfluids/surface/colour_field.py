@@ -16,7 +16,7 @@ import numba as nb
 import numpy as np
 
 from ..grid import Grid, bounding_box
-from ..neighbours import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
 from .narrowband import splat_narrow
 from .splat import splat, splat_sparse
 
@@ -24,18 +24,13 @@ __all__ = ["check_positions", "check_particles", "number_density", "particle_vol
            "covering_grid", "band_levels", "per_phase_fields"]
 
 
-#: The number density searches cells of h / 2, two deep: the 125 cells hold 42% fewer
-#: candidates than the 27 cells of h around a particle. A compile-time constant, so that
-#: the row arithmetic divides by a constant (as the simulator's search, whose runtime
-#: reach cost it about 30%).
-_DENSITY_REACH = 2
 
 
 @nb.njit(cache=True, parallel=True)
 def _number_density(xs, ones, cell_start, origin, inv_cell, dims, h, out):
     for i in nb.prange(xs.shape[0]):
         cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, ones, cell_start, dims, cx, cy, cz, _DENSITY_REACH, h)
+        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, ones, cell_start, dims, cx, cy, cz, REACH, h)
 
 
 def check_positions(positions) -> np.ndarray:
@@ -118,7 +113,7 @@ def number_density(positions, support_radius: float) -> np.ndarray:
     n = x.shape[0]
     if n == 0:
         return np.zeros(0)
-    cg = CellGrid.covering(*bounding_box(x), support_radius / _DENSITY_REACH)
+    cg = CellGrid.covering(*bounding_box(x), support_radius / REACH)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     out_sorted = np.empty(n)
     _number_density(x[order], np.ones(x.shape[0]), cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, float(support_radius), out_sorted)

@@ -35,7 +35,7 @@ import numba as nb
 import numpy as np
 
 from ...grid import bounding_box
-from ...neighbours import CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
+from ...neighbours import REACH, CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
 
@@ -78,11 +78,6 @@ def default_k_s(particle_diameter: float, support_radius: float) -> float:
     return float(1.0 / sigma)
 
 
-#: Cells of l / NEIGHBOUR_REACH searched that many cells deep: with 2 the candidates per
-#: particle are the (5/2 l)^3 = 1000 d^3 around it instead of the (3 l)^3 = 1728 d^3 of cells
-#: of l (the neighbours within l = 2h are about 270 at h = 2d). Measured at 256k particles:
-#: 0.78 s with 1, 0.65 with 2, 0.66 with 3, 0.70 with 4 (more row look-ups).
-NEIGHBOUR_REACH = 2
 
 
 @dataclass
@@ -272,7 +267,7 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
     if n == 0:
         return out
     h = float(support_radius)
-    reach = NEIGHBOUR_REACH
+    reach = REACH  # 0.78 s with 1, 0.65 with 2, 0.66 with 3, 0.70 with 4 at 256k particles
     cg = CellGrid.covering(*bounding_box(x), 2.0 * h / reach)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
     sorted_out = AnisotropicKernels(np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n),
