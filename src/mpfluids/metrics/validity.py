@@ -47,39 +47,39 @@ def _interval(p0, p1, p2, d0, d1, d2):
 
 
 @nb.njit(cache=True)
-def _triangles_cross(a0, a1, a2, b0, b1, b2, eps):
-    """True where two triangles (corners as 3-arrays) intersect (Moeller's interval test)."""
+def _plane_sides(a0, a1, a2, b0, b1, b2, eps):
+    """The normal of triangle a's plane and the signed distances (times |normal|) of b's
+    corners from it, those within eps of the triangle's size set to 0."""
     ux, uy, uz = _sub(a1, a0)
     vx, vy, vz = _sub(a2, a0)
-    nax, nay, naz = _cross(ux, uy, uz, vx, vy, vz)
-    da = -(nax * a0[0] + nay * a0[1] + naz * a0[2])
-    db0 = nax * b0[0] + nay * b0[1] + naz * b0[2] + da
-    db1 = nax * b1[0] + nay * b1[1] + naz * b1[2] + da
-    db2 = nax * b2[0] + nay * b2[1] + naz * b2[2] + da
-    sa = eps * np.sqrt(nax * nax + nay * nay + naz * naz)
-    if abs(db0) < sa:
-        db0 = 0.0
-    if abs(db1) < sa:
-        db1 = 0.0
-    if abs(db2) < sa:
-        db2 = 0.0
-    if (db0 > 0.0 and db1 > 0.0 and db2 > 0.0) or (db0 < 0.0 and db1 < 0.0 and db2 < 0.0):
+    nx, ny, nz = _cross(ux, uy, uz, vx, vy, vz)
+    off = -(nx * a0[0] + ny * a0[1] + nz * a0[2])
+    tol = eps * np.sqrt(nx * nx + ny * ny + nz * nz)
+    d0 = nx * b0[0] + ny * b0[1] + nz * b0[2] + off
+    d1 = nx * b1[0] + ny * b1[1] + nz * b1[2] + off
+    d2 = nx * b2[0] + ny * b2[1] + nz * b2[2] + off
+    if abs(d0) < tol:
+        d0 = 0.0
+    if abs(d1) < tol:
+        d1 = 0.0
+    if abs(d2) < tol:
+        d2 = 0.0
+    return nx, ny, nz, d0, d1, d2
+
+
+@nb.njit(cache=True, inline="always")
+def _one_side(d0, d1, d2):
+    return (d0 > 0.0 and d1 > 0.0 and d2 > 0.0) or (d0 < 0.0 and d1 < 0.0 and d2 < 0.0)
+
+
+@nb.njit(cache=True)
+def _triangles_cross(a0, a1, a2, b0, b1, b2, eps):
+    """True where two triangles (corners as 3-arrays) intersect (Moeller's interval test)."""
+    nax, nay, naz, db0, db1, db2 = _plane_sides(a0, a1, a2, b0, b1, b2, eps)
+    if _one_side(db0, db1, db2):
         return False
-    ux, uy, uz = _sub(b1, b0)
-    vx, vy, vz = _sub(b2, b0)
-    nbx, nby, nbz = _cross(ux, uy, uz, vx, vy, vz)
-    dbp = -(nbx * b0[0] + nby * b0[1] + nbz * b0[2])
-    da0 = nbx * a0[0] + nby * a0[1] + nbz * a0[2] + dbp
-    da1 = nbx * a1[0] + nby * a1[1] + nbz * a1[2] + dbp
-    da2 = nbx * a2[0] + nby * a2[1] + nbz * a2[2] + dbp
-    sb = eps * np.sqrt(nbx * nbx + nby * nby + nbz * nbz)
-    if abs(da0) < sb:
-        da0 = 0.0
-    if abs(da1) < sb:
-        da1 = 0.0
-    if abs(da2) < sb:
-        da2 = 0.0
-    if (da0 > 0.0 and da1 > 0.0 and da2 > 0.0) or (da0 < 0.0 and da1 < 0.0 and da2 < 0.0):
+    nbx, nby, nbz, da0, da1, da2 = _plane_sides(b0, b1, b2, a0, a1, a2, eps)
+    if _one_side(da0, da1, da2):
         return False
     if (db0 == 0.0 and db1 == 0.0 and db2 == 0.0) or (da0 == 0.0 and da1 == 0.0 and da2 == 0.0):
         return False  # coplanar (see the module docstring)
