@@ -5,19 +5,9 @@ import pymeshlab
 
 
 def mesh_defects(mesh) -> dict:
-    """Self-intersecting faces, non-manifold edges and vertices, open (boundary) edges, and
-    degenerate faces (zero area) of a triangle mesh, as MeshLab counts them.
-
-    Parameters
-    ----------
-    mesh : mpfluids.surface.Mesh
-        Vertices (m, 3) [m], faces (f, 3).
-
-    Returns
-    -------
-    dict of int: ``self_intersecting_faces``, ``non_manifold_edges``, ``non_manifold_vertices``,
-    ``open_edges``, ``degenerate_faces``, ``faces``.
-    """
+    """MeshLab's counts for a mesh (``mpfluids.surface.Mesh``), as a dict of int: the faces,
+    the self-intersecting ones, non-manifold edges and vertices, open (boundary) edges and
+    degenerate (zero-area) faces."""
     if mesh.n_triangles == 0:
         return dict(self_intersecting_faces=0, non_manifold_edges=0, non_manifold_vertices=0, open_edges=0,
                     degenerate_faces=0, faces=0)
