@@ -137,11 +137,11 @@ def _upper_bounds_blocks(c, wk, ext, amax, cell_start, R, origin, s, B, n0, n1, 
         ub_neg[t] = un
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)  # serial: 0.1-0.4 ms at 256k particles; parallel it took 0.8 s more to compile
 def _classify(touched, coarse, hi_thr, lo_thr, has_lo, cls):
     """Untouched, high, low from the corners, band otherwise (the zero class is decided after)."""
     nbx, nby, nbz = cls.shape
-    for bx in nb.prange(nbx):
+    for bx in range(nbx):
         for by in range(nby):
             for bz in range(nbz):
                 if touched[bx, by, bz] == 0:
@@ -186,57 +186,64 @@ def _demote_mixed(cls, out):
                     out[bx, by, bz] = 3
 
 
+@nb.njit(cache=True)
+def _block_fails(cls, sel, index, data, B, n0, n1, n2, hi_level, lo_level, has_lo, bx, by, bz):
+    """Whether block (bx, by, bz) fails its check (see :func:`_verify`)."""
+    nbx, nby, nbz = cls.shape
+    c0 = cls[bx, by, bz]
+    if c0 != 1 and c0 != 2 and c0 != 4:
+        return False
+    near_band = False
+    for a in range(max(0, bx - 1), min(nbx, bx + 2)):
+        for b in range(max(0, by - 1), min(nby, by + 2)):
+            for d in range(max(0, bz - 1), min(nbz, bz + 2)):
+                if sel[a, b, d] != 0:
+                    near_band = True
+    if not near_band:
+        return False
+    i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
+    # The one-sample shell of the block, visited per band neighbour: the face, edge or
+    # corner of the shell that lies in that neighbour.
+    for a in range(max(0, bx - 1), min(nbx, bx + 2)):
+        ia = i0 - 1 if a < bx else (i0 if a == bx else i1 + 1)
+        ib = i0 - 1 if a < bx else (i1 if a == bx else i1 + 1)
+        for b in range(max(0, by - 1), min(nby, by + 2)):
+            ja = j0 - 1 if b < by else (j0 if b == by else j1 + 1)
+            jb = j0 - 1 if b < by else (j1 if b == by else j1 + 1)
+            for d in range(max(0, bz - 1), min(nbz, bz + 2)):
+                if sel[a, b, d] == 0:
+                    continue
+                t = index[a, b, d]
+                ka = k0 - 1 if d < bz else (k0 if d == bz else k1 + 1)
+                kb = k0 - 1 if d < bz else (k1 if d == bz else k1 + 1)
+                for i in range(ia, min(ib, n0 - 1) + 1):
+                    for j in range(ja, min(jb, n1 - 1) + 1):
+                        for k in range(ka, min(kb, n2 - 1) + 1):
+                            v = data[t, i - a * B, j - b * B, k - d * B]
+                            if c0 == 1 and not v > hi_level:
+                                return True
+                            if c0 == 2 and not v < lo_level:
+                                return True
+                            if c0 == 4 and not (v < hi_level and (not has_lo or v > lo_level)):
+                                return True
+    return False
+
+
 @nb.njit(cache=True, parallel=True)
 def _verify(cls, sel, index, data, B, n0, n1, n2, hi_level, lo_level, has_lo, bad):
     """bad[b] = 1 for a high (low) block with a band sample within one sample at or below hi_level
     (at or above lo_level), or a zero block with one at or above hi_level (or, with a low
     level, at or below lo_level). Only the samples of the band blocks marked in ``sel`` are
     checked (all band blocks first, then the ones demoted in the last round: the others
-    have not changed). Band samples are read from the stored blocks."""
+    have not changed). Band samples are read from the stored blocks. The loop body is a
+    function of its own: a parallel loop around a call compiles in a fraction of the time of
+    the same loop nest inline."""
     nbx, nby, nbz = cls.shape
     for bx in nb.prange(nbx):
         for by in range(nby):
             for bz in range(nbz):
-                bad[bx, by, bz] = 0
-                c0 = cls[bx, by, bz]
-                if c0 != 1 and c0 != 2 and c0 != 4:
-                    continue
-                near_band = False
-                for a in range(max(0, bx - 1), min(nbx, bx + 2)):
-                    for b in range(max(0, by - 1), min(nby, by + 2)):
-                        for d in range(max(0, bz - 1), min(nbz, bz + 2)):
-                            if sel[a, b, d] != 0:
-                                near_band = True
-                if not near_band:
-                    continue
-                i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
-                fail = False
-                # The one-sample shell of the block, visited per band neighbour: the face,
-                # edge or corner of the shell that lies in that neighbour.
-                for a in range(max(0, bx - 1), min(nbx, bx + 2)):
-                    ia = i0 - 1 if a < bx else (i0 if a == bx else i1 + 1)
-                    ib = i0 - 1 if a < bx else (i1 if a == bx else i1 + 1)
-                    for b in range(max(0, by - 1), min(nby, by + 2)):
-                        ja = j0 - 1 if b < by else (j0 if b == by else j1 + 1)
-                        jb = j0 - 1 if b < by else (j1 if b == by else j1 + 1)
-                        for d in range(max(0, bz - 1), min(nbz, bz + 2)):
-                            if sel[a, b, d] == 0 or fail:
-                                continue
-                            t = index[a, b, d]
-                            ka = k0 - 1 if d < bz else (k0 if d == bz else k1 + 1)
-                            kb = k0 - 1 if d < bz else (k1 if d == bz else k1 + 1)
-                            for i in range(ia, min(ib, n0 - 1) + 1):
-                                for j in range(ja, min(jb, n1 - 1) + 1):
-                                    for k in range(ka, min(kb, n2 - 1) + 1):
-                                        v = data[t, i - a * B, j - b * B, k - d * B]
-                                        if c0 == 1 and not v > hi_level:
-                                            fail = True
-                                        elif c0 == 2 and not v < lo_level:
-                                            fail = True
-                                        elif c0 == 4 and not (v < hi_level and (not has_lo or v > lo_level)):
-                                            fail = True
-                if fail:
-                    bad[bx, by, bz] = 1
+                bad[bx, by, bz] = 1 if _block_fails(cls, sel, index, data, B, n0, n1, n2, hi_level, lo_level,
+                                                    has_lo, bx, by, bz) else 0
 
 
 def splat_narrow(grid: Grid, centres, metric, det, extent, weights, *, hi_level: float, hi_thr: float,
