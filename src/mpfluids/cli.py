@@ -436,7 +436,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     command : str, optional
         Build only this sub-command's options (the others are listed with their help, and
         parse no option): building the ``extract`` and ``measure`` options imports their
-        libraries, which another command need not wait for. Default: all of them.
+        libraries, which another command need not wait for; "" builds none. Default: all.
     """
     p = argparse.ArgumentParser(prog="mpfluids", description=__doc__)
     p.add_argument("--version", action=_VersionAction, help="show the version and exit")
@@ -458,8 +458,10 @@ def main(argv=None, *, own_process: bool = False) -> int:
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     # The command is the first word that is not an option (the top level has only flags).
+    # Without one (``mpfluids --help``, a misspelt command) no sub-command's options are
+    # built: those import the libraries (0.35 s of numpy, numba and the pipeline).
     command = next((a for a in argv if not a.startswith("-")), None)
-    args = build_parser(command if command in _BUILDERS else None).parse_args(argv)
+    args = build_parser(command if command in _BUILDERS else "").parse_args(argv)
     if own_process and args.command in _KERNEL_COMMANDS:
         from .parallel import start_numba_target
 

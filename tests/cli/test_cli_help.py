@@ -54,3 +54,19 @@ def test_every_bounded_parameter_has_its_bounds_in_the_help(command, params):
             op = "<" if md.get("exclusive_maximum") else "<="
             assert float(parts[op]) == md["maximum"], (f.name, h)
         assert len(parts) == (md.get("minimum") is not None) + (md.get("maximum") is not None), (f.name, h)
+
+
+def test_top_level_help_and_an_unknown_command_import_no_numerics():
+    """`mpfluids --help` (and a misspelt command) builds no sub-command's options, so it imports
+    neither numpy nor numba (0.17 s as a whole process here, against 0.75 s when it did)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom mpfluids.cli import main\n"
+            "for argv in (['--help'], ['extrakt']):\n"
+            "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
+            "print(sorted(m for m in ('numpy', 'numba', 'mpfluids.surface') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]", r.stdout
+    assert "invalid choice: 'extrakt'" in r.stderr
