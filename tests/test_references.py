@@ -105,7 +105,7 @@ def test_cited_sections_of_the_method_page_exist():
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.parametrize("outside", ["METHOD-NOTES", "../shared"])
+@pytest.mark.parametrize("outside", ["METHOD-NOTES", "/".join(["..", "shared"])])  # spelt so: not a citation
 def test_nothing_cites_documents_outside_the_repository(outside):
     bad = [str(p.relative_to(ROOT)) for p in SOURCES if outside in _text(p)]
     assert not bad, bad

@@ -181,20 +181,8 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
 
 
 def piece_volumes(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
-    """The connected pieces of a closed mesh and the volume each encloses.
-
-    Parameters
-    ----------
-    mesh : mpfluids.surface.Mesh
-        Vertices (m, 3) [m], faces (f, 3), outward orientation.
-
-    Returns
-    -------
-    piece : ndarray of int64, shape (m,)
-        The piece of every vertex (vertices joined by faces are one piece).
-    volume : ndarray of float64, shape (n_pieces,)
-        Enclosed volume of each piece [m^3] (divergence theorem over its faces).
-    """
+    """The piece (connected component) of every vertex of a closed, outward mesh, int64 (m,),
+    and the volume each piece encloses [m^3], float64 (n_pieces,)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
