@@ -22,6 +22,7 @@ import numpy as np
 
 from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
 from ..surface import Mesh
+from ..surface.attributes import mesh_vertex_normals
 
 __all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms", "piece_volumes", "BULK_PIECE_VOLUME"]
 
@@ -31,32 +32,9 @@ BULK_PIECE_VOLUME = 50.0
 
 
 def vertex_normals(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
-    """Area-weighted unit vertex normals and vertex areas.
-
-    Parameters
-    ----------
-    mesh : mpfluids.surface.Mesh
-        Vertices (m, 3) [m], faces (f, 3), outward orientation.
-
-    Returns
-    -------
-    normals : float64 ndarray, shape (m, 3)
-        Unit normals (the sum of the adjacent triangles' area-weighted normals); zero for
-        a vertex without triangles.
-    areas : float64 ndarray, shape (m,)
-        A third of the adjacent triangles' areas [m^2].
-    """
-    v = np.asarray(mesh.vertices, dtype=np.float64)
-    f = np.asarray(mesh.faces, dtype=np.int64)
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # 2 * area * unit normal
-    fa = 0.5 * np.linalg.norm(fn, axis=1) / 3.0
-    m = v.shape[0]
-    corners = f.ravel()  # each face's three corners receive its normal and a third of its area
-    vn = np.stack([np.bincount(corners, weights=np.repeat(fn[:, c], 3), minlength=m) for c in range(3)], axis=1)
-    va = np.bincount(corners, weights=np.repeat(fa, 3), minlength=m)
-    norm = np.linalg.norm(vn, axis=1)
-    vn[norm > 0] /= norm[norm > 0, None]
-    return vn, va
+    """Area-weighted unit vertex normals (m, 3) and vertex areas (m,) [m^2] of an outward mesh
+    (:func:`mpfluids.surface.attributes.mesh_vertex_normals`)."""
+    return mesh_vertex_normals(mesh.vertices, mesh.faces, with_areas=True)
 
 
 def truth_errors(mesh: Mesh, truth, *, select=None) -> dict:

@@ -78,28 +78,38 @@ def _gradients(index, fill, data, B, n0, n1, n2, origin, s, verts, out):
         out[v, 2] = g2 * inv
 
 
-def mesh_vertex_normals(vertices, faces) -> np.ndarray:
+def mesh_vertex_normals(vertices, faces, *, with_areas: bool = False):
     """Area-weighted average of the adjacent triangles' normals, normalised.
+
+    The one computation of vertex normals (``--normals``' fallback, Taubin's volume
+    correction, the normal-noise metric).
 
     Parameters
     ----------
     vertices : array_like, shape (m, 3) [m]
     faces : array_like of int, shape (f, 3), counter-clockwise seen from outside
+    with_areas : bool
+        Also return each vertex's area: a third of its triangles' [m^2].
 
     Returns
     -------
-    ndarray, shape (m, 3), float64; zero for a vertex in no triangle.
+    ndarray, shape (m, 3), float64; zero for a vertex in no triangle (and the areas, shape
+    (m,), with ``with_areas``).
     """
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
         raise ValueError(f"vertices must be (m, 3) and faces (f, 3), got {v.shape} and {f.shape}")
+    m = v.shape[0]
     fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # length = twice the area
-    out = np.zeros_like(v)
-    for c in range(3):
-        np.add.at(out, f[:, c], fn)
+    corners = f.ravel()  # each face's three corners receive its normal
+    out = np.stack([np.bincount(corners, weights=np.repeat(fn[:, c], 3), minlength=m) for c in range(3)], axis=1)
     norm = np.linalg.norm(out, axis=1, keepdims=True)
-    return np.divide(out, norm, out=np.zeros_like(out), where=norm > 0)
+    out = np.divide(out, norm, out=np.zeros_like(out), where=norm > 0)
+    if not with_areas:
+        return out
+    area = np.bincount(corners, weights=np.repeat(np.linalg.norm(fn, axis=1) / 6.0, 3), minlength=m)
+    return out, area
 
 
 def field_normals(field, vertices, *, grid: Grid | None = None, faces=None) -> np.ndarray:
