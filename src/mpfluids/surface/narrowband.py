@@ -60,7 +60,8 @@ import numpy as np
 from ..grid import Grid
 from .eigen3 import jacobi_eigen3
 from .sparse import SparseField
-from .splat import DEFAULT_BLOCK, BlockSplatter, block_reach, block_samples, check_kernels, spline_unit, touched_blocks
+from .splat import (DEFAULT_BLOCK, BlockSplatter, block_box, block_reach, block_samples, check_kernels, spline_unit,
+                    touched_blocks)
 
 __all__ = ["splat_narrow", "BAND", "HIGH", "LOW", "UNTOUCHED", "ZERO"]
 
@@ -103,16 +104,7 @@ def _upper_bounds_blocks(c, wk, ext, amax, cell_start, R, origin, s, B, n0, n1, 
     """
     nbx, nby, nbz = (n0 + B - 1) // B, (n1 + B - 1) // B, (n2 + B - 1) // B
     for t in nb.prange(blocks.shape[0]):
-        bx = blocks[t, 0]
-        by = blocks[t, 1]
-        bz = blocks[t, 2]
-        i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
-        x0 = origin[0] + i0 * s
-        x1 = origin[0] + i1 * s
-        y0 = origin[1] + j0 * s
-        y1 = origin[1] + j1 * s
-        z0 = origin[2] + k0 * s
-        z1 = origin[2] + k1 * s
+        bx, by, bz, _, _, _, _, _, _, x0, x1, y0, y1, z0, z1 = block_box(blocks, t, B, n0, n1, n2, origin, s)
         up = 0.0
         un = 0.0
         x_lo, x_hi, y_lo, y_hi, czlo, czhi = block_reach(bx, by, bz, R, nbx, nby, nbz)

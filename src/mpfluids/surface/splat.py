@@ -40,7 +40,7 @@ from ..grid import Grid
 from .sparse import SparseField
 
 __all__ = ["DEFAULT_BLOCK", "check_kernels", "splat", "splat_sparse", "splat_corners", "touched_blocks",
-           "BlockSplatter", "spline_unit", "block_reach", "block_samples"]
+           "BlockSplatter", "spline_unit", "block_reach", "block_samples", "block_box"]
 
 #: Block edge in samples of the block-sparse fields (one particle spacing at cell size d/4).
 DEFAULT_BLOCK = 4
@@ -127,6 +127,18 @@ def block_samples(bx, by, bz, B, n0, n1, n2):
 
 
 @nb.njit(cache=True, inline="always")
+def block_box(blocks, t, B, n0, n1, n2, origin, s):
+    """Block ``blocks[t]``: its coordinates, its samples (as :func:`block_samples`) and the
+    positions [m] of its first and last samples per axis (a numba device function)."""
+    bx = blocks[t, 0]
+    by = blocks[t, 1]
+    bz = blocks[t, 2]
+    i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
+    return (bx, by, bz, i0, i1, j0, j1, k0, k1, origin[0] + i0 * s, origin[0] + i1 * s, origin[1] + j0 * s,
+            origin[1] + j1 * s, origin[2] + k0 * s, origin[2] + k1 * s)
+
+
+@nb.njit(cache=True, inline="always")
 def block_reach(bx, by, bz, R, nbx, nby, nbz, span=1):
     """The block cells whose kernels a block gathers (a numba device function).
 
@@ -169,15 +181,9 @@ def _splat_blocks4(c, m, wk, ext, cell_start, R, cpb, nbx, nby, nbz, origin, s, 
     B = 4
     inv_s = 1.0 / s
     for t in nb.prange(blocks.shape[0]):
-        bx = blocks[t, 0]
-        by = blocks[t, 1]
-        bz = blocks[t, 2]
-        i0, i1, j0, j1, k0, k1 = block_samples(bx, by, bz, B, n0, n1, n2)
-        x0 = origin[0] + i0 * s
-        x1 = origin[0] + i1 * s
-        y0 = origin[1] + j0 * s
+        bx, by, bz, i0, i1, j0, j1, k0, k1, x0, x1, y0, _, z0, _ = block_box(blocks, t, B, n0, n1, n2, origin, s)
+        # All 4 x 4 (y, z) lanes, past the grid's end too (their samples are not stored).
         y1 = origin[1] + (j0 + 3) * s
-        z0 = origin[2] + k0 * s
         z1 = origin[2] + (k0 + 3) * s
         acc = np.zeros(64)
         # Per kernel, the (y, z) part of q^2 on the B x B lanes of an x-slice of the block.
