@@ -1,4 +1,4 @@
-"""The two realistic splashing frames of resources/frames/ (the tests' and the workflow's)."""
+"""The realistic splashing frames of resources/frames/ (the tests' and the workflow's)."""
 
 import functools
 from pathlib import Path
@@ -9,6 +9,10 @@ from mpfluids.pipeline.measure import particle_masses
 
 FRAMES = Path(__file__).resolve().parents[1] / "resources" / "frames"
 NAMES = ["dam_break_2phase", "cylinder_3phase"]
+#: The dam break as its columns meet: a thin sheet thrown up between them, droplets breaking
+#: off it (9,800 particles); with NAMES, the frames every method's meshes are checked on.
+SHEET = "dam_break_2phase_sheet"
+ALL = NAMES + [SHEET]
 
 
 @functools.lru_cache(maxsize=None)

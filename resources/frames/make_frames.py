@@ -1,11 +1,12 @@
 """Regenerate the realistic test frames: small runs of this project's own paper scenes.
 
-    python resources/frames/make_frames.py
+    python resources/frames/make_frames.py [NAME ...]   # all frames, or the ones named
 
 Each output is one H5Part frame (the mpfluids layout, with the scene and its container)
 of a scaled paper scene at a moment with liquid-liquid interfaces, a free surface and
 some splash: the two-phase dam break while the phases mix, the three-phase cylinder
-while the column collapses. The surface tests use them beside the lattices.
+while the column collapses, and the dam break as its columns meet (a thin sheet thrown up
+between them and droplets breaking off it). The surface tests use them beside the lattices.
 """
 
 from __future__ import annotations
@@ -18,11 +19,12 @@ from pathlib import Path
 import h5py
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[2]
+ROOT = HERE.parents[1]
 #: name: (scene file, scale, time of the frame [s])
 FRAMES = {
     "dam_break_2phase": ("config/scenes/dam_break_2phase.yaml", 0.02, 1.5),
     "cylinder_3phase": ("config/scenes/cylinder_3phase.yaml", 0.1, 1.0),
+    "dam_break_2phase_sheet": ("config/scenes/dam_break_2phase.yaml", 0.04, 0.9),
 }
 
 
@@ -38,8 +40,14 @@ def keep_one_frame(src: Path, dst: Path, time: float) -> None:
             f.copy(f["Boundary"], g, name="Boundary")
 
 
-def main() -> int:
+def main(names=()) -> int:
+    unknown = sorted(set(names) - set(FRAMES))
+    if unknown:
+        print(f"unknown frame(s) {unknown}; known: {sorted(FRAMES)}", file=sys.stderr)
+        return 2
     for name, (scene, scale, time) in FRAMES.items():
+        if names and name not in names:
+            continue
         with tempfile.TemporaryDirectory() as tmp:
             run = Path(tmp) / f"{name}.h5"
             subprocess.run([sys.executable, "-m", "mpfluids.cli", "simulate", str(ROOT / scene), "--scale",
@@ -50,4 +58,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

@@ -117,14 +117,37 @@ def test_adjacent_phases_share_their_interface_vertices(results, name):
         assert not (_vertex_set(res.meshes[0]) & _vertex_set(res.meshes[2]))
 
 
+def _distance_from_truth(case, mesh) -> float:
+    """RMS offset [d] of the vertices from the case's true interface, within d of it and away from the walls."""
+    v = mesh.vertices
+    off, _ = sc.true_interface(case, v)
+    w = 2 * case.h + case.d
+    sel = (np.abs(off) < case.d) & np.all((v[:, :2] > w) & (v[:, :2] < case.size[:2] - w), axis=1)
+    return float(np.sqrt(np.mean(off[sel] ** 2)) / case.d)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["droplet", "wavy"])
-def test_normals_closer_to_the_truth_than_symmetric(results, name):
+def test_normals_closer_to_the_truth_than_the_kernel_methods(results, name):
+    """Issue 22: at most anisotropic's normal error and 30% below symmetric's; on the wave the
+    vertices no farther from the true surface than the method's meshes before that issue
+    (free vertices, 12 Laplacian steps): smoothing that flattened the wave would be closer in
+    angle on average but farther in place."""
     case, res = results[name]
-    sym = extract_surfaces(case.positions, case.phase, case.rest_density, method="symmetric",
-                           particle_diameter=case.d, support_radius=case.h)
-    e_part, e_sym = normal_error(case, res.meshes[0]), normal_error(case, sym.meshes[0])
-    assert e_part <= 0.7 * e_sym, (e_part, e_sym)
+    other = {m: extract_surfaces(case.positions, case.phase, case.rest_density, method=m,
+                                 particle_diameter=case.d, support_radius=case.h).meshes[0]
+             for m in ("symmetric", "anisotropic")}
+    e_part = normal_error(case, res.meshes[0])
+    e = {m: normal_error(case, mesh) for m, mesh in other.items()}
+    print(f"\n{name}: normal error partition {e_part:.2f} deg, symmetric {e['symmetric']:.2f}, "
+          f"anisotropic {e['anisotropic']:.2f}")
+    assert e_part <= 0.7 * e["symmetric"], (e_part, e)
+    assert e_part <= e["anisotropic"], (e_part, e)
+    if name == "wavy":
+        free = partition(case, keep_to_grid=False, smoothing_iterations=12).meshes[0]
+        r_part, r_free = _distance_from_truth(case, res.meshes[0]), _distance_from_truth(case, free)
+        print(f"wavy: RMS distance from the true surface {r_part:.4f} d (before: {r_free:.4f} d)")
+        assert r_part <= r_free, (r_part, r_free)
 
 
 def test_lone_particle_encloses_about_its_volume():
@@ -201,7 +224,7 @@ def test_finer_cell_keeps_the_acceptance():
     surface at the target, volumes kept."""
     case = sc.flat_interface()
     res = partition(case, cell_size=case.d / 4)
-    assert res.params["smoothing_iterations"] == 48
+    assert res.params["smoothing_iterations"] == 40
     m = defects(case, res)
     assert m["gap"] + m["overlap"] <= 0.005 and abs(m["free_surface"]) <= 0.1, m
     for k, mesh in enumerate(res.meshes):

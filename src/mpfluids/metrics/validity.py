@@ -8,7 +8,8 @@ edge on exactly two faces, and no face crossing another face of the same mesh.
   uniform grid over their bounding boxes (cells about two mean edge lengths wide); a pair
   is tested exactly (Moeller 1997's interval test, in float64) when the boxes overlap.
   Faces that share a vertex, or a vertex position, are not tested against each other (they
-  meet by construction), nor are coplanar pairs (their planes' distance test is zero both ways), as
+  meet by construction), nor are coplanar pairs (their planes' distance test is zero both ways, within 1e-7 of
+  the faces' size, or their planes within 1e-4 rad of parallel), as
   the mesh checkers of MeshLab and VTK do alike for the meshes here; the tests compare the
   counts with MeshLab's.
 """
@@ -19,6 +20,9 @@ import numba as nb
 import numpy as np
 
 __all__ = ["mesh_validity"]
+
+#: Sine of the angle below which two faces' planes are parallel (see :func:`_triangles_cross`).
+PARALLEL_SIN = 1e-4
 
 
 @nb.njit(cache=True, inline="always")
@@ -49,12 +53,13 @@ def _interval(p0, p1, p2, d0, d1, d2):
 @nb.njit(cache=True)
 def _plane_sides(a0, a1, a2, b0, b1, b2, eps):
     """The normal of triangle a's plane and the signed distances (times |normal|) of b's
-    corners from it, those within eps of the triangle's size set to 0."""
+    corners from it, those within eps times the triangle's size (sqrt of twice its area) set to 0."""
     ux, uy, uz = _sub(a1, a0)
     vx, vy, vz = _sub(a2, a0)
     nx, ny, nz = _cross(ux, uy, uz, vx, vy, vz)
     off = -(nx * a0[0] + ny * a0[1] + nz * a0[2])
-    tol = eps * np.sqrt(nx * nx + ny * ny + nz * nz)
+    nn = np.sqrt(nx * nx + ny * ny + nz * nz)
+    tol = eps * nn * np.sqrt(nn)
     d0 = nx * b0[0] + ny * b0[1] + nz * b0[2] + off
     d1 = nx * b1[0] + ny * b1[1] + nz * b1[2] + off
     d2 = nx * b2[0] + ny * b2[1] + nz * b2[2] + off
@@ -84,6 +89,11 @@ def _triangles_cross(a0, a1, a2, b0, b1, b2, eps):
     if (db0 == 0.0 and db1 == 0.0 and db2 == 0.0) or (da0 == 0.0 and da1 == 0.0 and da2 == 0.0):
         return False  # coplanar (see the module docstring)
     dx, dy, dz = _cross(nax, nay, naz, nbx, nby, nbz)
+    # Planes within PARALLEL_SIN of parallel count as coplanar: there the line the interval
+    # test projects on is decided by rounding.
+    if dx * dx + dy * dy + dz * dz <= PARALLEL_SIN * PARALLEL_SIN * (nax * nax + nay * nay + naz * naz) * (
+            nbx * nbx + nby * nby + nbz * nbz):
+        return False
     ax_ = 0
     big = abs(dx)
     if abs(dy) > big:
@@ -97,7 +107,9 @@ def _triangles_cross(a0, a1, a2, b0, b1, b2, eps):
         s0, s1 = s1, s0
     if t0 > t1:
         t0, t1 = t1, t0
-    return not (s1 < t0 or t1 < s0)
+    # Crossing, not touching: the intervals overlap by more than eps of the faces' size.
+    size = np.sqrt(max(np.sqrt(nax * nax + nay * nay + naz * naz), np.sqrt(nbx * nbx + nby * nby + nbz * nbz)))
+    return min(s1, t1) - max(s0, t0) > eps * size
 
 
 @nb.njit(cache=True)
@@ -158,7 +170,7 @@ def _mark_crossings(v, f, f_at, start, tris, eps, hit):
                     hit[t] = True
 
 
-def self_intersecting_faces(vertices, faces, *, eps: float = 1e-12) -> np.ndarray:
+def self_intersecting_faces(vertices, faces, *, eps: float = 1e-7) -> np.ndarray:
     """Which faces cross another face of the same mesh that shares no vertex (position) with them.
 
     Parameters
@@ -166,7 +178,10 @@ def self_intersecting_faces(vertices, faces, *, eps: float = 1e-12) -> np.ndarra
     vertices : ndarray, shape (m, 3) [m]
     faces : ndarray of int, shape (f, 3)
     eps : float
-        Relative tolerance of the plane-side tests (of the face's size).
+        Relative tolerance of the plane-side tests (of the face's size): a corner nearer a
+        face's plane than eps times its size is on it. Near-coplanar pairs (vertices kept to
+        grid planes, rounded differently) then count as coplanar, where the interval test
+        would decide on rounding noise.
 
     Returns
     -------

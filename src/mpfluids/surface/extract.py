@@ -94,7 +94,8 @@ def _partition(x, ph, rest, p, compute_meshes):
     return partition_surfaces(x, ph, rest, particle_diameter=p["particle_diameter"],
                               support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],
                               smoothing_iterations=p["smoothing_iterations"], smoothing_weight=p["smoothing_weight"],
-                              keep_to_grid=p["keep_to_grid"], compute_meshes=compute_meshes)
+                              keep_to_grid=p["keep_to_grid"], relabel_rounds=p["relabel_rounds"],
+                              compute_meshes=compute_meshes)
 
 
 #: The one registry of method names: config schema enum, CLI choices and test parametrisation.
@@ -253,4 +254,4 @@ def _resolve(params: ExtractParams, method: str, d: float, h: float, rest) -> di
                 k_s=k_s, k_n=float(params.k_n), n_eps=int(params.n_eps), eps=float(params.eps),
                 phase_order=phase_order, narrow_band=bool(params.narrow_band),
                 smoothing_iterations=params.smoothing_iterations, smoothing_weight=float(params.smoothing_weight),
-                keep_to_grid=bool(params.keep_to_grid))
+                keep_to_grid=bool(params.keep_to_grid), relabel_rounds=int(params.relabel_rounds))

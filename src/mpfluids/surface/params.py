@@ -69,13 +69,16 @@ class ExtractParams:
     narrow_band : bool
         Evaluate the kernel sums only in blocks that can hold a surface (same meshes).
     smoothing_iterations : int or None
-        Laplacian smoothing steps of ``partition``, >= 0; None: 12 at cell size d/2.
+        Laplacian smoothing steps of ``partition``, >= 0; None: 10 at cell size d/2.
     smoothing_weight : float
         Step size of ``partition``'s smoothing [1], in (0, 1].
     keep_to_grid : bool
-        ``partition``: keep every vertex on its grid edge while smoothing and restoring the
-        volumes, so that the meshes never self-intersect (on any frame); the lattice
-        interfaces come out rougher than with free vertices (off by default).
+        ``partition``: keep every vertex of the final mesh on its grid edge while smoothing
+        and restoring the volumes, so that the meshes never self-intersect (on any frame);
+        False: free vertices (smoother on lattices, folded in splash).
+    relabel_rounds : int
+        ``partition`` with ``keep_to_grid``: rounds in which the samples that the freely
+        smoothed surface has moved past change label before the final contour, >= 0.
     memory_budget_gib : float
         Refuse, before allocating, a grid needing more memory [GiB], > 0.
     """
@@ -107,15 +110,17 @@ class ExtractParams:
                               help="evaluate the fields only in blocks that can hold a surface (same meshes)")
     smoothing_iterations: int | None = _spec(
         None, unit="1", minimum=0, optional=True, methods=("partition",), cli="--smoothing-iterations",
-        help="Laplacian steps on the union mesh, volumes restored after them (default: 12 at cell d/2, "
+        help="Laplacian steps on the union mesh, volumes restored after them (default: 10 at cell d/2, "
              "scaled with (d / 2 / cell)^2)")
     smoothing_weight: float = _spec(
         0.75, unit="1", minimum=0.0, maximum=1.0, exclusive_minimum=True, methods=("partition",),
         cli="--smoothing-weight", help="step size of the Laplacian smoothing")
     keep_to_grid: bool = _spec(
-        False, unit="", methods=("partition",), cli="--keep-to-grid",
-        help="keep every vertex on its grid edge while smoothing: never a self-intersecting mesh, rougher on "
-             "lattices")
+        True, unit="", methods=("partition",), cli="--keep-to-grid",
+        help="keep every vertex on its grid edge while smoothing: never a self-intersecting mesh")
+    relabel_rounds: int = _spec(
+        3, unit="1", minimum=0, methods=("partition",), cli="--relabel-rounds",
+        help="rounds in which samples the freely smoothed surface has passed change label (with keep_to_grid)")
     memory_budget_gib: float = _spec(8.0, unit="GiB", minimum=0.0, exclusive_minimum=True,
                                      cli="--memory-budget-gib",
                                      help="refuse a grid needing more memory, before allocating it")

@@ -33,6 +33,17 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    project's dam-break and cylinder frames the contour encloses 12-33% more than the
    particles' volume, and the restored free surface lies 0.26-0.31 d inside the hull of
    all particles (tests/surface/test_surface_realistic.py); on a lattice the two agree.
+5. **A valid mesh that follows the smooth one.** Moving every piece in or out by that much
+   folds sheets thinner than the move through themselves (free vertices: 2-6% of the
+   faces of a splashing frame cross others). So the smoothed mesh only guides: every grid
+   sample it has moved past takes the label of the side it is now on
+   (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again, and
+   after ``relabel_rounds`` such rounds every vertex of the last contour is put where its
+   grid edge meets the smoothed mesh's tangent plane, kept strictly between the edge's two
+   samples (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`), given a
+   few Laplacian steps and the volume rounds along the edges. The mesh then separates
+   exactly the samples' labels, so it cannot fold, and it lies on the smooth surface
+   wherever the labels agree with it.
 
 The fields are evaluated in a narrow band (:func:`~mpfluids.surface.narrowband.splat_narrow`):
 exact wherever a phase's field lies between ``BAND_LOW`` and ``BAND_HIGH``; blocks
@@ -67,6 +78,7 @@ from ...sparse import SparseField
 from ....grid import Grid, bounding_box
 from ....neighbours import nearest_points
 from .morphology import label_regions
+from .relabel import relabelled, swept_samples
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 
@@ -77,7 +89,11 @@ __all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes
 #: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
 ISO_HALF_CELL = 0.58599
 #: Iterations of the smoothing at cell size d/2; scaled by (d / 2 / cell_size)^2 otherwise.
-SMOOTHING_ITERATIONS_HALF_CELL = 12
+SMOOTHING_ITERATIONS_HALF_CELL = 10
+#: Grid-kept Laplacian steps after the fit to the freely smoothed mesh, at cell size d/2 (scaled
+#: as the smoothing's): 4 bring the droplet lattice's normal error from 10.9 to 6.7 deg; 12 gain
+#: 0.2 deg there and lose the wave's amplitude (RMS distance from it 0.291 -> 0.300 d).
+KEPT_ITERATIONS_HALF_CELL = 4
 #: Factor on F - iso in psi_k: inside the fluid (F - iso about 0.4) the air term then never
 #: undercuts phi_k - phi_j (at most about 1), so psi_b = -psi_a across every interface.
 AIR_SCALE = 4.0
@@ -303,7 +319,8 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float | None = None,
-                       keep_to_grid: bool = False, compute_meshes: bool = True) -> SurfaceResult:
+                       keep_to_grid: bool = True, relabel_rounds: int = 3,
+                       compute_meshes: bool = True) -> SurfaceResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
     Parameters
@@ -323,19 +340,24 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     smoothing_iterations : int >= 0, optional
         Laplacian steps on the union mesh, each phase's volume restored after them
         (:func:`~mpfluids.surface.methods.partition.smoothing.smooth_partition`); 0 leaves the contour.
-        Default 12 (d / 2 / cell_size)^2, the same smoothing length (it grows as
+        Default 10 (d / 2 / cell_size)^2, the same smoothing length (it grows as
         sqrt(iterations * weight) cells) at every cell size: with the default weight it damps
         wavelengths up to about 3 d (the lattice terraces) and flattens a wave of 12 d by
         about 20%.
     smoothing_weight : float in (0, 1]
         Step size of the Laplacian steps; default ``ExtractParams``' (0.75).
     keep_to_grid : bool
-        Keep every vertex on its grid edge (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`)
-        through the smoothing and the volume rounds: the meshes cannot self-intersect (free
-        vertices fold thin sheets and spray that the volume step shrinks: 2-6% of the faces
-        of a splashing frame), but a vertex cannot leave its cell, so the terraces of a
-        lattice stay rougher (tests/surface/test_mesh_validity.py has the figures).
-        Default False.
+        Keep every vertex of the final mesh on its grid edge
+        (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`): the meshes
+        cannot self-intersect. Default True. False: the freely smoothed mesh itself
+        (vertices anywhere: smooth, but the volume step folds thin sheets and spray, 2-6% of
+        the faces of a splashing frame; tests/surface/test_mesh_validity.py).
+    relabel_rounds : int >= 0
+        With ``keep_to_grid``: rounds before the final contour in which the mesh is smoothed
+        with free vertices and every sample it has moved past takes the label of the side
+        it is now on (:mod:`~mpfluids.surface.methods.partition.relabel`), so that the final,
+        grid-kept contour follows the smooth surface instead of the colour field's terraces.
+        Default 3.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.
 
@@ -355,8 +377,12 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         smoothing_weight = ExtractParams.smoothing_weight
     if not cell_size > 0:
         raise ValueError(f"cell_size must be positive [m], got {cell_size!r}")
+    cells_per_half_d = (0.5 * particle_diameter / cell_size) ** 2
     if smoothing_iterations is None:
-        smoothing_iterations = int(round(SMOOTHING_ITERATIONS_HALF_CELL * (0.5 * particle_diameter / cell_size) ** 2))
+        smoothing_iterations = int(round(SMOOTHING_ITERATIONS_HALF_CELL * cells_per_half_d))
+    kept_iterations = max(1, int(round(KEPT_ITERATIONS_HALF_CELL * cells_per_half_d)))
+    if not (isinstance(relabel_rounds, (int, np.integer)) and relabel_rounds >= 0):
+        raise ValueError(f"relabel_rounds must be an integer >= 0, got {relabel_rounds!r}")
     if iso is None:
         iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size))
     if not 0.0 < iso < 1.0:
@@ -364,7 +390,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     params = dict(method="partition", particle_diameter=float(particle_diameter),
                   support_radius=float(support_radius), cell_size=float(cell_size), iso=float(iso),
                   smoothing_iterations=int(smoothing_iterations), smoothing_weight=float(smoothing_weight),
-                  keep_to_grid=bool(keep_to_grid), band_low=BAND_LOW, band_high=BAND_HIGH)
+                  keep_to_grid=bool(keep_to_grid), relabel_rounds=int(relabel_rounds), band_low=BAND_LOW, band_high=BAND_HIGH)
     timings, stats = {}, {}
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
@@ -384,25 +410,47 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     timings["fields"] = time.perf_counter() - t
     meshes = []
     if compute_meshes:
-        t = time.perf_counter()
-        keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
-        vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
-        del keys, coords
-        timings["marching"] = time.perf_counter() - t
-        t = time.perf_counter()
-        regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
-            fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph)
-        target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
-                               float(particle_diameter) ** 3)
-        # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
-        empty = target == 0
-        target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
-        vertices = smooth_partition(vertices, faces, pairs, n_phases, iterations=smoothing_iterations,
-                                    weight=smoothing_weight, max_step=0.25 * float(cell_size), regions=regions,
-                                    target=target, volume_rounds=VOLUME_ROUNDS_KEPT if keep_to_grid else 8,
-                                    constraints=grid_constraints(vertices, vertex_keys, grid) if keep_to_grid else None)
+        rounds = int(relabel_rounds) if keep_to_grid else 0
+        stats["relabelled"] = []
+        for r in range(rounds + 1):
+            final = r == rounds
+            t = time.perf_counter()
+            keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
+            vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
+            del keys, coords
+            timings["marching"] = timings.get("marching", 0.0) + time.perf_counter() - t
+            t = time.perf_counter()
+            if r:
+                fields = _psi_fields(phi, float(iso))
+            regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
+                fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph)
+            target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
+                                   float(particle_diameter) ** 3)
+            # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
+            empty = target == 0
+            target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
+            smoothed = smooth_partition(
+                vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
+                max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8)
+            if final and keep_to_grid and smoothing_iterations > 0:
+                # The grid-kept mesh nearest the smooth one, then a few Laplacian steps against
+                # the facets that the fit leaves where edges run nearly along the surface.
+                smoothed = smooth_partition(
+                    vertices, faces, pairs, n_phases, iterations=kept_iterations, weight=smoothing_weight,
+                    max_step=0.25 * float(cell_size), regions=regions, target=target,
+                    volume_rounds=VOLUME_ROUNDS_KEPT, constraints=grid_constraints(vertices, vertex_keys, grid),
+                    surface=smoothed)
+            timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
+            if final:
+                vertices = smoothed
+                break
+            # The labels follow the freely smoothed surface; the next contour is kept to the grid.
+            t = time.perf_counter()
+            samples, labels = swept_samples(phi, float(iso), vertex_keys, smoothed, grid)
+            phi, changed = relabelled(phi, float(iso), samples, labels)
+            stats["relabelled"].append(changed)
+            timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t
         stats["pieces"] = int(piece_phase.shape[0])
-        timings["smoothing"] = time.perf_counter() - t
         t = time.perf_counter()
         meshes = phase_meshes(vertices, faces, pairs, n_phases)
         timings["meshes"] = time.perf_counter() - t

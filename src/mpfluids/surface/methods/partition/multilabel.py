@@ -459,6 +459,19 @@ EDGE_MARGIN = 0.02
 EDGE_STEP = 0.5
 
 
+@nb.njit(cache=True, inline="always")
+def _dot(a, b, v):
+    """Row v of a dotted with row v of b (both (m, 3))."""
+    return a[v, 0] * b[v, 0] + a[v, 1] * b[v, 1] + a[v, 2] * b[v, 2]
+
+
+@nb.njit(cache=True, inline="always")
+def _parameter(x, start, edge, v):
+    """Edge parameter of point v (0 at its edge's start, 1 at its end)."""
+    return ((x[v, 0] - start[v, 0]) * edge[v, 0] + (x[v, 1] - start[v, 1]) * edge[v, 1]
+            + (x[v, 2] - start[v, 2]) * edge[v, 2]) / _dot(edge, edge, v)
+
+
 @nb.njit(cache=True, parallel=True)
 def _along_edges(x, disp, start, edge, lo_t, hi_t, on_edge):
     """Move each edge point along its edge so that it goes disp[v] along disp[v]'s direction
@@ -466,16 +479,56 @@ def _along_edges(x, disp, start, edge, lo_t, hi_t, on_edge):
     for v in nb.prange(x.shape[0]):
         if not on_edge[v]:
             continue
-        de = disp[v, 0] * edge[v, 0] + disp[v, 1] * edge[v, 1] + disp[v, 2] * edge[v, 2]
-        dd = disp[v, 0] * disp[v, 0] + disp[v, 1] * disp[v, 1] + disp[v, 2] * disp[v, 2]
-        ee = edge[v, 0] * edge[v, 0] + edge[v, 1] * edge[v, 1] + edge[v, 2] * edge[v, 2]
-        t = ((x[v, 0] - start[v, 0]) * edge[v, 0] + (x[v, 1] - start[v, 1]) * edge[v, 1]
-             + (x[v, 2] - start[v, 2]) * edge[v, 2]) / ee
+        de = _dot(disp, edge, v)
+        dd = _dot(disp, disp, v)
+        t = _parameter(x, start, edge, v)
         if de != 0.0:
             t += min(EDGE_STEP, max(-EDGE_STEP, dd / de))
         t = min(hi_t, max(lo_t, t))
         for c in range(3):
             x[v, c] = start[v, c] + t * edge[v, c]
+
+
+@nb.njit(cache=True, parallel=True)
+def _onto_planes(x, target, normal, start, edge, lo_t, hi_t, on_edge, min_cos):
+    """Move each edge point to where its edge meets the plane through target[v] normal to
+    normal[v]; an edge within acos(min_cos) of parallel to the plane keeps its point."""
+    for v in nb.prange(x.shape[0]):
+        if not on_edge[v]:
+            continue
+        en = _dot(edge, normal, v)
+        if en * en <= min_cos * min_cos * _dot(edge, edge, v) * _dot(normal, normal, v):
+            continue
+        t = ((target[v, 0] - start[v, 0]) * normal[v, 0] + (target[v, 1] - start[v, 1]) * normal[v, 1]
+             + (target[v, 2] - start[v, 2]) * normal[v, 2]) / en
+        t = min(hi_t, max(lo_t, t))
+        for c in range(3):
+            x[v, c] = start[v, c] + t * edge[v, c]
+
+
+#: Edge-parameter distance from a margin within which :meth:`GridConstraints.settle` puts a point on it.
+SETTLE = 1e-3
+
+
+@nb.njit(cache=True, parallel=True)
+def _settle(x, start, edge, lo_t, hi_t, on_edge, tol):
+    for v in nb.prange(x.shape[0]):
+        if not on_edge[v]:
+            continue
+        t = _parameter(x, start, edge, v)
+        if t < lo_t + tol:
+            t = lo_t
+        elif t > hi_t - tol:
+            t = hi_t
+        else:
+            continue
+        for c in range(3):
+            x[v, c] = start[v, c] + t * edge[v, c]
+
+
+#: An edge meeting a surface at less than this angle's complement (cos 78 deg = 0.2) is too
+#: close to tangent for :meth:`GridConstraints.onto_surface` to place its point on it.
+ONTO_MIN_COS = 0.2
 
 
 @dataclass
@@ -488,9 +541,9 @@ class GridConstraints:
     inside its tetrahedron and every sample keeps its side: the mesh still separates
     exactly the samples' labels, so smoothing can neither fold a thin sheet through itself
     nor push a surface past a sample (which is what made the unconstrained smoothing's
-    meshes self-intersect). The edge points of faces with three labels (around a triple
-    line) stay where the contour put them: there two interface polygons of one tetrahedron
-    share a side, and moving their corners independently can fold one onto the other.
+    meshes self-intersect). Triple lines move too: their face points follow the edge points
+    (holding those at the contour left a staircase one cell high where an interface meets
+    the free surface; no frame measured folds with them free).
 
     Attributes
     ----------
@@ -500,8 +553,6 @@ class GridConstraints:
     on_edge : ndarray bool, shape (m,)
     face_points : ndarray int64, shape (f,); face_edges : ndarray int64, shape (f, 3)
     tet_points : ndarray int64, shape (q,); tet_faces : ndarray int64, shape (q, 4)
-    fixed : ndarray int64, shape (r,); fixed_at : ndarray float64, shape (r, 3) [m]
-        The edge points around triple lines and their contour positions.
     """
 
     start: np.ndarray
@@ -511,8 +562,6 @@ class GridConstraints:
     face_edges: np.ndarray
     tet_points: np.ndarray
     tet_faces: np.ndarray
-    fixed: np.ndarray
-    fixed_at: np.ndarray
 
     def move(self, x, disp) -> None:
         """Move the vertices of ``x`` (in place) by ``disp`` (float64, shape (m, 3) [m], along the
@@ -522,8 +571,25 @@ class GridConstraints:
         _along_edges(x, disp, self.start, self.edge, EDGE_MARGIN, 1.0 - EDGE_MARGIN, self.on_edge)
         self._dependants(x)
 
+    def onto_surface(self, x, surface, normals) -> None:
+        """Move every edge point of ``x`` (in place) to where its edge meets the tangent plane of
+        another surface with the same vertices (``surface``, float64 (m, 3) [m], and its vertex
+        normals), as far as its edge allows: the grid-kept mesh nearest to that surface."""
+        _onto_planes(x, np.ascontiguousarray(surface, dtype=np.float64),
+                     np.ascontiguousarray(normals, dtype=np.float64), self.start, self.edge, EDGE_MARGIN,
+                     1.0 - EDGE_MARGIN, self.on_edge, ONTO_MIN_COS)
+        self._dependants(x)
+
+    def settle(self, x) -> None:
+        """Put every edge point within ``SETTLE`` (of its edge) of a margin exactly on it (in place).
+
+        The last volume rounds nudge points held at a margin by rounding-size steps; faces of
+        such points in one grid plane are then a hair off coplanar, where mesh checkers'
+        intersection tests (MeshLab's too) decide on rounding. Settled, they are coplanar."""
+        _settle(x, self.start, self.edge, EDGE_MARGIN, 1.0 - EDGE_MARGIN, self.on_edge, SETTLE)
+        self._dependants(x)
+
     def _dependants(self, x):
-        x[self.fixed] = self.fixed_at
         x[self.face_points] = x[self.face_edges].mean(axis=1)
         x[self.tet_points] = x[self.tet_faces].mean(axis=1)
 
@@ -572,9 +638,7 @@ def grid_constraints(vertices, vertex_keys, grid) -> GridConstraints:
     tt = code[tet] - _CODE_TET
     tet_faces = lookup((base[tet, None] + step(_FACE_BASE[tt])) * KEY_STRIDE + _FACE_CODE[tt])
     face_edges = face_edges.reshape(-1, 3)
-    fixed = np.unique(face_edges)
-    return GridConstraints(start, edge, on_edge, face, face_edges, tet, tet_faces.reshape(-1, 4), fixed,
-                           np.array(vertices, dtype=np.float64)[fixed])
+    return GridConstraints(start, edge, on_edge, face, face_edges, tet, tet_faces.reshape(-1, 4))
 
 
 #: Samples joined by an edge of the Kuhn tetrahedra (offsets c and -c, c in {0, 1}^3):

@@ -203,6 +203,16 @@ def _measures(x, faces):
     return vol, area2, nrm
 
 
+def oriented_vertex_normals(vertices, faces, pairs) -> np.ndarray:
+    """Area-weighted vertex normals of a union mesh, each triangle oriented from its lower label
+    to its higher (every triangle at an edge point separates the same two labels, so their
+    normals add up) [m^2, not normalised]; float64, shape (m, 3)."""
+    _, area2, nrm = _measures(vertices, faces)
+    vn = np.zeros((vertices.shape[0], 3))
+    _offsets(faces, nrm, area2, np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0), vn, np.zeros(vertices.shape[0]))
+    return vn
+
+
 def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
     """Enclosed volume of every region [m^3] of a union mesh whose triangles separate two regions.
 
@@ -382,7 +392,7 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
                      volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
-                     constraints=None):
+                     constraints=None, surface=None):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
@@ -412,6 +422,11 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     constraints : GridConstraints, optional
         Keep every vertex where it separates the same samples
         (:func:`~mpfluids.surface.methods.partition.multilabel.grid_constraints` of the contour); default none.
+    surface : ndarray float64, shape (m, 3) [m], optional
+        With ``constraints``: the same mesh smoothed with free vertices; every edge point
+        starts where its edge meets that surface's tangent plane
+        (:meth:`~mpfluids.surface.methods.partition.multilabel.GridConstraints.onto_surface`),
+        the Laplacian steps and the volume rounds follow.
 
     Returns
     -------
@@ -444,10 +459,10 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
                          f"and regions must be >= 0")
     start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]))
     y = np.empty_like(x)
-    if constraints is not None:
-        # Triangles oriented from the lower label to the higher: every triangle at an edge
-        # point separates the same two labels, so its normals add up.
-        orient = np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0)
+    if surface is not None:
+        if constraints is None:
+            raise ValueError("a surface to fit needs the grid constraints")
+        constraints.onto_surface(x, surface, oriented_vertex_normals(surface, faces, pairs))
     for _ in range(iterations):
         if constraints is None:
             _laplace(x, start, nbr, float(weight), y)
@@ -455,9 +470,9 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         else:
             # Only the normal part of the step: the tangential part would slide a vertex along
             # its edge and move the surface with it.
-            _, area2, nrm = _measures(x, faces)
-            vn = np.zeros_like(x)
-            _offsets(faces, nrm, area2, orient, vn, np.zeros(x.shape[0]))
-            _normal_laplace(x, start, nbr, float(weight), vn, y)
+            _normal_laplace(x, start, nbr, float(weight), oriented_vertex_normals(x, faces, pairs), y)
             constraints.move(x, y - x)
-    return _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints)
+    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints)
+    if constraints is not None:
+        constraints.settle(x)
+    return x
