@@ -54,6 +54,17 @@ def test_plane_has_no_normal_noise_and_upward_normals():
     assert np.allclose(vn, [0, 0, 1])
 
 
+def test_a_sheet_thinner_than_the_radius_is_as_smooth_as_a_plane():
+    """A flat slab 0.1 thick (a sheet of fluid) seen with radius 0.2: both faces are planes, so
+    0 away from the rim; the other face lies inside every ball but is not the same sheet."""
+    slab = pv.Box(bounds=(0.0, 2.0, 0.0, 2.0, 0.0, 0.1), level=40, quads=False).triangulate().clean()
+    m = Mesh(np.asarray(slab.points, dtype=np.float64), np.asarray(slab.faces.reshape(-1, 4)[:, 1:], dtype=np.int64))
+    inner = lambda p: np.all((p[:, :2] > 0.3) & (p[:, :2] < 1.7), axis=1)
+    noise, area = normal_noise(m, radius=0.2, select=inner)
+    assert area > 2 * 1.3**2
+    assert noise == pytest.approx(0.0, abs=1e-6)
+
+
 def test_sphere_noise_is_the_curvature_term_and_truth_errors_vanish():
     m = sphere_mesh()
     h = 0.1

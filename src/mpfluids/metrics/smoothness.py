@@ -6,13 +6,15 @@
 - **Distance error** (known geometry): RMS signed distance of the vertices from the true
   surface [m], same weights; :func:`truth_errors`.
 - **Normal noise** (scenes): RMS angle [deg] between each vertex normal and the
-  area-weighted mean vertex normal of the same mesh within one ``radius`` (the support
-  radius h) of the vertex, weighted by the vertex areas (:func:`normal_noise`). A plane
-  and a sphere of radius R >> h give 0 (resp. about h / (2 R) rad); bumps at the particle
-  scale (a few d, below h) make neighbouring normals disagree with their mean. Unlike the
-  angle between the normals at the two ends of an edge, it does not depend on the mesh
-  resolution: a finer mesh of the same surface has the same mean normal over a ball of
-  radius h.
+  area-weighted mean vertex normal of its own sheet of surface within one ``radius`` (the
+  support radius h) of the vertex (the vertices the mesh's edges reach without leaving
+  that ball), weighted by the vertex areas (:func:`normal_noise`). A plane and a sphere of
+  radius R >> h give 0 (resp. about h / (2 R) rad), and so does a sheet or a layer thinner
+  than 2h (a mean over the whole ball would take its other side in and give it 90 deg);
+  bumps at the particle scale (a few d, below h) make neighbouring normals disagree with
+  their mean. Unlike the angle between the normals at the two ends of an edge, it does not
+  depend on the mesh resolution: a finer mesh of the same surface has the same mean normal
+  over a ball of radius h.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, neighbour_row, offset, point_cell, row_count
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..surface import Mesh
 from ..surface.attributes import mesh_vertex_normals
 
@@ -80,32 +82,65 @@ def truth_errors(mesh: Mesh, truth, *, select=None) -> dict:
 
 
 @nb.njit(cache=True, parallel=True)
-def _local_mean_angles(xs, ns, ws, at, cell_start, origin, inv_cell, dims, reach, radius, out):
+def _sheet_mean_angles(x, n, w, at, start, nbr, radius, n_chunks, out):
+    """out[s] = angle between n[at[s]] and the w-weighted mean normal of the vertices within
+    ``radius`` of it that the mesh's edges reach without leaving that ball."""
     r2 = radius * radius
-    for s in nb.prange(at.shape[0]):
-        i = at[s]
-        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-        m0 = 0.0
-        m1 = 0.0
-        m2 = 0.0
-        for row in range(row_count(reach)):
-            for j in range(*neighbour_row(cell_start, dims, cx, cy, cz, row, reach)):
-                if offset(xs[i, 0], xs[i, 1], xs[i, 2], xs, j)[3] <= r2:
-                    m0 += ws[j] * ns[j, 0]
-                    m1 += ws[j] * ns[j, 1]
-                    m2 += ws[j] * ns[j, 2]
-        mn = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
-        if mn > 0:
-            c = (ns[i, 0] * m0 + ns[i, 1] * m1 + ns[i, 2] * m2) / mn
-            out[s] = np.arccos(min(1.0, max(-1.0, c)))
-        else:
-            out[s] = np.pi / 2  # opposite normals cancel: a sheet thinner than the radius
+    m = x.shape[0]
+    for c in nb.prange(n_chunks):
+        mark = np.full(m, -1, dtype=np.int64)
+        stack = np.empty(m, dtype=np.int64)
+        for s in range(c, at.shape[0], n_chunks):
+            i = at[s]
+            mark[i] = s
+            stack[0] = i
+            top = 1
+            m0 = 0.0
+            m1 = 0.0
+            m2 = 0.0
+            while top > 0:
+                top -= 1
+                v = stack[top]
+                m0 += w[v] * n[v, 0]
+                m1 += w[v] * n[v, 1]
+                m2 += w[v] * n[v, 2]
+                for e in range(start[v], start[v + 1]):
+                    u = nbr[e]
+                    if mark[u] == s:
+                        continue
+                    dx = x[u, 0] - x[i, 0]
+                    dy = x[u, 1] - x[i, 1]
+                    dz = x[u, 2] - x[i, 2]
+                    if dx * dx + dy * dy + dz * dz <= r2:
+                        mark[u] = s
+                        stack[top] = u
+                        top += 1
+            mn = np.sqrt(m0 * m0 + m1 * m1 + m2 * m2)
+            if mn > 0:
+                cs = (n[i, 0] * m0 + n[i, 1] * m1 + n[i, 2] * m2) / mn
+                out[s] = np.arccos(min(1.0, max(-1.0, cs)))
+            else:
+                out[s] = np.pi / 2
 
 
+def _edge_lists(faces, m: int):
+    """Every vertex's neighbours along the faces' edges (CSR: start (m + 1,), nbr)."""
+    f = np.asarray(faces, dtype=np.int64)
+    a = np.concatenate([f[:, 0], f[:, 1], f[:, 2], f[:, 1], f[:, 2], f[:, 0]])
+    b = np.concatenate([f[:, 1], f[:, 2], f[:, 0], f[:, 0], f[:, 1], f[:, 2]])
+    order = np.argsort(a, kind="stable")
+    start = np.zeros(m + 1, dtype=np.int64)
+    np.cumsum(np.bincount(a, minlength=m), out=start[1:])
+    return start, np.ascontiguousarray(b[order])
 
 
 def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None = None) -> tuple[float, float]:
-    """RMS angle between the vertex normals and their local area-weighted mean within ``radius``.
+    """RMS angle between the vertex normals and their local area-weighted mean over the same sheet.
+
+    The local mean of vertex i is over the vertices within ``radius`` of it that the mesh's
+    edges reach from i without leaving that ball: its own sheet of surface. (The other side
+    of a sheet or layer thinner than 2 ``radius``, or a droplet beside it, lies in the ball
+    too; counting those would measure how thin the fluid is, not how rough its surface.)
 
     Parameters
     ----------
@@ -137,9 +172,12 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
         raise ValueError(f"samples must be a positive integer or None, got {samples!r}")
     vn, va = vertex_normals(mesh)
     x = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+    # Cell order only spreads the samples evenly over the mesh.
     grid = CellGrid.covering(x.min(axis=0), x.max(axis=0), float(radius) / REACH, margin_cells=REACH)
-    order, cell_start = counting_sort(assign_cells(x, grid), grid)
+    order, _ = counting_sort(assign_cells(x, grid), grid)
     xs, ns, ws = x[order], np.ascontiguousarray(vn[order]), va[order]
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
     ok = ws > 0
     if select is not None:
         sel = np.asarray(select(x) if callable(select) else select, dtype=bool)
@@ -153,8 +191,9 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
     if samples is not None and at.size > samples:
         at = at[:: -(-at.size // int(samples))]
     ang = np.empty(at.size)
-    _local_mean_angles(xs, ns, ws, at, cell_start, grid.origin, 1.0 / grid.cell_size, grid.dims, REACH,
-                       float(radius), ang)
+    start, nbr = _edge_lists(rank[np.asarray(mesh.faces, dtype=np.int64)], x.shape[0])
+    _sheet_mean_angles(xs, ns, ws, at.astype(np.int64), start, nbr, float(radius),
+                       max(1, min(at.size, 4 * nb.get_num_threads())), ang)
     return float(np.degrees(np.sqrt(np.average(ang ** 2, weights=ws[at])))), area
 
 

@@ -172,7 +172,7 @@ def evaluate_claims(summary, scenes, methods) -> list:
                  for s in scenes for m in others]
         claims.append(Claim(4, "Anisotropic and multiphase surfaces are smoother than symmetric ones",
                             quote(keys), verdict(flags),
-                            f"normal noise (RMS angle between vertex normals and their mean within h) <= "
+                            f"normal noise (RMS angle between vertex normals and their mean over the same sheet within h) <= "
                             f"{T['smoother_ratio']} x symmetric's, every scene and method", keys))
     # 5 density contrast
     keys = [("density_contrast", "", "modified_max_error"), ("density_contrast", "", "standard_max_error")]
@@ -411,10 +411,12 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         "minus that of the reference, median over columns, in d (negative: inside the reference).\n"
         "- **Volume error**: enclosed mesh volume / (n_k m_k / rho0_k) - 1 per phase.\n"
         "- **Normal noise** (smoothness at the particle scale): per vertex, the angle between its area-weighted "
-        "normal and the area-weighted mean of the vertex normals of the same mesh within one support radius h; "
+        "normal and the area-weighted mean of the vertex normals of its own sheet of surface within one support "
+        "radius h (the vertices of the same mesh within h that its edges reach without leaving that ball); "
         "RMS over the vertices weighted by their areas, over all phase meshes weighted by mesh area [deg]. 0 on a "
-        "plane, h / (2R) rad on a sphere of radius R; it does not grow with the mesh resolution (the edge-angle "
-        "roughness it replaces did).\n"
+        "plane and on a sheet or layer thinner than 2h (a mean over the whole ball would take in its other side "
+        "and call it 90 deg), h / (2R) rad on a sphere of radius R; it does not grow with the mesh resolution. "
+        "*Bulk* normal noise: the same over the pieces enclosing at least 50 d^3.\n"
         "- **Separation**: fraction of (heavier, lighter) particle pairs with the heavier one higher: 0 layered by "
         "density, 1 reversed, about 0.5 mixed.\n"
         f"- **Iso values** used in the scenes: symmetric {calibration.ISO_SYMMETRIC} (calibrated on a resting lattice "
