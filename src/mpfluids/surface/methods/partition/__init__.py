@@ -413,7 +413,6 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         rounds = int(relabel_rounds) if keep_to_grid else 0
         stats["relabelled"] = []
         for r in range(rounds + 1):
-            final = r == rounds
             t = time.perf_counter()
             keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
             vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
@@ -432,24 +431,30 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
                 max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8)
-            if final and keep_to_grid and smoothing_iterations > 0:
+            timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
+            if r < rounds:
+                # The labels follow the freely smoothed surface; the next contour is kept to the grid.
+                t = time.perf_counter()
+                samples, labels = swept_samples(phi, float(iso), vertex_keys, smoothed, grid)
+                relabelled_phi, changed = relabelled(phi, float(iso), samples, labels)
+                stats["relabelled"].append(changed)
+                timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t
+                if changed:
+                    phi = relabelled_phi
+                    continue
+                # No label changed: later rounds would contour and smooth this mesh again.
+            if keep_to_grid and smoothing_iterations > 0:
                 # The grid-kept mesh nearest the smooth one, then a few Laplacian steps against
                 # the facets that the fit leaves where edges run nearly along the surface.
+                t = time.perf_counter()
                 smoothed = smooth_partition(
                     vertices, faces, pairs, n_phases, iterations=kept_iterations, weight=smoothing_weight,
                     max_step=0.25 * float(cell_size), regions=regions, target=target,
                     volume_rounds=VOLUME_ROUNDS_KEPT, constraints=grid_constraints(vertices, vertex_keys, grid),
                     surface=smoothed)
-            timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
-            if final:
-                vertices = smoothed
-                break
-            # The labels follow the freely smoothed surface; the next contour is kept to the grid.
-            t = time.perf_counter()
-            samples, labels = swept_samples(phi, float(iso), vertex_keys, smoothed, grid)
-            phi, changed = relabelled(phi, float(iso), samples, labels)
-            stats["relabelled"].append(changed)
-            timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t
+                timings["smoothing"] += time.perf_counter() - t
+            vertices = smoothed
+            break
         stats["pieces"] = int(piece_phase.shape[0])
         t = time.perf_counter()
         meshes = phase_meshes(vertices, faces, pairs, n_phases)
