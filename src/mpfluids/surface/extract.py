@@ -30,12 +30,11 @@ from typing import Callable
 import numpy as np
 
 from ..grid import bounding_box
-from .colour_field import check_particles, covering_grid, particle_volumes
+from .colour_field import check_particles
 from .iso import default_iso
-from .marching import march
-from .methods import mueller2003, wang2019, yu_turk2013
+from .methods import mueller2003, partition, wang2019, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
-from .params import CELL_FRACTION, PARTITION_CELL_FRACTION, ExtractParams
+from .params import CELL_FRACTION, ExtractParams
 from .result import SurfaceResult
 
 __all__ = ["SurfaceResult", "Method", "METHODS", "extract_surfaces", "default_phase_order"]
@@ -61,6 +60,12 @@ def default_phase_order(rest_density) -> list:
 class Method:
     """A registered surface method.
 
+    Every method has one protocol: ``extract(positions, phase, rest_density, p, *,
+    compute_meshes)`` takes the checked particles (float64 (n, 3) [m], int64 (n,),
+    float64 (n_phases,) [kg/m^3]) and the resolved parameters ``p`` (a dict of every
+    :class:`~mpfluids.surface.params.ExtractParams` value, defaults resolved) and returns a
+    :class:`~mpfluids.surface.result.SurfaceResult`.
+
     Attributes
     ----------
     name : str
@@ -68,13 +73,8 @@ class Method:
         One line: what the method computes.
     paper : str
         The paper it comes from.
-    kernels : callable (positions, phase, p) -> (centres, metric, det, extent)
-        Kernel data of every particle for the resolved parameters ``p`` (a dict).
-    fields : callable (grid, phase, kernels, volumes, n_phases, p, stats) -> list of SparseField
-        One implicit function per phase, positive inside.
-    extract : callable, optional
-        A method with its own contouring (``partition``): (positions, phase, rest_density,
-        p, compute_meshes) -> SurfaceResult; ``kernels`` and ``fields`` are then unused.
+    extract : callable
+        The method's extraction (its module's ``extract``).
     cell_fraction : float
         Default cell size / particle diameter.
     """
@@ -82,39 +82,27 @@ class Method:
     name: str
     description: str
     paper: str
-    kernels: Callable | None = field(default=None, repr=False)
-    fields: Callable | None = field(default=None, repr=False)
-    extract: Callable | None = field(default=None, repr=False)
+    extract: Callable = field(repr=False)
     cell_fraction: float = CELL_FRACTION
-
-
-def _partition(x, ph, rest, p, compute_meshes):
-    from .methods.partition import partition_surfaces  # with its multi-label and smoothing modules, only when used
-
-    return partition_surfaces(x, ph, rest, particle_diameter=p["particle_diameter"],
-                              support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],
-                              smoothing_iterations=p["smoothing_iterations"], smoothing_weight=p["smoothing_weight"],
-                              keep_to_grid=p["keep_to_grid"], relabel_rounds=p["relabel_rounds"],
-                              compute_meshes=compute_meshes)
 
 
 #: The one registry of method names: config schema enum, CLI choices and test parametrisation.
 METHODS = {m.name: m for m in (
     Method("symmetric", "one symmetric colour field per phase (Eq. 22), surface at iso",
            "Mueller, Charypar & Gross 2003, Particle-based fluid simulation for interactive applications",
-           mueller2003.kernels, mueller2003.fields),
+           mueller2003.extract),
     Method("anisotropic", "one colour field per phase from anisotropic kernels over its own particles "
            "(Eqs. 24 to 32), surface at iso",
            "Yu & Turk 2013, Reconstructing surfaces of particle-based fluids using anisotropic kernels",
-           yu_turk2013.kernels, mueller2003.fields),
+           yu_turk2013.extract),
     Method("multiphase", "all-phase anisotropic kernels (Eqs. 33 to 36) and the binary-tree signed colour field "
            "(section 6.2), surfaces at +-eps",
            "Wang et al. 2019, A unified multiple-phase fluids framework using asymmetric surface extraction and the modified density model (Symmetry)",
-           wang2019.kernels, wang2019.fields),
+           wang2019.extract),
     Method("partition", "the phases partition the fluid: arg-max labels of the per-phase colour fields inside the "
            "all-phase surface, multi-label contouring with shared interface vertices, volume-preserving smoothing",
-           "this project (mpfluids); fields of Mueller et al. 2003", extract=_partition,
-           cell_fraction=PARTITION_CELL_FRACTION),
+           "this project (mpfluids); fields of Mueller et al. 2003", partition.extract,
+           cell_fraction=partition.CELL_FRACTION),
 )}
 
 
@@ -197,31 +185,11 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     n_phases = rest.shape[0]
     p = _resolve(params, method, float(particle_diameter), float(support_radius), rest)
     _check_grid_budget(x, n_phases, p["cell_size"], support_radius, params.memory_budget_gib)
-    model = METHODS[method]
-    if model.extract is not None:
-        res = model.extract(x, ph, rest, p, compute_meshes)
-        res.params = {**p, **res.params}
-        _warn_empty(res.meshes, np.bincount(ph, minlength=n_phases))
-        return res
-    timings = {}
-    stats = {}
-    t = time.perf_counter()
-    volumes = particle_volumes(x, support_radius)
-    timings["volumes"] = time.perf_counter() - t
-    t = time.perf_counter()
-    kernels = model.kernels(x, ph, p)
-    timings["kernels"] = time.perf_counter() - t
-    t = time.perf_counter()
-    grid = covering_grid(x, kernels[0], kernels[3], p["cell_size"])
-    phase_fields = model.fields(grid, ph, kernels, volumes, n_phases, p, stats)
-    timings["fields"] = time.perf_counter() - t
-    t = time.perf_counter()
-    meshes = [march(f) for f in phase_fields] if compute_meshes else []
-    timings["marching"] = time.perf_counter() - t
-    timings["total"] = time.perf_counter() - t0
-    _warn_empty(meshes, np.bincount(ph, minlength=n_phases))
-    return SurfaceResult(method=method, grid=grid, fields=phase_fields, meshes=meshes, params=p, timings=timings,
-                         stats=stats)
+    res = METHODS[method].extract(x, ph, rest, p, compute_meshes=compute_meshes)
+    res.params = {**p, **res.params}
+    res.timings["total"] = time.perf_counter() - t0
+    _warn_empty(res.meshes, np.bincount(ph, minlength=n_phases))
+    return res
 
 
 def _warn_empty(meshes, counts):

@@ -18,13 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ExtractParams", "PARAM_SPECS", "range_text", "CELL_FRACTION", "PARTITION_CELL_FRACTION"]
+__all__ = ["ExtractParams", "PARAM_SPECS", "range_text", "CELL_FRACTION"]
 
 #: Default cell size / particle diameter of the per-phase methods (marching cubes).
 CELL_FRACTION = 0.25
-#: ``partition``'s default: its tetrahedra give about 3.5 times the triangles of marching
-#: cubes at the same spacing, so d/2 meshes about as finely as the others' d/4.
-PARTITION_CELL_FRACTION = 0.5
 
 _ALL = ("symmetric", "anisotropic", "multiphase", "partition")
 _PER_PHASE = ("symmetric", "anisotropic")

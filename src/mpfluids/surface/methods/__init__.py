@@ -7,10 +7,14 @@
 - :mod:`.partition`: this project's method (no paper): the phases partition the fluid, with
   its multi-label contouring, volume smoothing and morphology beside it.
 
-Each module provides ``kernels(positions, phase, p)`` (the kernel data of
-:mod:`mpfluids.surface.splat` for the resolved parameters ``p``); ``fields(grid, phase,
-kernels, volumes, n_phases, p, stats)`` (one implicit function per phase, positive inside)
-is :func:`.mueller2003.fields` for both per-phase methods (Yu & Turk's field, Eq. 25, is
-Eq. 22 with their kernels) and :func:`.wang2019.fields` for the binary tree;
-:data:`mpfluids.surface.METHODS` registers them.
+Every method has one protocol: its module's ``extract(positions, phase, rest_density, p, *,
+compute_meshes)`` takes the checked particles and the resolved parameters ``p`` (every
+:class:`~mpfluids.surface.params.ExtractParams` value, defaults resolved) and returns a
+:class:`~mpfluids.surface.result.SurfaceResult`; :data:`mpfluids.surface.METHODS` registers
+them. The three kernel methods share :func:`.kernel_fields.extract_with` and differ in two
+steps: ``kernels(positions, phase, p)`` (the kernel data of :mod:`mpfluids.surface.splat`)
+and ``fields(grid, phase, kernels, volumes, n_phases, p, stats)`` (one implicit function per
+phase, positive inside), which is :func:`.mueller2003.fields` for both per-phase methods
+(Yu & Turk's field, Eq. 25, is Eq. 22 with their kernels) and :func:`.wang2019.fields` for
+the binary tree.
 """

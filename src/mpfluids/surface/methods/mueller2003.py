@@ -10,8 +10,17 @@ from __future__ import annotations
 
 from ...grid import Grid
 from ..colour_field import isotropic_kernels, per_phase_fields
+from ..result import SurfaceResult
+from .kernel_fields import extract_with
 
-__all__ = ["kernels", "fields"]
+__all__ = ["kernels", "fields", "extract"]
+
+
+def extract(positions, phase, rest_density, p: dict, *, compute_meshes: bool = True) -> SurfaceResult:
+    """The ``symmetric`` method (the methods' protocol: checked particles and the resolved
+    parameters in, a SurfaceResult out; :func:`.kernel_fields.extract_with`)."""
+    return extract_with("symmetric", kernels, fields, positions, phase, rest_density, p,
+                        compute_meshes=compute_meshes)
 
 
 def kernels(positions, phase, p: dict):

@@ -23,11 +23,13 @@ import numpy as np
 
 from ...grid import Grid
 from ..narrowband import splat_narrow
+from ..result import SurfaceResult
 from ..sparse import SparseField
 from ..splat import DEFAULT_BLOCK, splat_sparse
 from . import yu_turk2013
+from .kernel_fields import extract_with
 
-__all__ = ["SIGNED_FILL", "signed_band_levels", "binary_tree_fields", "kernels", "fields"]
+__all__ = ["SIGNED_FILL", "signed_band_levels", "binary_tree_fields", "kernels", "fields", "extract"]
 
 
 #: Fill value of S in the narrow band's filled blocks. S is about +-1 in the bulk (up to
@@ -160,3 +162,9 @@ def fields(grid: Grid, phase, kernels, volumes, n_phases: int, p: dict, stats: d
                            eps=p["eps"], narrow_band=p["narrow_band"], stats=stats, sparse=True)
     B = next(iter(f.values())).block if f else DEFAULT_BLOCK
     return [f.pop(k) if k in f else SparseField.constant(grid, B, -1.0) for k in range(n_phases)]
+
+
+def extract(positions, phase, rest_density, p: dict, *, compute_meshes: bool = True) -> SurfaceResult:
+    """The ``multiphase`` method, the paper's (protocol as :func:`.mueller2003.extract`)."""
+    return extract_with("multiphase", kernels, fields, positions, phase, rest_density, p,
+                        compute_meshes=compute_meshes)

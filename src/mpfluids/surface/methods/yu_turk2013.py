@@ -38,8 +38,11 @@ from ...grid import bounding_box
 from ...neighbours import REACH, CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
+from ..result import SurfaceResult
+from . import mueller2003
+from .kernel_fields import extract_with
 
-__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS", "kernels"]
+__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS", "kernels", "extract"]
 
 NEIGHBOURS = ("same_phase", "all_phases")
 
@@ -303,3 +306,10 @@ def kernels(positions, phase, p: dict, *, neighbours: str = "same_phase"):
     ak = anisotropic_kernels(positions, phase, support_radius=p["support_radius"], neighbours=neighbours,
                              lambda_=p["lambda_"], k_r=p["k_r"], k_s=p["k_s"], k_n=p["k_n"], n_eps=p["n_eps"])
     return ak.centres, ak.metric, ak.det, ak.extent
+
+
+def extract(positions, phase, rest_density, p: dict, *, compute_meshes: bool = True) -> SurfaceResult:
+    """The ``anisotropic`` method: these kernels over each phase's own particles, the colour
+    field of :func:`.mueller2003.fields` (Eq. 25) per phase (protocol as :func:`.mueller2003.extract`)."""
+    return extract_with("anisotropic", kernels, mueller2003.fields, positions, phase, rest_density, p,
+                        compute_meshes=compute_meshes)

@@ -71,7 +71,7 @@ import numpy as np
 from ... import calibration
 from ...colour_field import check_particles, isotropic_kernels, particle_volumes
 from ...marching import Mesh
-from ...params import PARTITION_CELL_FRACTION, ExtractParams
+from ...params import ExtractParams
 from ...narrowband import splat_narrow
 from ...result import SurfaceResult
 from ...sparse import SparseField
@@ -82,9 +82,12 @@ from .relabel import relabelled, swept_samples
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 
-__all__ = ["partition_surfaces", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
+__all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
 
+#: Default cell size / particle diameter: the tetrahedra give about 3.5 times the triangles of
+#: marching cubes at one spacing, so d/2 meshes about as finely as the other methods' d/4.
+CELL_FRACTION = 0.5
 #: Calibrated iso of F at the default cell size d/2 (h = 2d):
 #: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
 ISO_HALF_CELL = 0.58599
@@ -372,7 +375,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     t0 = time.perf_counter()
     x, ph, rest = check_particles(positions, phase, rest_density, particle_diameter, support_radius)
     n_phases = rest.shape[0]
-    cell_size = PARTITION_CELL_FRACTION * particle_diameter if cell_size is None else cell_size
+    cell_size = CELL_FRACTION * particle_diameter if cell_size is None else cell_size
     if smoothing_weight is None:
         smoothing_weight = ExtractParams.smoothing_weight
     if not cell_size > 0:
@@ -463,3 +466,14 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     timings["total"] = time.perf_counter() - t0
     return SurfaceResult(method="partition", grid=grid, fields=fields, meshes=meshes, params=params,
                          timings=timings, stats=stats)
+
+
+def extract(positions, phase, rest_density, p: dict, *, compute_meshes: bool = True) -> SurfaceResult:
+    """The ``partition`` method in the methods' protocol (checked particles and the resolved
+    parameters in, a SurfaceResult out): :func:`partition_surfaces` with ``p``'s values (its
+    own defaults where they are None)."""
+    return partition_surfaces(positions, phase, rest_density, particle_diameter=p["particle_diameter"],
+                              support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],
+                              smoothing_iterations=p["smoothing_iterations"], smoothing_weight=p["smoothing_weight"],
+                              keep_to_grid=p["keep_to_grid"], relabel_rounds=p["relabel_rounds"],
+                              compute_meshes=compute_meshes)
