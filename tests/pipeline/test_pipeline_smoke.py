@@ -40,8 +40,9 @@ def expected_files(cfg, out):
     files += [out / "render" / "plots" / f"{p}.png" for p in plots]
     figures = [f"plot_{p}" for p in plots]
     for s in plan.scene_names():
-        files += [out / "render" / s / "figure.png", out / "render" / s / "sections.png"]
-        figures += [f"figure_{s}", f"sections_{s}"]
+        files += [out / "render" / s / "figure.png", out / "render" / s / "sections.png",
+                  out / "render" / s / "closeups.png"]
+        figures += [f"figure_{s}", f"sections_{s}", f"closeups_{s}"]
         files.append(out / "simulate" / f"{s}.h5")
         files.append(out / "measure" / "health" / f"{s}.csv")
         for m in cfg["methods"]:
@@ -66,7 +67,8 @@ def test_every_expected_file_exists(run):
     assert not missing
     assert not list(out.rglob("*.part*")), "a temporary file was left behind"
     for rule in ("simulate", "extract", "measure_frame", "measure_health", "measure_density_contrast",
-                 "measure_iso_sweep", "measure_tables", "render_scene", "render_sections", "render_plots", "report"):
+                 "measure_iso_sweep", "measure_tables", "render_scene", "render_sections", "render_closeups", "render_plots",
+                 "report"):
         assert list((out / "benchmarks" / rule).rglob("*.tsv")), rule
 
 

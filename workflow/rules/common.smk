@@ -35,6 +35,12 @@ def scene_extractions(wildcards):
             for m in METHODS for f in PLAN.frames(wildcards.scene)}
 
 
+def scene_last_extractions(wildcards):
+    """The extractions of a scene's last extracted frame, by method."""
+    last = PLAN.frames(wildcards.scene)[-1]
+    return {m: rules.extract.output[0].format(scene=wildcards.scene, method=m, frame=last) for m in METHODS}
+
+
 def scene_sections(wildcards):
     """The cut-away labels of every extraction of a scene, by method and frame."""
     return {mesh_key(m, f): rules.measure_frame.output.section.format(scene=wildcards.scene, method=m, frame=f)
@@ -58,5 +64,6 @@ def report_inputs(wildcards):
     for s in PLAN.scene_names():
         files[f"figure_{s}"] = rules.render_scene.output.figure.format(scene=s)
         files[f"sections_{s}"] = rules.render_sections.output[0].format(scene=s)
+        files[f"closeups_{s}"] = rules.render_closeups.output[0].format(scene=s)
     files.update({f"plot_{Path(path).stem}": path for path in rules.render_plots.output})
     return files

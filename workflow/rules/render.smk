@@ -1,6 +1,7 @@
 # Stage 4: figures. PyVista off-screen panels of every scene laid out as the paper's Figures
 # 7 to 9 (methods x extract_times, one camera per scene, the scene's phase colours, glass
-# containers), cut-aways with gaps and overlaps painted, plots.
+# containers), cut-aways with gaps and overlaps painted, close-ups of one patch of free surface
+# and one of interface per method, plots.
 rule render_scene:
     input:
         unpack(scene_extractions),
@@ -41,6 +42,27 @@ rule render_sections:
         f"{OUT}/benchmarks/render_sections/{{scene}}.tsv"
     script:
         "../scripts/render_sections.py"
+
+
+rule render_closeups:
+    input:
+        unpack(scene_last_extractions),
+        frames=rules.simulate.output[0],
+    output:
+        report(f"{OUT}/render/{{scene}}/closeups.png", category="Close-ups", caption="../report/render_closeups.rst"),
+    params:
+        methods=METHODS,
+        frame=lambda w: PLAN.frames(w.scene)[-1],
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=10,
+    log:
+        f"{OUT}/logs/render/{{scene}}_closeups.log",
+    benchmark:
+        f"{OUT}/benchmarks/render_closeups/{{scene}}.tsv"
+    script:
+        "../scripts/render_closeups.py"
 
 
 rule render_plots:

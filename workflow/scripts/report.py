@@ -10,7 +10,7 @@ sm = snakemake  # noqa: F821
 set_threads(sm.threads)
 
 plan = Plan(dict(sm.params.config), root=Path(sm.scriptdir).resolve().parents[1])
-figures = {k: v for k, v in sm.input.items() if k.startswith(("figure_", "sections_", "plot_"))}
+figures = {k: v for k, v in sm.input.items() if k.startswith(("figure_", "sections_", "closeups_", "plot_"))}
 with open(sm.log[0], "w") as log:
     out = build_report(Path(sm.input.summary).parent, figures, Path(sm.output.report).parent,
                        config=dict(sm.params.config), scenes={s: plan.scene_object(s) for s in sm.params.scenes},

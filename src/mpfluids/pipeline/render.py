@@ -16,6 +16,7 @@ import yaml
 
 from ..io.atomic import atomic_dir, atomic_file
 from ..io.h5part import frame_times, read_container, read_frame
+from ..render.closeup import CLOSEUP_HALF_WIDTH, clip_to_box, closeup_patches
 from ..render.paper import METHOD_LABELS, panel_grid
 from ..render.plots import (compose_grid, plot_defects, plot_density_contrast, plot_health, plot_iso_sweep,
                             section_figure)
@@ -23,6 +24,7 @@ from ..render.scene import PanelRenderer, render_panel, scene_view
 from .measure import read_phase_meshes
 
 __all__ = ["save_figure", "save_image", "render_extraction", "render_scene_figure", "render_sections_figure",
+           "render_closeup_figure",
            "render_plots"]
 
 
@@ -227,3 +229,53 @@ def render_plots(surfaces_csv, health_csv, contrast_csv, sweep_csv, *, defects_p
     return [save_figure(plot(pd.read_csv(table)), out)
             for plot, table, out in ((plot_defects, surfaces_csv, defects_png), (plot_health, health_csv, health_png),
                                      (plot_density_contrast, contrast_csv, contrast_png), (plot_iso_sweep, sweep_csv, sweep_png))]
+
+
+def render_closeup_figure(h5path, extract_dirs: dict, *, methods, frame: int, out_png, title: str,
+                          panel_size: int = 360) -> Path:
+    """Close-ups of one frame: a patch of free surface and one of interface, every method side by side.
+
+    The patches are :func:`mpfluids.render.closeup.closeup_patches` of the frame's particles
+    (the same place for every method); each panel shows the meshes' faces inside the patch's
+    box, lit and seen as the scene's panels are.
+
+    Parameters
+    ----------
+    h5path : path-like
+        The scene's H5Part file (the frame's particles, phase colours and names).
+    extract_dirs : dict
+        method -> directory with that frame's ``phase_<k>.ply``.
+    methods : sequence of str
+    frame : int
+        Frame index in ``h5path``.
+    out_png : path-like
+    title : str
+    panel_size : int
+        Width and height of each panel [pixels].
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_png``.
+    """
+    fr = read_frame(h5path, frame)
+    colours = _phase_colours(fr.n_phases, fr.phase_colours)
+    names = fr.phase_names or [f"phase {k}" for k in range(fr.n_phases)]
+    patches = closeup_patches(fr.positions, fr.phase, fr.rest_density, particle_diameter=fr.particle_diameter)
+    meshes = {m: read_phase_meshes(extract_dirs[m], fr.n_phases) for m in methods}
+    grid, row_labels = [], []
+    for patch in patches:
+        view = scene_view(lower=patch.lower, upper=patch.upper, window_size=(panel_size, panel_size))
+        row = []
+        with PanelRenderer(view, colours) as renderer:
+            for m in methods:
+                shown = [clip_to_box(mesh, patch.lower, patch.upper) if k in patch.phases else mesh.empty()
+                         for k, mesh in enumerate(meshes[m])]
+                row.append(renderer.render(shown))
+        grid.append(row)
+        what = ", ".join(names[k] for k in patch.phases) if patch.name == "interface" else "all phases"
+        row_labels.append(f"{patch.name} ({what})")
+    legend = [(c, n) for c, n in zip(colours, names)]
+    fig = compose_grid(grid, row_labels=row_labels, col_labels=[METHOD_LABELS.get(m, m) for m in methods],
+                       title=f"{title} (t = {fr.time:.2f} s, boxes {2 * CLOSEUP_HALF_WIDTH:g} d wide)", legend=legend)
+    return save_figure(fig, out_png)

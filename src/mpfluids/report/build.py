@@ -241,7 +241,8 @@ _QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "normal_no
 
 #: Rules in pipeline order (the runtimes table).
 STAGE_ORDER = ["simulate", "extract", "measure_frame", "measure_health", "measure_density_contrast",
-                "measure_iso_sweep", "measure_tables", "render_scene", "render_sections", "render_plots"]
+                "measure_iso_sweep", "measure_tables", "render_scene", "render_sections", "render_closeups",
+                "render_plots"]
 
 
 def _table(header, rows) -> str:
@@ -330,7 +331,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
     summary, interface, health : pandas.DataFrame
         ``summary.csv`` (method "" for per-scene quantities), ``interface.csv``, ``health.csv``.
     figures : dict
-        Figure name (``figure_<scene>``, ``sections_<scene>``, ``plot_<name>``) -> path
+        Figure name (``figure_<scene>``, ``sections_<scene>``, ``closeups_<scene>``, ``plot_<name>``) -> path
         relative to the report.
     config : dict
         The pipeline config (shown in the report).
@@ -520,6 +521,11 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         if f"sections_{s}" in figs:
             md.append(f"Cut-away (phase colours; gap magenta, overlap black, unclaimed within h of the free surface "
                       f"pale):\n\n![{s} sections]({figs[f'sections_{s}']})\n")
+        if f"closeups_{s}" in figs:
+            md.append("Close-ups of the last frame, every method at the same place: a patch of free surface (the "
+                      "highest particle near the fluid's middle column) and one of interface (the lower phase's mesh "
+                      f"only, under the highest pair of touching particles of two phases there):\n\n"
+                      f"![{s} close-ups]({figs[f'closeups_{s}']})\n")
     for name, title in (("plot_defects", "Gap and overlap over time"), ("plot_health", "Simulation health over time"),
                         ("plot_density_contrast", "Density contrast (Figure 2)"),
                         ("plot_iso_sweep", "Iso sweep: gap and overlap of the baselines against iso")):

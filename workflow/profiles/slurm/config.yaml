@@ -33,6 +33,9 @@ set-resources:
   render_sections:
     mem_mb: 4000
     runtime: 20
+  render_closeups:
+    mem_mb: 8000
+    runtime: 20
   render_plots:
     mem_mb: 4000
     runtime: 20
