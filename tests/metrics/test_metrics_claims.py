@@ -49,6 +49,18 @@ def test_partition_must_be_valid_and_as_smooth_as_the_smoothest_other_method():
     assert with_partition("normal_noise_bulk_deg", 4.5) == CONFIRMED  # a tie is enough
 
 
+def test_partition_droplets_must_be_as_round_as_symmetric_ones():
+    def with_sphericity(partition, symmetric):
+        df = summary()
+        rows = [dict(scene="s", method=m, quantity="droplet_sphericity", value=v)
+                for m, v in (("partition", partition), ("symmetric", symmetric))]
+        return verdicts(pd.concat([df, pd.DataFrame(rows)], ignore_index=True))[7]
+
+    assert with_sphericity(0.8, 0.7) == CONFIRMED
+    assert with_sphericity(0.6, 0.7) == NOT
+    assert with_sphericity(float("nan"), 0.7) == CONFIRMED  # no droplets: nothing to compare
+
+
 def test_verdicts_flip_at_the_thresholds():
     t = THRESHOLDS
     df = summary()

@@ -179,3 +179,26 @@ def test_particle_scale_noise_ranks_the_methods_as_the_truth_does(smoothness, na
                 judged += 1
                 assert (truth[a] < truth[b]) == (noise[a] < noise[b]), (a, b, truth, noise)
     assert judged >= 2, (truth, noise)
+
+
+def test_droplets_are_the_small_pieces_and_a_sphere_is_round():
+    """Known answers: a sphere's sphericity 36 pi V^2 / A^3 is 1 (an icosphere a little less), a
+    cube's pi / 6; a piece of 50 d^3 or more is not a droplet."""
+    from mpfluids.metrics.smoothness import droplet_shapes
+
+    d = 0.1
+    small = sphere_mesh(radius=0.8 * d, subdivisions=4)
+    cube = pv.Cube(center=(1.0, 0.0, 0.0), x_length=2 * d, y_length=2 * d, z_length=2 * d).triangulate()
+    cube_m = Mesh(np.asarray(cube.points, float), np.asarray(cube.faces.reshape(-1, 4)[:, 1:], dtype=np.int64))
+    big = sphere_mesh(radius=3.0 * d, subdivisions=4)
+    big = Mesh(big.vertices + [3.0, 0.0, 0.0], big.faces)
+    parts = [small, cube_m, big]
+    offs = np.cumsum([0] + [m.vertices.shape[0] for m in parts])
+    union = Mesh(np.concatenate([m.vertices for m in parts]),
+                 np.concatenate([m.faces + o for m, o in zip(parts, offs)]))
+    shapes = droplet_shapes(union, particle_diameter=d)
+    assert sorted(np.round(shapes["sphericity"], 2)) == [pytest.approx(np.pi / 6, abs=0.01), pytest.approx(1.0, abs=0.01)]
+    area = lambda m: 0.5 * np.linalg.norm(np.cross(m.vertices[m.faces[:, 1]] - m.vertices[m.faces[:, 0]],
+                                                   m.vertices[m.faces[:, 2]] - m.vertices[m.faces[:, 0]]), axis=1).sum()
+    assert shapes["droplet_area"] == pytest.approx(area(small) + area(cube_m), rel=1e-9)
+    assert shapes["area"] == pytest.approx(area(union), rel=1e-9)

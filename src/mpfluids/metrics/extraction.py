@@ -17,7 +17,7 @@ from ..surface import default_iso
 from .defects import (free_surface_displacement, interface_defects, pair_label, phase_colour_fields, phase_volumes,
                       reference_interface_areas)
 from .params import MeasureParams
-from .smoothness import BULK_PIECE_VOLUME, combined_rms, normal_noise, piece_volumes
+from .smoothness import BULK_PIECE_VOLUME, combined_rms, droplet_shapes, normal_noise, piece_volumes
 from .validity import mesh_validity
 
 __all__ = ["measure_extraction"]
@@ -90,12 +90,18 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
         bulk.append(normal_noise(m, radius=h, samples=params.normal_noise_samples,
                                  select=vol[piece] >= BULK_PIECE_VOLUME * d ** 3) if m.n_triangles else (np.nan, 0.0))
     valid = [mesh_validity(m) for m in meshes]
+    drops = [droplet_shapes(m, particle_diameter=d) for m in meshes]
+    all_area = sum(dr["area"] for dr in drops)
+    roundness = np.concatenate([dr["sphericity"] for dr in drops])
     phases = [dict(phase=k, phase_name=names[k], n_particles=int(counts[k]),
                    particle_volume=float(vols["particle_volume"][k]), mesh_volume=float(vols["mesh_volume"][k]),
                    volume_error=float(vols["volume_error"][k]), normal_noise_deg=noise[k][0],
                    normal_noise_bulk_deg=bulk[k][0], n_triangles=meshes[k].n_triangles,
                    self_intersecting_faces=valid[k]["self_intersecting_faces"], open_edges=valid[k]["open_edges"],
-                   non_manifold_edges=valid[k]["non_manifold_edges"]) for k in range(n_ph)]
+                   non_manifold_edges=valid[k]["non_manifold_edges"],
+                   droplet_area_share=drops[k]["droplet_area"] / drops[k]["area"] if drops[k]["area"] else np.nan,
+                   droplet_sphericity=float(drops[k]["sphericity"].mean()) if drops[k]["sphericity"].size else np.nan)
+              for k in range(n_ph)]
     fs = free_surface_displacement(inside, fluid, grid)
     surface = dict(method=method, time=frame.time, n_particles=int(x.shape[0]), gap_volume=defects.gap_volume,
                    overlap_volume=defects.overlap_volume, interface_area=area_all,
@@ -105,6 +111,8 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
                    free_surface_median_d=fs["median"] / d, free_surface_mean_d=fs["mean"] / d,
                    fluid_area=areas["fluid"], normal_noise_deg=combined_rms(noise),
                    normal_noise_bulk_deg=combined_rms(bulk),
+                   droplet_area_share=sum(dr["droplet_area"] for dr in drops) / all_area if all_area else np.nan,
+                   droplet_sphericity=float(roundness.mean()) if roundness.size else np.nan,
                    self_intersecting_faces=sum(v["self_intersecting_faces"] for v in valid),
                    invalid_edges=sum(v["open_edges"] + v["non_manifold_edges"] for v in valid), cell_size=grid.spacing,
                    particle_diameter=d, support_radius=h, free_surface_margin=margin)

@@ -26,7 +26,8 @@ from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..surface import Mesh
 from ..surface.attributes import mesh_vertex_normals
 
-__all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms", "piece_volumes", "BULK_PIECE_VOLUME"]
+__all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms", "piece_volumes", "droplet_shapes",
+           "BULK_PIECE_VOLUME"]
 
 #: Smallest piece counted by the bulk normal noise [d^3]: a droplet kept at its particles'
 #: volume is smaller, so rounder-and-noisier by this metric, than an inflated one.
@@ -214,6 +215,33 @@ def piece_volumes(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     a, b, d = v[f[:, 0]] - c, v[f[:, 1]] - c, v[f[:, 2]] - c
     tet = np.einsum("ij,ij->i", a, np.cross(b, d)) / 6.0
     return piece.astype(np.int64), np.bincount(piece[f[:, 0]], weights=tet, minlength=n)
+
+
+def droplet_shapes(mesh: Mesh, *, particle_diameter: float) -> dict:
+    """The droplets of a closed, outward mesh: pieces enclosing less than BULK_PIECE_VOLUME d^3.
+
+    Parameters
+    ----------
+    mesh : Mesh
+    particle_diameter : float
+        d [m].
+
+    Returns
+    -------
+    dict
+        ``area`` (all faces) and ``droplet_area`` [m^2]; ``sphericity``: 36 pi V^2 / A^3 of
+        every droplet (1 for a sphere, less for any other shape), float64 (n_droplets,).
+    """
+    f = np.asarray(mesh.faces, dtype=np.int64)
+    if f.shape[0] == 0:
+        return dict(area=0.0, droplet_area=0.0, sphericity=np.zeros(0))
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    piece, vol = piece_volumes(mesh)
+    a = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    area = np.bincount(piece[f[:, 0]], weights=a, minlength=vol.shape[0])
+    drop = (vol > 0) & (vol < BULK_PIECE_VOLUME * float(particle_diameter) ** 3) & (area > 0)
+    return dict(area=float(a.sum()), droplet_area=float(area[drop].sum()),
+                sphericity=36.0 * np.pi * vol[drop] ** 2 / area[drop] ** 3)
 
 
 def combined_rms(per_mesh) -> float:

@@ -54,6 +54,8 @@ SUMMARY_QUANTITIES = {
     "overlap_thickness_max_d": "largest overlap thickness of any frame [d]",
     "normal_noise_deg": "mean over frames of the RMS angle between vertex normals and their mean within h [deg]",
     "normal_noise_bulk_deg": "the same over the mesh pieces enclosing at least 50 d^3 (no droplets) [deg]",
+    "droplet_area_share": "mean over frames of the droplets' share of the mesh area (pieces under 50 d^3) [1]",
+    "droplet_sphericity": "mean over frames of the droplets' mean sphericity 36 pi V^2 / A^3 (1: a sphere) [1]",
     "self_intersecting_faces_max": "largest number of faces crossing another face of the same phase mesh, any frame",
     "invalid_edges_max": "largest number of open or non-manifold edges of the phase meshes, any frame",
     "free_surface_median_d": "mean over frames of the median free-surface displacement vs the reference [d]",
@@ -120,6 +122,9 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
         for q in ("gap_thickness_d", "overlap_thickness_d", "normal_noise_deg", "normal_noise_bulk_deg",
                   "free_surface_median_d"):
             rows.append((scene, method, q, float(g[q].mean())))
+        for q in ("droplet_area_share", "droplet_sphericity"):
+            if q in g:
+                rows.append((scene, method, q, float(g[q].mean())))  # NaN where no frame has droplets
         rows.append((scene, method, "self_intersecting_faces_max", float(g["self_intersecting_faces"].max())))
         rows.append((scene, method, "invalid_edges_max", float(g["invalid_edges"].max())))
         rows.append((scene, method, "gap_thickness_max_d", float(g["gap_thickness_d"].max())))

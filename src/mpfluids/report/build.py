@@ -213,30 +213,37 @@ def evaluate_claims(summary, scenes, methods) -> list:
                                                               "free_surface_median_d", "volume_error_max_abs",
                                                               "self_intersecting_faces_max", "normal_noise_bulk_deg")]
         keys += [(s, m, "normal_noise_bulk_deg") for s in scenes for m in rivals]
+        keys += [(s, m, "droplet_sphericity") for s in scenes for m in ("partition", "symmetric") if m in methods]
 
         def smoothest(s):
             return min((val(s, m, "normal_noise_bulk_deg") for m in rivals), default=float("inf"))
+
+        def round_drops(s):
+            # Droplets at least as round as symmetric's (no droplets on either side: nothing to compare).
+            mine, theirs = val(s, "partition", "droplet_sphericity"), val(s, "symmetric", "droplet_sphericity")
+            return not (mine < theirs)
 
         flags = [val(s, "partition", "gap_thickness_d") + val(s, "partition", "overlap_thickness_d")
                  < T["defect_absent"] and abs(val(s, "partition", "free_surface_median_d")) <= T["free_surface"]
                  and val(s, "partition", "volume_error_max_abs") <= T["volume"]
                  and val(s, "partition", "self_intersecting_faces_max") == 0
-                 and val(s, "partition", "normal_noise_bulk_deg") <= smoothest(s) for s in scenes
+                 and val(s, "partition", "normal_noise_bulk_deg") <= smoothest(s) and round_drops(s) for s in scenes
                  if has_interface(s, "partition")]
         claims.append(Claim(7, "(this project, not the paper) `partition`: no gap, no overlap, free surface where "
                             "the particles end, every phase keeps its volume, valid meshes, as smooth as the "
                             "smoothest other method",
                             quote(keys), verdict(flags),
                             f"gap + overlap < {T['defect_absent']} d, abs(free surface) <= {T['free_surface']} d, "
-                            f"max abs volume error <= {T['volume']}, no self-intersecting face and bulk normal noise "
-                            f"<= the smallest of the other methods', every scene{note}", keys))
+                            f"max abs volume error <= {T['volume']}, no self-intersecting face, bulk normal noise "
+                            f"<= the smallest of the other methods' and droplets at least as round as symmetric's, "
+                            f"every scene{note}", keys))
     return claims
 
 
 _QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "normal_noise_deg": "normal noise [deg]",
           "free_surface_median_d": "free surface [d]", "volume_error_max_abs": "max abs volume error",
           "normal_noise_bulk_deg": "bulk normal noise [deg]",
-          "self_intersecting_faces_max": "self-intersecting faces (max)"}
+          "self_intersecting_faces_max": "self-intersecting faces (max)", "droplet_sphericity": "droplet sphericity"}
 
 
 #: Rules in pipeline order (the runtimes table).
@@ -457,14 +464,18 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
                                                                   "overlap_thickness_d", "overlap_thickness_max_d",
                                                                   "free_surface_median_d", "volume_error_min",
                                                                   "volume_error_max", "normal_noise_deg",
-                                                                  "normal_noise_bulk_deg",
+                                                                  "normal_noise_bulk_deg", "droplet_area_share",
+                                                                  "droplet_sphericity",
                                                                   "self_intersecting_faces_max", "invalid_edges_max"))))
     md.append(_table(["Scene", "Method", "gap [d] mean", "gap [d] max", "overlap [d] mean", "overlap [d] max",
                       "free surface [d]", "volume error min", "volume error max", "normal noise [deg]",
-                      "bulk normal noise [deg]", "self-intersecting faces (max)", "open or non-manifold edges (max)"],
+                      "bulk normal noise [deg]", "droplets' area share", "droplet sphericity",
+                      "self-intersecting faces (max)", "open or non-manifold edges (max)"],
                      rows))
     md.append("\nBulk normal noise: over the mesh pieces enclosing at least 50 d^3 (droplets kept at their "
-              "particles' volume are small and round, so noisier by this metric than inflated ones). "
+              "particles' volume are small and round, so noisier by this metric than inflated ones). Droplets: "
+              "the pieces under 50 d^3, their share of the mesh area and their mean sphericity 36 pi V^2 / A^3 "
+              "(1 for a sphere). "
               "Self-intersecting faces: faces of a phase mesh crossing another face of the same mesh that shares "
               "no vertex with them (the largest count of any frame); such meshes break booleans, remeshing and a "
               "renderer's volumes.")
