@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_file
+from .ply import ply_header
 
 __all__ = ["write_ply", "read_ply", "write_vtk", "write_vtp", "write_obj", "write_mesh", "read_mesh", "MeshData",
            "MESH_FORMATS", "MeshFileError"]
@@ -252,24 +253,9 @@ def write_mesh(path, vertices, faces, *, normals=None, attributes=None, comment:
 
 def _read_ply_full(path: Path) -> MeshData:
     data = path.read_bytes()
-    end = data.find(b"end_header")
-    if not data.startswith(b"ply") or end < 0:
-        raise MeshFileError(f"{path}: not a PLY file (no 'ply' magic or 'end_header')")
-    body = data.index(b"\n", end) + 1
-    lines = [ln.strip() for ln in data[:end].decode("ascii", "replace").splitlines()]
-    elements, current = [], None
-    for ln in lines[1:]:
-        tok = ln.split()
-        if not tok or tok[0] in ("comment", "obj_info"):
-            continue
-        if tok[0] == "format":
-            if tok[1:2] != ["binary_little_endian"]:
-                raise MeshFileError(f"{path}: format {' '.join(tok[1:])!r} is not supported, only binary_little_endian")
-        elif tok[0] == "element":
-            current = (tok[1], int(tok[2]), [])
-            elements.append(current)
-        elif tok[0] == "property" and current is not None:
-            current[2].append(tok[1:])
+    fmt, elements, body = ply_header(path, data, MeshFileError)
+    if fmt != "binary_little_endian":
+        raise MeshFileError(f"{path}: format {fmt!r} is not supported, only binary_little_endian")
     names = [e[0] for e in elements]
     if names != ["vertex", "face"]:
         raise MeshFileError(f"{path}: expected elements ['vertex', 'face'], got {names}")

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .frame import ParticleFileError, ParticleFrame
+from .ply import PLY_TYPES, ply_header
 
 __all__ = ["ParticleData", "read_particles", "read_vtk_legacy", "read_vtk_xml", "read_ply_points", "read_bgeo",
            "expand_pattern", "parse_frames", "select_frames", "PhaseSource", "parse_phase_source",
@@ -433,10 +434,6 @@ def read_vtk_xml(path) -> ParticleData:
 
 # --------------------------------------------------------------------------- PLY
 
-_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
-              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
-              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
-
 
 def _group_components(names: list) -> list:
     """[(attribute name, [property names])]: p_x p_y p_z / px py pz become one (n, 3) attribute."""
@@ -475,21 +472,7 @@ def read_ply_points(path) -> ParticleData:
     """
     path = Path(path)
     data = path.read_bytes()
-    end = data.find(b"end_header")
-    if not data.startswith(b"ply") or end < 0:
-        raise ParticleFileError(f"{path}: not a PLY file (no 'ply' magic or 'end_header')")
-    body = data.index(b"\n", end) + 1
-    fmt, elements = None, []
-    for ln in data[:end].decode("ascii", "replace").splitlines()[1:]:
-        tok = ln.split()
-        if not tok or tok[0] in ("comment", "obj_info"):
-            continue
-        if tok[0] == "format":
-            fmt = tok[1]
-        elif tok[0] == "element":
-            elements.append((tok[1], int(tok[2]), []))
-        elif tok[0] == "property" and elements:
-            elements[-1][2].append(tok[1:])
+    fmt, elements, body = ply_header(path, data, ParticleFileError)
     if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
         raise ParticleFileError(f"{path}: format {fmt!r} is not ascii, binary_little_endian or binary_big_endian")
     names = [e[0] for e in elements]
@@ -500,9 +483,9 @@ def read_ply_points(path) -> ParticleData:
     if any(p[0] == "list" for p in props):
         raise ParticleFileError(f"{path}: list properties in the vertex element are not supported")
     for p in props:
-        if p[0] not in _PLY_TYPES:
+        if p[0] not in PLY_TYPES:
             raise ParticleFileError(f"{path}: vertex property {p[-1]!r} has type {p[0]!r}, not one of "
-                                    f"{sorted(_PLY_TYPES)}")
+                                    f"{sorted(PLY_TYPES)}")
     pnames = [p[1] for p in props]
     if not all(c in pnames for c in "xyz"):
         raise ParticleFileError(f"{path}: vertex element needs properties x, y, z, has {pnames}")
@@ -518,19 +501,19 @@ def read_ply_points(path) -> ParticleData:
         if table.size != n * len(props):
             raise ParticleFileError(f"{path}: vertex rows must have {len(props)} values each")
         table = table.reshape(n, len(props))
-        cols = {p[1]: table[:, i].astype(_PLY_TYPES[p[0]]) for i, p in enumerate(props)}
+        cols = {p[1]: table[:, i].astype(PLY_TYPES[p[0]]) for i, p in enumerate(props)}
     else:
         order = "<" if fmt == "binary_little_endian" else ">"
         offset = body
         for name, count, eprops in elements[:k]:
             if any(p[0] == "list" for p in eprops):
                 raise ParticleFileError(f"{path}: element '{name}' with list properties precedes 'vertex'")
-            offset += count * sum(np.dtype(_PLY_TYPES[p[0]]).itemsize for p in eprops)
-        dt = np.dtype([(p[1], order + _PLY_TYPES[p[0]]) for p in props])
+            offset += count * sum(np.dtype(PLY_TYPES[p[0]]).itemsize for p in eprops)
+        dt = np.dtype([(p[1], order + PLY_TYPES[p[0]]) for p in props])
         if offset + n * dt.itemsize > len(data):
             raise ParticleFileError(f"{path}: truncated vertex data")
         rec = np.frombuffer(data, dtype=dt, count=n, offset=offset)
-        cols = {p[1]: rec[p[1]].astype(_PLY_TYPES[p[0]]) for p in props}
+        cols = {p[1]: rec[p[1]].astype(PLY_TYPES[p[0]]) for p in props}
     positions = np.stack([cols["x"], cols["y"], cols["z"]], axis=1)
     attrs = {}
     for name, members in _group_components([p for p in pnames if p not in ("x", "y", "z")]):
