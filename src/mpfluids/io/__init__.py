@@ -7,5 +7,6 @@
 - :mod:`.mesh`: meshes as PLY, VTK, VTP and OBJ.
 - :mod:`.usd`: every phase and frame in one USD file.
 - :mod:`.fields`: the per-phase implicit functions (npz) ``mpfluids measure`` reads.
+- :mod:`.ply`: PLY headers, for the mesh and the particle readers.
 - :mod:`.atomic`: writing under a temporary name and renaming when complete.
 """
