@@ -18,6 +18,7 @@ import numpy as np
 
 from ..kernels import cubic_pair, lattice_number_density
 from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, offset
+from ..particles import check_particle_arrays
 from .verlet import NEIGHBOUR_SLOTS, CandidateLists, boundary_near
 
 __all__ = ["densities_both"]
@@ -122,18 +123,8 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
 
 def _check_particles(positions, phase, rest_density):
     """Validated float64 (n, 3) positions, int32 (n,) phases in 0 .. n_phases - 1, positive densities."""
-    x = np.ascontiguousarray(positions, dtype=np.float64)
-    ph = np.asarray(phase)
-    rho0 = np.ascontiguousarray(rest_density, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3 or ph.shape != (x.shape[0],):
-        raise ValueError(f"positions must be (n, 3) and phase (n,), got {x.shape} and {ph.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("positions must be finite")
-    if rho0.ndim != 1 or rho0.size == 0 or not np.all(rho0 > 0):
-        raise ValueError(f"rest_density must list one positive density per phase [kg/m^3], got {rho0.tolist()}")
-    if ph.size and (not np.issubdtype(ph.dtype, np.integer) or ph.min() < 0 or ph.max() >= rho0.size):
-        raise ValueError(f"phase must hold integers in 0..{rho0.size - 1} (one per rest_density entry)")
-    return x, np.ascontiguousarray(ph, dtype=np.int32), rho0
+    x, ph, rho0 = check_particle_arrays(positions, phase, rest_density)
+    return x, ph.astype(np.int32), rho0
 
 
 def _sorted_densities(x, phase, rest_density, d, h, boundary_positions, boundary_volumes, *, modified, tait_b,

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..grid import Grid, bounding_box
 from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from ..particles import check_particle_arrays
 from .narrowband import splat_narrow
 from .splat import splat, splat_sparse
 
@@ -73,24 +74,12 @@ def check_particles(positions, phase, rest_density, particle_diameter: float, su
     phase : ndarray, shape (n,), int64
     rest_density : ndarray, shape (n_phases,), float64
     """
-    x = np.ascontiguousarray(positions, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] == 0:
-        raise ValueError(f"positions must have shape (n, 3) with n >= 1, got {x.shape}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("positions must be finite")
-    rest = np.atleast_1d(np.asarray(rest_density, dtype=np.float64))
-    n_phases = rest.shape[0]
-    ph = np.asarray(phase)
-    if ph.shape != (x.shape[0],) or not np.issubdtype(ph.dtype, np.integer):
-        raise ValueError(f"phase must be an integer array of shape ({x.shape[0]},), got {ph.dtype} {ph.shape}")
-    if ph.min() < 0 or ph.max() >= n_phases:
-        raise ValueError(f"phase values must lie in [0, {n_phases - 1}] (one per rest_density), "
-                         f"got [{ph.min()}, {ph.max()}]")
+    x, ph, rest = check_particle_arrays(positions, phase, rest_density, allow_empty=False)
     if not particle_diameter > 0:
         raise ValueError(f"particle_diameter must be positive [m], got {particle_diameter!r}")
     if not support_radius > 0:
         raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
-    return x, ph.astype(np.int64), rest
+    return x, ph, rest
 
 
 def number_density(positions, support_radius: float) -> np.ndarray:
