@@ -1,13 +1,10 @@
 # Default profile: the three paper scenes at a quarter of the paper's particle counts or more
-# (Tables 1 and 2, Figure 9), d = 0.15-0.16 m. Meant for `snakemake -j2` on 2 cores in at most
-# 30 minutes: 25.0 min on 2026-12-16 (simulation 17 min: dam break 416 s, cocktail 431 s,
-# cylinder 170 s; results/report/). The run before, with ends 6, 7, 12 s and cells of d/4:
-# 38.3 min, 27.5 of them simulation (dam break 4,765 steps in 783 s, cocktail 9,109 in 645 s,
-# cylinder 6,377 in 225 s: 0.33-0.39 M particle-steps/s on 2 threads).
+# (Tables 1 and 2, Figure 9), d = 0.15-0.16 m; for `snakemake -j2` on 2 cores in at most 30
+# minutes (results/report/ states each run's time).
 # End times: half a second to a second after the phases lie in layers for good (wrong-order
-# fraction below 0.1 from then on). Both runs settled at 3.8 s (dam break), 4.3 s (cylinder)
-# and 9.2 s (cocktail; its pour ends at 8.1 s), as the paper profile did at scale 1 (3.8,
-# 4.5, 9.6 s), so both profiles end at 4.5, 5 and 10 s, with the same moments extracted.
+# fraction below 0.1 from then on): about 3.8 s (dam break), 4.3 s (cylinder) and 9.2 s
+# (cocktail; its pour ends at 8.1 s), as at scale 1, so both profiles end at 4.5, 5 and 10 s
+# and extract the same moments.
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
 profile: default
 results: results
@@ -31,8 +28,7 @@ methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}       # gap counted deeper than 1 h below the free surface
 # Every method on the same grid, cells of 0.075 m, about d/2 (partition's default; the others
 # default to d/4), as in the paper profile: a fair comparison, and an 8x smaller grid for the
-# measure jobs (595 s in all at d/4, 315 s at 0.075 m). Extract took 408 s and 404 s: in a
-# fresh clone the first jobs of a method compile its kernels (two took 80 s each).
+# measure jobs (about half their time at d/4).
 extract:
   symmetric: {cell_size: 0.075}
   anisotropic: {cell_size: 0.075}
