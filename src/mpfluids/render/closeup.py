@@ -3,8 +3,9 @@
 Where the patches are comes from the particles alone, so every method is shown at the same
 place: the free-surface patch is centred on the highest particle near the fluid's middle
 column (lifted by d/2, where the surface of a resting fluid is), the interface patch on the
-midpoint of the highest pair of touching particles of the heaviest phase and another near
-that column. The interface patch shows only the lower (heavier) phase's mesh: the face
+midpoint of the highest bulk particle of the heaviest phase near that column (one with at
+least BULK_NEIGHBOURS of its own phase within 2 d: not a stray drop) and its nearest particle
+of another phase, where the two touch. The interface patch shows only the lower (heavier) phase's mesh: the face
 that the upper phase hides is the interface.
 """
 
@@ -13,12 +14,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..neighbours import nearest_points
 from ..surface import Mesh
 
 __all__ = ["Patch", "closeup_patches", "clip_to_box", "CLOSEUP_HALF_WIDTH"]
 
+#: Same-phase neighbours within 2 d that make a particle part of its phase's bulk (a resting
+#: lattice has 32, a particle at a flat interface about 20).
+BULK_NEIGHBOURS = 16
 #: Half the width of a close-up's box [particle diameters]: a few kernel supports, so that
 #: particle-scale bumps are a few pixels wide and a flat patch still reads as flat.
 CLOSEUP_HALF_WIDTH = 4.0
@@ -77,6 +82,9 @@ def closeup_patches(positions, phase, rest_density, *, particle_diameter: float,
     heavy = int(np.argmax(rest))
     mine = np.flatnonzero((ph == heavy) & (r <= 4.0 * d))
     others = np.flatnonzero(ph != heavy)
+    if mine.size and others.size:
+        own = cKDTree(x[ph == heavy]).query_ball_point(x[mine], 2.0 * d, return_length=True) - 1
+        mine = mine[own >= BULK_NEIGHBOURS]
     if mine.size and others.size:
         nearest, dist = nearest_points(x[others], x[mine])
         touching = mine[dist <= 1.5 * d]
