@@ -260,23 +260,35 @@ def _neighbours(n, faces, masks):
 DENSE_SOLVE_MAX = 1000
 
 
-def _volume_pressures(a, ra, rb, n_regions: int, rhs):
+def _region_pairs(ra, rb, n_regions: int):
+    """The pairs of regions (not the air) that triangles separate: (pair of each such triangle,
+    the triangles' mask, first and second region of each pair); one sort per restoration."""
+    both = (ra < n_regions) & (rb < n_regions)
+    key = ra[both] * (n_regions + 1) + rb[both]
+    pairs, pair_of = np.unique(key, return_inverse=True)
+    return pair_of, both, pairs // (n_regions + 1), pairs % (n_regions + 1)
+
+
+def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
     """p solving sum over neighbours l of a_kl (p_k - p_l) = rhs_k, with p_air = 0.
 
     A graph Laplacian grounded at the air. Most regions (droplets) border only the air:
     their rows are p_k = rhs_k / diag_k. The regions bordering each other (layered pools,
     a drop inside a pool) form one small dense system, solved directly; scipy's sparse
     solver (whose import alone costs 0.3-0.5 s) only beyond ``DENSE_SOLVE_MAX`` of them.
+    ``pairs`` is :func:`_region_pairs` of ``ra, rb`` (computed when not given; the volume
+    rounds compute it once): the areas are summed per pair of regions (in triangle order)
+    before the system is built.
     """
     diag = (np.bincount(ra, weights=a, minlength=n_regions + 1)[:n_regions]
             + np.bincount(rb, weights=a, minlength=n_regions + 1)[:n_regions])
     # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
     diag = diag + 1e-12 * max(float(diag.max()), 1e-300)
-    both = (ra < n_regions) & (rb < n_regions)
+    pair_of, both, i, j = _region_pairs(ra, rb, n_regions) if pairs is None else pairs
     p = rhs / diag
-    if not both.any():
+    if i.size == 0:
         return p
-    i, j, w = ra[both], rb[both], a[both]
+    w = np.bincount(pair_of, weights=a[both], minlength=i.size)
     nodes, local = np.unique(np.concatenate([i, j]), return_inverse=True)
     m = nodes.size
     if m > DENSE_SOLVE_MAX:
@@ -297,13 +309,14 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
     """Move every interface along its normal until each region encloses its target volume
     (as far as ``constraints`` let it)."""
     ra, rb = regions[:, 0], regions[:, 1]
+    pairs = _region_pairs(ra, rb, n_regions) if rounds else None
     for _ in range(rounds):
         vol_t, area2, nrm = _measures(x, faces)
         vol = _region_sums(vol_t, regions, n_regions)
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
-        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol), 0.0)
+        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol, pairs), 0.0)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
         dl = np.clip(p[np.minimum(ra, n_regions)] - p[np.minimum(rb, n_regions)], -max_step, max_step)
         acc = np.zeros_like(x)
