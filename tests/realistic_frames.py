@@ -20,3 +20,15 @@ def frame(name):
     path = FRAMES / f"{name}.h5"
     fr, _ = drop_lost_particles(read_frame(path, 0), read_container(path))
     return fr, particle_masses(path, fr)
+
+
+@functools.lru_cache(maxsize=None)
+def extraction(name, method, options=()):
+    """A frame's extraction by one method (``options``: sorted (key, value) pairs of
+    ExtractParams), computed once per test session: the tests only read it."""
+    from mpfluids.surface import extract_surfaces
+
+    fr, _ = frame(name)
+    return extract_surfaces(fr.positions, fr.phase, fr.rest_density, method=method,
+                            particle_diameter=fr.particle_diameter, support_radius=fr.support_radius,
+                            **dict(options))

@@ -19,14 +19,12 @@ import pytest
 import realistic_frames as realistic
 from mesh_check import is_valid, mesh_defects
 from mpfluids.metrics.extraction import measure_extraction
-from mpfluids.surface import extract_surfaces, mesh_volume
+from mpfluids.surface import mesh_volume
 
 
 def extraction(name, method, **kw):
     fr, mass = realistic.frame(name)
-    return fr, mass, extract_surfaces(fr.positions, fr.phase, fr.rest_density, method=method,
-                                      particle_diameter=fr.particle_diameter, support_radius=fr.support_radius,
-                                      **kw)
+    return fr, mass, realistic.extraction(name, method, tuple(sorted(kw.items())))
 
 
 @pytest.mark.slow
@@ -41,11 +39,17 @@ def test_every_method_gives_valid_meshes_on_splashing_frames(name, method):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", realistic.ALL)
-def test_partition_is_gap_free_and_keeps_each_phase_volume(name):
-    fr, mass, res = extraction(name, "partition")
+def test_partition_is_gap_free_on_the_sheet():
+    """(The other two frames: tests/surface/test_surface_realistic.py.)"""
+    fr, mass, res = extraction(realistic.SHEET, "partition")
     s = measure_extraction(fr, res.inside, res.grid, res.meshes, method="partition", mass=mass)["surface"]
     assert s["gap_thickness_d"] + s["overlap_thickness_d"] <= 0.005, s
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", realistic.ALL)
+def test_partition_keeps_each_phase_volume(name):
+    fr, mass, res = extraction(name, "partition")
     d = fr.particle_diameter
     counts = np.bincount(fr.phase, minlength=fr.n_phases)
     for k, mesh in enumerate(res.meshes):

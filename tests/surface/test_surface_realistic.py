@@ -24,8 +24,8 @@ from scipy.ndimage import map_coordinates
 from scipy.spatial import cKDTree
 
 from mpfluids.metrics.extraction import measure_extraction
-from mpfluids.surface import METHODS, extract_surfaces, is_watertight, march, mesh_volume
-from realistic_frames import NAMES, frame
+from mpfluids.surface import METHODS, is_watertight, march, mesh_volume
+from realistic_frames import NAMES, extraction, frame
 
 
 def mesh_free_surface_offset(meshes, fluid, grid, d):
@@ -49,8 +49,7 @@ def mesh_free_surface_offset(meshes, fluid, grid, d):
 @functools.lru_cache(maxsize=None)
 def measured(name, method):
     fr, mass = frame(name)
-    res = extract_surfaces(fr.positions, fr.phase, fr.rest_density, method=method,
-                           particle_diameter=fr.particle_diameter, support_radius=fr.support_radius)
+    res = extraction(name, method)
     m = measure_extraction(fr, res.inside, res.grid, res.meshes, method=method, mass=mass)
     s = m["surface"]
     out = dict(gap=s["gap_thickness_d"], overlap=s["overlap_thickness_d"],
