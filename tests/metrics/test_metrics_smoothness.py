@@ -202,3 +202,14 @@ def test_droplets_are_the_small_pieces_and_a_sphere_is_round():
                                                    m.vertices[m.faces[:, 2]] - m.vertices[m.faces[:, 0]]), axis=1).sum()
     assert shapes["droplet_area"] == pytest.approx(area(small) + area(cube_m), rel=1e-9)
     assert shapes["area"] == pytest.approx(area(union), rel=1e-9)
+
+
+def test_several_selections_at_once_give_each_selection_alone():
+    from mpfluids.metrics.smoothness import normal_noises
+
+    m = jiggle(sphere_mesh(subdivisions=4), 0.01)
+    upper = m.vertices[:, 2] > 0.3
+    for samples in (None, 500):
+        both = normal_noises(m, radius=0.2, selects=[None, upper], samples=samples)
+        assert both == [normal_noise(m, radius=0.2, samples=samples),
+                        normal_noise(m, radius=0.2, select=upper, samples=samples)]

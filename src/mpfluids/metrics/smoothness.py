@@ -26,7 +26,7 @@ from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..surface import Mesh
 from ..surface.attributes import mesh_vertex_normals
 
-__all__ = ["vertex_normals", "truth_errors", "normal_noise", "combined_rms", "piece_volumes", "droplet_shapes",
+__all__ = ["vertex_normals", "truth_errors", "normal_noise", "normal_noises", "combined_rms", "piece_volumes", "droplet_shapes",
            "BULK_PIECE_VOLUME"]
 
 #: Smallest piece counted by the bulk normal noise [d^3]: a droplet kept at its particles'
@@ -165,10 +165,28 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
     area : float
         The area of the vertices counted [m^2] (the weight of this mesh in :func:`combined_rms`).
     """
+    return normal_noises(mesh, radius=radius, selects=[select], samples=samples)[0]
+
+
+def normal_noises(mesh: Mesh, *, radius: float, selects, samples: int | None = None) -> list:
+    """:func:`normal_noise` for several selections of one mesh, each vertex's angle computed once.
+
+    Parameters
+    ----------
+    mesh, radius, samples
+        As for :func:`normal_noise`.
+    selects : sequence of (callable, bool array or None)
+        One :func:`normal_noise` ``select`` per result (None: every vertex).
+
+    Returns
+    -------
+    list of (rms [deg], area [m^2]), one per selection: each exactly what
+    :func:`normal_noise` returns for it.
+    """
     if not radius > 0:
         raise ValueError(f"radius must be positive [m], got {radius!r}")
     if mesh.n_triangles == 0:
-        return float("nan"), 0.0
+        return [(float("nan"), 0.0) for _ in selects]
     if samples is not None and not (isinstance(samples, (int, np.integer)) and samples >= 1):
         raise ValueError(f"samples must be a positive integer or None, got {samples!r}")
     vn, va = vertex_normals(mesh)
@@ -179,23 +197,33 @@ def normal_noise(mesh: Mesh, *, radius: float, select=None, samples: int | None 
     xs, ns, ws = x[order], np.ascontiguousarray(vn[order]), va[order]
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
-    ok = ws > 0
-    if select is not None:
-        sel = np.asarray(select(x) if callable(select) else select, dtype=bool)
-        if sel.shape != (x.shape[0],):
-            raise ValueError(f"select must give one bool per vertex ({x.shape[0]}), got shape {sel.shape}")
-        ok &= sel[order]
-    at = np.flatnonzero(ok)
-    if at.size == 0:
-        return float("nan"), 0.0
-    area = float(ws[at].sum())
-    if samples is not None and at.size > samples:
-        at = at[:: -(-at.size // int(samples))]
-    ang = np.empty(at.size)
-    start, nbr = _edge_lists(rank[np.asarray(mesh.faces, dtype=np.int64)], x.shape[0])
-    _sheet_mean_angles(xs, ns, ws, at.astype(np.int64), start, nbr, float(radius),
-                       max(1, min(at.size, 4 * nb.get_num_threads())), ang)
-    return float(np.degrees(np.sqrt(np.average(ang ** 2, weights=ws[at])))), area
+    counted = []
+    for select in selects:
+        ok = ws > 0
+        if select is not None:
+            sel = np.asarray(select(x) if callable(select) else select, dtype=bool)
+            if sel.shape != (x.shape[0],):
+                raise ValueError(f"select must give one bool per vertex ({x.shape[0]}), got shape {sel.shape}")
+            ok &= sel[order]
+        at = np.flatnonzero(ok)
+        area = float(ws[at].sum())
+        if samples is not None and at.size > samples:
+            at = at[:: -(-at.size // int(samples))]
+        counted.append((at, area))
+    every = np.unique(np.concatenate([at for at, _ in counted])).astype(np.int64)
+    ang = np.empty(every.size)
+    if every.size:
+        start, nbr = _edge_lists(rank[np.asarray(mesh.faces, dtype=np.int64)], x.shape[0])
+        _sheet_mean_angles(xs, ns, ws, every, start, nbr, float(radius),
+                           max(1, min(every.size, 4 * nb.get_num_threads())), ang)
+    out = []
+    for at, area in counted:
+        if at.size == 0:
+            out.append((float("nan"), 0.0))
+            continue
+        a = ang[np.searchsorted(every, at)]
+        out.append((float(np.degrees(np.sqrt(np.average(a ** 2, weights=ws[at])))), area))
+    return out
 
 
 def piece_volumes(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
