@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from .morphology import dilate_box
 
 __all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples",
+           "edge_geometry",
            "GridConstraints", "grid_constraints"]
 
 _EDGES = ((0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3))
@@ -449,6 +450,34 @@ def edge_samples(vertex_keys, shape):
     return np.where(edge, base, -1), np.where(edge, base + step, -1)
 
 
+def edge_geometry(vertex_keys, grid):
+    """Every edge point's two samples and its edge in space.
+
+    Parameters
+    ----------
+    vertex_keys : ndarray int64, shape (m,)
+        Keys from :func:`weld`.
+    grid : mpfluids.grid.Grid
+        The grid that was contoured.
+
+    Returns
+    -------
+    lo, hi : ndarray int64, shape (m,)
+        :func:`edge_samples` (-1 for face and tet points).
+    start, edge : ndarray float64, shape (m, 3) [m]
+        The lower sample's position and the vector to the upper one (sample 0 and a zero
+        vector for face and tet points).
+    """
+    lo, hi = edge_samples(vertex_keys, grid.shape)
+    on_edge = lo >= 0
+    shape = tuple(int(n) for n in grid.shape)
+    a = np.stack(np.unravel_index(np.where(on_edge, lo, 0), shape), axis=1)
+    b = np.stack(np.unravel_index(np.where(on_edge, hi, 0), shape), axis=1)
+    start = np.asarray(grid.origin, dtype=np.float64) + a * float(grid.spacing)
+    edge = ((b - a) * float(grid.spacing)).astype(np.float64)
+    return lo, hi, start, edge
+
+
 #: Edge parameters a constrained vertex keeps clear of either end sample (fraction of the edge):
 #: no two vertices near one sample coincide, so no triangle degenerates.
 EDGE_MARGIN = 0.02
@@ -621,13 +650,8 @@ def grid_constraints(vertices, vertex_keys, grid) -> GridConstraints:
             raise ValueError("vertex_keys are not those of one welded contour (a face or tet point lacks its edges)")
         return at
 
-    lo, hi = edge_samples(keys, grid.shape)
+    lo, _, start, edge = edge_geometry(keys, grid)
     on_edge = lo >= 0
-    shape = tuple(int(n) for n in grid.shape)
-    a = np.stack(np.unravel_index(np.where(on_edge, lo, 0), shape), axis=1)
-    b = np.stack(np.unravel_index(np.where(on_edge, hi, 0), shape), axis=1)
-    start = np.asarray(grid.origin, dtype=np.float64) + a * float(grid.spacing)
-    edge = ((b - a) * float(grid.spacing)).astype(np.float64)
     # A face of type (s1, s2) has the corners base, base + s1, base + s1 + s2 (bit masks).
     face = np.flatnonzero((code >= _CODE_FACE) & (code < _CODE_TET))
     types = np.array(_FACE_TYPES, dtype=np.int64)[code[face] - _CODE_FACE]

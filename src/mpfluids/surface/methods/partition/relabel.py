@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...sparse import SparseField
-from .multilabel import edge_samples
+from .multilabel import edge_geometry
 
 __all__ = ["sample_values", "sample_labels", "swept_samples", "relabelled"]
 
@@ -87,14 +87,9 @@ def swept_samples(phi, iso: float, vertex_keys, smoothed, grid):
         along the edge) proposes that end sample for the other end's label; a sample takes
         a new label where all its proposals agree.
     """
-    lo, hi = edge_samples(vertex_keys, grid.shape)
+    lo, hi, start, edge = edge_geometry(vertex_keys, grid)
     on = np.flatnonzero(lo >= 0)
-    lo, hi = lo[on], hi[on]
-    shape = tuple(int(n) for n in grid.shape)
-    a = np.stack(np.unravel_index(lo, shape), axis=1)
-    b = np.stack(np.unravel_index(hi, shape), axis=1)
-    edge = (b - a).astype(np.float64) * float(grid.spacing)
-    start = np.asarray(grid.origin, dtype=np.float64) + a * float(grid.spacing)
+    lo, hi, start, edge = lo[on], hi[on], start[on], edge[on]
     t = np.einsum("ij,ij->i", np.asarray(smoothed, dtype=np.float64)[on] - start, edge) / np.einsum(
         "ij,ij->i", edge, edge)
     past_lo, past_hi = t < 0.0, t > 1.0
