@@ -222,4 +222,5 @@ def _resolve(params: ExtractParams, method: str, d: float, h: float, rest) -> di
                 k_s=k_s, k_n=float(params.k_n), n_eps=int(params.n_eps), eps=float(params.eps),
                 phase_order=phase_order, narrow_band=bool(params.narrow_band),
                 smoothing_iterations=params.smoothing_iterations, smoothing_weight=float(params.smoothing_weight),
-                keep_to_grid=bool(params.keep_to_grid), relabel_rounds=int(params.relabel_rounds))
+                keep_to_grid=bool(params.keep_to_grid), relabel_rounds=int(params.relabel_rounds),
+                centre_smoothing=float(params.centre_smoothing))

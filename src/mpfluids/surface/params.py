@@ -76,6 +76,9 @@ class ExtractParams:
     relabel_rounds : int
         ``partition`` with ``keep_to_grid``: rounds in which the samples that the freely
         smoothed surface has moved past change label before the final contour, >= 0.
+    centre_smoothing : float
+        ``partition``: lambda of its kernel centres (Eq. 24 over every phase) [1], in [0, 1];
+        0: the original positions.
     memory_budget_gib : float
         Refuse, before allocating, a grid needing more memory [GiB], > 0.
     """
@@ -118,6 +121,9 @@ class ExtractParams:
     relabel_rounds: int = _spec(
         3, unit="1", minimum=0, methods=("partition",), cli="--relabel-rounds",
         help="rounds in which samples the freely smoothed surface has passed change label (with keep_to_grid)")
+    centre_smoothing: float = _spec(
+        1.0, unit="1", minimum=0.0, maximum=1.0, methods=("partition",), cli="--centre-smoothing",
+        help="lambda of the kernel centres, Eq. 24 over every phase (0: the original positions)")
     memory_budget_gib: float = _spec(8.0, unit="GiB", minimum=0.0, exclusive_minimum=True,
                                      cli="--memory-budget-gib",
                                      help="refuse a grid needing more memory, before allocating it")

@@ -42,7 +42,7 @@ from ..result import SurfaceResult
 from . import mueller2003
 from .kernel_fields import extract_with
 
-__all__ = ["AnisotropicKernels", "anisotropic_kernels", "default_k_s", "NEIGHBOURS", "kernels", "extract"]
+__all__ = ["AnisotropicKernels", "anisotropic_kernels", "smoothed_centres", "default_k_s", "NEIGHBOURS", "kernels", "extract"]
 
 NEIGHBOURS = ("same_phase", "all_phases")
 
@@ -281,6 +281,74 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
              sorted_out.n_neighbours, np.empty((n, 3, 3)), np.empty((n, 3, 3)))
     for name in ("centres", "G", "metric", "det", "extent", "n_neighbours"):
         getattr(out, name)[order] = getattr(sorted_out, name)
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def _smoothed_centres(xs, cell_start, origin, inv_cell, dims, reach, l, lam, centres):
+    """Eqs. 24, 27 alone: the weighted mean of _kernels' first moments (same sums, same order)."""
+    l2 = l * l
+    for i in nb.prange(xs.shape[0]):
+        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
+        sw = 0.0
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        for dz in range(-reach, reach + 1):
+            for dy in range(-reach, reach + 1):
+                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
+                for j in range(s, e):
+                    d0 = xs[j, 0] - xs[i, 0]
+                    d1 = xs[j, 1] - xs[i, 1]
+                    d2 = xs[j, 2] - xs[i, 2]
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    if r2 < l2:
+                        q = math.sqrt(r2) / l
+                        w = 1.0 - q * q * q
+                        sw += w
+                        m0 += w * d0
+                        m1 += w * d1
+                        m2 += w * d2
+        centres[i, 0] = xs[i, 0] + lam * (m0 / sw)
+        centres[i, 1] = xs[i, 1] + lam * (m1 / sw)
+        centres[i, 2] = xs[i, 2] + lam * (m2 / sw)
+
+
+def smoothed_centres(positions, *, support_radius: float, lambda_: float = 0.9) -> np.ndarray:
+    """Smoothed centres xbar_i = (1 - lambda) x_i + lambda xw_i over every particle (Eqs. 24, 27).
+
+    The centres of :func:`anisotropic_kernels` with ``neighbours="all_phases"``, without its
+    covariances: weights w_ij = 1 - (|x_i - x_j| / l)^3 within l = 2h.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        Particle positions [m] (every phase).
+    support_radius : float
+        h [m], positive.
+    lambda_ : float in [0, 1]
+        Smoothing weight [dimensionless].
+
+    Returns
+    -------
+    ndarray float64, shape (n, 3) [m].
+    """
+    x = check_positions(positions)
+    if not support_radius > 0:
+        raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
+    if not 0.0 <= lambda_ <= 1.0:
+        raise ValueError(f"lambda_ must lie in [0, 1], got {lambda_!r}")
+    n = x.shape[0]
+    out = np.empty((n, 3))
+    if n == 0:
+        return out
+    l = 2.0 * float(support_radius)
+    cg = CellGrid.covering(*bounding_box(x), l / REACH)
+    order, cell_start = counting_sort(assign_cells(x, cg), cg)
+    sorted_out = np.empty((n, 3))
+    _smoothed_centres(x[order], cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, REACH, l, float(lambda_),
+                      sorted_out)
+    out[order] = sorted_out
     return out
 
 

@@ -7,15 +7,20 @@ its vertices), :mod:`.smoothing` (the union mesh's volume-preserving smoothing),
 Not in the paper; it is this project's answer to what the paper's figures ask for (no
 voids and no overlaps at the interfaces, a free surface where the particles end).
 
-1. **Fields.** phi_k(x) = sum_{j in phase k} V_j W(|x - x_j|, h), the symmetric colour
+1. **Fields.** phi_k(x) = sum_{j in phase k} V_j W(|x - xbar_j|, h), the symmetric colour
    field of each phase (Eq. 22, volumes V_j = 1/delta_j of the modified density, Eq. 9,
-   over all phases), and the all-phase field F = sum_k phi_k: the symmetric colour field
-   of every particle. Round kernels at the original positions (no centre smoothing, the
-   cause of the anisotropic methods' free-surface shrink).
+   over all phases), and the all-phase field F = sum_k phi_k. Round kernels at the smoothed
+   centres xbar_j of Yu & Turk's Eq. 24 over every phase (``centre_smoothing`` = lambda,
+   default 1: the weighted mean of the neighbours within 2h): the particles' own noise is
+   averaged out before anything is contoured (in splash, sheets and crests come out flat
+   where the original positions give a blob per particle), and the inward shrink of the
+   free surface that centre smoothing brings is undone by step 4, which gives every piece
+   its particles' volume. Smoothing over all phases keeps an interface particle in place
+   (it is surrounded), so interfaces do not move.
 2. **Labels.** Each grid sample is air where F < iso, else the phase of largest phi_k.
    iso is the symmetric method's calibrated value (:mod:`mpfluids.surface.calibration`:
-   F is exactly that method's field of all particles as one phase), so a flat free
-   surface sits half a spacing beyond the outermost centres.
+   without centre smoothing F is exactly that method's field of all particles as one
+   phase, and a flat free surface sits half a spacing beyond the outermost centres).
 3. **Contouring.** Multi-label marching tetrahedra (:mod:`mpfluids.surface.methods.partition.multilabel`):
    on an edge between two phases a and b, the one crossing point is the zero of
    phi_a - phi_b (linear along the edge); between a phase and air, the zero of F - iso.
@@ -70,6 +75,7 @@ import numpy as np
 
 from ... import calibration
 from ...colour_field import check_particles, isotropic_kernels, particle_volumes
+from ..yu_turk2013 import smoothed_centres
 from ...marching import Mesh
 from ...params import ExtractParams
 from ...narrowband import splat_narrow
@@ -322,7 +328,7 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float | None = None,
-                       keep_to_grid: bool = True, relabel_rounds: int = 3,
+                       keep_to_grid: bool = True, relabel_rounds: int = 3, centre_smoothing: float = 1.0,
                        compute_meshes: bool = True) -> SurfaceResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
@@ -361,6 +367,11 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         it is now on (:mod:`~mpfluids.surface.methods.partition.relabel`), so that the final,
         grid-kept contour follows the smooth surface instead of the colour field's terraces.
         Default 3.
+    centre_smoothing : float in [0, 1]
+        lambda of the kernel centres xbar_j = (1 - lambda) x_j + lambda xw_j (Yu & Turk's
+        Eq. 24, xw_j the weighted mean of every particle within 2h) [dimensionless]; 0: the
+        original positions. Default 1 (the smoothest of 0, 0.5, 0.9 and 1 on the committed
+        frames; docs/method.md).
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.
 
@@ -388,17 +399,23 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         raise ValueError(f"relabel_rounds must be an integer >= 0, got {relabel_rounds!r}")
     if iso is None:
         iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size))
+    if not (isinstance(centre_smoothing, (int, float, np.floating)) and 0.0 <= centre_smoothing <= 1.0):
+        raise ValueError(f"centre_smoothing must lie in [0, 1], got {centre_smoothing!r}")
     if not 0.0 < iso < 1.0:
         raise ValueError(f"iso must lie in (0, 1) (F is about 1 inside the fluid), got {iso!r}")
     params = dict(method="partition", particle_diameter=float(particle_diameter),
                   support_radius=float(support_radius), cell_size=float(cell_size), iso=float(iso),
                   smoothing_iterations=int(smoothing_iterations), smoothing_weight=float(smoothing_weight),
-                  keep_to_grid=bool(keep_to_grid), relabel_rounds=int(relabel_rounds), band_low=BAND_LOW, band_high=BAND_HIGH)
+                  keep_to_grid=bool(keep_to_grid), relabel_rounds=int(relabel_rounds),
+                  centre_smoothing=float(centre_smoothing), band_low=BAND_LOW, band_high=BAND_HIGH)
     timings, stats = {}, {}
     t = time.perf_counter()
     volumes = particle_volumes(x, support_radius)
     timings["volumes"] = time.perf_counter() - t
     c, metric, det, extent = isotropic_kernels(x, support_radius)
+    if centre_smoothing > 0:
+        # (Convex combinations of the particles: the centres stay inside their bounding box.)
+        c = smoothed_centres(x, support_radius=float(support_radius), lambda_=float(centre_smoothing))
     timings["kernels"] = time.perf_counter() - t
     t = time.perf_counter()
     grid = Grid.covering(*bounding_box(x), float(cell_size), float(support_radius) + float(cell_size))
@@ -476,4 +493,4 @@ def extract(positions, phase, rest_density, p: dict, *, compute_meshes: bool = T
                               support_radius=p["support_radius"], cell_size=p["cell_size"], iso=p["iso"],
                               smoothing_iterations=p["smoothing_iterations"], smoothing_weight=p["smoothing_weight"],
                               keep_to_grid=p["keep_to_grid"], relabel_rounds=p["relabel_rounds"],
-                              compute_meshes=compute_meshes)
+                              centre_smoothing=p["centre_smoothing"], compute_meshes=compute_meshes)
