@@ -111,52 +111,61 @@ class AnisotropicKernels:
     n_neighbours: np.ndarray
 
 
-@nb.njit(cache=True, parallel=True)
-def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, reach, h, lam, k_r, k_s, k_n, n_eps,
-             centres, gmat, metric, det, ext, nn, cov, rot):
-    """Per particle i (cell-sorted ``xs``, cells of l / reach searched ``reach`` deep):
-    the weighted mean and covariance of its neighbours within l = 2h in one pass (sums of
-    offsets from x_i, which keeps them well conditioned), then G. ``cov``/``rot`` are
-    (n, 3, 3) scratch, so the loop allocates nothing."""
-    l = 2.0 * h
+@nb.njit(cache=True, inline="always")
+def _moments(xs, ps, same_phase, i, cell_start, origin, inv_cell, dims, reach, l, with_covariance):
+    """Weighted sums over particle i's neighbours within l (Eqs. 26 to 28, 34, 35), as offsets
+    from x_i (which keeps them well conditioned): sum w, sum w d, and with ``with_covariance``
+    sum w d d^T (upper triangle), and the neighbour count."""
     l2 = l * l
-    for i in nb.prange(xs.shape[0]):
-        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-        sw = 0.0
-        m0 = 0.0
-        m1 = 0.0
-        m2 = 0.0
-        s00 = 0.0
-        s01 = 0.0
-        s02 = 0.0
-        s11 = 0.0
-        s12 = 0.0
-        s22 = 0.0
-        cnt = 0
-        for dz in range(-reach, reach + 1):
-            for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
-                for j in range(s, e):
-                    if same_phase and ps[j] != ps[i]:
-                        continue
-                    d0 = xs[j, 0] - xs[i, 0]
-                    d1 = xs[j, 1] - xs[i, 1]
-                    d2 = xs[j, 2] - xs[i, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < l2:
-                        q = math.sqrt(r2) / l
-                        w = 1.0 - q * q * q  # Eqs. 28, 35
-                        sw += w
-                        m0 += w * d0
-                        m1 += w * d1
-                        m2 += w * d2
+    cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
+    sw = 0.0
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    s00 = 0.0
+    s01 = 0.0
+    s02 = 0.0
+    s11 = 0.0
+    s12 = 0.0
+    s22 = 0.0
+    cnt = 0
+    for dz in range(-reach, reach + 1):
+        for dy in range(-reach, reach + 1):
+            s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
+            for j in range(s, e):
+                if same_phase and ps[j] != ps[i]:
+                    continue
+                d0 = xs[j, 0] - xs[i, 0]
+                d1 = xs[j, 1] - xs[i, 1]
+                d2 = xs[j, 2] - xs[i, 2]
+                r2 = d0 * d0 + d1 * d1 + d2 * d2
+                if r2 < l2:
+                    q = math.sqrt(r2) / l
+                    w = 1.0 - q * q * q  # Eqs. 28, 35
+                    sw += w
+                    m0 += w * d0
+                    m1 += w * d1
+                    m2 += w * d2
+                    if with_covariance:
                         s00 += w * d0 * d0
                         s01 += w * d0 * d1
                         s02 += w * d0 * d2
                         s11 += w * d1 * d1
                         s12 += w * d1 * d2
                         s22 += w * d2 * d2
-                        cnt += 1
+                    cnt += 1
+    return sw, m0, m1, m2, s00, s01, s02, s11, s12, s22, cnt
+
+
+@nb.njit(cache=True, parallel=True)
+def _kernels(xs, ps, same_phase, cell_start, origin, inv_cell, dims, reach, h, lam, k_r, k_s, k_n, n_eps,
+             centres, gmat, metric, det, ext, nn, cov, rot):
+    """Per particle i (cell-sorted ``xs``, cells of l / reach searched ``reach`` deep):
+    the weighted mean and covariance of its neighbours within l = 2h in one pass, then G.
+    ``cov``/``rot`` are (n, 3, 3) scratch, so the loop allocates nothing."""
+    for i in nb.prange(xs.shape[0]):
+        sw, m0, m1, m2, s00, s01, s02, s11, s12, s22, cnt = _moments(
+            xs, ps, same_phase, i, cell_start, origin, inv_cell, dims, reach, 2.0 * h, True)
         m0 /= sw  # weighted mean offset (Eqs. 27, 33)
         m1 /= sw
         m2 /= sw
@@ -286,29 +295,10 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
 
 @nb.njit(cache=True, parallel=True)
 def _smoothed_centres(xs, cell_start, origin, inv_cell, dims, reach, l, lam, centres):
-    """Eqs. 24, 27 alone: the weighted mean of _kernels' first moments (same sums, same order)."""
-    l2 = l * l
+    """Eqs. 24, 27 alone: _kernels' weighted mean (the same sums in the same order)."""
     for i in nb.prange(xs.shape[0]):
-        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-        sw = 0.0
-        m0 = 0.0
-        m1 = 0.0
-        m2 = 0.0
-        for dz in range(-reach, reach + 1):
-            for dy in range(-reach, reach + 1):
-                s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
-                for j in range(s, e):
-                    d0 = xs[j, 0] - xs[i, 0]
-                    d1 = xs[j, 1] - xs[i, 1]
-                    d2 = xs[j, 2] - xs[i, 2]
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    if r2 < l2:
-                        q = math.sqrt(r2) / l
-                        w = 1.0 - q * q * q
-                        sw += w
-                        m0 += w * d0
-                        m1 += w * d1
-                        m2 += w * d2
+        sw, m0, m1, m2, _, _, _, _, _, _, _ = _moments(xs, xs[:0, 0], False, i, cell_start, origin, inv_cell, dims,
+                                                       reach, l, False)
         centres[i, 0] = xs[i, 0] + lam * (m0 / sw)
         centres[i, 1] = xs[i, 1] + lam * (m1 / sw)
         centres[i, 2] = xs[i, 2] + lam * (m2 / sw)
