@@ -211,24 +211,26 @@ def test_bad_input_names_the_argument():
 
 @pytest.mark.slow
 def test_stored_half_cell_iso_is_the_calibration():
-    """F is the symmetric field of all particles: its calibrated iso at cell d/2 is the stored one."""
+    """F is the symmetric field of all particles at the smoothed centres: its calibrated iso at cell
+    d/2 is the stored one."""
     from mpfluids.surface.calibration import calibrate_iso
+    from mpfluids.surface import ExtractParams
     from mpfluids.surface.methods.partition import ISO_HALF_CELL
 
-    assert calibrate_iso("symmetric", cell_fraction=0.5) == pytest.approx(ISO_HALF_CELL, abs=1e-5)
+    assert calibrate_iso("symmetric", cell_fraction=0.5, centre_smoothing=ExtractParams.centre_smoothing) == pytest.approx(
+        ISO_HALF_CELL, abs=1e-5)
 
 
 @pytest.mark.slow
 def test_finer_cell_keeps_the_acceptance():
-    """At the other methods' cell size d/4 (smoothing iterations scaled): still no gap, the mesh's
-    flat free surface at the target, volumes kept. (The returned fields' free surface lags there:
-    the centre smoothing's contour starts about a spacing inside, 4 cells at d/4, and each
-    relabelling round brings the labels out by about one; the mesh is restored to the volume.)"""
+    """At the other methods' cell size d/4 (smoothing iterations scaled): still no gap, flat free
+    surface at the target (the mesh's and the returned fields', which cross zero at its vertices),
+    volumes kept."""
     case = sc.flat_interface()
     res = partition(case, cell_size=case.d / 4)
     assert res.params["smoothing_iterations"] == 40
     m = defects(case, res)
-    assert m["gap"] + m["overlap"] <= 0.005, m
+    assert m["gap"] + m["overlap"] <= 0.005 and abs(m["free_surface"]) <= 0.1, m
     v = res.meshes[case.top_phase].vertices
     w = 2 * case.h + case.d
     top = np.all((v[:, :2] > w) & (v[:, :2] < case.size[:2] - w), axis=1) & (v[:, 2] > case.top - 2 * case.d)

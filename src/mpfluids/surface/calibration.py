@@ -63,7 +63,7 @@ def resting_lattice(n_lateral: int = 24, n_layers: int = 10, particle_diameter: 
 
 
 def lattice_field(positions, method: str, *, particle_diameter: float, support_radius: float, cell_size: float,
-                  **aniso):
+                  centre_smoothing: float = 0.0, **aniso):
     """The exact per-phase field of ``method`` for one phase of particles (no iso subtracted).
 
     Parameters
@@ -73,6 +73,10 @@ def lattice_field(positions, method: str, *, particle_diameter: float, support_r
     method : {"symmetric", "anisotropic"}
     particle_diameter, support_radius, cell_size : float
         d, h and the grid spacing [m].
+    centre_smoothing : float in [0, 1]
+        ``symmetric`` only: its round kernels at Yu & Turk's smoothed centres with this lambda
+        (:func:`~mpfluids.surface.methods.yu_turk2013.smoothed_centres`), the field of
+        ``partition``; default 0, the original positions.
     **aniso
         lambda_, k_r, k_s [1/m^2], k_n, n_eps for ``anisotropic`` (see :class:`ExtractParams`).
 
@@ -94,13 +98,17 @@ def lattice_field(positions, method: str, *, particle_diameter: float, support_r
              k_s=float(k_s), k_n=float(params.k_n), n_eps=int(params.n_eps))
     model = mueller2003 if method == "symmetric" else yu_turk2013
     centres, metric, det, extent = model.kernels(x, phase, p)
+    if centre_smoothing:
+        if method != "symmetric":
+            raise ValueError("centre_smoothing applies to the symmetric field only")
+        centres = yu_turk2013.smoothed_centres(x, support_radius=float(support_radius), lambda_=float(centre_smoothing))
     grid = covering_grid(x, centres, extent, float(cell_size))
     volumes = particle_volumes(x, support_radius)
     return splat_sparse(grid, centres, metric, det, extent, volumes).dense(), grid
 
 
 def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: float = 0.25, n_lateral: int = 24,
-                  n_layers: int = 10, tol: float = 1e-6, **aniso) -> float:
+                  n_layers: int = 10, tol: float = 1e-6, centre_smoothing: float = 0.0, **aniso) -> float:
     """Iso value putting the flat free surface of a resting lattice half a spacing beyond its top layer.
 
     Parameters
@@ -114,6 +122,8 @@ def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: flo
         Lattice size in particles; the central columns used lie more than 2h + d from the side walls.
     tol : float
         Bisection tolerance on the iso value.
+    centre_smoothing : float
+        As for :func:`lattice_field`.
     **aniso
         lambda_, k_r, k_s [1/d^2], k_n, n_eps for ``anisotropic`` (see :class:`ExtractParams`).
 
@@ -126,7 +136,8 @@ def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: flo
     d = 1.0
     h = support_ratio * d
     x = resting_lattice(n_lateral, n_layers, d)
-    field, g = lattice_field(x, method, particle_diameter=d, support_radius=h, cell_size=cell_fraction * d, **aniso)
+    field, g = lattice_field(x, method, particle_diameter=d, support_radius=h, cell_size=cell_fraction * d,
+                             centre_smoothing=centre_smoothing, **aniso)
     wall = 2.0 * h + d
     if n_lateral * d - 2 * wall < d:
         raise ValueError(f"n_lateral={n_lateral} leaves no central column for h/d={support_ratio}")

@@ -122,7 +122,7 @@ class ExtractParams:
         3, unit="1", minimum=0, methods=("partition",), cli="--relabel-rounds",
         help="rounds in which samples the freely smoothed surface has passed change label (with keep_to_grid)")
     centre_smoothing: float = _spec(
-        1.0, unit="1", minimum=0.0, maximum=1.0, methods=("partition",), cli="--centre-smoothing",
+        0.5, unit="1", minimum=0.0, maximum=1.0, methods=("partition",), cli="--centre-smoothing",
         help="lambda of the kernel centres, Eq. 24 over every phase (0: the original positions)")
     memory_budget_gib: float = _spec(8.0, unit="GiB", minimum=0.0, exclusive_minimum=True,
                                      cli="--memory-budget-gib",

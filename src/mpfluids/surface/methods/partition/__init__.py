@@ -11,16 +11,17 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    field of each phase (Eq. 22, volumes V_j = 1/delta_j of the modified density, Eq. 9,
    over all phases), and the all-phase field F = sum_k phi_k. Round kernels at the smoothed
    centres xbar_j of Yu & Turk's Eq. 24 over every phase (``centre_smoothing`` = lambda,
-   default 1: the weighted mean of the neighbours within 2h): the particles' own noise is
+   default 0.5: half-way to the weighted mean of the neighbours within 2h): the particles' own noise is
    averaged out before anything is contoured (in splash, sheets and crests come out flat
-   where the original positions give a blob per particle), and the inward shrink of the
-   free surface that centre smoothing brings is undone by step 4, which gives every piece
-   its particles' volume. Smoothing over all phases keeps an interface particle in place
+   where the original positions give a blob per particle). The inward shrink of a flat
+   free surface that centre smoothing brings is taken back by the iso (step 2), the rest
+   (edges, spray) by step 4, which gives every piece its particles' volume. Smoothing over all phases keeps an interface particle in place
    (it is surrounded), so interfaces do not move.
 2. **Labels.** Each grid sample is air where F < iso, else the phase of largest phi_k.
-   iso is the symmetric method's calibrated value (:mod:`mpfluids.surface.calibration`:
-   without centre smoothing F is exactly that method's field of all particles as one
-   phase, and a flat free surface sits half a spacing beyond the outermost centres).
+   iso is calibrated as the symmetric method's is (:mod:`mpfluids.surface.calibration`, F
+   being that method's field of all particles at the smoothed centres), so a flat free
+   surface sits half a spacing beyond the outermost particles (0.17 at the defaults, where
+   the original positions need 0.59).
 3. **Contouring.** Multi-label marching tetrahedra (:mod:`mpfluids.surface.methods.partition.multilabel`):
    on an edge between two phases a and b, the one crossing point is the zero of
    phi_a - phi_b (linear along the edge); between a phase and air, the zero of F - iso.
@@ -61,7 +62,10 @@ not dip between block corners one particle spacing apart).
 The per-phase implicit functions returned, psi_k = min(4 (F - iso), phi_k - max_{j != k} phi_j),
 are positive exactly on the samples labelled k; between two phases psi_b = -psi_a, so
 their trilinear interpolations (what the gap and overlap metrics use) partition the cells
-as well.
+as well. With ``keep_to_grid`` the samples at the ends of cut edges then carry the signed
+distance along their edges to the final mesh's vertices
+(:func:`~mpfluids.surface.methods.partition.relabel.fields_through`): psi crosses zero
+where the mesh is, not where the last contour was.
 """
 
 from __future__ import annotations
@@ -84,7 +88,7 @@ from ...sparse import SparseField
 from ....grid import Grid, bounding_box
 from ....neighbours import nearest_points
 from .morphology import label_regions
-from .relabel import relabelled, swept_samples
+from .relabel import fields_through, relabelled, swept_samples
 from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 
@@ -94,9 +98,10 @@ __all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "vo
 #: Default cell size / particle diameter: the tetrahedra give about 3.5 times the triangles of
 #: marching cubes at one spacing, so d/2 meshes about as finely as the other methods' d/4.
 CELL_FRACTION = 0.5
-#: Calibrated iso of F at the default cell size d/2 (h = 2d):
-#: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5)`` = 0.585989 (d/4: ISO_SYMMETRIC).
-ISO_HALF_CELL = 0.58599
+#: Calibrated iso of F at the default cell size d/2 (h = 2d) and centre smoothing 0.5:
+#: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5, centre_smoothing=0.5)`` (the
+#: default ``ExtractParams.centre_smoothing``).
+ISO_HALF_CELL = 0.16971
 #: Iterations of the smoothing at cell size d/2; scaled by (d / 2 / cell_size)^2 otherwise.
 SMOOTHING_ITERATIONS_HALF_CELL = 10
 #: Grid-kept Laplacian steps after the fit to the freely smoothed mesh, at cell size d/2 (scaled
@@ -309,26 +314,28 @@ def phase_meshes(vertices, faces, pairs, n_phases: int) -> list:
 
 
 @functools.lru_cache(maxsize=16)
-def _calibrated(ratio: float, cell_fraction: float) -> float:
-    return calibration.calibrate_iso("symmetric", support_ratio=ratio, cell_fraction=cell_fraction)
+def _calibrated(ratio: float, cell_fraction: float, centre_smoothing: float) -> float:
+    return calibration.calibrate_iso("symmetric", support_ratio=ratio, cell_fraction=cell_fraction,
+                                     centre_smoothing=centre_smoothing)
 
 
-def _default_iso(particle_diameter: float, support_radius: float, cell_size: float) -> float:
-    """The symmetric method's calibrated iso (F is that method's field of all particles)."""
+def _default_iso(particle_diameter: float, support_radius: float, cell_size: float, centre_smoothing: float) -> float:
+    """The iso putting a resting lattice's flat free surface half a spacing beyond its top
+    centres (F is the symmetric method's field of all particles at the smoothed centres)."""
     ratio = support_radius / particle_diameter
     cell_fraction = cell_size / particle_diameter
     if math.isclose(ratio, 2.0, rel_tol=1e-9):
-        if math.isclose(cell_fraction, 0.25, rel_tol=1e-9):
+        if math.isclose(cell_fraction, 0.25, rel_tol=1e-9) and centre_smoothing == 0.0:
             return calibration.ISO_SYMMETRIC
-        if math.isclose(cell_fraction, 0.5, rel_tol=1e-9):
+        if math.isclose(cell_fraction, 0.5, rel_tol=1e-9) and centre_smoothing == ExtractParams.centre_smoothing:
             return ISO_HALF_CELL
-    return _calibrated(round(ratio, 12), round(cell_fraction, 12))
+    return _calibrated(round(ratio, 12), round(cell_fraction, 12), float(centre_smoothing))
 
 
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float | None = None,
-                       keep_to_grid: bool = True, relabel_rounds: int = 3, centre_smoothing: float = 1.0,
+                       keep_to_grid: bool = True, relabel_rounds: int = 3, centre_smoothing: float | None = None,
                        compute_meshes: bool = True) -> SurfaceResult:
     """Per-phase meshes that partition the fluid: shared interfaces, free surface where the particles end.
 
@@ -344,8 +351,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         (tests/surface/test_surface_partition.py).
     iso : float in (0, 1), optional
         Level of the all-phase colour field F where the fluid ends [dimensionless]; default
-        the symmetric method's calibrated value (a flat free surface at the outermost
-        centres + d/2).
+        calibrated for the smoothed centres (a flat free surface at the outermost particles
+        + d/2).
     smoothing_iterations : int >= 0, optional
         Laplacian steps on the union mesh, each phase's volume restored after them
         (:func:`~mpfluids.surface.methods.partition.smoothing.smooth_partition`); 0 leaves the contour.
@@ -367,11 +374,11 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         it is now on (:mod:`~mpfluids.surface.methods.partition.relabel`), so that the final,
         grid-kept contour follows the smooth surface instead of the colour field's terraces.
         Default 3.
-    centre_smoothing : float in [0, 1]
+    centre_smoothing : float in [0, 1], optional
         lambda of the kernel centres xbar_j = (1 - lambda) x_j + lambda xw_j (Yu & Turk's
         Eq. 24, xw_j the weighted mean of every particle within 2h) [dimensionless]; 0: the
-        original positions. Default 1 (the smoothest of 0, 0.5, 0.9 and 1 on the committed
-        frames; docs/method.md).
+        original positions. Default ``ExtractParams``' (0.5; docs/method.md): 1 is smoother on the committed
+        frames, but its calibrated iso (0.012) lies below the narrow band's BAND_LOW.
     compute_meshes : bool
         Contour the labels (default); False returns the fields only.
 
@@ -389,6 +396,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     cell_size = CELL_FRACTION * particle_diameter if cell_size is None else cell_size
     if smoothing_weight is None:
         smoothing_weight = ExtractParams.smoothing_weight
+    if centre_smoothing is None:
+        centre_smoothing = ExtractParams.centre_smoothing
     if not cell_size > 0:
         raise ValueError(f"cell_size must be positive [m], got {cell_size!r}")
     cells_per_half_d = (0.5 * particle_diameter / cell_size) ** 2
@@ -398,7 +407,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     if not (isinstance(relabel_rounds, (int, np.integer)) and relabel_rounds >= 0):
         raise ValueError(f"relabel_rounds must be an integer >= 0, got {relabel_rounds!r}")
     if iso is None:
-        iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size))
+        iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size), float(centre_smoothing))
     if not (isinstance(centre_smoothing, (int, float, np.floating)) and 0.0 <= centre_smoothing <= 1.0):
         raise ValueError(f"centre_smoothing must lie in [0, 1], got {centre_smoothing!r}")
     if not 0.0 < iso < 1.0:
@@ -473,6 +482,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                     volume_rounds=VOLUME_ROUNDS_KEPT, constraints=grid_constraints(vertices, vertex_keys, grid),
                     surface=smoothed)
                 timings["smoothing"] += time.perf_counter() - t
+                # psi as the metrics read it: crossing zero at the mesh's vertices.
+                fields = fields_through(fields, smoothed, vertex_keys, grid)
             vertices = smoothed
             break
         stats["pieces"] = int(piece_phase.shape[0])

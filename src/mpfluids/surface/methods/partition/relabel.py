@@ -22,7 +22,7 @@ import numpy as np
 from ...sparse import SparseField
 from .multilabel import edge_geometry
 
-__all__ = ["sample_values", "sample_labels", "swept_samples", "relabelled"]
+__all__ = ["sample_values", "sample_labels", "swept_samples", "relabelled", "fields_through"]
 
 #: Relative margin by which an edited sample's values pass the level that decides its label.
 LABEL_MARGIN = 1e-3
@@ -144,3 +144,55 @@ def relabelled(phi, iso: float, samples, labels):
         data[rows[q, m], loc[m, 0], loc[m, 1], loc[m, 2]] = new[q, m]
         out.append(SparseField(f.grid, f.block, f.index, f.fill, data))
     return out, int((ok & edit.any(axis=0)).sum())
+
+
+def fields_through(fields, vertices, vertex_keys, grid) -> list:
+    """The implicit functions psi_k edited so that their zeros along every cut edge lie at the
+    mesh's vertex there.
+
+    The grid-kept mesh separates exactly the samples' labels, but its vertices sit where the
+    smoothing and the volume step put them along their edges, not where psi crosses zero; the
+    metrics read psi (gap, overlap, free surface), so psi is made to describe the mesh. Every
+    sample at an end of a cut edge gets, for its own label, + its distance along the edge to
+    the nearest vertex on its edges, and - that distance for every other phase [m]: along an
+    edge the linear interpolation of psi_a (and of psi_b = -psi_a) then crosses zero exactly
+    at the vertex, and a third phase stays negative. Other samples keep their values (the same
+    signs: the labels do not change).
+
+    Parameters
+    ----------
+    fields : list of SparseField
+        psi_k, positive exactly on the samples labelled k.
+    vertices : ndarray float64, shape (m, 3) [m]
+        The mesh's vertices, each edge point on its edge.
+    vertex_keys : ndarray int64, shape (m,)
+        Their keys (:func:`~mpfluids.surface.methods.partition.multilabel.weld`).
+    grid : mpfluids.grid.Grid
+
+    Returns
+    -------
+    list of SparseField (new data arrays; index and fill shared with ``fields``)
+    """
+    lo, hi, start, edge = edge_geometry(vertex_keys, grid)
+    on = np.flatnonzero(lo >= 0)
+    if on.size == 0:
+        return fields
+    length = np.linalg.norm(edge[on], axis=1)
+    t = np.einsum("ij,ij->i", np.asarray(vertices, dtype=np.float64)[on] - start[on], edge[on]) / length**2
+    samples, inv = np.unique(np.concatenate([lo[on], hi[on]]), return_inverse=True)
+    dist = np.full(samples.size, np.inf)
+    np.minimum.at(dist, inv, np.concatenate([t * length, (1.0 - t) * length]))
+    values, rows = sample_values(fields, samples)
+    n_ph = len(fields)
+    label = np.where((values > 0).any(axis=0), np.argmax(values, axis=0), n_ph)
+    new = np.broadcast_to(-dist, values.shape).copy()
+    own = np.flatnonzero(label < n_ph)
+    new[label[own], own] = dist[own]
+    _, loc = _locate(fields, samples)
+    out = []
+    for q, f in enumerate(fields):
+        data = f.data.copy()
+        m = rows[q] >= 0
+        data[rows[q, m], loc[m, 0], loc[m, 1], loc[m, 2]] = new[q, m]
+        out.append(SparseField(f.grid, f.block, f.index, f.fill, data))
+    return out
