@@ -271,7 +271,7 @@ def estimate_memory(scene: "Scene") -> dict:
                 n_fluid += float(np.prod(np.floor((np.asarray(b["max"]) - np.asarray(b["min"])) / d + 1e-6)))
             else:
                 rd = b["radius"] / d  # products, not powers: an overflow gives inf (refused by the caller), not an error
-                n_fluid += math.pi * rd * rd * math.floor(b["height"] / d + 1e-6)
+                n_fluid += math.pi * rd * rd * float(np.floor(b["height"] / d + 1e-6))  # (math.floor(inf) raises)
         for e in scene.emitters:
             rd = e.radius / d
             sites = max(math.pi * rd * rd, 1.0)
