@@ -409,6 +409,73 @@ def multilabel_triangles(fields, *, iso: float):
     return keys, coords, pairs
 
 
+@nb.njit(cache=True)
+def _first_ids(flat, table_bits, slot_key, slot_id, prov, first):
+    """Open-addressing hash of the keys in flat order: prov[i] = id of flat[i]'s key, ids
+    numbered by first occurrence, first[id] = that occurrence; -1 when the table fills up.
+
+    (Linear time instead of np.unique's sort of every corner; the same result.)"""
+    mask = (np.uint64(1) << np.uint64(table_bits)) - np.uint64(1)
+    shift = np.uint64(64 - table_bits)
+    limit = (slot_key.shape[0] * 3) // 4
+    n = 0
+    for i in range(flat.shape[0]):
+        key = flat[i]
+        h = (np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)) >> shift
+        while True:
+            s = slot_id[h]
+            if s < 0:
+                if n >= limit:
+                    return -1
+                slot_id[h] = n
+                slot_key[h] = key
+                first[n] = i
+                prov[i] = n
+                n += 1
+                break
+            if slot_key[h] == key:
+                prov[i] = s
+                break
+            h = (h + np.uint64(1)) & mask
+    return n
+
+
+@nb.njit(cache=True, parallel=True)
+def _weld_gather(prov, rank, first, coords, inv, vertices):
+    for i in nb.prange(prov.shape[0]):
+        inv[i] = rank[prov[i]]
+    for v in nb.prange(first.shape[0]):
+        for c in range(3):
+            vertices[v, c] = coords[first[v], c]
+
+
+def _unique_keys(flat, coords):
+    """np.unique(flat, return_index=True, return_inverse=True) and the vertices at the first
+    occurrences: a hash table in flat order, then a sort of the distinct keys only."""
+    n = flat.shape[0]
+    bits = max(4, int(np.ceil(np.log2(n))))  # a closed mesh has about n / 6 distinct keys
+    while True:
+        slot_key = np.empty(1 << bits, dtype=np.int64)
+        slot_id = np.full(1 << bits, -1, dtype=np.int64)
+        prov = np.empty(n, dtype=np.int64)
+        first = np.empty(n, dtype=np.int64)
+        m = _first_ids(flat, bits, slot_key, slot_id, prov, first)
+        if m >= 0:
+            break
+        bits += 2
+    del slot_key, slot_id
+    first = first[:m]
+    uniq = flat[first]
+    order = np.argsort(uniq)  # distinct keys: any sort gives the same order
+    rank = np.empty(m, dtype=np.int64)
+    rank[order] = np.arange(m, dtype=np.int64)
+    first = first[order]
+    inv = np.empty(n, dtype=np.int64)
+    vertices = np.empty((m, 3))
+    _weld_gather(prov, rank, first, coords, inv, vertices)
+    return uniq[order], vertices, inv
+
+
 def weld(keys, coords, *, return_keys: bool = False):
     """Vertices (one per distinct key, at its first occurrence) and faces indexing them.
 
@@ -417,12 +484,12 @@ def weld(keys, coords, *, return_keys: bool = False):
     vertices : ndarray float64, shape (m, 3) [m]; faces : ndarray int64, shape (T, 3);
     and with ``return_keys`` the key of every vertex, int64 shape (m,) (ascending).
     """
-    flat = keys.reshape(-1)
+    flat = np.ascontiguousarray(keys, dtype=np.int64).reshape(-1)
     if flat.size == 0:
         empty = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
         return empty + (np.zeros(0, dtype=np.int64),) if return_keys else empty
-    uniq, first, inv = np.unique(flat, return_index=True, return_inverse=True)
-    out = coords.reshape(-1, 3)[first], inv.reshape(-1, 3).astype(np.int64)
+    uniq, vertices, inv = _unique_keys(flat, np.ascontiguousarray(coords, dtype=np.float64).reshape(-1, 3))
+    out = vertices, inv.reshape(-1, 3)
     return out + (uniq,) if return_keys else out
 
 
