@@ -180,17 +180,51 @@ def _tri_measures(x, faces, ref, vol, area2, nrm):
         area2[t] = np.sqrt(nx * nx + ny * ny + nz * nz)
 
 
+@nb.njit(cache=True, parallel=True)
+def _offsets(vstart, tris, nrm, area2, dl, divide, out):
+    """out[v] = sum over v's triangles of dl_t * (2 area) * unit normal, divided by the sum of
+    their 2 areas where ``divide`` (0 where that is 0).
+
+    Each vertex sums its own triangles (``_incidence``: in triangle order, as a serial scatter
+    over the triangles adds them), in parallel over vertices: deterministic sums."""
+    for v in nb.prange(vstart.shape[0] - 1):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        w = 0.0
+        for q in range(vstart[v], vstart[v + 1]):
+            t = tris[q]
+            ax += dl[t] * nrm[t, 0]
+            ay += dl[t] * nrm[t, 1]
+            az += dl[t] * nrm[t, 2]
+            w += area2[t]
+        if divide:
+            # (w is 0 only at a vertex whose triangles are all degenerate: it stays.)
+            if w > 0.0:
+                ax /= w
+                ay /= w
+                az /= w
+            else:
+                ax = 0.0
+                ay = 0.0
+                az = 0.0
+        out[v, 0] = ax
+        out[v, 1] = ay
+        out[v, 2] = az
+
+
 @nb.njit(cache=True)
-def _offsets(faces, nrm, area2, dl, acc, wsum):
-    """acc[v] = sum over v's triangles of dl_t * (2 area) * unit normal; wsum[v] = sum of 2 areas
-    (serial, in triangle order: deterministic sums)."""
-    for t in range(faces.shape[0]):
-        for r in range(3):
-            v = faces[t, r]
-            acc[v, 0] += dl[t] * nrm[t, 0]
-            acc[v, 1] += dl[t] * nrm[t, 1]
-            acc[v, 2] += dl[t] * nrm[t, 2]
-            wsum[v] += area2[t]
+def _row_mean(x):
+    """x.mean(axis=0) of a C-contiguous (m, 3) array, summed as numpy sums it (row after row)."""
+    s0 = x[0, 0]
+    s1 = x[0, 1]
+    s2 = x[0, 2]
+    for i in range(1, x.shape[0]):
+        s0 += x[i, 0]
+        s1 += x[i, 1]
+        s2 += x[i, 2]
+    n = x.shape[0]
+    return np.array([s0 / n, s1 / n, s2 / n])
 
 
 def _measures(x, faces):
@@ -199,18 +233,38 @@ def _measures(x, faces):
     area2 = np.empty(T)
     nrm = np.empty((T, 3))
     if T:
-        _tri_measures(x, faces, x.mean(axis=0), vol, area2, nrm)
+        ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
+        _tri_measures(x, faces, ref, vol, area2, nrm)
     return vol, area2, nrm
+
+
+def _incidences(faces, n):
+    """The CSR of the triangles around every vertex (:func:`_incidence`)."""
+    vstart = np.zeros(n + 1, dtype=np.int64)
+    tris = np.empty(3 * faces.shape[0], dtype=np.int64)
+    _incidence(faces, n, vstart, tris)
+    return vstart, tris
+
+
+def _orientation(pairs):
+    """+1 for a triangle whose normal points from its lower label to its higher, else -1."""
+    return np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0)
+
+
+def _oriented_normals(x, faces, sign, incidence):
+    _, area2, nrm = _measures(x, faces)
+    vn = np.empty((x.shape[0], 3))
+    _offsets(*incidence, nrm, area2, sign, False, vn)
+    return vn
 
 
 def oriented_vertex_normals(vertices, faces, pairs) -> np.ndarray:
     """Area-weighted vertex normals of a union mesh, each triangle oriented from its lower label
     to its higher (every triangle at an edge point separates the same two labels, so their
     normals add up) [m^2, not normalised]; float64, shape (m, 3)."""
-    _, area2, nrm = _measures(vertices, faces)
-    vn = np.zeros((vertices.shape[0], 3))
-    _offsets(faces, nrm, area2, np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0), vn, np.zeros(vertices.shape[0]))
-    return vn
+    x = np.ascontiguousarray(vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    return _oriented_normals(x, faces, _orientation(pairs), _incidences(faces, x.shape[0]))
 
 
 def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
@@ -235,16 +289,26 @@ def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
     return _region_sums(vol_t, regions, n_regions)
 
 
+@nb.njit(cache=True)
+def _side_sums(w, regions, n_regions):
+    """np.bincount(regions[:, c], weights=w, minlength=n_regions + 1)[:n_regions] for c = 0, 1
+    (one pass, each sum in triangle order as bincount adds; every region >= n_regions, the air,
+    in one bin dropped)."""
+    s0 = np.zeros(n_regions + 1)
+    s1 = np.zeros(n_regions + 1)
+    for t in range(w.shape[0]):
+        s0[min(regions[t, 0], n_regions)] += w[t]
+        s1[min(regions[t, 1], n_regions)] += w[t]
+    return s0[:n_regions], s1[:n_regions]
+
+
 def _region_sums(vol_t, regions, n_regions):
-    out = np.bincount(regions[:, 0], weights=vol_t, minlength=n_regions + 1)[:n_regions]
-    out -= np.bincount(regions[:, 1], weights=vol_t, minlength=n_regions + 1)[:n_regions]
-    return out
+    s0, s1 = _side_sums(vol_t, np.ascontiguousarray(regions, dtype=np.int64), n_regions)
+    return s0 - s1
 
 
-def _neighbours(n, faces, masks):
-    vstart = np.zeros(n + 1, dtype=np.int64)
-    tris = np.empty(3 * faces.shape[0], dtype=np.int64)
-    _incidence(faces, n, vstart, tris)
+def _neighbours(n, faces, masks, incidence=None):
+    vstart, tris = _incidences(faces, n) if incidence is None else incidence
     ncount = np.zeros(n, dtype=np.int64)
     nstart = np.zeros(n + 1, dtype=np.int64)
     dummy = np.zeros(0, dtype=np.int64)
@@ -269,7 +333,7 @@ def _region_pairs(ra, rb, n_regions: int):
     return pair_of, both, pairs // (n_regions + 1), pairs % (n_regions + 1)
 
 
-def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
+def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None, regions=None):
     """p solving sum over neighbours l of a_kl (p_k - p_l) = rhs_k, with p_air = 0.
 
     A graph Laplacian grounded at the air. Most regions (droplets) border only the air:
@@ -278,10 +342,11 @@ def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
     solver (whose import alone costs 0.3-0.5 s) only beyond ``DENSE_SOLVE_MAX`` of them.
     ``pairs`` is :func:`_region_pairs` of ``ra, rb`` (computed when not given; the volume
     rounds compute it once): the areas are summed per pair of regions (in triangle order)
-    before the system is built.
+    before the system is built. ``regions``: ``ra, rb`` as the columns of one array.
     """
-    diag = (np.bincount(ra, weights=a, minlength=n_regions + 1)[:n_regions]
-            + np.bincount(rb, weights=a, minlength=n_regions + 1)[:n_regions])
+    s0, s1 = _side_sums(a, np.ascontiguousarray(np.stack([ra, rb], axis=1) if regions is None else regions,
+                                                dtype=np.int64), n_regions)
+    diag = s0 + s1
     # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
     diag = diag + 1e-12 * max(float(diag.max()), 1e-300)
     pair_of, both, i, j = _region_pairs(ra, rb, n_regions) if pairs is None else pairs
@@ -305,25 +370,39 @@ def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
     return p
 
 
-def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, tol=1e-4):
+@nb.njit(cache=True, parallel=True)
+def _interface_steps(p, regions, n_regions, max_step, dl):
+    """dl_t = p of the region on side 0 - p on side 1 (the air's p last), capped at +-max_step."""
+    for t in nb.prange(regions.shape[0]):
+        d = p[min(regions[t, 0], n_regions)] - p[min(regions[t, 1], n_regions)]
+        # (np.clip: NaN stays NaN.)
+        if d < -max_step:
+            d = -max_step
+        elif d > max_step:
+            d = max_step
+        dl[t] = d
+
+
+def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, incidence=None, tol=1e-4):
     """Move every interface along its normal until each region encloses its target volume
-    (as far as ``constraints`` let it)."""
+    (as far as ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces."""
+    regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
     pairs = _region_pairs(ra, rb, n_regions) if rounds else None
+    if rounds and incidence is None:
+        incidence = _incidences(faces, x.shape[0])
+    dl = np.empty(faces.shape[0])
+    disp = np.empty_like(x)
     for _ in range(rounds):
         vol_t, area2, nrm = _measures(x, faces)
         vol = _region_sums(vol_t, regions, n_regions)
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
-        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol, pairs), 0.0)
+        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol, pairs, regions), 0.0)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
-        dl = np.clip(p[np.minimum(ra, n_regions)] - p[np.minimum(rb, n_regions)], -max_step, max_step)
-        acc = np.zeros_like(x)
-        wsum = np.zeros(x.shape[0])
-        _offsets(faces, nrm, area2, dl, acc, wsum)
-        # (wsum is 0 only at a vertex whose triangles are all degenerate: it stays.)
-        disp = np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
+        _interface_steps(p, regions, n_regions, float(max_step), dl)
+        _offsets(*incidence, nrm, area2, dl, True, disp)
         if constraints is None:
             x += disp
         else:
@@ -470,12 +549,14 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     if target.shape != (n_regions,) or regions.min() < 0:
         raise ValueError(f"target must have one volume per region, shape ({n_regions},), got {target.shape}, "
                          f"and regions must be >= 0")
-    start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]))
+    incidence = _incidences(faces, x.shape[0])
+    start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]), incidence)
     y = np.empty_like(x)
+    sign = _orientation(pairs) if constraints is not None else None
     if surface is not None:
         if constraints is None:
             raise ValueError("a surface to fit needs the grid constraints")
-        constraints.onto_surface(x, surface, oriented_vertex_normals(surface, faces, pairs))
+        constraints.onto_surface(x, surface, _oriented_normals(surface, faces, sign, incidence))
     for _ in range(iterations):
         if constraints is None:
             _laplace(x, start, nbr, float(weight), y)
@@ -483,9 +564,9 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         else:
             # Only the normal part of the step: the tangential part would slide a vertex along
             # its edge and move the surface with it.
-            _normal_laplace(x, start, nbr, float(weight), oriented_vertex_normals(x, faces, pairs), y)
+            _normal_laplace(x, start, nbr, float(weight), _oriented_normals(x, faces, sign, incidence), y)
             constraints.move(x, y - x)
-    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints)
+    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints, incidence)
     if constraints is not None:
         constraints.settle(x)
     return x
