@@ -127,36 +127,36 @@ def _incidence(faces, n, start, tris):
 
 
 @nb.njit(cache=True, parallel=True)
-def _ring(faces, masks, vstart, tris, count_only, nstart, nbr, ncount):
-    """The distinct neighbours u of every vertex v with masks[u] containing masks[v]."""
-    n = vstart.shape[0] - 1
-    chunk = 4096
-    for ch in nb.prange((n + chunk - 1) // chunk):
-        big = 0
-        for v in range(ch * chunk, min(n, ch * chunk + chunk)):
-            big = max(big, vstart[v + 1] - vstart[v])
-        loc = np.empty(2 * big + 1, dtype=np.int64)  # one buffer per chunk of vertices
-        for v in range(ch * chunk, min(n, ch * chunk + chunk)):
-            k = 0
-            for q in range(vstart[v], vstart[v + 1]):
-                t = tris[q]
-                for r in range(3):
-                    u = faces[t, r]
-                    if u == v or (masks[u] & masks[v]) != masks[v]:
-                        continue
-                    dup = False
-                    for z in range(k):
-                        if loc[z] == u:
-                            dup = True
-                            break
-                    if not dup:
-                        loc[k] = u
-                        k += 1
-            if count_only:
-                ncount[v] = k
-            else:
-                for z in range(k):
-                    nbr[nstart[v] + z] = loc[z]
+def _ring(faces, masks, vstart, tris, buf, ncount):
+    """The distinct neighbours u of every vertex v with masks[u] containing masks[v], in the
+    order first met along v's triangles: buf[2 vstart[v]:][:ncount[v]] (room for two per
+    triangle; one pass, :func:`_compact` packs them)."""
+    for v in nb.prange(vstart.shape[0] - 1):
+        a = 2 * vstart[v]
+        k = 0
+        for q in range(vstart[v], vstart[v + 1]):
+            t = tris[q]
+            for r in range(3):
+                u = faces[t, r]
+                if u == v or (masks[u] & masks[v]) != masks[v]:
+                    continue
+                dup = False
+                for z in range(a, a + k):
+                    if buf[z] == u:
+                        dup = True
+                        break
+                if not dup:
+                    buf[a + k] = u
+                    k += 1
+        ncount[v] = k
+
+
+@nb.njit(cache=True, parallel=True)
+def _compact(buf, vstart, nstart, nbr):
+    for v in nb.prange(vstart.shape[0] - 1):
+        a = 2 * vstart[v]
+        for z in range(nstart[v + 1] - nstart[v]):
+            nbr[nstart[v] + z] = buf[a + z]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -311,11 +311,11 @@ def _neighbours(n, faces, masks, incidence=None):
     vstart, tris = _incidences(faces, n) if incidence is None else incidence
     ncount = np.zeros(n, dtype=np.int64)
     nstart = np.zeros(n + 1, dtype=np.int64)
-    dummy = np.zeros(0, dtype=np.int64)
-    _ring(faces, masks, vstart, tris, True, nstart, dummy, ncount)
+    buf = np.empty(2 * tris.shape[0], dtype=np.int64)
+    _ring(faces, masks, vstart, tris, buf, ncount)
     np.cumsum(ncount, out=nstart[1:])
     nbr = np.empty(int(nstart[-1]), dtype=np.int64)
-    _ring(faces, masks, vstart, tris, False, nstart, nbr, ncount)
+    _compact(buf, vstart, nstart, nbr)
     return nstart, nbr
 
 
