@@ -157,6 +157,41 @@ _NEIGHBOUR_OFFSETS = [np.array(o) - 1 for o in sorted((o for o in np.ndindex(3, 
                                                       key=lambda o: (sum(abs(c - 1) for c in o), o))]
 
 
+@nb.njit(cache=True, parallel=True)
+def _positive(index, fill, data, B, out):
+    """out = (the SparseField's dense array > 0), without the dense float array."""
+    nx, ny, nz = out.shape
+    for i in nb.prange(nx):
+        bx = i // B
+        a = i - bx * B
+        for j in range(ny):
+            by = j // B
+            b = j - by * B
+            for bz in range(index.shape[2]):
+                t = index[bx, by, bz]
+                k0 = bz * B
+                k1 = min(nz, k0 + B)
+                if t < 0:
+                    v = fill[bx, by, bz] > 0
+                    for k in range(k0, k1):
+                        out[i, j, k] = v
+                else:
+                    for k in range(k0, k1):
+                        out[i, j, k] = data[t, a, b, k - k0] > 0
+
+
+@nb.njit(cache=True)
+def _first_occurrences(values, n_values):
+    """np.unique(values, return_index=True) of values in [0, n_values): each distinct value
+    (ascending) and the index of its first occurrence, in one pass instead of a sort."""
+    first = np.full(n_values, -1, dtype=np.int64)
+    for i in range(values.shape[0]):
+        if first[values[i]] < 0:
+            first[values[i]] = i
+    distinct = np.flatnonzero(first >= 0)
+    return distinct, first[distinct]
+
+
 def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase):
     """Merge the closed shells of every phase's mesh into the connected volumes they bound.
 
@@ -197,12 +232,14 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
         mine = np.nonzero(shell_phase == k)[0]
         if mine.size == 0:
             continue
-        inside = (f.dense() > 0).ravel()
+        inside = np.empty(tuple(f.grid.shape), dtype=np.bool_)
+        _positive(f.index, f.fill, f.data, f.block, inside)
+        inside = inside.ravel()
         comp, n_comp = label_regions(inside.reshape(f.grid.shape), structure=KUHN_CONNECTIVITY)
         comp = comp.ravel()
         v = np.nonzero((vertex_shell[k] >= 0) & (lo >= 0))[0]
         sample = np.where(inside[lo[v]], lo[v], hi[v])
-        shell_of, first = np.unique(vertex_shell[k, v], return_index=True)
+        shell_of, first = _first_occurrences(vertex_shell[k, v], n_shells)
         region = np.zeros(n_shells, dtype=np.int64)
         region[shell_of] = comp[sample[first]]
         # (A shell whose sample is not labelled k, a tie of two fields, stays a volume of its own.)
@@ -430,7 +467,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                                    float(particle_diameter) ** 3)
             # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
             empty = target == 0
-            target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
+            if empty.any():
+                target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
                 max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8)

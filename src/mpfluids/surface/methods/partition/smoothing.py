@@ -411,10 +411,20 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
 
 
 @nb.njit(cache=True)
-def _union(faces, root):
-    """Union-find over the triangles' vertices, always linking to the lower root: on return
-    root[v] is the lowest vertex of v's connected shell (for the vertices of ``faces``)."""
+def _phase_shells(faces, pairs, k, offset, vertex_piece, regions):
+    """One phase's step of :func:`phase_pieces`: union-find over the vertices of its triangles
+    (in triangle order, always linking to the lower root: root[v] ends as the lowest vertex of
+    v's shell), every used vertex's shell numbered by its root as np.unique's inverse of the
+    roots would (a running count of the roots, no sort), then its triangles' sides.
+    Returns the number of shells."""
+    n = vertex_piece.shape[0]
+    root = np.arange(n)
+    used = np.zeros(n, dtype=np.bool_)
+    found = False
     for t in range(faces.shape[0]):
+        if pairs[t, 0] != k and pairs[t, 1] != k:
+            continue
+        found = True
         for r in range(1, 3):
             a = _root(root, faces[t, 0])
             b = _root(root, faces[t, r])
@@ -422,11 +432,28 @@ def _union(faces, root):
                 root[b] = a
             elif b < a:
                 root[a] = b
-    for v in range(root.shape[0]):
+        for r in range(3):
+            used[faces[t, r]] = True
+    if not found:
+        return 0
+    rank = np.empty(n, dtype=np.int64)
+    n_shells = 0
+    for v in range(n):
         a = v
         while root[a] != a:
             a = root[a]
         root[v] = a
+        if used[v] and a == v:
+            n_shells += 1
+        rank[v] = n_shells - 1
+    for v in range(n):
+        if used[v]:
+            vertex_piece[v] = offset + rank[root[v]]
+    for t in range(faces.shape[0]):
+        for c in range(2):
+            if pairs[t, c] == k:
+                regions[t, c] = vertex_piece[faces[t, 0]]
+    return n_shells
 
 
 def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
@@ -460,22 +487,10 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     piece_phase = []
     offset = 0
     for k in range(n_phases):
-        side = pairs == k
-        sel = side.any(axis=1)
-        f = faces[sel]
-        if f.shape[0]:
-            root = np.arange(n, dtype=np.int64)
-            _union(f, root)
-            used = np.zeros(n, dtype=bool)
-            used[f.ravel()] = True
-            # The root of every shell is its lowest vertex: pieces numbered in that order.
-            _, inv = np.unique(root[used], return_inverse=True)
-            n_shells = int(inv.max()) + 1
-            vertex_piece[k, used] = offset + inv
-            for c in range(2):
-                regions[side[:, c], c] = vertex_piece[k, faces[side[:, c], 0]]
-            piece_phase += [k] * n_shells
-            offset += n_shells
+        # The root of every shell is its lowest vertex: pieces numbered in that order.
+        n_shells = _phase_shells(faces, pairs, k, offset, vertex_piece[k], regions)
+        piece_phase += [k] * n_shells
+        offset += n_shells
     n_pieces = offset
     air = ~(pairs < n_phases)
     regions[air] = n_pieces
