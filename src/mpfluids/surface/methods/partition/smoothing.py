@@ -325,15 +325,34 @@ DENSE_SOLVE_MAX = 1000
 
 
 def _region_pairs(ra, rb, n_regions: int):
-    """The pairs of regions (not the air) that triangles separate: (pair of each such triangle,
-    the triangles' mask, first and second region of each pair); one sort per restoration."""
+    """The pairs of regions (not the air) that triangles separate: (pair of every triangle, -1
+    where one side is the air; first and second region of each pair); one sort per restoration."""
     both = (ra < n_regions) & (rb < n_regions)
     key = ra[both] * (n_regions + 1) + rb[both]
     pairs, pair_of = np.unique(key, return_inverse=True)
-    return pair_of, both, pairs // (n_regions + 1), pairs % (n_regions + 1)
+    tri_pair = np.full(ra.shape[0], -1, dtype=np.int64)
+    tri_pair[both] = pair_of
+    return tri_pair, pairs // (n_regions + 1), pairs % (n_regions + 1)
 
 
-def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None, regions=None):
+@nb.njit(cache=True)
+def _area_sums(a, scale, regions, tri_pair, n_regions, n_pairs):
+    """With a_t = scale * a[t]: np.bincount of a_t over each side's region (as :func:`_side_sums`)
+    and over the triangles' pairs of regions (tri_pair >= 0), all in one pass in triangle order
+    (the order bincount adds in)."""
+    s0 = np.zeros(n_regions + 1)
+    s1 = np.zeros(n_regions + 1)
+    w = np.zeros(n_pairs)
+    for t in range(a.shape[0]):
+        at = scale * a[t]
+        s0[min(regions[t, 0], n_regions)] += at
+        s1[min(regions[t, 1], n_regions)] += at
+        if tri_pair[t] >= 0:
+            w[tri_pair[t]] += at
+    return s0[:n_regions], s1[:n_regions], w
+
+
+def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None, regions=None, scale=1.0):
     """p solving sum over neighbours l of a_kl (p_k - p_l) = rhs_k, with p_air = 0.
 
     A graph Laplacian grounded at the air. Most regions (droplets) border only the air:
@@ -342,18 +361,19 @@ def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None, regions=None):
     solver (whose import alone costs 0.3-0.5 s) only beyond ``DENSE_SOLVE_MAX`` of them.
     ``pairs`` is :func:`_region_pairs` of ``ra, rb`` (computed when not given; the volume
     rounds compute it once): the areas are summed per pair of regions (in triangle order)
-    before the system is built. ``regions``: ``ra, rb`` as the columns of one array.
+    before the system is built. ``regions``: ``ra, rb`` as the columns of one array; the
+    areas are ``scale * a``.
     """
-    s0, s1 = _side_sums(a, np.ascontiguousarray(np.stack([ra, rb], axis=1) if regions is None else regions,
-                                                dtype=np.int64), n_regions)
+    tri_pair, i, j = _region_pairs(ra, rb, n_regions) if pairs is None else pairs
+    regions = np.stack([ra, rb], axis=1) if regions is None else regions
+    s0, s1, w = _area_sums(np.ascontiguousarray(a, dtype=np.float64), float(scale),
+                           np.ascontiguousarray(regions, dtype=np.int64), tri_pair, n_regions, i.size)
     diag = s0 + s1
     # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
     diag = diag + 1e-12 * max(float(diag.max()), 1e-300)
-    pair_of, both, i, j = _region_pairs(ra, rb, n_regions) if pairs is None else pairs
     p = rhs / diag
     if i.size == 0:
         return p
-    w = np.bincount(pair_of, weights=a[both], minlength=i.size)
     nodes, local = np.unique(np.concatenate([i, j]), return_inverse=True)
     m = nodes.size
     if m > DENSE_SOLVE_MAX:
@@ -399,7 +419,7 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
-        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol, pairs, regions), 0.0)
+        p = np.append(_volume_pressures(area2, ra, rb, n_regions, target - vol, pairs, regions, 0.5), 0.0)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
         _interface_steps(p, regions, n_regions, float(max_step), dl)
         _offsets(*incidence, nrm, area2, dl, True, disp)
