@@ -507,14 +507,38 @@ def edge_samples(vertex_keys, shape):
     -------
     lo, hi : ndarray int64, shape (m,): flat sample indices (C order) of the edge's ends.
     """
-    keys = np.asarray(vertex_keys, dtype=np.int64)
-    code = keys % KEY_STRIDE
-    base = keys // KEY_STRIDE
-    edge = code < _CODE_FACE
-    bits = np.where(edge, code + 1, 0)
-    n1, n2 = int(shape[1]), int(shape[2])
-    step = (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
-    return np.where(edge, base, -1), np.where(edge, base + step, -1)
+    keys = np.ascontiguousarray(vertex_keys, dtype=np.int64)
+    lo = np.empty(keys.shape[0], dtype=np.int64)
+    hi = np.empty(keys.shape[0], dtype=np.int64)
+    _edge_samples(keys, int(shape[1]), int(shape[2]), lo, hi)
+    return lo, hi
+
+
+@nb.njit(cache=True, parallel=True)
+def _edge_samples(keys, n1, n2, lo, hi):
+    for v in nb.prange(keys.shape[0]):
+        code = keys[v] % KEY_STRIDE
+        if code < _CODE_FACE:
+            bits = code + 1
+            lo[v] = keys[v] // KEY_STRIDE
+            hi[v] = lo[v] + (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
+        else:
+            lo[v] = -1
+            hi[v] = -1
+
+
+@nb.njit(cache=True, parallel=True)
+def _edge_vectors(lo, hi, n1, n2, origin, s, start, edge):
+    """start = origin + (i, j, k) of lo * s, edge = (ijk of hi - ijk of lo) * s, in numpy's order
+    of operations (sample 0 for face and tet points, lo = -1)."""
+    for v in nb.prange(lo.shape[0]):
+        a = lo[v] if lo[v] >= 0 else 0
+        b = hi[v] if lo[v] >= 0 else 0
+        ia = (a // (n1 * n2), (a // n2) % n1, a % n2)
+        ib = (b // (n1 * n2), (b // n2) % n1, b % n2)
+        for c in range(3):
+            start[v, c] = origin[c] + ia[c] * s
+            edge[v, c] = (ib[c] - ia[c]) * s
 
 
 def edge_geometry(vertex_keys, grid):
@@ -536,12 +560,10 @@ def edge_geometry(vertex_keys, grid):
         vector for face and tet points).
     """
     lo, hi = edge_samples(vertex_keys, grid.shape)
-    on_edge = lo >= 0
-    shape = tuple(int(n) for n in grid.shape)
-    a = np.stack(np.unravel_index(np.where(on_edge, lo, 0), shape), axis=1)
-    b = np.stack(np.unravel_index(np.where(on_edge, hi, 0), shape), axis=1)
-    start = np.asarray(grid.origin, dtype=np.float64) + a * float(grid.spacing)
-    edge = ((b - a) * float(grid.spacing)).astype(np.float64)
+    start = np.empty((lo.shape[0], 3))
+    edge = np.empty((lo.shape[0], 3))
+    _edge_vectors(lo, hi, int(grid.shape[1]), int(grid.shape[2]), np.asarray(grid.origin, dtype=np.float64),
+                  float(grid.spacing), start, edge)
     return lo, hi, start, edge
 
 
