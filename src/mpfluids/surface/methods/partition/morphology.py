@@ -74,7 +74,17 @@ def label_regions(mask, *, structure):
     runs = (0, 0, -1) in back
     fresh = np.array([not runs or (o[0], o[1], o[2] + 1) not in back for o in back], dtype=np.bool_)
     labels = np.zeros(mask.shape, dtype=np.int32)
-    n = _label(mask, np.array(back, dtype=np.int64).reshape(-1, 3), fresh, runs, labels)
+    # Per row offset behind a row, the offsets along it that connect (contiguous: an interval).
+    along = {}
+    for o in back:
+        if o[:2] != (0, 0):
+            along.setdefault(o[:2], []).append(o[2])
+    if runs and all(max(v) - min(v) + 1 == len(v) for v in along.values()):
+        rows = np.array([(o0, o1, min(v), max(v)) for (o0, o1), v in sorted(along.items())],
+                        dtype=np.int64).reshape(-1, 4)
+        n = _label_runs(mask, rows, labels)
+    else:
+        n = _label(mask, np.array(back, dtype=np.int64).reshape(-1, 3), fresh, runs, labels)
     return labels, int(n)
 
 
@@ -140,4 +150,107 @@ def _label(mask, back, fresh, runs, labels):
                     n += 1
                     final[r] = n
                 labels[i, j, k] = final[r]
+    return n
+
+
+@nb.njit(cache=True, parallel=True)
+def _row_runs(mask, counts, row_start, run_lo, run_hi, fill):
+    """The runs of True samples along axis 2 of every row (i, j): counted, or (``fill``)
+    written from row_start[i * n1 + j] on as [run_lo, run_hi]."""
+    n0, n1, n2 = mask.shape
+    for i in nb.prange(n0):
+        for j in range(n1):
+            row = i * n1 + j
+            q = row_start[row]
+            c = 0
+            k = 0
+            while k < n2:
+                if not mask[i, j, k]:
+                    k += 1
+                    continue
+                a = k
+                while k < n2 and mask[i, j, k]:
+                    k += 1
+                if fill:
+                    run_lo[q + c] = a
+                    run_hi[q + c] = k - 1
+                c += 1
+            counts[row] = c
+
+
+@nb.njit(cache=True, parallel=True)
+def _paint_runs(row_start, run_lo, run_hi, run_label, labels):
+    n0, n1, _ = labels.shape
+    for i in nb.prange(n0):
+        for j in range(n1):
+            row = i * n1 + j
+            for r in range(row_start[row], row_start[row + 1]):
+                lab = run_label[r]
+                for k in range(run_lo[r], run_hi[r] + 1):
+                    labels[i, j, k] = lab
+
+
+@nb.njit(cache=True)
+def _join_runs(row_start, run_lo, run_hi, rows, n0, n1, parent):
+    """Union-find over the runs (numbered in C order of their first sample), always linked to
+    the lower root: run r2 of row (i, j) joins run r1 of row (i + o0, j + o1) when some sample of
+    r2 plus some offset (o0, o1, c), lo <= c <= hi, lies in r1 (rows[m] = o0, o1, lo, hi)."""
+    for i in range(n0):
+        for j in range(n1):
+            row = i * n1 + j
+            for r2 in range(row_start[row], row_start[row + 1]):
+                for m in range(rows.shape[0]):
+                    a, b = i + rows[m, 0], j + rows[m, 1]
+                    if a < 0 or b < 0 or a >= n0 or b >= n1:
+                        continue
+                    lo = run_lo[r2] + rows[m, 2]
+                    hi = run_hi[r2] + rows[m, 3]
+                    other = a * n1 + b
+                    for r1 in range(row_start[other], row_start[other + 1]):
+                        if run_hi[r1] < lo:
+                            continue
+                        if run_lo[r1] > hi:
+                            break
+                        x = _root(parent, r1)
+                        y = _root(parent, r2)
+                        if x < y:
+                            parent[y] = x
+                        elif y < x:
+                            parent[x] = y
+
+
+def _label_runs(mask, rows, labels):
+    """label_regions by runs along axis 2 (a structure holding (0, 0, -1)): union-find over the
+    runs instead of the samples. The root of a region is its first run, which starts at its
+    first sample: numbered in the order of their roots, the regions are numbered in C order of
+    their first samples, as by :func:`_label`."""
+    n0, n1, _ = mask.shape
+    counts = np.zeros(n0 * n1, dtype=np.int64)
+    row_start = np.zeros(n0 * n1 + 1, dtype=np.int64)
+    empty = np.zeros(0, dtype=np.int64)
+    _row_runs(mask, counts, row_start, empty, empty, False)
+    np.cumsum(counts, out=row_start[1:])
+    n_runs = int(row_start[-1])
+    run_lo = np.empty(n_runs, dtype=np.int64)
+    run_hi = np.empty(n_runs, dtype=np.int64)
+    _row_runs(mask, counts, row_start, run_lo, run_hi, True)
+    parent = np.arange(n_runs, dtype=np.int64)
+    _join_runs(row_start, run_lo, run_hi, rows, n0, n1, parent)
+    run_label = np.empty(n_runs, dtype=np.int32)
+    n = _number_roots(parent, run_label)
+    _paint_runs(row_start, run_lo, run_hi, run_label, labels)
+    return n
+
+
+@nb.njit(cache=True)
+def _number_roots(parent, out):
+    """out[r] = 1 + the rank of r's root among the roots (ascending); returns their number."""
+    n = 0
+    for r in range(parent.shape[0]):
+        q = _root(parent, r)
+        if q == r:
+            n += 1
+            out[r] = n
+        else:
+            out[r] = out[q]  # (q < r: numbered already)
     return n
