@@ -183,10 +183,17 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
     """
     n_ph = index.shape[0]
     nbx, nby, nbz = index.shape[1], index.shape[2], index.shape[3]
+    # (i0, j0, k0) is a block's first sample: sample i0 + a lies in block i0 // B + (a == B), at
+    # a or 0 in it (no division per sample).
+    bx0, by0, bz0 = i0 // B, j0 // B, k0 // B
     for a in range(B + 1):
         i = i0 + a
+        bx = bx0 + (1 if a == B else 0)
+        ia = a if a < B else 0
         for b in range(B + 1):
             j = j0 + b
+            by = by0 + (1 if b == B else 0)
+            jb = b if b < B else 0
             for c in range(B + 1):
                 k = k0 + c
                 if i >= n0 or j >= n1 or k >= n2:
@@ -195,7 +202,8 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
                     F[a, b, c] = 0.0
                     lab[a, b, c] = air
                     continue
-                bx, by, bz = i // B, j // B, k // B
+                bz = bz0 + (1 if c == B else 0)
+                kc = c if c < B else 0
                 s = 0.0
                 best = -1.0
                 arg = 0
@@ -204,7 +212,7 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
                         v = 0.0
                     else:
                         t = index[q, bx, by, bz]
-                        v = fill[q, bx, by, bz] if t < 0 else data[t, i - bx * B, j - by * B, k - bz * B]
+                        v = fill[q, bx, by, bz] if t < 0 else data[t, ia, jb, kc]
                     vals[q, a, b, c] = v
                     s += v
                     if v > best:
