@@ -418,30 +418,31 @@ def multilabel_triangles(fields, *, iso: float):
 
 
 @nb.njit(cache=True)
-def _first_ids(flat, table_bits, slot_key, slot_id, prov, first):
+def _first_ids(flat, table_bits, slots, prov, first):
     """Open-addressing hash of the keys in flat order: prov[i] = id of flat[i]'s key, ids
-    numbered by first occurrence, first[id] = that occurrence; -1 when the table fills up.
+    numbered by first occurrence, first[id] = that occurrence; -1 when the table fills up
+    (slots[h] = key, id; id -1: empty; at most first.shape[0] ids).
 
     (Linear time instead of np.unique's sort of every corner; the same result.)"""
     mask = (np.uint64(1) << np.uint64(table_bits)) - np.uint64(1)
     shift = np.uint64(64 - table_bits)
-    limit = (slot_key.shape[0] * 3) // 4
+    limit = first.shape[0]
     n = 0
     for i in range(flat.shape[0]):
         key = flat[i]
         h = (np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)) >> shift
         while True:
-            s = slot_id[h]
+            s = slots[h, 1]
             if s < 0:
                 if n >= limit:
                     return -1
-                slot_id[h] = n
-                slot_key[h] = key
+                slots[h, 0] = key
+                slots[h, 1] = n
                 first[n] = i
                 prov[i] = n
                 n += 1
                 break
-            if slot_key[h] == key:
+            if slots[h, 0] == key:
                 prov[i] = s
                 break
             h = (h + np.uint64(1)) & mask
@@ -461,17 +462,19 @@ def _unique_keys(flat, coords):
     """np.unique(flat, return_index=True, return_inverse=True) and the vertices at the first
     occurrences: a hash table in flat order, then a sort of the distinct keys only."""
     n = flat.shape[0]
-    bits = max(4, int(np.ceil(np.log2(n))))  # a closed mesh has about n / 6 distinct keys
+    # A closed mesh has about n / 6 distinct keys: a table of n / 3 to 2 n / 3 slots, filled to at
+    # most 3/4 (a larger one when it fills up: any number of keys).
+    bits = max(4, int(np.ceil(np.log2(max(n // 3, 1)))))
+    prov = np.empty(n, dtype=np.int64)
     while True:
-        slot_key = np.empty(1 << bits, dtype=np.int64)
-        slot_id = np.full(1 << bits, -1, dtype=np.int64)
-        prov = np.empty(n, dtype=np.int64)
-        first = np.empty(n, dtype=np.int64)
-        m = _first_ids(flat, bits, slot_key, slot_id, prov, first)
+        slots = np.empty((1 << bits, 2), dtype=np.int64)
+        slots[:, 1] = -1
+        first = np.empty(min(n, (3 << bits) // 4), dtype=np.int64)
+        m = _first_ids(flat, bits, slots, prov, first)
         if m >= 0:
             break
         bits += 2
-    del slot_key, slot_id
+    del slots
     first = first[:m]
     uniq = flat[first]
     order = np.argsort(uniq)  # distinct keys: any sort gives the same order
