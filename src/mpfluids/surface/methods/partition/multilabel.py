@@ -417,42 +417,60 @@ def multilabel_triangles(fields, *, iso: float):
     return keys, coords, pairs
 
 
-@nb.njit(cache=True)
-def _first_ids(flat, table_bits, slots, prov, first):
-    """Open-addressing hash of the keys in flat order: prov[i] = id of flat[i]'s key, ids
-    numbered by first occurrence, first[id] = that occurrence; -1 when the table fills up
-    (slots[h] = key, id; id -1: empty; at most first.shape[0] ids).
+@nb.njit(cache=True, inline="always")
+def _key_hash(key):
+    return np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)
 
-    (Linear time instead of np.unique's sort of every corner; the same result.)"""
-    mask = (np.uint64(1) << np.uint64(table_bits)) - np.uint64(1)
-    shift = np.uint64(64 - table_bits)
-    limit = first.shape[0]
-    n = 0
-    for i in range(flat.shape[0]):
-        key = flat[i]
-        h = (np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)) >> shift
-        while True:
-            s = slots[h, 1]
-            if s < 0:
-                if n >= limit:
-                    return -1
-                slots[h, 0] = key
-                slots[h, 1] = n
-                first[n] = i
-                prov[i] = n
-                n += 1
-                break
-            if slots[h, 0] == key:
-                prov[i] = s
-                break
-            h = (h + np.uint64(1)) & mask
-    return n
+
+@nb.njit(cache=True, inline="always")
+def _key_part(h, n_parts):
+    return np.int64((h >> np.uint64(20)) % np.uint64(n_parts))
 
 
 @nb.njit(cache=True, parallel=True)
-def _weld_gather(prov, rank, first, coords, inv, vertices):
+def _first_ids(flat, n_parts, table_bits, slots, prov, first, counts):
+    """Open-addressing hash tables of the keys, one per part of the keys (by their hash), each
+    filled by one thread scanning all keys in flat order: prov[i] = the id of flat[i]'s key in
+    its part, ids numbered by first occurrence, first[part, id] = that occurrence (the first
+    index of the key); counts[part] = its number of keys, -1 when its table filled up
+    (slots[part, h] = key, id; id -1: empty).
+
+    (Linear time instead of np.unique's sort of every corner; the same result for any number
+    of parts.)"""
+    mask = (np.uint64(1) << np.uint64(table_bits)) - np.uint64(1)
+    shift = np.uint64(64 - table_bits)
+    limit = first.shape[1]
+    for p in nb.prange(n_parts):
+        n = 0
+        for i in range(flat.shape[0]):
+            key = flat[i]
+            hk = _key_hash(key)
+            if _key_part(hk, n_parts) != p:
+                continue
+            h = hk >> shift
+            while True:
+                s = slots[p, h, 1]
+                if s < 0:
+                    if n < limit:
+                        slots[p, h, 0] = key
+                        slots[p, h, 1] = n
+                        first[p, n] = i
+                        prov[i] = n
+                    n += 1
+                    break
+                if slots[p, h, 0] == key:
+                    prov[i] = s
+                    break
+                h = (h + np.uint64(1)) & mask
+            if n > limit:
+                break
+        counts[p] = n if n <= limit else -1
+
+
+@nb.njit(cache=True, parallel=True)
+def _weld_gather(flat, n_parts, offs, prov, rank, first, coords, inv, vertices):
     for i in nb.prange(prov.shape[0]):
-        inv[i] = rank[prov[i]]
+        inv[i] = rank[offs[_key_part(_key_hash(flat[i]), n_parts)] + prov[i]]
     for v in nb.prange(first.shape[0]):
         for c in range(3):
             vertices[v, c] = coords[first[v], c]
@@ -460,22 +478,27 @@ def _weld_gather(prov, rank, first, coords, inv, vertices):
 
 def _unique_keys(flat, coords):
     """np.unique(flat, return_index=True, return_inverse=True) and the vertices at the first
-    occurrences: a hash table in flat order, then a sort of the distinct keys only."""
+    occurrences: hash tables in flat order (one per thread), then a sort of the distinct keys only."""
     n = flat.shape[0]
-    # A closed mesh has about n / 6 distinct keys: a table of n / 3 to 2 n / 3 slots, filled to at
-    # most 3/4 (a larger one when it fills up: any number of keys).
-    bits = max(4, int(np.ceil(np.log2(max(n // 3, 1)))))
+    n_parts = max(1, min(nb.get_num_threads(), 64))
+    # A closed mesh has about n / 6 distinct keys: tables of n / 3 to 2 n / 3 slots in all, filled
+    # to at most 3/4 (larger ones when one fills up: any number of keys).
+    bits = max(4, int(np.ceil(np.log2(max(n // (3 * n_parts), 1)))))
     prov = np.empty(n, dtype=np.int64)
+    counts = np.zeros(n_parts, dtype=np.int64)
     while True:
-        slots = np.empty((1 << bits, 2), dtype=np.int64)
-        slots[:, 1] = -1
-        first = np.empty(min(n, (3 << bits) // 4), dtype=np.int64)
-        m = _first_ids(flat, bits, slots, prov, first)
-        if m >= 0:
+        slots = np.empty((n_parts, 1 << bits, 2), dtype=np.int64)
+        slots[:, :, 1] = -1
+        first = np.empty((n_parts, min(n, (3 << bits) // 4)), dtype=np.int64)
+        _first_ids(flat, n_parts, bits, slots, prov, first, counts)
+        if (counts >= 0).all():
             break
         bits += 2
     del slots
-    first = first[:m]
+    offs = np.zeros(n_parts + 1, dtype=np.int64)
+    np.cumsum(counts, out=offs[1:])
+    first = np.concatenate([first[p, :counts[p]] for p in range(n_parts)])
+    m = first.shape[0]
     uniq = flat[first]
     order = np.argsort(uniq)  # distinct keys: any sort gives the same order
     rank = np.empty(m, dtype=np.int64)
@@ -483,7 +506,7 @@ def _unique_keys(flat, coords):
     first = first[order]
     inv = np.empty(n, dtype=np.int64)
     vertices = np.empty((m, 3))
-    _weld_gather(prov, rank, first, coords, inv, vertices)
+    _weld_gather(flat, n_parts, offs, prov, rank, first, coords, inv, vertices)
     return uniq[order], vertices, inv
 
 
