@@ -329,7 +329,14 @@ def _region_pairs(ra, rb, n_regions: int):
     where one side is the air; first and second region of each pair); one sort per restoration."""
     both = (ra < n_regions) & (rb < n_regions)
     key = ra[both] * (n_regions + 1) + rb[both]
-    pairs, pair_of = np.unique(key, return_inverse=True)
+    if (n_regions + 1) ** 2 <= max(1 << 16, 4 * key.size):
+        # Few regions: np.unique's sorted keys and inverse from a count over all keys (no sort).
+        pairs = np.flatnonzero(np.bincount(key, minlength=(n_regions + 1) ** 2))
+        rank = np.zeros((n_regions + 1) ** 2, dtype=np.int64)
+        rank[pairs] = np.arange(pairs.size)
+        pair_of = rank[key]
+    else:
+        pairs, pair_of = np.unique(key, return_inverse=True)
     tri_pair = np.full(ra.shape[0], -1, dtype=np.int64)
     tri_pair[both] = pair_of
     return tri_pair, pairs // (n_regions + 1), pairs % (n_regions + 1)
