@@ -227,11 +227,11 @@ def _row_mean(x):
     return np.array([s0 / n, s1 / n, s2 / n])
 
 
-def _measures(x, faces):
+def _measures(x, faces, out=None):
+    """Per triangle (vol, area2, nrm) of :func:`_tri_measures`, written into ``out`` when given
+    (arrays of a previous call: reusing them spares the page faults of fresh ones every round)."""
     T = faces.shape[0]
-    vol = np.empty(T)
-    area2 = np.empty(T)
-    nrm = np.empty((T, 3))
+    vol, area2, nrm = (np.empty(T), np.empty(T), np.empty((T, 3))) if out is None else out
     if T:
         ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
         _tri_measures(x, faces, ref, vol, area2, nrm)
@@ -251,9 +251,9 @@ def _orientation(pairs):
     return np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0)
 
 
-def _oriented_normals(x, faces, sign, incidence):
-    _, area2, nrm = _measures(x, faces)
-    vn = np.empty((x.shape[0], 3))
+def _oriented_normals(x, faces, sign, incidence, measures=None, vn=None):
+    _, area2, nrm = _measures(x, faces, measures)
+    vn = np.empty((x.shape[0], 3)) if vn is None else vn
     _offsets(*incidence, nrm, area2, sign, False, vn)
     return vn
 
@@ -410,9 +410,11 @@ def _interface_steps(p, regions, n_regions, max_step, dl):
         dl[t] = d
 
 
-def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, incidence=None, tol=1e-4):
+def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, incidence=None, tol=1e-4,
+             measures=None):
     """Move every interface along its normal until each region encloses its target volume
-    (as far as ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces."""
+    (as far as ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces;
+    ``measures``: arrays for :func:`_measures` to reuse."""
     regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
     pairs = _region_pairs(ra, rb, n_regions) if rounds else None
@@ -421,7 +423,7 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
     dl = np.empty(faces.shape[0])
     disp = np.empty_like(x)
     for _ in range(rounds):
-        vol_t, area2, nrm = _measures(x, faces)
+        vol_t, area2, nrm = measures = _measures(x, faces, measures)
         vol = _region_sums(vol_t, regions, n_regions)
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
@@ -595,10 +597,13 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]), incidence)
     y = np.empty_like(x)
     sign = _orientation(pairs) if constraints is not None else None
+    # One set of per-triangle arrays (and of vertex normals) for every step and round.
+    measures = (np.empty(faces.shape[0]), np.empty(faces.shape[0]), np.empty((faces.shape[0], 3)))
+    vn = np.empty_like(x) if constraints is not None else None
     if surface is not None:
         if constraints is None:
             raise ValueError("a surface to fit needs the grid constraints")
-        constraints.onto_surface(x, surface, _oriented_normals(surface, faces, sign, incidence))
+        constraints.onto_surface(x, surface, _oriented_normals(surface, faces, sign, incidence, measures, vn))
     for _ in range(iterations):
         if constraints is None:
             _laplace(x, start, nbr, float(weight), y)
@@ -606,9 +611,10 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         else:
             # Only the normal part of the step: the tangential part would slide a vertex along
             # its edge and move the surface with it.
-            _normal_laplace(x, start, nbr, float(weight), _oriented_normals(x, faces, sign, incidence), y)
-            constraints.move(x, y - x)
-    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints, incidence)
+            _normal_laplace(x, start, nbr, float(weight), _oriented_normals(x, faces, sign, incidence, measures, vn), y)
+            constraints.move(x, np.subtract(y, x, out=y))
+    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints, incidence,
+                 measures=measures)
     if constraints is not None:
         constraints.settle(x)
     return x
