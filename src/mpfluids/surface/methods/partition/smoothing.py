@@ -311,7 +311,8 @@ def _neighbours(n, faces, masks, incidence=None):
     vstart, tris = _incidences(faces, n) if incidence is None else incidence
     ncount = np.zeros(n, dtype=np.int64)
     nstart = np.zeros(n + 1, dtype=np.int64)
-    buf = np.empty(2 * tris.shape[0], dtype=np.int64)
+    # (int32 where the ids fit: half the fresh memory to fault in)
+    buf = np.empty(2 * tris.shape[0], dtype=np.int32 if n < 2**31 else np.int64)
     _ring(faces, masks, vstart, tris, buf, ncount)
     np.cumsum(ncount, out=nstart[1:])
     nbr = np.empty(int(nstart[-1]), dtype=np.int64)
