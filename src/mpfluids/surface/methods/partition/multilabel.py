@@ -183,10 +183,17 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
     """
     n_ph = index.shape[0]
     nbx, nby, nbz = index.shape[1], index.shape[2], index.shape[3]
+    # (i0, j0, k0) is a block's first sample: sample i0 + a lies in block i0 // B + (a == B), at
+    # a or 0 in it (no division per sample).
+    bx0, by0, bz0 = i0 // B, j0 // B, k0 // B
     for a in range(B + 1):
         i = i0 + a
+        bx = bx0 + (1 if a == B else 0)
+        ia = a if a < B else 0
         for b in range(B + 1):
             j = j0 + b
+            by = by0 + (1 if b == B else 0)
+            jb = b if b < B else 0
             for c in range(B + 1):
                 k = k0 + c
                 if i >= n0 or j >= n1 or k >= n2:
@@ -195,7 +202,8 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
                     F[a, b, c] = 0.0
                     lab[a, b, c] = air
                     continue
-                bx, by, bz = i // B, j // B, k // B
+                bz = bz0 + (1 if c == B else 0)
+                kc = c if c < B else 0
                 s = 0.0
                 best = -1.0
                 arg = 0
@@ -204,7 +212,7 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
                         v = 0.0
                     else:
                         t = index[q, bx, by, bz]
-                        v = fill[q, bx, by, bz] if t < 0 else data[t, i - bx * B, j - by * B, k - bz * B]
+                        v = fill[q, bx, by, bz] if t < 0 else data[t, ia, jb, kc]
                     vals[q, a, b, c] = v
                     s += v
                     if v > best:
@@ -409,6 +417,99 @@ def multilabel_triangles(fields, *, iso: float):
     return keys, coords, pairs
 
 
+@nb.njit(cache=True, inline="always")
+def _key_hash(key):
+    return np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)
+
+
+@nb.njit(cache=True, inline="always")
+def _key_part(h, n_parts):
+    return np.int64((h >> np.uint64(20)) % np.uint64(n_parts))
+
+
+@nb.njit(cache=True, parallel=True)
+def _first_ids(flat, n_parts, table_bits, slots, prov, first, counts):
+    """Open-addressing hash tables of the keys, one per part of the keys (by their hash), each
+    filled by one thread scanning all keys in flat order: prov[i] = the id of flat[i]'s key in
+    its part, ids numbered by first occurrence, first[part, id] = that occurrence (the first
+    index of the key); counts[part] = its number of keys, -1 when its table filled up
+    (slots[part, h] = key, id; id -1: empty).
+
+    (Linear time instead of np.unique's sort of every corner; the same result for any number
+    of parts.)"""
+    mask = (np.uint64(1) << np.uint64(table_bits)) - np.uint64(1)
+    shift = np.uint64(64 - table_bits)
+    limit = first.shape[1]
+    for p in nb.prange(n_parts):
+        n = 0
+        for i in range(flat.shape[0]):
+            key = flat[i]
+            hk = _key_hash(key)
+            if _key_part(hk, n_parts) != p:
+                continue
+            h = hk >> shift
+            while True:
+                s = slots[p, h, 1]
+                if s < 0:
+                    if n < limit:
+                        slots[p, h, 0] = key
+                        slots[p, h, 1] = n
+                        first[p, n] = i
+                        prov[i] = n
+                    n += 1
+                    break
+                if slots[p, h, 0] == key:
+                    prov[i] = s
+                    break
+                h = (h + np.uint64(1)) & mask
+            if n > limit:
+                break
+        counts[p] = n if n <= limit else -1
+
+
+@nb.njit(cache=True, parallel=True)
+def _weld_gather(flat, n_parts, offs, prov, rank, first, coords, inv, vertices):
+    for i in nb.prange(prov.shape[0]):
+        inv[i] = rank[offs[_key_part(_key_hash(flat[i]), n_parts)] + prov[i]]
+    for v in nb.prange(first.shape[0]):
+        for c in range(3):
+            vertices[v, c] = coords[first[v], c]
+
+
+def _unique_keys(flat, coords):
+    """np.unique(flat, return_index=True, return_inverse=True) and the vertices at the first
+    occurrences: hash tables in flat order (one per thread), then a sort of the distinct keys only."""
+    n = flat.shape[0]
+    n_parts = max(1, min(nb.get_num_threads(), 64))
+    # A closed mesh has about n / 6 distinct keys: tables of n / 3 to 2 n / 3 slots in all, filled
+    # to at most 3/4 (larger ones when one fills up: any number of keys).
+    bits = max(4, int(np.ceil(np.log2(max(n // (3 * n_parts), 1)))))
+    prov = np.empty(n, dtype=np.int64)
+    counts = np.zeros(n_parts, dtype=np.int64)
+    while True:
+        slots = np.empty((n_parts, 1 << bits, 2), dtype=np.int64)
+        slots[:, :, 1] = -1
+        first = np.empty((n_parts, min(n, (3 << bits) // 4)), dtype=np.int64)
+        _first_ids(flat, n_parts, bits, slots, prov, first, counts)
+        if (counts >= 0).all():
+            break
+        bits += 2
+    del slots
+    offs = np.zeros(n_parts + 1, dtype=np.int64)
+    np.cumsum(counts, out=offs[1:])
+    first = np.concatenate([first[p, :counts[p]] for p in range(n_parts)])
+    m = first.shape[0]
+    uniq = flat[first]
+    order = np.argsort(uniq)  # distinct keys: any sort gives the same order
+    rank = np.empty(m, dtype=np.int64)
+    rank[order] = np.arange(m, dtype=np.int64)
+    first = first[order]
+    inv = np.empty(n, dtype=np.int64)
+    vertices = np.empty((m, 3))
+    _weld_gather(flat, n_parts, offs, prov, rank, first, coords, inv, vertices)
+    return uniq[order], vertices, inv
+
+
 def weld(keys, coords, *, return_keys: bool = False):
     """Vertices (one per distinct key, at its first occurrence) and faces indexing them.
 
@@ -417,12 +518,12 @@ def weld(keys, coords, *, return_keys: bool = False):
     vertices : ndarray float64, shape (m, 3) [m]; faces : ndarray int64, shape (T, 3);
     and with ``return_keys`` the key of every vertex, int64 shape (m,) (ascending).
     """
-    flat = keys.reshape(-1)
+    flat = np.ascontiguousarray(keys, dtype=np.int64).reshape(-1)
     if flat.size == 0:
         empty = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
         return empty + (np.zeros(0, dtype=np.int64),) if return_keys else empty
-    uniq, first, inv = np.unique(flat, return_index=True, return_inverse=True)
-    out = coords.reshape(-1, 3)[first], inv.reshape(-1, 3).astype(np.int64)
+    uniq, vertices, inv = _unique_keys(flat, np.ascontiguousarray(coords, dtype=np.float64).reshape(-1, 3))
+    out = vertices, inv.reshape(-1, 3)
     return out + (uniq,) if return_keys else out
 
 
@@ -440,14 +541,38 @@ def edge_samples(vertex_keys, shape):
     -------
     lo, hi : ndarray int64, shape (m,): flat sample indices (C order) of the edge's ends.
     """
-    keys = np.asarray(vertex_keys, dtype=np.int64)
-    code = keys % KEY_STRIDE
-    base = keys // KEY_STRIDE
-    edge = code < _CODE_FACE
-    bits = np.where(edge, code + 1, 0)
-    n1, n2 = int(shape[1]), int(shape[2])
-    step = (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
-    return np.where(edge, base, -1), np.where(edge, base + step, -1)
+    keys = np.ascontiguousarray(vertex_keys, dtype=np.int64)
+    lo = np.empty(keys.shape[0], dtype=np.int64)
+    hi = np.empty(keys.shape[0], dtype=np.int64)
+    _edge_samples(keys, int(shape[1]), int(shape[2]), lo, hi)
+    return lo, hi
+
+
+@nb.njit(cache=True, parallel=True)
+def _edge_samples(keys, n1, n2, lo, hi):
+    for v in nb.prange(keys.shape[0]):
+        code = keys[v] % KEY_STRIDE
+        if code < _CODE_FACE:
+            bits = code + 1
+            lo[v] = keys[v] // KEY_STRIDE
+            hi[v] = lo[v] + (bits & 1) * (n1 * n2) + ((bits >> 1) & 1) * n2 + ((bits >> 2) & 1)
+        else:
+            lo[v] = -1
+            hi[v] = -1
+
+
+@nb.njit(cache=True, parallel=True)
+def _edge_vectors(lo, hi, n1, n2, origin, s, start, edge):
+    """start = origin + (i, j, k) of lo * s, edge = (ijk of hi - ijk of lo) * s, in numpy's order
+    of operations (sample 0 for face and tet points, lo = -1)."""
+    for v in nb.prange(lo.shape[0]):
+        a = lo[v] if lo[v] >= 0 else 0
+        b = hi[v] if lo[v] >= 0 else 0
+        ia = (a // (n1 * n2), (a // n2) % n1, a % n2)
+        ib = (b // (n1 * n2), (b // n2) % n1, b % n2)
+        for c in range(3):
+            start[v, c] = origin[c] + ia[c] * s
+            edge[v, c] = (ib[c] - ia[c]) * s
 
 
 def edge_geometry(vertex_keys, grid):
@@ -469,12 +594,10 @@ def edge_geometry(vertex_keys, grid):
         vector for face and tet points).
     """
     lo, hi = edge_samples(vertex_keys, grid.shape)
-    on_edge = lo >= 0
-    shape = tuple(int(n) for n in grid.shape)
-    a = np.stack(np.unravel_index(np.where(on_edge, lo, 0), shape), axis=1)
-    b = np.stack(np.unravel_index(np.where(on_edge, hi, 0), shape), axis=1)
-    start = np.asarray(grid.origin, dtype=np.float64) + a * float(grid.spacing)
-    edge = ((b - a) * float(grid.spacing)).astype(np.float64)
+    start = np.empty((lo.shape[0], 3))
+    edge = np.empty((lo.shape[0], 3))
+    _edge_vectors(lo, hi, int(grid.shape[1]), int(grid.shape[2]), np.asarray(grid.origin, dtype=np.float64),
+                  float(grid.spacing), start, edge)
     return lo, hi, start, edge
 
 

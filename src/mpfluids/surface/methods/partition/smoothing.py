@@ -127,36 +127,36 @@ def _incidence(faces, n, start, tris):
 
 
 @nb.njit(cache=True, parallel=True)
-def _ring(faces, masks, vstart, tris, count_only, nstart, nbr, ncount):
-    """The distinct neighbours u of every vertex v with masks[u] containing masks[v]."""
-    n = vstart.shape[0] - 1
-    chunk = 4096
-    for ch in nb.prange((n + chunk - 1) // chunk):
-        big = 0
-        for v in range(ch * chunk, min(n, ch * chunk + chunk)):
-            big = max(big, vstart[v + 1] - vstart[v])
-        loc = np.empty(2 * big + 1, dtype=np.int64)  # one buffer per chunk of vertices
-        for v in range(ch * chunk, min(n, ch * chunk + chunk)):
-            k = 0
-            for q in range(vstart[v], vstart[v + 1]):
-                t = tris[q]
-                for r in range(3):
-                    u = faces[t, r]
-                    if u == v or (masks[u] & masks[v]) != masks[v]:
-                        continue
-                    dup = False
-                    for z in range(k):
-                        if loc[z] == u:
-                            dup = True
-                            break
-                    if not dup:
-                        loc[k] = u
-                        k += 1
-            if count_only:
-                ncount[v] = k
-            else:
-                for z in range(k):
-                    nbr[nstart[v] + z] = loc[z]
+def _ring(faces, masks, vstart, tris, buf, ncount):
+    """The distinct neighbours u of every vertex v with masks[u] containing masks[v], in the
+    order first met along v's triangles: buf[2 vstart[v]:][:ncount[v]] (room for two per
+    triangle; one pass, :func:`_compact` packs them)."""
+    for v in nb.prange(vstart.shape[0] - 1):
+        a = 2 * vstart[v]
+        k = 0
+        for q in range(vstart[v], vstart[v + 1]):
+            t = tris[q]
+            for r in range(3):
+                u = faces[t, r]
+                if u == v or (masks[u] & masks[v]) != masks[v]:
+                    continue
+                dup = False
+                for z in range(a, a + k):
+                    if buf[z] == u:
+                        dup = True
+                        break
+                if not dup:
+                    buf[a + k] = u
+                    k += 1
+        ncount[v] = k
+
+
+@nb.njit(cache=True, parallel=True)
+def _compact(buf, vstart, nstart, nbr):
+    for v in nb.prange(vstart.shape[0] - 1):
+        a = 2 * vstart[v]
+        for z in range(nstart[v + 1] - nstart[v]):
+            nbr[nstart[v] + z] = buf[a + z]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -180,37 +180,91 @@ def _tri_measures(x, faces, ref, vol, area2, nrm):
         area2[t] = np.sqrt(nx * nx + ny * ny + nz * nz)
 
 
+@nb.njit(cache=True, parallel=True)
+def _offsets(vstart, tris, nrm, area2, dl, divide, out):
+    """out[v] = sum over v's triangles of dl_t * (2 area) * unit normal, divided by the sum of
+    their 2 areas where ``divide`` (0 where that is 0).
+
+    Each vertex sums its own triangles (``_incidence``: in triangle order, as a serial scatter
+    over the triangles adds them), in parallel over vertices: deterministic sums."""
+    for v in nb.prange(vstart.shape[0] - 1):
+        ax = 0.0
+        ay = 0.0
+        az = 0.0
+        w = 0.0
+        for q in range(vstart[v], vstart[v + 1]):
+            t = tris[q]
+            ax += dl[t] * nrm[t, 0]
+            ay += dl[t] * nrm[t, 1]
+            az += dl[t] * nrm[t, 2]
+            w += area2[t]
+        if divide:
+            # (w is 0 only at a vertex whose triangles are all degenerate: it stays.)
+            if w > 0.0:
+                ax /= w
+                ay /= w
+                az /= w
+            else:
+                ax = 0.0
+                ay = 0.0
+                az = 0.0
+        out[v, 0] = ax
+        out[v, 1] = ay
+        out[v, 2] = az
+
+
 @nb.njit(cache=True)
-def _offsets(faces, nrm, area2, dl, acc, wsum):
-    """acc[v] = sum over v's triangles of dl_t * (2 area) * unit normal; wsum[v] = sum of 2 areas
-    (serial, in triangle order: deterministic sums)."""
-    for t in range(faces.shape[0]):
-        for r in range(3):
-            v = faces[t, r]
-            acc[v, 0] += dl[t] * nrm[t, 0]
-            acc[v, 1] += dl[t] * nrm[t, 1]
-            acc[v, 2] += dl[t] * nrm[t, 2]
-            wsum[v] += area2[t]
+def _row_mean(x):
+    """x.mean(axis=0) of a C-contiguous (m, 3) array, summed as numpy sums it (row after row)."""
+    s0 = x[0, 0]
+    s1 = x[0, 1]
+    s2 = x[0, 2]
+    for i in range(1, x.shape[0]):
+        s0 += x[i, 0]
+        s1 += x[i, 1]
+        s2 += x[i, 2]
+    n = x.shape[0]
+    return np.array([s0 / n, s1 / n, s2 / n])
 
 
-def _measures(x, faces):
+def _measures(x, faces, out=None):
+    """Per triangle (vol, area2, nrm) of :func:`_tri_measures`, written into ``out`` when given
+    (arrays of a previous call: reusing them spares the page faults of fresh ones every round)."""
     T = faces.shape[0]
-    vol = np.empty(T)
-    area2 = np.empty(T)
-    nrm = np.empty((T, 3))
+    vol, area2, nrm = (np.empty(T), np.empty(T), np.empty((T, 3))) if out is None else out
     if T:
-        _tri_measures(x, faces, x.mean(axis=0), vol, area2, nrm)
+        ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
+        _tri_measures(x, faces, ref, vol, area2, nrm)
     return vol, area2, nrm
+
+
+def _incidences(faces, n):
+    """The CSR of the triangles around every vertex (:func:`_incidence`)."""
+    vstart = np.zeros(n + 1, dtype=np.int64)
+    tris = np.empty(3 * faces.shape[0], dtype=np.int64)
+    _incidence(faces, n, vstart, tris)
+    return vstart, tris
+
+
+def _orientation(pairs):
+    """+1 for a triangle whose normal points from its lower label to its higher, else -1."""
+    return np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0)
+
+
+def _oriented_normals(x, faces, sign, incidence, measures=None, vn=None):
+    _, area2, nrm = _measures(x, faces, measures)
+    vn = np.empty((x.shape[0], 3)) if vn is None else vn
+    _offsets(*incidence, nrm, area2, sign, False, vn)
+    return vn
 
 
 def oriented_vertex_normals(vertices, faces, pairs) -> np.ndarray:
     """Area-weighted vertex normals of a union mesh, each triangle oriented from its lower label
     to its higher (every triangle at an edge point separates the same two labels, so their
     normals add up) [m^2, not normalised]; float64, shape (m, 3)."""
-    _, area2, nrm = _measures(vertices, faces)
-    vn = np.zeros((vertices.shape[0], 3))
-    _offsets(faces, nrm, area2, np.where(pairs[:, 0] < pairs[:, 1], 1.0, -1.0), vn, np.zeros(vertices.shape[0]))
-    return vn
+    x = np.ascontiguousarray(vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    return _oriented_normals(x, faces, _orientation(pairs), _incidences(faces, x.shape[0]))
 
 
 def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
@@ -235,23 +289,34 @@ def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
     return _region_sums(vol_t, regions, n_regions)
 
 
+@nb.njit(cache=True)
+def _side_sums(w, regions, n_regions):
+    """np.bincount(regions[:, c], weights=w, minlength=n_regions + 1)[:n_regions] for c = 0, 1
+    (one pass, each sum in triangle order as bincount adds; every region >= n_regions, the air,
+    in one bin dropped)."""
+    s0 = np.zeros(n_regions + 1)
+    s1 = np.zeros(n_regions + 1)
+    for t in range(w.shape[0]):
+        s0[min(regions[t, 0], n_regions)] += w[t]
+        s1[min(regions[t, 1], n_regions)] += w[t]
+    return s0[:n_regions], s1[:n_regions]
+
+
 def _region_sums(vol_t, regions, n_regions):
-    out = np.bincount(regions[:, 0], weights=vol_t, minlength=n_regions + 1)[:n_regions]
-    out -= np.bincount(regions[:, 1], weights=vol_t, minlength=n_regions + 1)[:n_regions]
-    return out
+    s0, s1 = _side_sums(vol_t, np.ascontiguousarray(regions, dtype=np.int64), n_regions)
+    return s0 - s1
 
 
-def _neighbours(n, faces, masks):
-    vstart = np.zeros(n + 1, dtype=np.int64)
-    tris = np.empty(3 * faces.shape[0], dtype=np.int64)
-    _incidence(faces, n, vstart, tris)
+def _neighbours(n, faces, masks, incidence=None):
+    vstart, tris = _incidences(faces, n) if incidence is None else incidence
     ncount = np.zeros(n, dtype=np.int64)
     nstart = np.zeros(n + 1, dtype=np.int64)
-    dummy = np.zeros(0, dtype=np.int64)
-    _ring(faces, masks, vstart, tris, True, nstart, dummy, ncount)
+    # (int32 where the ids fit: half the fresh memory to fault in)
+    buf = np.empty(2 * tris.shape[0], dtype=np.int32 if n < 2**31 else np.int64)
+    _ring(faces, masks, vstart, tris, buf, ncount)
     np.cumsum(ncount, out=nstart[1:])
     nbr = np.empty(int(nstart[-1]), dtype=np.int64)
-    _ring(faces, masks, vstart, tris, False, nstart, nbr, ncount)
+    _compact(buf, vstart, nstart, nbr)
     return nstart, nbr
 
 
@@ -261,15 +326,41 @@ DENSE_SOLVE_MAX = 1000
 
 
 def _region_pairs(ra, rb, n_regions: int):
-    """The pairs of regions (not the air) that triangles separate: (pair of each such triangle,
-    the triangles' mask, first and second region of each pair); one sort per restoration."""
+    """The pairs of regions (not the air) that triangles separate: (pair of every triangle, -1
+    where one side is the air; first and second region of each pair); one sort per restoration."""
     both = (ra < n_regions) & (rb < n_regions)
     key = ra[both] * (n_regions + 1) + rb[both]
-    pairs, pair_of = np.unique(key, return_inverse=True)
-    return pair_of, both, pairs // (n_regions + 1), pairs % (n_regions + 1)
+    if (n_regions + 1) ** 2 <= max(1 << 16, 4 * key.size):
+        # Few regions: np.unique's sorted keys and inverse from a count over all keys (no sort).
+        pairs = np.flatnonzero(np.bincount(key, minlength=(n_regions + 1) ** 2))
+        rank = np.zeros((n_regions + 1) ** 2, dtype=np.int64)
+        rank[pairs] = np.arange(pairs.size)
+        pair_of = rank[key]
+    else:
+        pairs, pair_of = np.unique(key, return_inverse=True)
+    tri_pair = np.full(ra.shape[0], -1, dtype=np.int64)
+    tri_pair[both] = pair_of
+    return tri_pair, pairs // (n_regions + 1), pairs % (n_regions + 1)
 
 
-def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
+@nb.njit(cache=True)
+def _area_sums(a, scale, regions, tri_pair, n_regions, n_pairs):
+    """With a_t = scale * a[t]: np.bincount of a_t over each side's region (as :func:`_side_sums`)
+    and over the triangles' pairs of regions (tri_pair >= 0), all in one pass in triangle order
+    (the order bincount adds in)."""
+    s0 = np.zeros(n_regions + 1)
+    s1 = np.zeros(n_regions + 1)
+    w = np.zeros(n_pairs)
+    for t in range(a.shape[0]):
+        at = scale * a[t]
+        s0[min(regions[t, 0], n_regions)] += at
+        s1[min(regions[t, 1], n_regions)] += at
+        if tri_pair[t] >= 0:
+            w[tri_pair[t]] += at
+    return s0[:n_regions], s1[:n_regions], w
+
+
+def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None, regions=None, scale=1.0):
     """p solving sum over neighbours l of a_kl (p_k - p_l) = rhs_k, with p_air = 0.
 
     A graph Laplacian grounded at the air. Most regions (droplets) border only the air:
@@ -278,17 +369,19 @@ def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
     solver (whose import alone costs 0.3-0.5 s) only beyond ``DENSE_SOLVE_MAX`` of them.
     ``pairs`` is :func:`_region_pairs` of ``ra, rb`` (computed when not given; the volume
     rounds compute it once): the areas are summed per pair of regions (in triangle order)
-    before the system is built.
+    before the system is built. ``regions``: ``ra, rb`` as the columns of one array; the
+    areas are ``scale * a``.
     """
-    diag = (np.bincount(ra, weights=a, minlength=n_regions + 1)[:n_regions]
-            + np.bincount(rb, weights=a, minlength=n_regions + 1)[:n_regions])
+    tri_pair, i, j = _region_pairs(ra, rb, n_regions) if pairs is None else pairs
+    regions = np.stack([ra, rb], axis=1) if regions is None else regions
+    s0, s1, w = _area_sums(np.ascontiguousarray(a, dtype=np.float64), float(scale),
+                           np.ascontiguousarray(regions, dtype=np.int64), tri_pair, n_regions, i.size)
+    diag = s0 + s1
     # (A tiny diagonal term keeps a region of zero area, or a group without air, solvable.)
     diag = diag + 1e-12 * max(float(diag.max()), 1e-300)
-    pair_of, both, i, j = _region_pairs(ra, rb, n_regions) if pairs is None else pairs
     p = rhs / diag
     if i.size == 0:
         return p
-    w = np.bincount(pair_of, weights=a[both], minlength=i.size)
     nodes, local = np.unique(np.concatenate([i, j]), return_inverse=True)
     m = nodes.size
     if m > DENSE_SOLVE_MAX:
@@ -305,25 +398,41 @@ def _volume_pressures(a, ra, rb, n_regions: int, rhs, pairs=None):
     return p
 
 
-def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, tol=1e-4):
+@nb.njit(cache=True, parallel=True)
+def _interface_steps(p, regions, n_regions, max_step, dl):
+    """dl_t = p of the region on side 0 - p on side 1 (the air's p last), capped at +-max_step."""
+    for t in nb.prange(regions.shape[0]):
+        d = p[min(regions[t, 0], n_regions)] - p[min(regions[t, 1], n_regions)]
+        # (np.clip: NaN stays NaN.)
+        if d < -max_step:
+            d = -max_step
+        elif d > max_step:
+            d = max_step
+        dl[t] = d
+
+
+def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, incidence=None, tol=1e-4,
+             measures=None):
     """Move every interface along its normal until each region encloses its target volume
-    (as far as ``constraints`` let it)."""
+    (as far as ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces;
+    ``measures``: arrays for :func:`_measures` to reuse."""
+    regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
     pairs = _region_pairs(ra, rb, n_regions) if rounds else None
+    if rounds and incidence is None:
+        incidence = _incidences(faces, x.shape[0])
+    dl = np.empty(faces.shape[0])
+    disp = np.empty_like(x)
     for _ in range(rounds):
-        vol_t, area2, nrm = _measures(x, faces)
+        vol_t, area2, nrm = measures = _measures(x, faces, measures)
         vol = _region_sums(vol_t, regions, n_regions)
         if np.all(np.abs(target - vol) <= tol * np.abs(target)):
             break
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
-        p = np.append(_volume_pressures(0.5 * area2, ra, rb, n_regions, target - vol, pairs), 0.0)
+        p = np.append(_volume_pressures(area2, ra, rb, n_regions, target - vol, pairs, regions, 0.5), 0.0)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
-        dl = np.clip(p[np.minimum(ra, n_regions)] - p[np.minimum(rb, n_regions)], -max_step, max_step)
-        acc = np.zeros_like(x)
-        wsum = np.zeros(x.shape[0])
-        _offsets(faces, nrm, area2, dl, acc, wsum)
-        # (wsum is 0 only at a vertex whose triangles are all degenerate: it stays.)
-        disp = np.divide(acc, wsum[:, None], out=np.zeros_like(acc), where=wsum[:, None] > 0)
+        _interface_steps(p, regions, n_regions, float(max_step), dl)
+        _offsets(*incidence, nrm, area2, dl, True, disp)
         if constraints is None:
             x += disp
         else:
@@ -332,10 +441,20 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
 
 
 @nb.njit(cache=True)
-def _union(faces, root):
-    """Union-find over the triangles' vertices, always linking to the lower root: on return
-    root[v] is the lowest vertex of v's connected shell (for the vertices of ``faces``)."""
+def _phase_shells(faces, pairs, k, offset, vertex_piece, regions):
+    """One phase's step of :func:`phase_pieces`: union-find over the vertices of its triangles
+    (in triangle order, always linking to the lower root: root[v] ends as the lowest vertex of
+    v's shell), every used vertex's shell numbered by its root as np.unique's inverse of the
+    roots would (a running count of the roots, no sort), then its triangles' sides.
+    Returns the number of shells."""
+    n = vertex_piece.shape[0]
+    root = np.arange(n)
+    used = np.zeros(n, dtype=np.bool_)
+    found = False
     for t in range(faces.shape[0]):
+        if pairs[t, 0] != k and pairs[t, 1] != k:
+            continue
+        found = True
         for r in range(1, 3):
             a = _root(root, faces[t, 0])
             b = _root(root, faces[t, r])
@@ -343,11 +462,28 @@ def _union(faces, root):
                 root[b] = a
             elif b < a:
                 root[a] = b
-    for v in range(root.shape[0]):
+        for r in range(3):
+            used[faces[t, r]] = True
+    if not found:
+        return 0
+    rank = np.empty(n, dtype=np.int64)
+    n_shells = 0
+    for v in range(n):
         a = v
         while root[a] != a:
             a = root[a]
         root[v] = a
+        if used[v] and a == v:
+            n_shells += 1
+        rank[v] = n_shells - 1
+    for v in range(n):
+        if used[v]:
+            vertex_piece[v] = offset + rank[root[v]]
+    for t in range(faces.shape[0]):
+        for c in range(2):
+            if pairs[t, c] == k:
+                regions[t, c] = vertex_piece[faces[t, 0]]
+    return n_shells
 
 
 def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
@@ -381,22 +517,10 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     piece_phase = []
     offset = 0
     for k in range(n_phases):
-        side = pairs == k
-        sel = side.any(axis=1)
-        f = faces[sel]
-        if f.shape[0]:
-            root = np.arange(n, dtype=np.int64)
-            _union(f, root)
-            used = np.zeros(n, dtype=bool)
-            used[f.ravel()] = True
-            # The root of every shell is its lowest vertex: pieces numbered in that order.
-            _, inv = np.unique(root[used], return_inverse=True)
-            n_shells = int(inv.max()) + 1
-            vertex_piece[k, used] = offset + inv
-            for c in range(2):
-                regions[side[:, c], c] = vertex_piece[k, faces[side[:, c], 0]]
-            piece_phase += [k] * n_shells
-            offset += n_shells
+        # The root of every shell is its lowest vertex: pieces numbered in that order.
+        n_shells = _phase_shells(faces, pairs, k, offset, vertex_piece[k], regions)
+        piece_phase += [k] * n_shells
+        offset += n_shells
     n_pieces = offset
     air = ~(pairs < n_phases)
     regions[air] = n_pieces
@@ -470,12 +594,17 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     if target.shape != (n_regions,) or regions.min() < 0:
         raise ValueError(f"target must have one volume per region, shape ({n_regions},), got {target.shape}, "
                          f"and regions must be >= 0")
-    start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]))
+    incidence = _incidences(faces, x.shape[0])
+    start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]), incidence)
     y = np.empty_like(x)
+    sign = _orientation(pairs) if constraints is not None else None
+    # One set of per-triangle arrays (and of vertex normals) for every step and round.
+    measures = (np.empty(faces.shape[0]), np.empty(faces.shape[0]), np.empty((faces.shape[0], 3)))
+    vn = np.empty_like(x) if constraints is not None else None
     if surface is not None:
         if constraints is None:
             raise ValueError("a surface to fit needs the grid constraints")
-        constraints.onto_surface(x, surface, oriented_vertex_normals(surface, faces, pairs))
+        constraints.onto_surface(x, surface, _oriented_normals(surface, faces, sign, incidence, measures, vn))
     for _ in range(iterations):
         if constraints is None:
             _laplace(x, start, nbr, float(weight), y)
@@ -483,9 +612,10 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         else:
             # Only the normal part of the step: the tangential part would slide a vertex along
             # its edge and move the surface with it.
-            _normal_laplace(x, start, nbr, float(weight), oriented_vertex_normals(x, faces, pairs), y)
-            constraints.move(x, y - x)
-    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints)
+            _normal_laplace(x, start, nbr, float(weight), _oriented_normals(x, faces, sign, incidence, measures, vn), y)
+            constraints.move(x, np.subtract(y, x, out=y))
+    x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints, incidence,
+                 measures=measures)
     if constraints is not None:
         constraints.settle(x)
     return x
