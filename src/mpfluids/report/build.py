@@ -431,7 +431,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         "so that the flat free surface lies half a spacing beyond the top layer); anisotropic "
         f"{calibration.ISO_ANISOTROPIC} (that target is out of its reach, its centre smoothing pulls the surface in "
         f"by about 0.7 d even at the kernel tails: the floor {calibration.ISO_FLOOR}); multiphase uses the paper's "
-        "eps = 0.01 on the signed field; partition its own all-phase iso (free surface at the outer centres + d/2). "
+        "eps = 0.01 on the signed field; partition its own all-phase iso, calibrated for its smoothed kernel centres (a flat free surface at the outer particles + d/2). "
         f"**Default-iso rule of the baselines** (section *Iso sweep*): {ISO_RULE}.\n")
 
     md.append("## Scenes against the paper (Tables 1 and 2)\n")
