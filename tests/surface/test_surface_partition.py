@@ -170,6 +170,36 @@ def test_fields_are_positive_exactly_where_the_meshes_are():
     assert np.all(res.inside[(slice(None),) + above] < 0)
 
 
+def test_fields_cross_zero_at_the_mesh_vertices():
+    """The returned psi describes the mesh, not the last contour: along every axis-aligned grid
+    edge that a vertex of the mesh lies on, psi's two samples have opposite signs, and the
+    linear interpolation between them changes sign at the vertex (exactly where each sample's
+    nearest vertex is this one: most edges; within a fraction of a cell where a sample's
+    other edges hold a nearer vertex)."""
+    case = sc.three_layer(10, (4, 3, 4))
+    res = partition(case)
+    g = res.grid
+    inside = res.inside
+    for k, mesh in enumerate(res.meshes):
+        u = (mesh.vertices - g.origin) / g.spacing
+        errors = []
+        for axis in range(3):
+            other = [a for a in range(3) if a != axis]
+            on = np.all(np.abs(u[:, other] - np.rint(u[:, other])) < 1e-9, axis=1)
+            on &= np.abs(u[:, axis] - np.rint(u[:, axis])) > 1e-6
+            lo = np.floor(u[on]).astype(int)
+            lo[:, other] = np.rint(u[on][:, other]).astype(int)
+            hi = lo.copy()
+            hi[:, axis] += 1
+            a = inside[k][tuple(lo.T)].astype(np.float64)
+            b = inside[k][tuple(hi.T)].astype(np.float64)
+            assert np.all(a * b < 0), "a vertex on an edge whose samples psi does not separate"
+            errors.append(np.abs(a / (a - b) - (u[on, axis] - lo[:, axis])))
+        err = np.concatenate(errors)
+        assert err.size > 0.2 * u.shape[0]
+        assert np.median(err) < 1e-4 and np.quantile(err, 0.9) < 0.15, np.quantile(err, [0.5, 0.9, 1.0])
+
+
 def test_deterministic():
     case = sc.three_layer(8, (3, 2, 3))
     a, b = partition(case), partition(case)

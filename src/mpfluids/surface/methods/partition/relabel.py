@@ -154,10 +154,12 @@ def fields_through(fields, vertices, vertex_keys, grid) -> list:
     smoothing and the volume step put them along their edges, not where psi crosses zero; the
     metrics read psi (gap, overlap, free surface), so psi is made to describe the mesh. Every
     sample at an end of a cut edge gets, for its own label, + its distance along the edge to
-    the nearest vertex on its edges, and - that distance for every other phase [m]: along an
-    edge the linear interpolation of psi_a (and of psi_b = -psi_a) then crosses zero exactly
-    at the vertex, and a third phase stays negative. Other samples keep their values (the same
-    signs: the labels do not change).
+    the nearest vertex on its edges, and - that distance for every other phase [m]: the
+    linear interpolation of psi_a (and of psi_b = -psi_a) along an edge crosses zero at its
+    vertex wherever that vertex is both end samples' nearest (most edges: the median offset
+    on a lattice is 0, 90% are within 0.08 cell), else within a fraction of the cell, and a
+    third phase stays negative. Other samples keep their values (the same signs: the labels
+    do not change).
 
     Parameters
     ----------
