@@ -123,3 +123,30 @@ def test_multiphase_closes_the_interfaces(name):
 def test_every_method_is_covered():
     """A method added to the registry must get a test of its own here."""
     assert set(METHODS) == {"symmetric", "anisotropic", "multiphase", "partition"}
+
+
+@pytest.mark.slow
+def test_partition_bulk_noise_against_the_other_methods():
+    """Issue 22's smoothness on the committed splashing frames, by the report's own measure
+    (:func:`mpfluids.metrics.smoothness.phase_normal_noises`: bulk normal noise over the pieces
+    of at least 50 d^3). Measured at this commit (``pytest -s``): partition below every other
+    method on the dam break (36.2 deg against anisotropic's 42.1) and on its sheet (10.5 against
+    16.2); on the cylinder, where the three phases are mixed at the particle scale and only the
+    per-phase methods draw one smooth blob per phase over the other phases' particles, below
+    symmetric and multiphase but above anisotropic (53.9 against 46.3): that is what is asserted,
+    so that a change for the worse fails."""
+    from mpfluids.metrics.smoothness import combined_rms, phase_normal_noises
+    from realistic_frames import ALL, SHEET
+
+    for name in ALL:
+        fr, _ = frame(name)
+        bulk = {}
+        for method in METHODS:
+            res = extraction(name, method)
+            _, b = phase_normal_noises(res.meshes, particle_diameter=fr.particle_diameter,
+                                       support_radius=fr.support_radius, samples=100_000)
+            bulk[method] = combined_rms(b)
+        print(f"\n{name}: bulk normal noise [deg] " + ", ".join(f"{m} {v:.1f}" for m, v in bulk.items()))
+        others = {m: v for m, v in bulk.items() if m != "partition"}
+        rivals = others if name in ("dam_break_2phase", SHEET) else {m: others[m] for m in ("symmetric", "multiphase")}
+        assert bulk["partition"] <= min(rivals.values()), bulk

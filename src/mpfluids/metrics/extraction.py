@@ -17,7 +17,7 @@ from ..surface import default_iso
 from .defects import (free_surface_displacement, interface_defects, pair_label, phase_colour_fields, phase_volumes,
                       reference_interface_areas)
 from .params import MeasureParams
-from .smoothness import BULK_PIECE_VOLUME, combined_rms, droplet_shapes, normal_noises, piece_volumes
+from .smoothness import combined_rms, droplet_shapes, phase_normal_noises
 from .validity import mesh_validity
 
 __all__ = ["measure_extraction"]
@@ -83,13 +83,8 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
     area_all = sum(areas[pair_label(a, b)] for a, b in itertools.combinations(range(n_ph), 2))
     counts = np.bincount(np.asarray(ph, dtype=np.int64), minlength=n_ph)[:n_ph]
     vols = phase_volumes(meshes, counts, mass, frame.rest_density)
-    noise, bulk = [], []
-    for m in meshes:
-        piece, vol = piece_volumes(m)
-        whole, big = normal_noises(m, radius=h, samples=params.normal_noise_samples,
-                                   selects=[None, vol[piece] >= BULK_PIECE_VOLUME * d ** 3])
-        noise.append(whole)
-        bulk.append(big)
+    noise, bulk = phase_normal_noises(meshes, particle_diameter=d, support_radius=h,
+                                      samples=params.normal_noise_samples)
     valid = [mesh_validity(m) for m in meshes]
     drops = [droplet_shapes(m, particle_diameter=d) for m in meshes]
     all_area = sum(dr["area"] for dr in drops)

@@ -26,7 +26,8 @@ from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..surface import Mesh
 from ..surface.attributes import mesh_vertex_normals
 
-__all__ = ["vertex_normals", "truth_errors", "normal_noise", "normal_noises", "combined_rms", "piece_volumes", "droplet_shapes",
+__all__ = ["vertex_normals", "truth_errors", "normal_noise", "normal_noises", "phase_normal_noises", "combined_rms",
+           "piece_volumes", "droplet_shapes",
            "BULK_PIECE_VOLUME"]
 
 #: Smallest piece counted by the bulk normal noise [d^3]: a droplet kept at its particles'
@@ -270,6 +271,34 @@ def droplet_shapes(mesh: Mesh, *, particle_diameter: float) -> dict:
     drop = (vol > 0) & (vol < BULK_PIECE_VOLUME * float(particle_diameter) ** 3) & (area > 0)
     return dict(area=float(a.sum()), droplet_area=float(area[drop].sum()),
                 sphericity=36.0 * np.pi * vol[drop] ** 2 / area[drop] ** 3)
+
+
+def phase_normal_noises(meshes, *, particle_diameter: float, support_radius: float, samples: int | None = None):
+    """Normal noise of every phase mesh, over the whole mesh and over its bulk (the pieces enclosing
+    at least ``BULK_PIECE_VOLUME`` d^3): what the report tabulates.
+
+    Parameters
+    ----------
+    meshes : sequence of mpfluids.surface.Mesh
+        One closed mesh per phase [m].
+    particle_diameter, support_radius : float
+        d and h [m]; h is the radius of the local mean.
+    samples : int, optional
+        As for :func:`normal_noise`.
+
+    Returns
+    -------
+    whole, bulk : list of (rms [deg], weight [m^2]), one per mesh (see :func:`combined_rms`).
+    """
+    d = float(particle_diameter)
+    whole, bulk = [], []
+    for m in meshes:
+        piece, vol = piece_volumes(m)
+        w, b = normal_noises(m, radius=support_radius, samples=samples,
+                             selects=[None, vol[piece] >= BULK_PIECE_VOLUME * d ** 3])
+        whole.append(w)
+        bulk.append(b)
+    return whole, bulk
 
 
 def combined_rms(per_mesh) -> float:
