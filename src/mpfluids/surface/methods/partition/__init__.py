@@ -115,6 +115,10 @@ AIR_SCALE = 4.0
 #: stops at its ends, so each round gains less (8 rounds left a phase of the cylinder frame
 #: 5.2% over its volume, 24 within 4.5%).
 VOLUME_ROUNDS_KEPT = 24
+#: Volume error [particle volumes d^3] below which a piece counts as restored, however small it is
+#: (three phases at 256k: a 0.02 d^3 sliver 2e-3 of itself off its volume kept 8 rounds of every free
+#: smoothing running, while every other piece was within 1e-4 after the second).
+VOLUME_FLOOR = 1e-3
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
 BAND_HIGH = 0.7
@@ -497,7 +501,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
-                max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8)
+                max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8,
+                volume_floor=VOLUME_FLOOR * float(particle_diameter) ** 3)
             timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
             if r < rounds:
                 # The labels follow the freely smoothed surface; the next contour is kept to the grid.
@@ -517,6 +522,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 smoothed = smooth_partition(
                     vertices, faces, pairs, n_phases, iterations=kept_iterations, weight=smoothing_weight,
                     max_step=0.25 * float(cell_size), regions=regions, target=target,
+                    volume_floor=VOLUME_FLOOR * float(particle_diameter) ** 3,
                     volume_rounds=VOLUME_ROUNDS_KEPT, constraints=grid_constraints(vertices, vertex_keys, grid),
                     surface=smoothed)
                 timings["smoothing"] += time.perf_counter() - t

@@ -412,10 +412,11 @@ def _interface_steps(p, regions, n_regions, max_step, dl):
 
 
 def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, incidence=None, tol=1e-4,
-             measures=None):
-    """Move every interface along its normal until each region encloses its target volume
-    (as far as ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces;
-    ``measures``: arrays for :func:`_measures` to reuse."""
+             measures=None, volume_floor=0.0):
+    """Move every interface along its normal until each region encloses its target volume to
+    within ``tol`` of it or ``volume_floor`` [m^3], whichever is larger (as far as
+    ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces; ``measures``:
+    arrays for :func:`_measures` to reuse."""
     regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
     pairs = _region_pairs(ra, rb, n_regions) if rounds else None
@@ -426,7 +427,7 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
     for _ in range(rounds):
         vol_t, area2, nrm = measures = _measures(x, faces, measures)
         vol = _region_sums(vol_t, regions, n_regions)
-        if np.all(np.abs(target - vol) <= tol * np.abs(target)):
+        if np.all(np.abs(target - vol) <= np.maximum(tol * np.abs(target), volume_floor)):
             break
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
         p = np.append(_volume_pressures(area2, ra, rb, n_regions, target - vol, pairs, regions, 0.5), 0.0)
@@ -529,7 +530,7 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
                      volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
-                     constraints=None, surface=None):
+                     constraints=None, surface=None, volume_floor: float = 0.0):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
@@ -545,8 +546,13 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     weight : float in (0, 1]
         Step size w.
     volume_rounds : int >= 0
-        Most rounds of the volume restoration (0: none); it stops once every phase is within
-        1e-4 of its volume (one to three rounds on the lattice cases).
+        Most rounds of the volume restoration (0: none); it stops once every region is within
+        1e-4 of its volume or ``volume_floor`` (one to three rounds on the lattice cases).
+    volume_floor : float
+        Volume error [m^3] below which a region counts as restored whatever its size (default
+        0; ``partition``: 1e-3 particle volumes, so that a sliver of a few hundredths of a
+        particle that its edges keep from its volume does not hold every other region's
+        rounds).
     max_step : float
         Largest move of an interface per round [m] (default unbounded; ``partition`` uses a
         quarter of the cell size).
@@ -615,7 +621,7 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
             _normal_laplace(x, start, nbr, float(weight), _oriented_normals(x, faces, sign, incidence, measures, vn), y)
             constraints.move(x, np.subtract(y, x, out=y))
     x = _restore(x, faces, regions, n_regions, target, int(volume_rounds), float(max_step), constraints, incidence,
-                 measures=measures)
+                 measures=measures, volume_floor=float(volume_floor))
     if constraints is not None:
         constraints.settle(x)
     return x
