@@ -68,3 +68,19 @@ def test_same_phase_vs_all_phases_at_a_liquid_interface():
     assert np.linalg.eigvalsh(per.G[i])[-1] > 1.5 / H
     assert abs(allp.centres[i, 2] - x[i, 2]) < 1e-9
     assert per.centres[i, 2] < x[i, 2] - 0.5 * D
+
+
+def test_smoothed_centres_are_the_anisotropic_kernels_centres():
+    """partition's kernel centres (yu_turk2013.smoothed_centres) are Eq. 24 over every phase:
+    bit for bit the centres of the anisotropic kernels with all-phase neighbours, and the
+    original positions at lambda 0."""
+    import surface_cases as sc
+    from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels, smoothed_centres
+
+    case = sc.droplet((12, 12, 12), radius=3.0)
+    for lam in (0.0, 0.5, 0.9):
+        mine = smoothed_centres(case.positions, support_radius=case.h, lambda_=lam)
+        theirs = anisotropic_kernels(case.positions, case.phase, support_radius=case.h, particle_diameter=case.d,
+                                     neighbours="all_phases", lambda_=lam).centres
+        assert np.array_equal(mine, theirs)
+    assert np.array_equal(smoothed_centres(case.positions, support_radius=case.h, lambda_=0.0), case.positions)
