@@ -79,31 +79,33 @@ def _extraction_dir(meshes, *, particles=None, frame=None):
 
 
 def _cmd_measure(args) -> int:
+    from .metrics.params import MeasureParams
+
+    try:  # before the readers are imported: a bad value is refused at once
+        params = MeasureParams.from_args(args, where="mpfluids measure")
+    except ValueError as exc:
+        print(f"mpfluids measure: error: {exc}", file=sys.stderr)
+        return 2
+
     from .io.frame import ParticleFileError
 
     try:
         view, frame = _extraction_dir(args.meshes, particles=args.particles, frame=args.frame)
         with view as d:
-            return _measure_dir(args, d, frame)
+            return _measure_dir(args, d, frame, params)
     except (OSError, ParticleFileError, ValueError) as exc:
         print(f"mpfluids measure: error: {exc}", file=sys.stderr)
         return 2
 
 
-def _measure_dir(args, meshes, frame) -> int:
+def _measure_dir(args, meshes, frame, params) -> int:
     import numpy as np
 
     from .io.fields import load_fields
     from .io.frame import ParticleFileError
     from .io.h5part import frame_times
-    from .metrics.params import MeasureParams
     from .pipeline.measure import measure_frame_files
 
-    try:
-        params = _params_from_args(args, MeasureParams, where="mpfluids measure")
-    except ValueError as exc:
-        print(f"mpfluids measure: error: {exc}", file=sys.stderr)
-        return 2
     fields = Path(meshes) / "fields.npz"
     if not fields.exists():
         print(f"mpfluids measure: error: {fields} not found (run `mpfluids extract ... --fields`)", file=sys.stderr)
@@ -153,89 +155,35 @@ def _cmd_render(args) -> int:
     return 0
 
 
-def _param_flag(f) -> str:
-    return f.metadata.get("cli") or "--" + f.name.rstrip("_").replace("_", "-")
-
-
-def _param_help(f) -> str:
-    from .surface.params import range_text
-
-    md = f.metadata
-    text = md.get("help", "")
-    unit = md.get("unit")
-    parts = [text]
-    if unit and unit != "1":
-        parts.append(f"[{unit}]")
-    if md.get("minimum") is not None or md.get("maximum") is not None:
-        parts.append(f"({range_text(f, with_null=False)})")
-    default = f.default
-    parts.append(f"(default: {'method default' if default is None else default})")
-    methods = md.get("methods")
-    if methods:
-        parts.append(f"(methods: {', '.join(methods)})")
-    return " ".join(p for p in parts if p)
-
-
-def _add_params(parser, params_cls, *, group_title: str):
-    """One flag per field of a parameter dataclass: name, type, unit, range and default from its metadata."""
-    import dataclasses
-
-    group = parser.add_argument_group(group_title)
-    for f in dataclasses.fields(params_cls):
-        kind = str(f.type)
-        flag = _param_flag(f)
-        if "bool" in kind:
-            group.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=None,
-                               help=_param_help(f))
-        elif "tuple" in kind:
-            group.add_argument(flag, dest=f.name, type=_int_list(flag), default=None, metavar="K0,K1,...",
-                               help=_param_help(f))
-        else:
-            typ = int if kind.startswith("int") else float
-            group.add_argument(flag, dest=f.name, type=typ, default=None, help=_param_help(f))
-
-
-def _int_list(flag):
-    def parse(text: str):
-        try:
-            return tuple(int(t) for t in text.split(",") if t.strip())
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{flag} takes comma-separated integers, got {text!r}") from None
-    return parse
-
-
-def _params_from_args(args, params_cls, *, where: str):
-    """The dataclass from the flags given (the others keep their defaults); range errors name the flag."""
-    import dataclasses
-
-    given = {f.name: getattr(args, f.name) for f in dataclasses.fields(params_cls)
-             if getattr(args, f.name, None) is not None}
-    return params_cls.from_mapping(given, where=where)
-
-
 def _cmd_extract(args) -> int:
-    import warnings
-
-    from .io.frame import ParticleFileError
-    from .io.mesh import MeshFileError
-    from .io.usd import usd_available
-    from .pipeline.sequence import H5PartFrames, extract_sequence, open_frames
-    from .surface import ExtractParams
+    from .surface.params import ExtractParams
 
     def fail(msg) -> int:
         print(f"mpfluids extract: error: {msg}", file=sys.stderr)
         return 2
 
+    # The flags are checked before the readers and the kernels are imported: a bad value is refused at once.
     if args.frame is not None and args.frames is not None:
         return fail("give --frame K or --frames A:B[:S], not both")
     if args.particle_radius is not None and args.particle_diameter is not None:
         return fail("give --particle-radius or --particle-diameter, not both")
     if args.support_radius is not None and args.smoothing_length is not None:
         return fail("give --support-radius or --smoothing-length, not both")
+    try:
+        params = ExtractParams.from_args(args, where="mpfluids extract")
+    except ValueError as exc:
+        return fail(exc)
+
+    import warnings
+
+    from .io.frame import ParticleFileError
+    from .io.mesh import MeshFileError
+    from .io.usd import usd_available
+    from .pipeline.sequence import H5PartFrames, extract_sequence, open_frames
+
     if args.usd is not None and not usd_available():
         return fail("--usd needs usd-core (pip install 'mpfluids[usd]')")
     try:
-        params = _params_from_args(args, ExtractParams, where="mpfluids extract")
         frames = open_frames(args.inputs, particle_radius=args.particle_radius,
                              particle_diameter=args.particle_diameter, support_radius=args.support_radius,
                              smoothing_length=args.smoothing_length, rest_density=args.rest_density, up=args.up,
@@ -276,9 +224,8 @@ def _cmd_extract(args) -> int:
 
 
 def _add_extract(sub):
-    from .io.mesh import MESH_FORMATS
-    from .pipeline.extract import ATTRIBUTES
-    from .surface import METHODS, ExtractParams
+    from .io.formats import MESH_FORMATS, PARTICLE_ATTRIBUTES
+    from .surface.params import METHODS, ExtractParams
 
     p = sub.add_parser(
         "extract", help=_COMMANDS["extract"],
@@ -334,7 +281,7 @@ def _add_extract(sub):
     out.add_argument("--normals", action="store_true", help="vertex normals from the field's gradient")
     out.add_argument("--attributes", default=None, metavar="NAMES",
                      help=f"comma-separated particle quantities interpolated onto the vertices (SPH): "
-                          f"{', '.join(ATTRIBUTES)} (not in OBJ)")
+                          f"{', '.join(PARTICLE_ATTRIBUTES)} (not in OBJ)")
     out.add_argument("--taubin", type=int, default=0, metavar="N",
                      help="N iterations of volume-preserving Taubin smoothing of every mesh (default: 0, off)")
     out.add_argument("--decimate", type=float, default=None, metavar="R",
@@ -344,7 +291,7 @@ def _add_extract(sub):
     out.add_argument("--fields", action="store_true",
                      help="also write OUT/fields_<frame:04d>.npz (the per-phase implicit functions on the grid)")
     out.add_argument("--quiet", action="store_true", help="no progress bar")
-    _add_params(p, ExtractParams, group_title="extraction parameters (ExtractParams)")
+    ExtractParams.add_arguments(p, title="extraction parameters (ExtractParams)")
     p.set_defaults(func=_cmd_extract)
     return p
 
@@ -391,7 +338,7 @@ def _add_measure(sub):
                    help="frame index (default: the frame at the time stored in fields.npz, or the last frame of "
                         "an `mpfluids extract` output)")
     m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
-    _add_params(m, MeasureParams, group_title="measure parameters (MeasureParams)")
+    MeasureParams.add_arguments(m, title="measure parameters (MeasureParams)")
     m.set_defaults(func=_cmd_measure)
     return m
 

@@ -10,9 +10,11 @@ from mpfluids.metrics.params import MeasureParams
 def test_defaults_are_the_documented_ones_and_every_field_carries_its_metadata():
     p = MeasureParams()
     assert (p.free_surface_margin, p.subsamples, p.contact_level, p.min_interface_area) == (1.0, 4, 0.2, 1.0)
-    for f in dataclasses.fields(MeasureParams):
-        assert set(f.metadata) == {"unit", "help", "minimum", "maximum", "cli"}, f.name
-        assert f.metadata["help"] and f.metadata["cli"] == "--" + f.name.replace("_", "-")
+    specs = MeasureParams.specs()
+    assert list(specs) == [f.name for f in dataclasses.fields(MeasureParams)]
+    for name, spec in specs.items():
+        assert spec.help and spec.unit and spec.flag == "--" + name.replace("_", "-"), name
+        assert spec.default == getattr(p, name) and spec.minimum is not None, name
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.subsamples = 2
 

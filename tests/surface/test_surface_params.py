@@ -45,10 +45,30 @@ def test_the_struct_validates_itself_and_is_frozen():
 def test_every_field_is_documented_with_unit_range_methods_and_flag():
     rows = ExtractParams.describe()
     assert [r[0] for r in rows] == [f.name for f in dataclasses.fields(ExtractParams)] == list(PARAM_SPECS)
-    flags = [PARAM_SPECS[name]["cli"] for name in PARAM_SPECS]
+    flags = [spec.flag for spec in PARAM_SPECS.values()]
     assert len(set(flags)) == len(flags) and all(f.startswith("--") for f in flags)
     for name, spec in PARAM_SPECS.items():
-        assert spec["help"] and spec["range"] and set(spec["methods"]) <= set(METHODS), name
+        assert spec.name == name and spec.help and spec.range_text(), name
+        assert spec.methods is None or set(spec.methods) <= set(METHODS), name
+        # An optional parameter's help says what None resolves to (its help prints no default).
+        assert not spec.optional or "default" in spec.help, name
+
+
+def test_every_method_has_its_code_and_the_partition_cell_fraction_is_partitions_own():
+    from mpfluids.surface import EXTRACTORS
+    from mpfluids.surface.methods import partition
+
+    assert list(EXTRACTORS) == list(METHODS)
+    # partition/__init__ still keeps CELL_FRACTION of its own (for partition_surfaces): the same value.
+    assert METHODS["partition"].cell_fraction == partition.CELL_FRACTION == 0.5
+    assert METHODS["symmetric"].cell_fraction == 0.25
+
+
+def test_specs_keep_class_attribute_access_to_the_defaults():
+    # Other modules read the defaults as class attributes (ExtractParams.smoothing_weight, ...).
+    assert (ExtractParams.smoothing_weight, ExtractParams.centre_smoothing, ExtractParams.relabel_rounds) == (0.75, 0.5, 12)
+    assert ExtractParams.cell_size is None and ExtractParams.narrow_band is True
+    assert ExtractParams().as_dict() == {name: spec.default for name, spec in PARAM_SPECS.items()}
 
 
 def test_registry_names_a_paper_and_a_description_per_method():

@@ -9,4 +9,5 @@
 - :mod:`.fields`: the per-phase implicit functions (npz) ``mpfluids measure`` reads.
 - :mod:`.ply`: PLY headers, for the mesh and the particle readers.
 - :mod:`.atomic`: writing under a temporary name and renaming when complete.
+- :mod:`.formats`: the mesh formats and particle attributes by name (the CLI's choices).
 """

@@ -30,12 +30,12 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_file
+from .formats import MESH_FORMATS
 from .ply import ply_header
 
 __all__ = ["write_ply", "read_ply", "write_vtk", "write_vtp", "write_obj", "write_mesh", "read_mesh", "MeshData",
            "MESH_FORMATS", "MeshFileError"]
 
-MESH_FORMATS = ("ply", "vtk", "vtp", "obj")
 
 _FACE = np.dtype([("n", "u1"), ("v", "<i4", (3,))])
 _FLOAT = {"float", "float32"}

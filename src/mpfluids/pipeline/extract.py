@@ -18,6 +18,7 @@ from pathlib import Path
 
 from ..io.atomic import atomic_dir, atomic_file
 from ..io.fields import save_fields
+from ..io.formats import PARTICLE_ATTRIBUTES
 from ..io.mesh import write_mesh
 from ..io.particles import from_z_up
 from ..metrics.health import drop_lost_particles
@@ -29,10 +30,8 @@ from ..surface.colour_field import particle_volumes
 # (scipy.sparse, and PyVista for decimation).
 
 __all__ = ["surfaces_of_frame", "extract_frame", "FrameOutput", "extract_frame_files", "ExtractSummary",
-           "mesh_comment", "ATTRIBUTES"]
+           "mesh_comment"]
 
-#: Particle quantities that can be interpolated onto the vertices, and the ParticleFrame field holding them.
-ATTRIBUTES = {"velocity": "velocities", "density": "density", "pressure": "pressure"}
 
 
 def surfaces_of_frame(frame, *, method: str, params: ExtractParams | None = None, container=None):
@@ -78,7 +77,7 @@ def _phase_attributes(frame, sel, verts, names, volumes, up):
 
     out = {}
     for name in names:
-        values = getattr(frame, ATTRIBUTES[name])
+        values = getattr(frame, PARTICLE_ATTRIBUTES[name])
         a = interpolate_attribute(verts, frame.positions[sel], values[sel], support_radius=frame.support_radius,
                                   volumes=volumes[sel])
         out[name] = _input_axes(a, up) if a.ndim == 2 else a
@@ -118,7 +117,7 @@ class FrameOutput:
 def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | None = None, container=None,
                   fields_path=None, normals: bool = False, attributes=(), smooth_iterations: int = 0,
                   decimate: float | None = None, up: str = "z") -> FrameOutput:
-    """One frame -> one mesh file per phase (any format of :data:`mpfluids.io.mesh.MESH_FORMATS`).
+    """One frame -> one mesh file per phase (any format of :data:`mpfluids.io.formats.MESH_FORMATS`).
 
     Each file is written atomically; the PLY header comment is :func:`mesh_comment`.
 
@@ -138,7 +137,7 @@ def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | Non
     normals : bool
         Vertex normals from the field's gradient (outward).
     attributes : sequence of str
-        Names of :data:`ATTRIBUTES` interpolated onto the vertices (SPH, Shepard-normalised).
+        Names of :data:`~mpfluids.io.formats.PARTICLE_ATTRIBUTES` interpolated onto the vertices (SPH, Shepard-normalised).
     smooth_iterations : int
         Volume-preserving Taubin smoothing iterations (0 = off).
     decimate : float in (0, 1), optional

@@ -32,14 +32,15 @@ import numba
 import numpy as np
 
 from ..io.frame import ParticleFileError
-from ..io.mesh import MESH_FORMATS, read_mesh
+from ..io.formats import MESH_FORMATS, PARTICLE_ATTRIBUTES
+from ..io.mesh import read_mesh
 from ..io.particles import build_frame, common_frames, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
 from ..parallel import set_threads
-from .extract import ATTRIBUTES, extract_frame
+from .extract import extract_frame
 
 __all__ = ["H5PartFrames", "PatternFrames", "open_frames", "parse_rest_densities", "SequenceSummary",
-           "extract_sequence", "mesh_path", "fields_path", "sequence_frames", "frame_as_extraction_dir", "kernels_cached", "ATTRIBUTES"]
+           "extract_sequence", "mesh_path", "fields_path", "sequence_frames", "frame_as_extraction_dir", "kernels_cached"]
 
 
 class H5PartFrames:
@@ -341,7 +342,7 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     normals : bool
         Write vertex normals from the field's gradient.
     attributes : sequence of str
-        Names of :data:`ATTRIBUTES` to interpolate onto the vertices (SPH, Shepard-normalised).
+        Names of :data:`~mpfluids.io.formats.PARTICLE_ATTRIBUTES` to interpolate onto the vertices (SPH, Shepard-normalised).
     smooth_iterations : int
         Taubin smoothing with volume restoration (:func:`~mpfluids.surface.postprocess.smooth_mesh`),
         0 = off (default).
@@ -380,9 +381,9 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     if fmt not in MESH_FORMATS:
         raise ValueError(f"format must be one of {', '.join(MESH_FORMATS)}, got {fmt!r}")
     attributes = [a.strip() for a in attributes if a.strip()]
-    unknown = [a for a in attributes if a not in ATTRIBUTES]
+    unknown = [a for a in attributes if a not in PARTICLE_ATTRIBUTES]
     if unknown:
-        raise ValueError(f"unknown attribute(s) {unknown}; choose from {', '.join(ATTRIBUTES)}")
+        raise ValueError(f"unknown attribute(s) {unknown}; choose from {', '.join(PARTICLE_ATTRIBUTES)}")
     if decimate is not None and not 0.0 < decimate < 1.0:
         raise ValueError(f"decimate must lie in (0, 1) (the fraction of triangles removed), got {decimate!r}")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
@@ -395,7 +396,7 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     first = frames.read(numbers[0])
     names = list(first.phase_names or [f"phase_{k}" for k in range(first.n_phases)])
     for name in attributes:
-        if getattr(first, ATTRIBUTES[name]) is None:
+        if getattr(first, PARTICLE_ATTRIBUTES[name]) is None:
             raise ValueError(f"attribute {name!r} is not in the particle files of {frames.describe()}")
     summary = SequenceSummary(frames=numbers, phase_names=names)
     todo = []

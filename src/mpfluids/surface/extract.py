@@ -24,9 +24,6 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
-from typing import Callable
-
 import numpy as np
 
 from ..grid import bounding_box
@@ -34,10 +31,10 @@ from .colour_field import check_particles
 from .iso import default_iso
 from .methods import mueller2003, partition, wang2019, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
-from .params import CELL_FRACTION, ExtractParams
+from .params import METHODS, ExtractParams, Method
 from .result import SurfaceResult
 
-__all__ = ["SurfaceResult", "Method", "METHODS", "extract_surfaces", "default_phase_order"]
+__all__ = ["SurfaceResult", "Method", "METHODS", "EXTRACTORS", "extract_surfaces", "default_phase_order"]
 
 
 def default_phase_order(rest_density) -> list:
@@ -56,60 +53,17 @@ def default_phase_order(rest_density) -> list:
     return [int(k) for k in np.lexsort((np.arange(rest_density.shape[0]), rest_density))]
 
 
-@dataclass(frozen=True)
-class Method:
-    """A registered surface method.
-
-    Every method has one protocol: ``extract(positions, phase, rest_density, p, *,
-    compute_meshes)`` takes the checked particles (float64 (n, 3) [m], int64 (n,),
-    float64 (n_phases,) [kg/m^3]) and the resolved parameters ``p`` (a dict of every
-    :class:`~mpfluids.surface.params.ExtractParams` value, defaults resolved) and returns a
-    :class:`~mpfluids.surface.result.SurfaceResult`.
-
-    Attributes
-    ----------
-    name : str
-    description : str
-        One line: what the method computes.
-    paper : str
-        The paper it comes from.
-    extract : callable
-        The method's extraction (its module's ``extract``).
-    cell_fraction : float
-        Default cell size / particle diameter.
-    """
-
-    name: str
-    description: str
-    paper: str
-    extract: Callable = field(repr=False)
-    cell_fraction: float = CELL_FRACTION
-
-
-#: The one registry of method names: config schema enum, CLI choices and test parametrisation.
-METHODS = {m.name: m for m in (
-    Method("symmetric", "one symmetric colour field per phase (Eq. 22), surface at iso",
-           "Mueller, Charypar & Gross 2003, Particle-based fluid simulation for interactive applications",
-           mueller2003.extract),
-    Method("anisotropic", "one colour field per phase from anisotropic kernels over its own particles "
-           "(Eqs. 24 to 32), surface at iso",
-           "Yu & Turk 2013, Reconstructing surfaces of particle-based fluids using anisotropic kernels",
-           yu_turk2013.extract),
-    Method("multiphase", "all-phase anisotropic kernels (Eqs. 33 to 36) and the binary-tree signed colour field "
-           "(section 6.2), surfaces at +-eps",
-           "Wang et al. 2019, A unified multiple-phase fluids framework using asymmetric surface extraction and the modified density model (Symmetry)",
-           wang2019.extract),
-    Method("partition", "the phases partition the fluid: arg-max labels of the per-phase colour fields inside the "
-           "all-phase surface, multi-label contouring with shared interface vertices, volume-preserving smoothing",
-           "this project (mpfluids); fields of Mueller et al. 2003", partition.extract,
-           cell_fraction=partition.CELL_FRACTION),
-)}
+#: Each method's code (one protocol): ``extract(positions, phase, rest_density, p, *,
+#: compute_meshes)`` takes the checked particles (float64 (n, 3) [m], int64 (n,), float64
+#: (n_phases,) [kg/m^3]) and the resolved parameters ``p`` (a dict of every
+#: :class:`~mpfluids.surface.params.ExtractParams` value, defaults resolved) and returns a
+#: :class:`~mpfluids.surface.result.SurfaceResult`. The names and defaults: :data:`METHODS`.
+EXTRACTORS = {"symmetric": mueller2003.extract, "anisotropic": yu_turk2013.extract, "multiphase": wang2019.extract,
+              "partition": partition.extract}
 
 
 def _check_grid_budget(x, n_phases, cell_size, support_radius, budget_gib):
     """Estimate the grid over the particles' box plus the widest kernel margin, refuse if too big."""
-    if not budget_gib > 0:
-        raise ValueError(f"memory_budget_gib must be positive, got {budget_gib!r}")
     # The widest support any method uses: stretched anisotropic kernels reach about k_r / k_n
     # times less far than 2 h; two supports is a safe upper bound for the margin.
     margin = 2.0 * support_radius
@@ -185,7 +139,7 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     n_phases = rest.shape[0]
     p = _resolve(params, method, float(particle_diameter), float(support_radius), rest)
     _check_grid_budget(x, n_phases, p["cell_size"], support_radius, params.memory_budget_gib)
-    res = METHODS[method].extract(x, ph, rest, p, compute_meshes=compute_meshes)
+    res = EXTRACTORS[method](x, ph, rest, p, compute_meshes=compute_meshes)
     res.params = {**p, **res.params}
     res.timings["total"] = time.perf_counter() - t0
     _warn_empty(res.meshes, np.bincount(ph, minlength=n_phases))
