@@ -30,7 +30,7 @@ from .colour_field import covering_grid, particle_volumes
 from .marching import column_crossings
 from .methods import mueller2003, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
-from .params import ExtractParams
+from .params import CELL_FRACTION, ExtractParams
 from .splat import splat_sparse
 
 __all__ = ["ISO_FLOOR", "ISO_SYMMETRIC", "ISO_ANISOTROPIC", "resting_lattice", "lattice_field", "calibrate_iso"]
@@ -107,7 +107,7 @@ def lattice_field(positions, method: str, *, particle_diameter: float, support_r
     return splat_sparse(grid, centres, metric, det, extent, volumes).dense(), grid
 
 
-def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: float = 0.25, n_lateral: int = 24,
+def calibrate_iso(method: str, *, support_ratio: float = 2.0, cell_fraction: float = CELL_FRACTION, n_lateral: int = 24,
                   n_layers: int = 10, tol: float = 1e-6, centre_smoothing: float = 0.0, **aniso) -> float:
     """Iso value putting the flat free surface of a resting lattice half a spacing beyond its top layer.
 

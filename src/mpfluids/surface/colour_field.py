@@ -20,6 +20,7 @@ from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, kernel_su
 from ..particles import check_particle_arrays
 from ..parallel import GRAIN_PARTICLES, for_chunks
 from .narrowband import splat_narrow
+from .params import ExtractParams
 from .splat import splat, splat_sparse
 
 __all__ = ["check_positions", "check_particles", "number_density", "particle_volumes", "isotropic_kernels", "symmetric_colour_field",
@@ -218,7 +219,7 @@ def band_levels(iso: float) -> dict:
 
 
 def per_phase_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, n_phases: int, iso: float,
-                     narrow_band: bool = True, stats: dict | None = None) -> list:
+                     narrow_band: bool = ExtractParams.narrow_band, stats: dict | None = None) -> list:
     """One colour field per phase, from that phase's kernels only, minus ``iso`` (Eqs. 22, 25).
 
     Parameters

@@ -12,7 +12,7 @@ import functools
 import math
 
 from .calibration import ISO_ANISOTROPIC, ISO_FLOOR, ISO_SYMMETRIC, calibrate_iso
-from .params import ExtractParams
+from .params import CELL_FRACTION, ExtractParams
 
 __all__ = ["ISO_FLOOR", "ISO_SYMMETRIC", "ISO_ANISOTROPIC", "default_iso"]
 
@@ -38,7 +38,7 @@ def default_iso(method: str, *, particle_diameter: float, support_radius: float,
     support_radius : float
         h [m], positive.
     cell_size : float, optional
-        Grid spacing [m]; default d/4.
+        Grid spacing [m]; default d times ``CELL_FRACTION`` (d/4).
     **aniso
         lambda_, k_r, k_s [1/m^2], k_n, n_eps of ``anisotropic`` (others are ignored); k_s
         absent or None: its default.
@@ -50,13 +50,13 @@ def default_iso(method: str, *, particle_diameter: float, support_radius: float,
     seconds, cached).
     """
     ratio = float(support_radius) / float(particle_diameter)
-    cell_fraction = (0.25 if cell_size is None else float(cell_size) / float(particle_diameter))
+    cell_fraction = (CELL_FRACTION if cell_size is None else float(cell_size) / float(particle_diameter))
     k_s = aniso.get("k_s")
     aniso = {k: v for k, v in aniso.items() if k in _ANISO_DEFAULTS}
     if k_s is not None:
         # The calibration lattice has d = 1: pass k_s in units of 1/d^2.
         aniso["k_s"] = float(k_s) * float(particle_diameter) ** 2
-    reference = math.isclose(ratio, 2.0, rel_tol=1e-9) and math.isclose(cell_fraction, 0.25, rel_tol=1e-9)
+    reference = math.isclose(ratio, 2.0, rel_tol=1e-9) and math.isclose(cell_fraction, CELL_FRACTION, rel_tol=1e-9)
     if method == "symmetric" and reference:
         return ISO_SYMMETRIC
     if method == "anisotropic" and reference and k_s is None and all(

@@ -23,6 +23,7 @@ import numpy as np
 
 from ...grid import Grid
 from ..narrowband import splat_narrow
+from ..params import ExtractParams
 from ..result import SurfaceResult
 from ..sparse import SparseField
 from ..splat import DEFAULT_BLOCK, splat_sparse
@@ -57,7 +58,7 @@ def signed_band_levels(eps: float) -> dict:
                 lo_fill=-SIGNED_FILL)
 
 
-def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, order, eps: float = 0.01,
+def binary_tree_fields(grid: Grid, phase, centres, metric, det, extent, volumes, *, order, eps: float = ExtractParams.eps,
                        narrow_band: bool = False, stats: dict | None = None, sparse: bool = False):
     """Inside functions of every phase from the binary-tree signed colour field (section 6.2).
 

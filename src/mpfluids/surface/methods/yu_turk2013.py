@@ -39,6 +39,7 @@ from ...neighbours import REACH, CellGrid, assign_cells, counting_sort, point_ce
 from ...parallel import GRAIN_PARTICLES, for_chunks
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
+from ..params import ExtractParams
 from ..result import SurfaceResult
 from . import mueller2003
 from .kernel_fields import extract_with
@@ -220,8 +221,9 @@ def _kernels(beg, end, xs, ps, same_phase, cell_start, origin, inv_cell, dims, r
 
 
 def anisotropic_kernels(positions, phase, *, support_radius: float, particle_diameter: float | None = None,
-                        neighbours: str = "same_phase", lambda_: float = 0.9, k_r: float = 4.0,
-                        k_s: float | None = None, k_n: float = 0.5, n_eps: int = 25) -> AnisotropicKernels:
+                        neighbours: str = "same_phase", lambda_: float = ExtractParams.lambda_,
+                        k_r: float = ExtractParams.k_r, k_s: float | None = ExtractParams.k_s,
+                        k_n: float = ExtractParams.k_n, n_eps: int = ExtractParams.n_eps) -> AnisotropicKernels:
     """Smoothed centres and kernel matrices G of every particle (Eqs. 24 to 32; 33 to 36).
 
     Parameters
@@ -305,7 +307,7 @@ def _smoothed_centres(beg, end, xs, cell_start, origin, inv_cell, dims, reach, l
         centres[i, 2] = xs[i, 2] + lam * (m2 / sw)
 
 
-def smoothed_centres(positions, *, support_radius: float, lambda_: float = 0.9) -> np.ndarray:
+def smoothed_centres(positions, *, support_radius: float, lambda_: float = ExtractParams.lambda_) -> np.ndarray:
     """Smoothed centres xbar_i = (1 - lambda) x_i + lambda xw_i over every particle (Eqs. 24, 27).
 
     The centres of :func:`anisotropic_kernels` with ``neighbours="all_phases"``, without its
