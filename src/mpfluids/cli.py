@@ -78,21 +78,20 @@ def _extraction_dir(meshes, *, particles=None, frame=None):
     return frame_as_extraction_dir(d, number, names or found[number]), number
 
 
-def _cmd_measure(args) -> int:
+def _check_measure(args) -> None:
+    """The flags alone: ``args.params`` from them (ValueError naming the flag's key and range)."""
     from .metrics.params import MeasureParams
 
-    try:  # before the readers are imported: a bad value is refused at once
-        params = MeasureParams.from_args(args, where="mpfluids measure")
-    except ValueError as exc:
-        print(f"mpfluids measure: error: {exc}", file=sys.stderr)
-        return 2
+    args.params = MeasureParams.from_args(args)
 
+
+def _cmd_measure(args) -> int:
     from .io.frame import ParticleFileError
 
     try:
         view, frame = _extraction_dir(args.meshes, particles=args.particles, frame=args.frame)
         with view as d:
-            return _measure_dir(args, d, frame, params)
+            return _measure_dir(args, d, frame, args.params)
     except (OSError, ParticleFileError, ValueError) as exc:
         print(f"mpfluids measure: error: {exc}", file=sys.stderr)
         return 2
@@ -155,25 +154,20 @@ def _cmd_render(args) -> int:
     return 0
 
 
-def _cmd_extract(args) -> int:
+def _check_extract(args) -> None:
+    """The flags alone: exclusive pairs, and ``args.params`` from them (ValueError naming what is wrong)."""
     from .surface.params import ExtractParams
 
-    def fail(msg) -> int:
-        print(f"mpfluids extract: error: {msg}", file=sys.stderr)
-        return 2
-
-    # The flags are checked before the readers and the kernels are imported: a bad value is refused at once.
     if args.frame is not None and args.frames is not None:
-        return fail("give --frame K or --frames A:B[:S], not both")
+        raise ValueError("give --frame K or --frames A:B[:S], not both")
     if args.particle_radius is not None and args.particle_diameter is not None:
-        return fail("give --particle-radius or --particle-diameter, not both")
+        raise ValueError("give --particle-radius or --particle-diameter, not both")
     if args.support_radius is not None and args.smoothing_length is not None:
-        return fail("give --support-radius or --smoothing-length, not both")
-    try:
-        params = ExtractParams.from_args(args, where="mpfluids extract")
-    except ValueError as exc:
-        return fail(exc)
+        raise ValueError("give --support-radius or --smoothing-length, not both")
+    args.params = ExtractParams.from_args(args)
 
+
+def _cmd_extract(args) -> int:
     import warnings
 
     from .io.frame import ParticleFileError
@@ -181,6 +175,11 @@ def _cmd_extract(args) -> int:
     from .io.usd import usd_available
     from .pipeline.sequence import H5PartFrames, extract_sequence, open_frames
 
+    def fail(msg) -> int:
+        print(f"mpfluids extract: error: {msg}", file=sys.stderr)
+        return 2
+
+    params = args.params
     if args.usd is not None and not usd_available():
         return fail("--usd needs usd-core (pip install 'mpfluids[usd]')")
     try:
@@ -292,7 +291,7 @@ def _add_extract(sub):
                      help="also write OUT/fields_<frame:04d>.npz (the per-phase implicit functions on the grid)")
     out.add_argument("--quiet", action="store_true", help="no progress bar")
     ExtractParams.add_arguments(p, title="extraction parameters (ExtractParams)")
-    p.set_defaults(func=_cmd_extract)
+    p.set_defaults(func=_cmd_extract, check=_check_extract)
     return p
 
 
@@ -339,7 +338,7 @@ def _add_measure(sub):
                         "an `mpfluids extract` output)")
     m.add_argument("--scene", help="name stored in the JSON (default: the file's stem)")
     MeasureParams.add_arguments(m, title="measure parameters (MeasureParams)")
-    m.set_defaults(func=_cmd_measure)
+    m.set_defaults(func=_cmd_measure, check=_check_measure)
     return m
 
 
@@ -382,8 +381,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     ----------
     command : str, optional
         Build only this sub-command's options (the others are listed with their help, and
-        parse no option): building the ``extract`` and ``measure`` options imports their
-        libraries, which another command need not wait for; "" builds none. Default: all.
+        parse no option); "" builds none. Default: all. The options come from the parameter
+        specs, so no command's parser imports the numerics.
     """
     p = argparse.ArgumentParser(prog="mpfluids", description=__doc__)
     p.add_argument("--version", action=_VersionAction, help="show the version and exit")
@@ -405,10 +404,16 @@ def main(argv=None, *, own_process: bool = False) -> int:
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     # The command is the first word that is not an option (the top level has only flags).
-    # Without one (``mpfluids --help``, a misspelt command) no sub-command's options are
-    # built: those import the libraries (0.35 s of numpy, numba and the pipeline).
+    # Only its options are built (from the parameter specs: no numerics are imported).
     command = next((a for a in argv if not a.startswith("-")), None)
     args = build_parser(command if command in _BUILDERS else "").parse_args(argv)
+    check = getattr(args, "check", None)
+    if check is not None:  # flags that parse but are refused: answered before any kernel is set up
+        try:
+            check(args)
+        except ValueError as exc:
+            print(f"mpfluids {args.command}: error: {exc}", file=sys.stderr)
+            return 2
     if own_process and args.command in _KERNEL_COMMANDS:
         from .parallel import start_numba_target
 

@@ -122,13 +122,13 @@ class Spec:
                 "int": f"integer {bounds}" if bounds else "integer", "float": bounds or "any number"}[self.kind]
         return text + (", or null (default)" if with_null and self.optional else "")
 
-    def allowed_text(self) -> str:
+    def allowed_text(self, *, with_null: bool = True) -> str:
         """The allowed values as errors state them: the range, the kind and the unit."""
         bounds = self.bounds_text()
         text = {"int": "an integer", "float": "a finite number"}.get(self.kind)
         text = self.range_text(with_null=False) if text is None else text + (f" {bounds}" if bounds else "")
         unit = f" [{self.unit}]" if self.unit not in ("", "1") else ""
-        return text + unit + (", or null (default)" if self.optional else "")
+        return text + unit + (", or null (default)" if with_null and self.optional else "")
 
     def check(self, value, *, where: str):
         """``value`` if allowed, converted to the kind (float, int, tuple of int).
@@ -144,6 +144,14 @@ class Spec:
         if out is None or not self._in_range(out):
             raise ValueError(f"{where}: {self.name} = {value!r}: allowed {self.allowed_text()}")
         return out
+
+    def check_flag(self, value):
+        """:meth:`check` of a command-line value; the error names the flag: ``"--iso 1.0: allowed ..."``."""
+        try:
+            return self.check(value, where="")
+        except ValueError:
+            shown = ",".join(map(str, value)) if self.kind == "indices" else value
+            raise ValueError(f"{self.flag} {shown}: allowed {self.allowed_text(with_null=False)}") from None
 
     def _in_range(self, x) -> bool:
         if self.kind not in ("int", "float"):
@@ -297,10 +305,16 @@ class Params:
                                    help=s.help_text())
 
     @classmethod
-    def from_args(cls, args: argparse.Namespace, *, where: str):
-        """The parameters from parsed flags (:meth:`add_arguments`); range errors name ``where`` and the key."""
-        return cls.from_mapping({name: getattr(args, name) for name in cls.specs()
-                                 if getattr(args, name, None) is not None}, where=where)
+    def from_args(cls, args: argparse.Namespace):
+        """The parameters from parsed flags (:meth:`add_arguments`; those not given keep their defaults).
+
+        Raises
+        ------
+        ValueError
+            Naming the flag, its value and the allowed range (``"--iso 1.0: allowed ..."``).
+        """
+        return cls(**{name: s.check_flag(getattr(args, name)) for name, s in cls.specs().items()
+                      if getattr(args, name, None) is not None})
 
     def replace(self, **changes):
         """A copy with some fields changed, checked like :meth:`from_mapping`."""

@@ -126,5 +126,5 @@ def test_help_and_argument_errors_import_no_numerics():
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "[]", r.stdout
     assert "invalid choice: 'extrakt'" in r.stderr
-    assert "mpfluids extract: iso = 1.0: allowed a finite number >= 0 and < 1" in r.stderr
-    assert "mpfluids measure: subsamples = 0: allowed an integer >= 1 and <= 16" in r.stderr
+    assert "mpfluids extract: error: --iso 1.0: allowed a finite number >= 0 and < 1\n" in r.stderr
+    assert "mpfluids measure: error: --subsamples 0: allowed an integer >= 1 and <= 16 [points per axis]\n" in r.stderr
