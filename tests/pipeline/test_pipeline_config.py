@@ -120,5 +120,12 @@ def test_schema_method_enum_matches_the_registry():
     from mpfluids.surface import METHODS
 
     schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
-    assert sorted(schema["properties"]["methods"]["items"]["enum"]) == sorted(METHODS)
-    assert sorted(schema["properties"]["extract"]["properties"]) == sorted(METHODS)
+    props = schema["properties"]
+    figure = props["scenes"]["additionalProperties"]["properties"]["figure"]["properties"]
+    # Every place the schema names the methods, in the registry's order.
+    assert props["methods"]["items"]["enum"] == list(METHODS)
+    assert figure["methods"]["items"]["enum"] == list(METHODS)
+    assert list(props["extract"]["properties"]) == list(METHODS)
+    # The parameters' keys and ranges are the specs' own (checked by Plan, not restated in the schema).
+    assert props["extract"]["properties"]["partition"] == {"type": "object"} and props["measure"]["type"] == "object"
+    assert "minimum" not in str(props["extract"]) + str(props["measure"])
