@@ -10,8 +10,8 @@
 Every method has one protocol: its module's ``extract(positions, phase, rest_density, p, *,
 compute_meshes)`` takes the checked particles and the resolved parameters ``p`` (every
 :class:`~mpfluids.surface.params.ExtractParams` value, defaults resolved) and returns a
-:class:`~mpfluids.surface.result.SurfaceResult`; :data:`mpfluids.surface.METHODS` registers
-them. The three kernel methods share :func:`.kernel_fields.extract_with` and differ in two
+:class:`~mpfluids.surface.result.SurfaceResult`; :data:`mpfluids.surface.METHODS` names
+them and :data:`mpfluids.surface.extract.EXTRACTORS` holds their code. The three kernel methods share :func:`.kernel_fields.extract_with` and differ in two
 steps: ``kernels(positions, phase, p)`` (the kernel data of :mod:`mpfluids.surface.splat`)
 and ``fields(grid, phase, kernels, volumes, n_phases, p, stats)`` (one implicit function per
 phase, positive inside), which is :func:`.mueller2003.fields` for both per-phase methods
