@@ -91,7 +91,8 @@ from ....neighbours import nearest_points
 from ....parallel import for_chunks
 from .morphology import label_regions
 from .relabel import fields_through, relabelled, swept_samples
-from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
+from .multilabel import (KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_contour, multilabel_triangles,
+                         stack_fields, weld)
 from .smoothing import phase_pieces, region_volumes, smooth_partition
 
 __all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
@@ -473,12 +474,14 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         stats["relabelled"], stats["relabelled_first_time"] = [], []
         ever_changed = np.zeros(0, dtype=np.int64)
         settled = False
+        contour, changed = None, None
         volume_floor = VOLUME_FLOOR * float(particle_diameter) ** 3
         for r in range(rounds + 1):
             t = time.perf_counter()
-            keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
-            vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
-            del keys, coords
+            # After a relabel round only the blocks holding a changed sample are contoured again.
+            contour = multilabel_contour(phi, iso=float(iso), previous=contour, changed=changed)
+            pairs = contour.pairs
+            vertices, faces, vertex_keys = weld(contour.keys, contour.coords, return_keys=True)
             timings["marching"] = timings.get("marching", 0.0) + time.perf_counter() - t
             t = time.perf_counter()
             if r:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from ....parallel import GRAIN_ELEMENTS, for_chunks
 from .morphology import dilate_box
 
-__all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "stack_fields", "weld", "edge_samples",
+__all__ = ["PATTERN_TRIANGLES", "KUHN_CONNECTIVITY", "multilabel_triangles", "multilabel_contour", "Contour", "stack_fields", "weld", "edge_samples",
            "edge_geometry",
            "GridConstraints", "grid_constraints"]
 
@@ -242,12 +242,15 @@ def _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb):
 
 
 @nb.njit(cache=True, nogil=True)
-def _mt(lo_t, hi_t, index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_lo, edge_hi,
+def _mt(lo_t, hi_t, todo, index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_lo, edge_hi,
         edge_code, face_code, face_base, face_edges, pat_ntri, pat_tri, pat_side, count_only, tri_off, counts,
         keys, coords, pairs):
+    """Triangles of the blocks vis[todo[u]], u in [lo_t, hi_t): their number (counts[t], with
+    ``count_only``), else written at tri_off[t] (block t of vis, whatever blocks are left out)."""
     n_ph = index.shape[0]
     air = n_ph
-    for t in range(lo_t, hi_t):  # blocks [lo_t, hi_t) of vis (for_chunks)
+    for u in range(lo_t, hi_t):  # of todo.shape[0], in chunks (for_chunks)
+        t = todo[u]
         if not count_only and tri_off[t + 1] == tri_off[t]:
             continue
         vals = np.empty((n_ph, B + 1, B + 1, B + 1), dtype=np.float32)
@@ -369,6 +372,127 @@ def stack_fields(fields):
     return index, fill, data
 
 
+@nb.njit(cache=True, nogil=True)
+def _copy_blocks(beg, end, keep, old_off, new_off, old_keys, old_coords, old_pairs, keys, coords, pairs):
+    """The triangles of blocks keep[u], u in [beg, end), from a previous contour's arrays (at
+    old_off[t]) to the new ones (at new_off[t])."""
+    for u in range(beg, end):  # of keep.shape[0], in chunks (for_chunks)
+        t = keep[u]
+        a = old_off[t]
+        b = new_off[t]
+        for q in range(old_off[t + 1] - a):
+            for r in range(3):
+                keys[b + q, r] = old_keys[a + q, r]
+                for x in range(3):
+                    coords[b + q, r, x] = old_coords[a + q, r, x]
+            pairs[b + q, 0] = old_pairs[a + q, 0]
+            pairs[b + q, 1] = old_pairs[a + q, 1]
+
+
+@dataclass
+class Contour:
+    """A multi-label contour and the blocks it came from (:func:`multilabel_contour`).
+
+    Attributes
+    ----------
+    keys : ndarray int64, shape (T, 3); coords : ndarray float64, shape (T, 3, 3) [m];
+    pairs : ndarray int64, shape (T, 2)
+        As :func:`multilabel_triangles` returns them.
+    vis : ndarray int64, shape (n_blocks, 3)
+        The blocks visited, in the order their triangles follow each other.
+    tri_off : ndarray int64, shape (n_blocks + 1,)
+        Block t's triangles are rows tri_off[t]:tri_off[t + 1].
+    iso : float
+    """
+
+    keys: np.ndarray
+    coords: np.ndarray
+    pairs: np.ndarray
+    vis: np.ndarray
+    tri_off: np.ndarray
+    iso: float
+
+
+def _touched_blocks(samples, shape, B, vis):
+    """Indices (into vis, ascending) of the blocks whose (B + 1)^3 samples hold one of ``samples``:
+    a sample at the start of a block along an axis is also the last sample of the block before."""
+    nbs = tuple((int(n) + B - 1) // B for n in shape)
+    mark = np.zeros(nbs, dtype=bool)
+    if samples.size:
+        ijk = np.stack(np.unravel_index(np.asarray(samples, dtype=np.int64), tuple(int(n) for n in shape)), axis=1)
+        blk = ijk // B
+        # Per axis the block of the sample and, where it starts its block, the block before.
+        for corner in range(8):
+            q = blk.copy()
+            for ax in range(3):
+                if (corner >> ax) & 1:
+                    q[:, ax] -= (ijk[:, ax] % B == 0).astype(np.int64)
+            ok = (q >= 0).all(axis=1)
+            mark[tuple(q[ok].T)] = True
+    return np.flatnonzero(mark[tuple(vis.T)])
+
+
+def multilabel_contour(fields, *, iso: float, previous: Contour | None = None, changed=None) -> Contour:
+    """:func:`multilabel_triangles` with the blocks they came from; optionally an update of a previous contour.
+
+    Parameters
+    ----------
+    fields, iso
+        As for :func:`multilabel_triangles`.
+    previous : Contour, optional
+        The contour of fields that differ from ``fields`` only at the samples ``changed``
+        (same grid, block size and stored blocks: what
+        :func:`~mpfluids.surface.methods.partition.relabel.relabelled` makes). Only the blocks
+        holding a changed sample are contoured again; the others' triangles are copied (a
+        block's triangles depend only on its samples). The result is the same, bit for bit,
+        as contouring ``fields`` from scratch: the relabel rounds change 0.2-2% of the
+        surface's samples, which lie in 20-90% of its blocks.
+    changed : ndarray int64, optional
+        Flat (C-order) indices of the samples whose value changed in any phase.
+
+    Returns
+    -------
+    Contour
+    """
+    if len(fields) == 0:
+        raise ValueError("at least one phase field is needed")
+    grid = fields[0].grid
+    B = fields[0].block
+    n0, n1, n2 = grid.shape
+    index, fill, data = stack_fields(fields)
+    stored = (index >= 0).any(axis=0)
+    # A cell block uses the samples of blocks c and c + 1 per axis; visit every block next to
+    # a stored one (both sides: a label combines several phases' band decisions).
+    vis_mask = dilate_box(stored)
+    vis = np.argwhere(vis_mask).astype(np.int64)
+    nvis = vis.shape[0]
+    reuse = (previous is not None and changed is not None and previous.iso == float(iso)
+             and np.array_equal(previous.vis, vis))
+    todo = _touched_blocks(np.asarray(changed), grid.shape, B, vis) if reuse else np.arange(nvis, dtype=np.int64)
+    tri_off = np.zeros(nvis + 1, dtype=np.int64)
+    counts = np.diff(previous.tri_off) if reuse else np.zeros(nvis, dtype=np.int64)
+    dummy_k = np.zeros((0, 3), dtype=np.int64)
+    dummy_c = np.zeros((0, 3, 3))
+    dummy_p = np.zeros((0, 2), dtype=np.int64)
+    args = (index, fill, data, B, n0, n1, n2, vis, float(iso), grid.origin, float(grid.spacing), _TET_CORNER,
+            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, *_pattern_tables())
+    for_chunks(_mt, len(todo), todo, *args, True, tri_off, counts, dummy_k, dummy_c, dummy_p)
+    np.cumsum(counts, out=tri_off[1:])
+    T = int(tri_off[-1])
+    keys = np.empty((T, 3), dtype=np.int64)
+    coords = np.empty((T, 3, 3))
+    pairs = np.empty((T, 2), dtype=np.int64)
+    if T:
+        for_chunks(_mt, len(todo), todo, *args, False, tri_off, counts, keys, coords, pairs)
+        if reuse:
+            keep = np.ones(nvis, dtype=bool)
+            keep[todo] = False
+            keep = np.flatnonzero(keep)
+            for_chunks(_copy_blocks, len(keep), keep, previous.tri_off, tri_off, previous.keys, previous.coords,
+                       previous.pairs, keys, coords, pairs)
+    return Contour(keys, coords, pairs, vis, tri_off, float(iso))
+
+
 def multilabel_triangles(fields, *, iso: float):
     """Interface triangles of the partition of the grid by the largest of per-phase fields.
 
@@ -388,34 +512,8 @@ def multilabel_triangles(fields, *, iso: float):
     pairs : ndarray int64, shape (T, 2)
         Labels (a, b) each triangle separates (air = n_phases), its normal pointing from a to b.
     """
-    if len(fields) == 0:
-        raise ValueError("at least one phase field is needed")
-    grid = fields[0].grid
-    B = fields[0].block
-    n0, n1, n2 = grid.shape
-    index, fill, data = stack_fields(fields)
-    stored = (index >= 0).any(axis=0)
-    # A cell block uses the samples of blocks c and c + 1 per axis; visit every block next to
-    # a stored one (both sides: a label combines several phases' band decisions).
-    vis_mask = dilate_box(stored)
-    vis = np.argwhere(vis_mask).astype(np.int64)
-    nvis = vis.shape[0]
-    counts = np.zeros(nvis, dtype=np.int64)
-    tri_off = np.zeros(nvis + 1, dtype=np.int64)
-    dummy_k = np.zeros((0, 3), dtype=np.int64)
-    dummy_c = np.zeros((0, 3, 3))
-    dummy_p = np.zeros((0, 2), dtype=np.int64)
-    args = (index, fill, data, B, n0, n1, n2, vis, float(iso), grid.origin, float(grid.spacing), _TET_CORNER,
-            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, *_pattern_tables())
-    for_chunks(_mt, len(vis), *args, True, tri_off, counts, dummy_k, dummy_c, dummy_p)
-    np.cumsum(counts, out=tri_off[1:])
-    T = int(tri_off[-1])
-    keys = np.empty((T, 3), dtype=np.int64)
-    coords = np.empty((T, 3, 3))
-    pairs = np.empty((T, 2), dtype=np.int64)
-    if T:
-        for_chunks(_mt, len(vis), *args, False, tri_off, counts, keys, coords, pairs)
-    return keys, coords, pairs
+    c = multilabel_contour(fields, iso=iso)
+    return c.keys, c.coords, c.pairs
 
 
 @nb.njit(cache=True, inline="always")
@@ -481,6 +579,93 @@ def _weld_vertices(beg, end, first, coords, vertices):
             vertices[v, c] = coords[first[v], c]
 
 
+#: log2 of the keys per run of :func:`_chunked_unique`'s bit map: 2^8 = the 32 codes of 8 consecutive
+#: samples (runs of 2^11 left the map 16 times sparser and its look-ups 3-4 times slower at 256k particles).
+_CHUNK_BITS = 8
+
+
+@nb.njit(cache=True, inline="always")
+def _popcount(w):
+    """Set bits of a uint64 (SWAR; LLVM emits the popcnt instruction)."""
+    w = w - ((w >> np.uint64(1)) & np.uint64(0x5555555555555555))
+    w = (w & np.uint64(0x3333333333333333)) + ((w >> np.uint64(2)) & np.uint64(0x3333333333333333))
+    w = (w + (w >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+    return np.int64((w * np.uint64(0x0101010101010101)) >> np.uint64(56))
+
+
+@nb.njit(cache=True, nogil=True)
+def _mark_chunks(beg, end, flat, used):
+    for i in range(beg, end):  # of flat.shape[0], in chunks (for_chunks)
+        # (Every thread writes the same value: the marks do not depend on the chunks.)
+        used[flat[i] >> _CHUNK_BITS] = 1
+
+
+@nb.njit(cache=True)
+def _set_bits(flat, chunk_id, bitmap):
+    """Bit (key mod 2^_CHUNK_BITS) of run chunk_id[key >> _CHUNK_BITS]'s words, for every key (serial:
+    threads would share words)."""
+    for i in range(flat.shape[0]):
+        key = flat[i]
+        bit = chunk_id[key >> _CHUNK_BITS] * (1 << _CHUNK_BITS) + (key & ((1 << _CHUNK_BITS) - 1))
+        bitmap[bit >> 6] |= np.uint64(1) << np.uint64(bit & 63)
+
+
+@nb.njit(cache=True, inline="always")
+def _key_rank(key, chunk_id, bitmap, wstart):
+    bit = chunk_id[key >> _CHUNK_BITS] * (1 << _CHUNK_BITS) + (key & ((1 << _CHUNK_BITS) - 1))
+    w = bit >> 6
+    below = (np.uint64(1) << np.uint64(bit & 63)) - np.uint64(1)
+    return wstart[w] + _popcount(bitmap[w] & below)
+
+
+@nb.njit(cache=True, nogil=True)
+def _key_ranks(beg, end, flat, chunk_id, bitmap, wstart, inv):
+    for i in range(beg, end):  # of flat.shape[0], in chunks (for_chunks)
+        inv[i] = _key_rank(flat[i], chunk_id, bitmap, wstart)
+
+
+@nb.njit(cache=True)
+def _word_starts(bitmap, wstart):
+    """wstart[w] = set bits in the words before w; returns the total."""
+    n = 0
+    for w in range(bitmap.shape[0]):
+        wstart[w] = n
+        n += _popcount(bitmap[w])
+    return n
+
+
+@nb.njit(cache=True)
+def _first_of(inv, m):
+    """The first index i of every value of inv (in [0, m), all taken)."""
+    first = np.full(m, -1, dtype=np.int64)
+    for i in range(inv.shape[0]):
+        if first[inv[i]] < 0:
+            first[inv[i]] = i
+    return first
+
+
+def _chunked_unique(flat, coords):
+    """:func:`_unique_keys` for keys >= 0 of a key range at most a few times their count (a grid's
+    samples times 32): a bit map of the distinct keys, kept only for the runs of 2^_CHUNK_BITS keys
+    that hold one (a mark per run, in key order), whose prefix counts of set bits are every key's
+    rank among the distinct ones, in ascending order: no hash table and no sort."""
+    n = flat.shape[0]
+    used = np.zeros((int(flat.max()) >> _CHUNK_BITS) + 1, dtype=np.uint8)
+    for_chunks(_mark_chunks, n, flat, used, grain=GRAIN_ELEMENTS)
+    chunk_id = np.cumsum(used, dtype=np.int64) - 1
+    n_chunks = int(chunk_id[-1]) + 1
+    bitmap = np.zeros(n_chunks << (_CHUNK_BITS - 6), dtype=np.uint64)
+    _set_bits(flat, chunk_id, bitmap)
+    wstart = np.empty(bitmap.shape[0], dtype=np.int64)
+    m = _word_starts(bitmap, wstart)
+    inv = np.empty(n, dtype=np.int64)
+    for_chunks(_key_ranks, n, flat, chunk_id, bitmap, wstart, inv, grain=GRAIN_ELEMENTS)
+    first = _first_of(inv, m)
+    vertices = np.empty((m, 3))
+    for_chunks(_weld_vertices, m, first, coords, vertices, grain=GRAIN_ELEMENTS)
+    return flat[first], vertices, inv
+
+
 def _unique_keys(flat, coords):
     """np.unique(flat, return_index=True, return_inverse=True) and the vertices at the first
     occurrences: hash tables in flat order (one per thread), then a sort of the distinct keys only."""
@@ -528,7 +713,12 @@ def weld(keys, coords, *, return_keys: bool = False):
     if flat.size == 0:
         empty = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
         return empty + (np.zeros(0, dtype=np.int64),) if return_keys else empty
-    uniq, vertices, inv = _unique_keys(flat, np.ascontiguousarray(coords, dtype=np.float64).reshape(-1, 3))
+    coords = np.ascontiguousarray(coords, dtype=np.float64).reshape(-1, 3)
+    if flat.min() >= 0 and int(flat.max()) >> _CHUNK_BITS <= 4 * flat.size:
+        # A contour's keys (a grid's samples times 32): the bit map is a few bytes per key.
+        uniq, vertices, inv = _chunked_unique(flat, coords)
+    else:
+        uniq, vertices, inv = _unique_keys(flat, coords)
     out = vertices, inv.reshape(-1, 3)
     return out + (uniq,) if return_keys else out
 
