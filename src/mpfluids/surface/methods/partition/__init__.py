@@ -195,7 +195,14 @@ def _first_occurrences(values, n_values):
     return distinct, first[distinct]
 
 
-def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase):
+def nearest_samples(grid, positions):
+    """Flat (C-order) index of every position's nearest grid sample (clipped to the grid), int64 shape (n,)."""
+    nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
+                      np.asarray(grid.shape) - 1)
+    return np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
+
+
+def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase, nearest=None):
     """Merge the closed shells of every phase's mesh into the connected volumes they bound.
 
     A phase's piece of fluid is bounded by one shell, or by several: a pool holding a drop of
@@ -214,6 +221,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     vertex_shell : ndarray int64, shape (n_phases, m)
     positions : ndarray float64, shape (n, 3) [m]
     phase : ndarray int, shape (n,)
+    nearest : ndarray int64, shape (n,), optional
+        :func:`nearest_samples` of the positions (the relabel rounds compute it once).
 
     Returns
     -------
@@ -227,9 +236,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     shell_piece = np.arange(n_shells)
     particle_piece = np.full(positions.shape[0], -1, dtype=np.int64)
     grid = fields[0].grid
-    nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
-                      np.asarray(grid.shape) - 1)
-    nearest = np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
+    if nearest is None:
+        nearest = nearest_samples(grid, positions)
     offset = 0
     for k, f in enumerate(fields):
         mine = np.nonzero(shell_phase == k)[0]
@@ -475,6 +483,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         ever_changed = np.zeros(0, dtype=np.int64)
         settled = False
         contour, changed = None, None
+        nearest = nearest_samples(grid, x)
         volume_floor = VOLUME_FLOOR * float(particle_diameter) ** 3
         for r in range(rounds + 1):
             t = time.perf_counter()
@@ -487,7 +496,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             if r:
                 fields = _psi_fields(phi, float(iso))
             regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
-                fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph)
+                fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph, nearest)
             target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
                                    float(particle_diameter) ** 3)
             # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.

@@ -579,7 +579,7 @@ def _weld_vertices(beg, end, first, coords, vertices):
             vertices[v, c] = coords[first[v], c]
 
 
-#: log2 of the keys per run of :func:`_chunked_unique`'s bit map: 2^8 = the 32 codes of 8 consecutive
+#: log2 of the keys per run of :func:`sorted_ranks`'s bit map: 2^8 = the 32 codes of 8 consecutive
 #: samples (runs of 2^11 left the map 16 times sparser and its look-ups 3-4 times slower at 256k particles).
 _CHUNK_BITS = 8
 
@@ -644,12 +644,24 @@ def _first_of(inv, m):
     return first
 
 
-def _chunked_unique(flat, coords):
-    """:func:`_unique_keys` for keys >= 0 of a key range at most a few times their count (a grid's
-    samples times 32): a bit map of the distinct keys, kept only for the runs of 2^_CHUNK_BITS keys
-    that hold one (a mark per run, in key order), whose prefix counts of set bits are every key's
-    rank among the distinct ones, in ascending order: no hash table and no sort."""
+def sorted_ranks(flat):
+    """np.unique(flat, return_index=True, return_inverse=True) without its sort, for int64 values
+    >= 0 spanning at most a few times their count (a grid's samples, or keys: samples times 32).
+
+    A bit map of the distinct values, kept only for the runs of 2^_CHUNK_BITS values that hold
+    one (a mark per run, in value order), whose prefix counts of set bits are every value's rank
+    among the distinct ones, in ascending order: no hash table and no sort.
+
+    Returns
+    -------
+    first : ndarray int64, shape (m,)
+        Index of the first occurrence of every distinct value, in ascending order of the values.
+    inv : ndarray int64, shape (n,)
+        The rank of every value (flat = flat[first][inv]).
+    """
     n = flat.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     used = np.zeros((int(flat.max()) >> _CHUNK_BITS) + 1, dtype=np.uint8)
     for_chunks(_mark_chunks, n, flat, used, grain=GRAIN_ELEMENTS)
     chunk_id = np.cumsum(used, dtype=np.int64) - 1
@@ -660,9 +672,19 @@ def _chunked_unique(flat, coords):
     m = _word_starts(bitmap, wstart)
     inv = np.empty(n, dtype=np.int64)
     for_chunks(_key_ranks, n, flat, chunk_id, bitmap, wstart, inv, grain=GRAIN_ELEMENTS)
-    first = _first_of(inv, m)
-    vertices = np.empty((m, 3))
-    for_chunks(_weld_vertices, m, first, coords, vertices, grain=GRAIN_ELEMENTS)
+    return _first_of(inv, m), inv
+
+
+def ranks_apply(flat) -> bool:
+    """Whether :func:`sorted_ranks` takes ``flat`` (int64, >= 0, its range at most 4 times its count in runs)."""
+    return flat.size > 0 and int(flat.min()) >= 0 and int(flat.max()) >> _CHUNK_BITS <= 4 * flat.size
+
+
+def _chunked_unique(flat, coords):
+    """:func:`_unique_keys` by :func:`sorted_ranks` (a contour's keys)."""
+    first, inv = sorted_ranks(flat)
+    vertices = np.empty((first.shape[0], 3))
+    for_chunks(_weld_vertices, first.shape[0], first, coords, vertices, grain=GRAIN_ELEMENTS)
     return flat[first], vertices, inv
 
 
@@ -714,7 +736,7 @@ def weld(keys, coords, *, return_keys: bool = False):
         empty = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64))
         return empty + (np.zeros(0, dtype=np.int64),) if return_keys else empty
     coords = np.ascontiguousarray(coords, dtype=np.float64).reshape(-1, 3)
-    if flat.min() >= 0 and int(flat.max()) >> _CHUNK_BITS <= 4 * flat.size:
+    if ranks_apply(flat):
         # A contour's keys (a grid's samples times 32): the bit map is a few bytes per key.
         uniq, vertices, inv = _chunked_unique(flat, coords)
     else:

@@ -17,10 +17,12 @@ next to it, where the next smoothing takes them.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from ...sparse import SparseField
-from .multilabel import edge_geometry
+from ....parallel import GRAIN_ELEMENTS, for_chunks
+from .multilabel import edge_geometry, ranks_apply, sorted_ranks
 
 __all__ = ["sample_values", "sample_labels", "swept_samples", "relabelled", "fields_through"]
 
@@ -66,6 +68,34 @@ def sample_labels(values, iso: float):
     return np.where(values.sum(axis=0) < iso, values.shape[0], np.argmax(values, axis=0))
 
 
+@nb.njit(cache=True, nogil=True)
+def _past_ends(beg, end, lo, x, start, edge, side):
+    """side[v] = -1 where edge point v's position x[v] lies before its edge's start (edge parameter
+    t < 0), 1 beyond its end (t > 1), else 0 (and for face and tet points, lo = -1)."""
+    for v in range(beg, end):  # of lo.shape[0], in chunks (for_chunks)
+        side[v] = 0
+        if lo[v] < 0:
+            continue
+        # (t as einsum("ij,ij->i") sums: the products left to right.)
+        num = (x[v, 0] - start[v, 0]) * edge[v, 0] + (x[v, 1] - start[v, 1]) * edge[v, 1] + (
+            x[v, 2] - start[v, 2]) * edge[v, 2]
+        t = num / (edge[v, 0] * edge[v, 0] + edge[v, 1] * edge[v, 1] + edge[v, 2] * edge[v, 2])
+        if t < 0.0:
+            side[v] = -1
+        elif t > 1.0:
+            side[v] = 1
+
+
+@nb.njit(cache=True)
+def _min_by_rank(inv, values, m):
+    """np.minimum.at(full(m, inf), inv, values) (a minimum does not depend on the order)."""
+    out = np.full(m, np.inf)
+    for i in range(inv.shape[0]):
+        if values[i] < out[inv[i]]:
+            out[inv[i]] = values[i]
+    return out
+
+
 def swept_samples(phi, iso: float, vertex_keys, smoothed, grid):
     """The samples the smoothed surface has moved past, and the label of the side they are now on.
 
@@ -88,11 +118,10 @@ def swept_samples(phi, iso: float, vertex_keys, smoothed, grid):
         a new label where all its proposals agree.
     """
     lo, hi, start, edge = edge_geometry(vertex_keys, grid)
-    on = np.flatnonzero(lo >= 0)
-    lo, hi, start, edge = lo[on], hi[on], start[on], edge[on]
-    t = np.einsum("ij,ij->i", np.asarray(smoothed, dtype=np.float64)[on] - start, edge) / np.einsum(
-        "ij,ij->i", edge, edge)
-    past_lo, past_hi = t < 0.0, t > 1.0
+    side = np.empty(lo.shape[0], dtype=np.int8)
+    for_chunks(_past_ends, len(lo), lo, np.ascontiguousarray(smoothed, dtype=np.float64), start, edge, side,
+               grain=GRAIN_ELEMENTS)
+    past_lo, past_hi = side < 0, side > 0
     proposed = np.concatenate([lo[past_lo], hi[past_hi]])
     if proposed.size == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
@@ -181,9 +210,17 @@ def fields_through(fields, vertices, vertex_keys, grid) -> list:
         return fields
     length = np.linalg.norm(edge[on], axis=1)
     t = np.einsum("ij,ij->i", np.asarray(vertices, dtype=np.float64)[on] - start[on], edge[on]) / length**2
-    samples, inv = np.unique(np.concatenate([lo[on], hi[on]]), return_inverse=True)
-    dist = np.full(samples.size, np.inf)
-    np.minimum.at(dist, inv, np.concatenate([t * length, (1.0 - t) * length]))
+    ends = np.concatenate([lo[on], hi[on]])
+    along = np.concatenate([t * length, (1.0 - t) * length])
+    if ranks_apply(ends):
+        # np.unique's sorted samples and inverse without its sort (the samples of a grid).
+        first, inv = sorted_ranks(ends)
+        samples = ends[first]
+        dist = _min_by_rank(inv, along, samples.size)
+    else:
+        samples, inv = np.unique(ends, return_inverse=True)
+        dist = np.full(samples.size, np.inf)
+        np.minimum.at(dist, inv, along)
     values, rows = sample_values(fields, samples)
     n_ph = len(fields)
     label = np.where((values > 0).any(axis=0), np.argmax(values, axis=0), n_ph)

@@ -135,11 +135,12 @@ def _ring(beg, end, faces, masks, vstart, tris, buf, ncount):
     for v in range(beg, end):  # of vstart.shape[0] - 1, in chunks (for_chunks)
         a = 2 * vstart[v]
         k = 0
+        mv = masks[v]
         for q in range(vstart[v], vstart[v + 1]):
             t = tris[q]
             for r in range(3):
                 u = faces[t, r]
-                if u == v or (masks[u] & masks[v]) != masks[v]:
+                if u == v or (masks[u] & mv) != mv:
                     continue
                 dup = False
                 for z in range(a, a + k):
@@ -242,7 +243,8 @@ def _measures(x, faces, out=None):
 def _incidences(faces, n):
     """The CSR of the triangles around every vertex (:func:`_incidence`)."""
     vstart = np.zeros(n + 1, dtype=np.int64)
-    tris = np.empty(3 * faces.shape[0], dtype=np.int64)
+    # (int32 where the triangle ids fit: the ring and offset passes read half the memory.)
+    tris = np.empty(3 * faces.shape[0], dtype=np.int32 if faces.shape[0] < 2**31 else np.int64)
     _incidence(faces, n, vstart, tris)
     return vstart, tris
 
@@ -316,7 +318,8 @@ def _neighbours(n, faces, masks, incidence=None):
     buf = np.empty(2 * tris.shape[0], dtype=np.int32 if n < 2**31 else np.int64)
     for_chunks(_ring, n, faces, masks, vstart, tris, buf, ncount, grain=GRAIN_ELEMENTS)
     np.cumsum(ncount, out=nstart[1:])
-    nbr = np.empty(int(nstart[-1]), dtype=np.int64)
+    # (The ids as buf holds them: the Laplacian steps read less memory than with int64.)
+    nbr = np.empty(int(nstart[-1]), dtype=buf.dtype)
     for_chunks(_compact, n, buf, vstart, nstart, nbr, grain=GRAIN_ELEMENTS)
     return nstart, nbr
 
