@@ -93,7 +93,7 @@ from .morphology import label_regions
 from .relabel import fields_through, relabelled, swept_samples
 from .multilabel import (KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_contour, multilabel_triangles,
                          stack_fields, weld)
-from .smoothing import phase_pieces, region_volumes, smooth_partition
+from .smoothing import mesh_topology, phase_pieces, region_volumes, smooth_partition
 
 __all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
@@ -503,10 +503,13 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             empty = target == 0
             if empty.any():
                 target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
+            # (Shared by the grid-kept smoothing of the last contour.)
+            topology = (mesh_topology(faces, pairs, vertices.shape[0]) if smoothing_iterations > 0 and faces.shape[0]
+                        else None)
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
                 max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8,
-                volume_floor=volume_floor)
+                volume_floor=volume_floor, topology=topology)
             timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
             if r < rounds and not settled:
                 # The labels follow the freely smoothed surface; the next contour is kept to the grid.
@@ -534,7 +537,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                     max_step=0.25 * float(cell_size), regions=regions, target=target,
                     volume_floor=volume_floor,
                     volume_rounds=VOLUME_ROUNDS_KEPT, constraints=grid_constraints(vertices, vertex_keys, grid),
-                    surface=smoothed)
+                    surface=smoothed, topology=topology)
                 timings["smoothing"] += time.perf_counter() - t
                 # psi as the metrics read it: crossing zero at the mesh's vertices.
                 fields = fields_through(fields, smoothed, vertex_keys, grid)

@@ -223,6 +223,43 @@ def _gather(index, fill, data, B, n0, n1, n2, i0, j0, k0, iso, air, vals, F, lab
                 lab[a, b, c] = air if s < iso else arg
 
 
+@nb.njit(cache=True, nogil=True)
+def _block_labels(beg, end, index, fill, data, B, n0, n1, n2, iso, out):
+    """out[b] = the one label of every grid sample of block b (flat over the grid of blocks, C
+    order), labelled as :func:`_gather` labels them, or -1 where they differ."""
+    n_ph = index.shape[0]
+    nby, nbz = index.shape[2], index.shape[3]
+    for b in range(beg, end):  # of the blocks, in chunks (for_chunks)
+        bx = b // (nby * nbz)
+        by = (b // nbz) % nby
+        bz = b % nbz
+        lab0 = -2
+        for a in range(min(B, n0 - bx * B)):
+            for bb in range(min(B, n1 - by * B)):
+                for c in range(min(B, n2 - bz * B)):
+                    s = 0.0
+                    best = -1.0
+                    arg = 0
+                    for q in range(n_ph):
+                        t = index[q, bx, by, bz]
+                        v = fill[q, bx, by, bz] if t < 0 else data[t, a, bb, c]
+                        s += v
+                        if v > best:
+                            best = v
+                            arg = q
+                    lab = n_ph if s < iso else arg
+                    if lab0 == -2:
+                        lab0 = lab
+                    elif lab != lab0:
+                        lab0 = -1
+                        break
+                if lab0 == -1:
+                    break
+            if lab0 == -1:
+                break
+        out[b] = lab0
+
+
 @nb.njit(cache=True)
 def _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb):
     """Fraction along the edge from sample a to sample b of its one crossing point:
@@ -243,16 +280,34 @@ def _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb):
 
 @nb.njit(cache=True, nogil=True)
 def _mt(lo_t, hi_t, todo, index, fill, data, B, n0, n1, n2, vis, iso, origin, s, tet_corner, edge_lo, edge_hi,
-        edge_code, face_code, face_base, face_edges, pat_ntri, pat_tri, pat_side, count_only, tri_off, counts,
-        keys, coords, pairs):
+        edge_code, face_code, face_base, face_edges, pat_ntri, pat_tri, pat_side, block_label, count_only, tri_off,
+        counts, keys, coords, pairs):
     """Triangles of the blocks vis[todo[u]], u in [lo_t, hi_t): their number (counts[t], with
-    ``count_only``), else written at tri_off[t] (block t of vis, whatever blocks are left out)."""
+    ``count_only``), else written at tri_off[t] (block t of vis, whatever blocks are left out).
+    ``block_label``: :func:`_block_labels` (flat over the grid of blocks)."""
     n_ph = index.shape[0]
     air = n_ph
+    nbx, nby, nbz = index.shape[1], index.shape[2], index.shape[3]
     for u in range(lo_t, hi_t):  # of todo.shape[0], in chunks (for_chunks)
         t = todo[u]
         if not count_only and tri_off[t + 1] == tri_off[t]:
             continue
+        if count_only:
+            # A block's cells read the samples of it and of its 7 upper neighbours (those beyond
+            # the grid of blocks lie beyond the grid, where no cell reads): when they all carry
+            # one label, no cell has a triangle (two thirds of the visited blocks at 256k).
+            one = block_label[(vis[t, 0] * nby + vis[t, 1]) * nbz + vis[t, 2]]
+            for o in range(1, 8):
+                ox = vis[t, 0] + (o & 1)
+                oy = vis[t, 1] + ((o >> 1) & 1)
+                oz = vis[t, 2] + ((o >> 2) & 1)
+                if one < 0:
+                    break
+                if ox < nbx and oy < nby and oz < nbz and block_label[(ox * nby + oy) * nbz + oz] != one:
+                    one = -1
+            if one >= 0:
+                counts[t] = 0
+                continue
         vals = np.empty((n_ph, B + 1, B + 1, B + 1), dtype=np.float32)
         F = np.empty((B + 1, B + 1, B + 1), dtype=np.float64)
         lab = np.empty((B + 1, B + 1, B + 1), dtype=np.int64)
@@ -474,8 +529,10 @@ def multilabel_contour(fields, *, iso: float, previous: Contour | None = None, c
     dummy_k = np.zeros((0, 3), dtype=np.int64)
     dummy_c = np.zeros((0, 3, 3))
     dummy_p = np.zeros((0, 2), dtype=np.int64)
+    block_label = np.empty(stored.size, dtype=np.int64)
+    for_chunks(_block_labels, stored.size, index, fill, data, B, n0, n1, n2, float(iso), block_label, grain=64)
     args = (index, fill, data, B, n0, n1, n2, vis, float(iso), grid.origin, float(grid.spacing), _TET_CORNER,
-            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, *_pattern_tables())
+            _EDGE_LO, _EDGE_HI, _EDGE_CODE, _FACE_CODE, _FACE_BASE, _FACE_EDGES, *_pattern_tables(), block_label)
     for_chunks(_mt, len(todo), todo, *args, True, tri_off, counts, dummy_k, dummy_c, dummy_p)
     np.cumsum(counts, out=tri_off[1:])
     T = int(tri_off[-1])

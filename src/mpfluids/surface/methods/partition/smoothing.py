@@ -39,7 +39,7 @@ import numpy as np
 from ....parallel import GRAIN_ELEMENTS, for_chunks
 from .morphology import _root  # the one union-find root search (path halving)
 
-__all__ = ["label_masks", "smooth_partition", "region_volumes", "phase_pieces"]
+__all__ = ["label_masks", "smooth_partition", "mesh_topology", "region_volumes", "phase_pieces"]
 
 
 @nb.njit(cache=True)
@@ -532,9 +532,19 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     return regions, np.array(piece_phase, dtype=np.int64), vertex_piece
 
 
+def mesh_topology(faces, pairs, n_vertices: int):
+    """What :func:`smooth_partition` needs of a union mesh's connectivity: the triangles around
+    every vertex (CSR ``(start, tris)``) and every vertex's ring of neighbours whose label set
+    contains its own (CSR ``(start, nbr)``), as ``(incidence, neighbours)``."""
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+    incidence = _incidences(faces, int(n_vertices))
+    return incidence, _neighbours(int(n_vertices), faces, label_masks(faces, pairs, int(n_vertices)), incidence)
+
+
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
                      volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
-                     constraints=None, surface=None, volume_floor: float = 0.0):
+                     constraints=None, surface=None, volume_floor: float = 0.0, topology=None):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
@@ -574,6 +584,9 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         starts where its edge meets that surface's tangent plane
         (:meth:`~mpfluids.surface.methods.partition.multilabel.GridConstraints.onto_surface`),
         the Laplacian steps and the volume rounds follow.
+    topology : tuple, optional
+        :func:`mesh_topology` of ``faces`` and ``pairs`` (computed when not given; ``partition``
+        smooths each contour twice when it is its last).
 
     Returns
     -------
@@ -604,8 +617,7 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     if target.shape != (n_regions,) or regions.min() < 0:
         raise ValueError(f"target must have one volume per region, shape ({n_regions},), got {target.shape}, "
                          f"and regions must be >= 0")
-    incidence = _incidences(faces, x.shape[0])
-    start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]), incidence)
+    incidence, (start, nbr) = mesh_topology(faces, pairs, x.shape[0]) if topology is None else topology
     y = np.empty_like(x)
     sign = _orientation(pairs) if constraints is not None else None
     # One set of per-triangle arrays (and of vertex normals) for every step and round.
