@@ -43,7 +43,8 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    folds sheets thinner than the move through themselves (free vertices: 2-6% of the
    faces of a splashing frame cross others). So the smoothed mesh only guides: every grid
    sample it has moved past takes the label of the side it is now on
-   (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again, and
+   (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again (only
+   the blocks holding a changed sample: :func:`~mpfluids.surface.methods.partition.multilabel.multilabel_contour`), and
    once the labels have settled (at most ``relabel_rounds`` rounds, ``RELABEL_SETTLED``) every
    vertex of the last contour is put where its
    grid edge meets the smoothed mesh's tangent plane, kept strictly between the edge's two

@@ -650,10 +650,10 @@ def _popcount(w):
     return np.int64((w * np.uint64(0x0101010101010101)) >> np.uint64(56))
 
 
-@nb.njit(cache=True, nogil=True)
-def _mark_chunks(beg, end, flat, used):
-    for i in range(beg, end):  # of flat.shape[0], in chunks (for_chunks)
-        # (Every thread writes the same value: the marks do not depend on the chunks.)
+@nb.njit(cache=True)
+def _mark_chunks(flat, used):
+    """used[run] = 1 for the run of every key (serial: a few ms, and no two threads write one byte)."""
+    for i in range(flat.shape[0]):
         used[flat[i] >> _CHUNK_BITS] = 1
 
 
@@ -720,7 +720,7 @@ def sorted_ranks(flat):
     if n == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     used = np.zeros((int(flat.max()) >> _CHUNK_BITS) + 1, dtype=np.uint8)
-    for_chunks(_mark_chunks, n, flat, used, grain=GRAIN_ELEMENTS)
+    _mark_chunks(flat, used)
     chunk_id = np.cumsum(used, dtype=np.int64) - 1
     n_chunks = int(chunk_id[-1]) + 1
     bitmap = np.zeros(n_chunks << (_CHUNK_BITS - 6), dtype=np.uint64)
