@@ -43,7 +43,8 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    folds sheets thinner than the move through themselves (free vertices: 2-6% of the
    faces of a splashing frame cross others). So the smoothed mesh only guides: every grid
    sample it has moved past takes the label of the side it is now on
-   (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again, and
+   (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again (only
+   the blocks holding a changed sample: :func:`~mpfluids.surface.methods.partition.multilabel.multilabel_contour`), and
    once the labels have settled (at most ``relabel_rounds`` rounds, ``RELABEL_SETTLED``) every
    vertex of the last contour is put where its
    grid edge meets the smoothed mesh's tangent plane, kept strictly between the edge's two
@@ -91,8 +92,9 @@ from ....neighbours import nearest_points
 from ....parallel import for_chunks
 from .morphology import label_regions
 from .relabel import fields_through, relabelled, swept_samples
-from .multilabel import KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_triangles, stack_fields, weld
-from .smoothing import phase_pieces, region_volumes, smooth_partition
+from .multilabel import (KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_contour, multilabel_triangles,
+                         stack_fields, weld)
+from .smoothing import mesh_topology, phase_pieces, region_volumes, smooth_partition
 
 __all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
@@ -194,7 +196,14 @@ def _first_occurrences(values, n_values):
     return distinct, first[distinct]
 
 
-def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase):
+def nearest_samples(grid, positions):
+    """Flat (C-order) index of every position's nearest grid sample (clipped to the grid), int64 shape (n,)."""
+    nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
+                      np.asarray(grid.shape) - 1)
+    return np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
+
+
+def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase, nearest=None):
     """Merge the closed shells of every phase's mesh into the connected volumes they bound.
 
     A phase's piece of fluid is bounded by one shell, or by several: a pool holding a drop of
@@ -213,6 +222,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     vertex_shell : ndarray int64, shape (n_phases, m)
     positions : ndarray float64, shape (n, 3) [m]
     phase : ndarray int, shape (n,)
+    nearest : ndarray int64, shape (n,), optional
+        :func:`nearest_samples` of the positions (the relabel rounds compute it once).
 
     Returns
     -------
@@ -226,9 +237,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     shell_piece = np.arange(n_shells)
     particle_piece = np.full(positions.shape[0], -1, dtype=np.int64)
     grid = fields[0].grid
-    nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
-                      np.asarray(grid.shape) - 1)
-    nearest = np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
+    if nearest is None:
+        nearest = nearest_samples(grid, positions)
     offset = 0
     for k, f in enumerate(fields):
         mine = np.nonzero(shell_phase == k)[0]
@@ -473,28 +483,34 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         stats["relabelled"], stats["relabelled_first_time"] = [], []
         ever_changed = np.zeros(0, dtype=np.int64)
         settled = False
+        contour, changed = None, None
+        nearest = nearest_samples(grid, x)
         volume_floor = VOLUME_FLOOR * float(particle_diameter) ** 3
         for r in range(rounds + 1):
             t = time.perf_counter()
-            keys, coords, pairs = multilabel_triangles(phi, iso=float(iso))
-            vertices, faces, vertex_keys = weld(keys, coords, return_keys=True)
-            del keys, coords
+            # After a relabel round only the blocks holding a changed sample are contoured again.
+            contour = multilabel_contour(phi, iso=float(iso), previous=contour, changed=changed)
+            pairs = contour.pairs
+            vertices, faces, vertex_keys = weld(contour.keys, contour.coords, return_keys=True)
             timings["marching"] = timings.get("marching", 0.0) + time.perf_counter() - t
             t = time.perf_counter()
             if r:
                 fields = _psi_fields(phi, float(iso))
             regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
-                fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph)
+                fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph, nearest)
             target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
                                    float(particle_diameter) ** 3)
             # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
             empty = target == 0
             if empty.any():
                 target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
+            # (Shared by the grid-kept smoothing of the last contour.)
+            topology = (mesh_topology(faces, pairs, vertices.shape[0]) if smoothing_iterations > 0 and faces.shape[0]
+                        else None)
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
                 max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8,
-                volume_floor=volume_floor)
+                volume_floor=volume_floor, topology=topology)
             timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
             if r < rounds and not settled:
                 # The labels follow the freely smoothed surface; the next contour is kept to the grid.
@@ -522,7 +538,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                     max_step=0.25 * float(cell_size), regions=regions, target=target,
                     volume_floor=volume_floor,
                     volume_rounds=VOLUME_ROUNDS_KEPT, constraints=grid_constraints(vertices, vertex_keys, grid),
-                    surface=smoothed)
+                    surface=smoothed, topology=topology)
                 timings["smoothing"] += time.perf_counter() - t
                 # psi as the metrics read it: crossing zero at the mesh's vertices.
                 fields = fields_through(fields, smoothed, vertex_keys, grid)

@@ -39,7 +39,7 @@ import numpy as np
 from ....parallel import GRAIN_ELEMENTS, for_chunks
 from .morphology import _root  # the one union-find root search (path halving)
 
-__all__ = ["label_masks", "smooth_partition", "region_volumes", "phase_pieces"]
+__all__ = ["label_masks", "smooth_partition", "mesh_topology", "region_volumes", "phase_pieces"]
 
 
 @nb.njit(cache=True)
@@ -135,11 +135,12 @@ def _ring(beg, end, faces, masks, vstart, tris, buf, ncount):
     for v in range(beg, end):  # of vstart.shape[0] - 1, in chunks (for_chunks)
         a = 2 * vstart[v]
         k = 0
+        mv = masks[v]
         for q in range(vstart[v], vstart[v + 1]):
             t = tris[q]
             for r in range(3):
                 u = faces[t, r]
-                if u == v or (masks[u] & masks[v]) != masks[v]:
+                if u == v or (masks[u] & mv) != mv:
                     continue
                 dup = False
                 for z in range(a, a + k):
@@ -242,7 +243,8 @@ def _measures(x, faces, out=None):
 def _incidences(faces, n):
     """The CSR of the triangles around every vertex (:func:`_incidence`)."""
     vstart = np.zeros(n + 1, dtype=np.int64)
-    tris = np.empty(3 * faces.shape[0], dtype=np.int64)
+    # (int32 where the triangle ids fit: the ring and offset passes read half the memory.)
+    tris = np.empty(3 * faces.shape[0], dtype=np.int32 if faces.shape[0] < 2**31 else np.int64)
     _incidence(faces, n, vstart, tris)
     return vstart, tris
 
@@ -316,7 +318,8 @@ def _neighbours(n, faces, masks, incidence=None):
     buf = np.empty(2 * tris.shape[0], dtype=np.int32 if n < 2**31 else np.int64)
     for_chunks(_ring, n, faces, masks, vstart, tris, buf, ncount, grain=GRAIN_ELEMENTS)
     np.cumsum(ncount, out=nstart[1:])
-    nbr = np.empty(int(nstart[-1]), dtype=np.int64)
+    # (The ids as buf holds them: the Laplacian steps read less memory than with int64.)
+    nbr = np.empty(int(nstart[-1]), dtype=buf.dtype)
     for_chunks(_compact, n, buf, vstart, nstart, nbr, grain=GRAIN_ELEMENTS)
     return nstart, nbr
 
@@ -529,9 +532,19 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     return regions, np.array(piece_phase, dtype=np.int64), vertex_piece
 
 
+def mesh_topology(faces, pairs, n_vertices: int):
+    """What :func:`smooth_partition` needs of a union mesh's connectivity: the triangles around
+    every vertex (CSR ``(start, tris)``) and every vertex's ring of neighbours whose label set
+    contains its own (CSR ``(start, nbr)``), as ``(incidence, neighbours)``."""
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+    incidence = _incidences(faces, int(n_vertices))
+    return incidence, _neighbours(int(n_vertices), faces, label_masks(faces, pairs, int(n_vertices)), incidence)
+
+
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
                      volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
-                     constraints=None, surface=None, volume_floor: float = 0.0):
+                     constraints=None, surface=None, volume_floor: float = 0.0, topology=None):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
@@ -571,6 +584,9 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         starts where its edge meets that surface's tangent plane
         (:meth:`~mpfluids.surface.methods.partition.multilabel.GridConstraints.onto_surface`),
         the Laplacian steps and the volume rounds follow.
+    topology : tuple, optional
+        :func:`mesh_topology` of ``faces`` and ``pairs`` (computed when not given; ``partition``
+        smooths each contour twice when it is its last).
 
     Returns
     -------
@@ -601,8 +617,7 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     if target.shape != (n_regions,) or regions.min() < 0:
         raise ValueError(f"target must have one volume per region, shape ({n_regions},), got {target.shape}, "
                          f"and regions must be >= 0")
-    incidence = _incidences(faces, x.shape[0])
-    start, nbr = _neighbours(x.shape[0], faces, label_masks(faces, pairs, x.shape[0]), incidence)
+    incidence, (start, nbr) = mesh_topology(faces, pairs, x.shape[0]) if topology is None else topology
     y = np.empty_like(x)
     sign = _orientation(pairs) if constraints is not None else None
     # One set of per-triangle arrays (and of vertex normals) for every step and round.
