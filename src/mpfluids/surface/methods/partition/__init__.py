@@ -83,7 +83,7 @@ from ... import calibration
 from ...colour_field import check_particles, isotropic_kernels, particle_volumes
 from ..yu_turk2013 import smoothed_centres
 from ...marching import Mesh
-from ...params import ExtractParams
+from ...params import METHODS, ExtractParams
 from ...narrowband import splat_narrow
 from ...result import SurfaceResult
 from ...sparse import SparseField
@@ -99,9 +99,10 @@ from .smoothing import mesh_topology, phase_pieces, region_volumes, smooth_parti
 __all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
            "ISO_HALF_CELL"]
 
-#: Default cell size / particle diameter: the tetrahedra give about 3.5 times the triangles of
-#: marching cubes at one spacing, so d/2 meshes about as finely as the other methods' d/4.
-CELL_FRACTION = 0.5
+#: Default cell size / particle diameter (the method registry's): the tetrahedra give about 3.5
+#: times the triangles of marching cubes at one spacing, so d/2 meshes about as finely as the
+#: other methods' d/4.
+CELL_FRACTION = METHODS["partition"].cell_fraction
 #: Calibrated iso of F at the default cell size d/2 (h = 2d) and centre smoothing 0.5:
 #: ``calibration.calibrate_iso("symmetric", cell_fraction=0.5, centre_smoothing=0.5)`` (the
 #: default ``ExtractParams.centre_smoothing``).
@@ -361,9 +362,9 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
     ratio = support_radius / particle_diameter
     cell_fraction = cell_size / particle_diameter
     if math.isclose(ratio, 2.0, rel_tol=1e-9):
-        if math.isclose(cell_fraction, 0.25, rel_tol=1e-9) and centre_smoothing == 0.0:
+        if math.isclose(cell_fraction, METHODS["symmetric"].cell_fraction, rel_tol=1e-9) and centre_smoothing == 0.0:
             return calibration.ISO_SYMMETRIC
-        if math.isclose(cell_fraction, 0.5, rel_tol=1e-9) and centre_smoothing == ExtractParams.centre_smoothing:
+        if math.isclose(cell_fraction, CELL_FRACTION, rel_tol=1e-9) and centre_smoothing == ExtractParams.centre_smoothing:
             return ISO_HALF_CELL
     return _calibrated(round(ratio, 12), round(cell_fraction, 12), float(centre_smoothing))
 
@@ -444,12 +445,12 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     if smoothing_iterations is None:
         smoothing_iterations = int(round(SMOOTHING_ITERATIONS_HALF_CELL * cells_per_half_d))
     kept_iterations = max(1, int(round(KEPT_ITERATIONS_HALF_CELL * cells_per_half_d)))
-    if not (isinstance(relabel_rounds, (int, np.integer)) and relabel_rounds >= 0):
-        raise ValueError(f"relabel_rounds must be an integer >= 0, got {relabel_rounds!r}")
+    specs = ExtractParams.specs()
+    relabel_rounds = specs["relabel_rounds"].check(relabel_rounds, where="partition_surfaces")
+    centre_smoothing = specs["centre_smoothing"].check(centre_smoothing, where="partition_surfaces")
+    smoothing_weight = specs["smoothing_weight"].check(smoothing_weight, where="partition_surfaces")
     if iso is None:
         iso = _default_iso(float(particle_diameter), float(support_radius), float(cell_size), float(centre_smoothing))
-    if not (isinstance(centre_smoothing, (int, float, np.floating)) and 0.0 <= centre_smoothing <= 1.0):
-        raise ValueError(f"centre_smoothing must lie in [0, 1], got {centre_smoothing!r}")
     if not 0.0 < iso < 1.0:
         raise ValueError(f"iso must lie in (0, 1) (F is about 1 inside the fluid), got {iso!r}")
     params = dict(method="partition", particle_diameter=float(particle_diameter),
