@@ -24,6 +24,7 @@ def test_run_span_is_first_start_to_last_end(tmp_path):
     span = run_span(tmp_path)
     assert span["wall_s"] == pytest.approx(700.0, abs=1e-3)
     assert span["start"] == pytest.approx(1_000_000.0, abs=1e-3)
+    assert span["busy_s"] == pytest.approx(700.0, abs=1e-3)  # no idle time: the span
     rt = stage_runtimes(tmp_path).set_index("rule")
     assert rt.loc["extract", "jobs"] == 2 and rt.loc["extract", "total_s"] == pytest.approx(100.0)
     assert rt["total_s"].sum() == pytest.approx(740.0)  # more than the wall time: jobs overlapped
@@ -33,3 +34,15 @@ def test_run_span_without_files_is_nan(tmp_path):
     (tmp_path / "junk").mkdir()
     (tmp_path / "junk" / "bad.tsv").write_text("not a benchmark\n")
     assert run_span(tmp_path)["wall_s"] != run_span(tmp_path)["wall_s"]  # NaN
+
+
+def test_busy_time_leaves_out_the_idle_time_between_a_run_and_a_partial_rerun(tmp_path):
+    # the first run: simulate 0 -> 600 s, extract 600 -> 640; a day later one extract rerun for 50 s
+    # while a measure job overlaps its last 20 s
+    _bench(tmp_path / "simulate" / "dam.tsv", 600.0, 1_000_600.0)
+    _bench(tmp_path / "extract" / "a.tsv", 40.0, 1_000_640.0)
+    _bench(tmp_path / "extract" / "b.tsv", 50.0, 1_086_450.0)
+    _bench(tmp_path / "measure_frame" / "b.tsv", 30.0, 1_086_460.0)
+    span = run_span(tmp_path)
+    assert span["wall_s"] == pytest.approx(86_460.0, abs=1e-3)
+    assert span["busy_s"] == pytest.approx(640.0 + 60.0, abs=1e-3)

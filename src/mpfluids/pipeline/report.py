@@ -6,6 +6,7 @@ Every output is written atomically.
 from __future__ import annotations
 
 import datetime as _dt
+import math
 import shutil
 from pathlib import Path
 
@@ -62,8 +63,10 @@ def run_span(benchmark_dir) -> dict:
 
     A benchmark file is written when its job ends, so a job ran from its file's
     modification time minus its seconds to that time; the run spans the earliest start
-    to the latest end. (Files kept from an earlier run widen the span: the report says
-    it is the span of the files present.)
+    to the latest end. Files kept from an earlier run (a partial rerun) widen that span by
+    the hours between the runs, so ``busy_s`` is the time in which at least one job ran
+    (the length of the union of the jobs' intervals): the whole run's wall time where all
+    files come from one run, and without the idle time between runs where not.
 
     Parameters
     ----------
@@ -72,7 +75,8 @@ def run_span(benchmark_dir) -> dict:
     Returns
     -------
     dict
-        ``start``, ``end`` (POSIX seconds) and ``wall_s`` [s]; NaN without files.
+        ``start``, ``end`` (POSIX seconds), ``wall_s`` (end - start) and ``busy_s`` [s]; NaN
+        without files.
     """
     starts, ends = [], []
     for p in Path(benchmark_dir).rglob("*.tsv"):
@@ -86,8 +90,13 @@ def run_span(benchmark_dir) -> dict:
         starts.append(end - seconds)
         ends.append(end)
     if not ends:
-        return dict(start=float("nan"), end=float("nan"), wall_s=float("nan"))
-    return dict(start=min(starts), end=max(ends), wall_s=max(ends) - min(starts))
+        return dict(start=float("nan"), end=float("nan"), wall_s=float("nan"), busy_s=float("nan"))
+    busy, reach = 0.0, -math.inf
+    for start, end in sorted(zip(starts, ends)):
+        if end > reach:
+            busy += end - max(start, reach)
+            reach = end
+    return dict(start=min(starts), end=max(ends), wall_s=max(ends) - min(starts), busy_s=busy)
 
 
 def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir) -> Path:

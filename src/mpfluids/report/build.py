@@ -553,10 +553,10 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         md.append(f"\nSum of all jobs: {fmt(rt.total_s.sum())} s (the wall time is shorter where jobs ran in "
                   "parallel). The report rule itself is not included. For the solver's and the surface stage's "
                   "performance see [benchmarks/README.md](../../benchmarks/README.md).\n")
-        if run_span and np.isfinite(run_span.get("wall_s", np.nan)):
-            md.append(f"\n**Whole run: {run_span['wall_s'] / 60:.1f} min wall clock**, from the first job's start to "
-                      "the last job's end (each job's benchmark file is written when it ends; files kept from an "
-                      "earlier run would widen this span).\n")
+        if run_span and np.isfinite(run_span.get("busy_s", np.nan)):
+            md.append(f"\n**Wall time: {run_span['busy_s'] / 60:.1f} min** in which at least one job ran (the union "
+                      "of the jobs' intervals, from their benchmark files: the whole run's wall clock where every job "
+                      "ran in one run; where some were rerun later, the idle time between the runs is left out).\n")
     mi = machine
     memory = f"{mi['memory_mb'] / 1024:.1f} GiB" if mi.get("memory_mb") else "unknown"
     md.append("## Machine, packages, config\n")
