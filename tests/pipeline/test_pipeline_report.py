@@ -9,18 +9,19 @@ from mpfluids.pipeline.report import run_span, stage_runtimes
 HEADER = "s\th:m:s\tmax_rss\n"
 
 
-def _bench(path, seconds, end):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(HEADER + f"{seconds}\t0:00:00\t100.0\n")
-    os.utime(path, (end, end))
+def _benches(folder, jobs):
+    """Benchmark files of jobs (rule/file, seconds, end [POSIX s]), each modified at its job's end."""
+    for name, seconds, end in jobs:
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(HEADER + f"{seconds}\t0:00:00\t100.0\n")
+        os.utime(path, (end, end))
 
 
 def test_run_span_is_first_start_to_last_end(tmp_path):
     # simulate 0 -> 600 s, two extracts in parallel 600 -> 640 and 600 -> 660, report inputs done at 700
-    _bench(tmp_path / "simulate" / "dam.tsv", 600.0, 1_000_600.0)
-    _bench(tmp_path / "extract" / "a.tsv", 40.0, 1_000_640.0)
-    _bench(tmp_path / "extract" / "b.tsv", 60.0, 1_000_660.0)
-    _bench(tmp_path / "measure_frame" / "a.tsv", 40.0, 1_000_700.0)
+    _benches(tmp_path, [("simulate/dam.tsv", 600.0, 1_000_600.0), ("extract/a.tsv", 40.0, 1_000_640.0),
+                        ("extract/b.tsv", 60.0, 1_000_660.0), ("measure_frame/a.tsv", 40.0, 1_000_700.0)])
     span = run_span(tmp_path)
     assert span["wall_s"] == pytest.approx(700.0, abs=1e-3)
     assert span["start"] == pytest.approx(1_000_000.0, abs=1e-3)
@@ -39,10 +40,8 @@ def test_run_span_without_files_is_nan(tmp_path):
 def test_busy_time_leaves_out_the_idle_time_between_a_run_and_a_partial_rerun(tmp_path):
     # the first run: simulate 0 -> 600 s, extract 600 -> 640; a day later one extract rerun for 50 s
     # while a measure job overlaps its last 20 s
-    _bench(tmp_path / "simulate" / "dam.tsv", 600.0, 1_000_600.0)
-    _bench(tmp_path / "extract" / "a.tsv", 40.0, 1_000_640.0)
-    _bench(tmp_path / "extract" / "b.tsv", 50.0, 1_086_450.0)
-    _bench(tmp_path / "measure_frame" / "b.tsv", 30.0, 1_086_460.0)
+    _benches(tmp_path, [("simulate/dam.tsv", 600.0, 1_000_600.0), ("extract/a.tsv", 40.0, 1_000_640.0),
+                        ("extract/b.tsv", 50.0, 1_086_450.0), ("measure_frame/b.tsv", 30.0, 1_086_460.0)])
     span = run_span(tmp_path)
     assert span["wall_s"] == pytest.approx(86_460.0, abs=1e-3)
     assert span["busy_s"] == pytest.approx(640.0 + 60.0, abs=1e-3)
