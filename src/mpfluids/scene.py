@@ -76,6 +76,12 @@ class Scene:
     ``wall_friction`` is ``"free_slip"`` (default) or ``"no_slip"`` (physics.wall_friction);
     ``symmetry_faces`` names the box faces (``"x-"`` ... ``"z+"``) that stay free-slip
     (physics.symmetry_faces: a slab standing for a 2D flow).
+    ``pressure_solver`` is ``"wcsph"`` (default, the paper's) or ``"dfsph"``
+    (physics.pressure_solver); ``density_tolerance`` and ``divergence_tolerance`` are the
+    DFSPH targets, read from physics.max_density_error (the largest compression
+    max(rho/rho0 - 1), default 0.01) and physics.max_divergence_error (the mean compression
+    rate times dt, default 0.001). They are not physics.limits.max_density_error, the abort
+    bound on |rho/rho0 - 1| (``limits["max_density_error"]``).
     """
 
     name: str
@@ -102,6 +108,9 @@ class Scene:
     frame_interval: float
     limits: dict
     raw: dict = field(repr=False)
+    pressure_solver: str = "wcsph"
+    density_tolerance: float = 0.01
+    divergence_tolerance: float = 0.001
 
     @property
     def n_phases(self) -> int:
@@ -248,6 +257,9 @@ def _first_non_finite(obj, path=()):
 # Bytes per fluid particle of the solver's state (measured, rounded up), per boundary
 # particle, per cell of the neighbour grid.
 _BYTES_PER_PARTICLE, _BYTES_PER_BOUNDARY, _BYTES_PER_CELL = 600, 64, 8
+# Extra bytes per fluid particle of the dfsph solver (alpha, two warm starts, two Jacobi
+# buffers, the velocity/displacement buffer, residual, zero pressure, activity flag).
+_BYTES_PER_PARTICLE_DFSPH = 96
 
 
 def estimate_memory(scene: "Scene") -> dict:
@@ -282,7 +294,8 @@ def estimate_memory(scene: "Scene") -> dict:
         area = 2 * (ext[0] * ext[1] + ext[1] * ext[2] + ext[0] * ext[2])
         n_boundary = area / (d * d)
         n_cells = float(np.prod(np.ceil(ext / (0.5 * h)) + 8))
-        total = n_fluid * _BYTES_PER_PARTICLE + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
+        per_particle = _BYTES_PER_PARTICLE + (_BYTES_PER_PARTICLE_DFSPH if scene.pressure_solver == "dfsph" else 0)
+        total = n_fluid * per_particle + n_boundary * _BYTES_PER_BOUNDARY + n_cells * _BYTES_PER_CELL
     return {"fluid_particles": n_fluid, "boundary_particles": n_boundary, "cells": n_cells, "bytes": total}
 
 
@@ -365,6 +378,14 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
     symmetry = tuple(phys.get("symmetry_faces", ()))
     _require(not symmetry or data["container"]["shape"] == "box", source, "physics.symmetry_faces",
              f"only a box container has faces; this container is a {data['container']['shape']}")
+    solver = str(phys.get("pressure_solver", "wcsph"))
+    for key in ("max_density_error", "max_divergence_error"):
+        _require(solver == "dfsph" or key not in phys, source, f"physics.{key}",
+                 "is a target of the dfsph solver (physics.pressure_solver: dfsph); the wcsph solver has none "
+                 "(its abort bound is physics.limits.max_density_error)")
+    _require(solver == "wcsph" or phys.get("density_model", "modified") == "modified", source,
+             "physics.density_model", "the dfsph solver needs the modified density (its constraint is on the number "
+             "density; the standard density is off by up to the density ratio at an interface)")
     budget_gib = float(data.get("memory_budget_gib", 16.0))
     _require(float(time["frame_interval"]) <= float(time["end"]), source, "time.frame_interval",
              f"{time['frame_interval']} must not exceed time.end {time['end']}")
@@ -378,7 +399,9 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
         cfl=float(phys.get("cfl", 0.4)), density_model=str(phys.get("density_model", "modified")),
         gamma=float(phys.get("gamma", 7.0)), max_time_step=float(phys.get("max_time_step", math.inf)),
         end_time=float(time["end"]), frame_interval=float(time["frame_interval"]),
-        limits=_limits(phys.get("limits", {}), d, float(phys["speed_of_sound"]), float(phys.get("cfl", 0.4))), raw=data)
+        limits=_limits(phys.get("limits", {}), d, float(phys["speed_of_sound"]), float(phys.get("cfl", 0.4))), raw=data,
+        pressure_solver=solver, density_tolerance=float(phys.get("max_density_error", 0.01)),
+        divergence_tolerance=float(phys.get("max_divergence_error", 0.001)))
     need = estimate_memory(scene)
     if not need["bytes"] <= budget_gib * 2**30:  # NaN (inf / inf at extreme sizes) refused too
         raise SceneError(

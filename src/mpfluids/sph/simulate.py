@@ -25,10 +25,11 @@ import numba as nb
 import numpy as np
 
 from .. import __version__
-from ..kernels import lattice_number_density
+from ..kernels import kernel_gradient, lattice_number_density
 from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..scene import Scene
 from .boundary import build_boundary, keep_inside
+from . import dfsph as _df
 from .density import _density_pass
 from .emitter import Emitter
 from .forces import _colour_pass, _force_pass, _integrate, _normal_pass, _squared_norms
@@ -44,6 +45,28 @@ __all__ = ["Simulator", "SimulationError", "RunStats"]
 #: Initial width of the per-particle Verlet list (int32: 256 B per particle); a lattice
 #: particle has 57 sites within h + skin (h = 2d).
 CANDIDATE_SLOTS = 64
+
+#: Verlet skin of the dfsph solver (fraction of h). Its steps move the fastest particle
+#: cfl d = 0.2 h, beyond any affordable half-skin, so its lists are rebuilt nearly every
+#: step: a thin skin makes the build and the density pass's filtering cheaper.
+DFSPH_SKIN = 0.02
+#: Iterations of each DFSPH solve: at least one (each is two sweeps), at most this many
+#: (then the step goes on; counted in RunStats.capped_solves).
+DFSPH_MAX_ITERATIONS = 100
+#: The density solve stops when the largest linearised compression is below this fraction
+#: of the target (the realised compression differs from the linearisation).
+DFSPH_SAFETY = 0.8
+#: Warm start: each solve starts from this fraction of the previous step's pressure.
+DFSPH_WARM_START = 0.5
+#: Largest displacement of a DFSPH step, in particle diameters. The step's Courant bound
+#: uses the velocity before the pressure solve, which an impact can raise within the step;
+#: a step whose solved displacement goes beyond this is redone with a shorter dt (the
+#: linearisation's error grows as the square of the shift: on the small two-block dam break
+#: 0.029 d gave 0.02% beyond the prediction, 0.23 d 0.6%, 0.34 d 1%, 0.56 d 20%). The
+#: Courant bound itself is min(cfl, DFSPH_MAX_SHIFT) d / |v|_max.
+DFSPH_MAX_SHIFT = 0.15
+#: Tries of a DFSPH step before it goes on with the displacement it has.
+DFSPH_TRIES = 4
 
 
 class SimulationError(RuntimeError):
@@ -88,6 +111,12 @@ class RunStats:
         Wall time [s].
     list_builds : int
         Cell sorts and Verlet list builds of this run.
+    max_compression : float
+        Largest max_i(rho_i / rho0_i - 1) (number density over its lattice value) of the
+        states the run's steps produced (the initial state is not counted).
+    density_iterations, divergence_iterations, capped_solves, retried_steps : int
+        dfsph only: Jacobi iterations of the constant-density and divergence solves,
+        solves that stopped at the iteration cap, and steps redone with a shorter dt.
     note : str
         What :func:`simulate_to_file` wants the user to know (e.g. a resume that found no
         checkpoint and started from t = 0), or "".
@@ -99,6 +128,11 @@ class RunStats:
     frames: int = 0
     list_builds: int = 0
     note: str = ""
+    max_compression: float = 0.0
+    density_iterations: int = 0
+    divergence_iterations: int = 0
+    capped_solves: int = 0
+    retried_steps: int = 0
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -106,7 +140,12 @@ class RunStats:
 
 
 class Simulator:
-    """Multiphase WCSPH with the modified density model (paper sections 3-4).
+    """Multiphase WCSPH with the modified density model (paper sections 3-4), or DFSPH.
+
+    ``physics.pressure_solver: dfsph`` replaces the Tait pressure and the speed-of-sound
+    step by Bender & Koschier's divergence-free and constant-density solves on the number
+    density (:mod:`mpfluids.sph.dfsph`) with a step limited by the flow's own speed; the
+    non-pressure forces, boundaries and emitters are the same code.
 
     Parameters
     ----------
@@ -129,6 +168,11 @@ class Simulator:
             raise ValueError(f"density_model must be 'modified' or 'standard', got {model!r}")
         self.modified = model == "modified"
         self.density_model = model
+        self.dfsph = scene.pressure_solver == "dfsph"
+        if self.dfsph and not self.modified:
+            raise ValueError("the dfsph pressure solver needs the modified density model (its constraint is on the "
+                             "number density)")
+        self.skin = DFSPH_SKIN if self.dfsph else SKIN
 
         x0, ph0 = fluid_particles(scene)
         self.emitters = [Emitter.from_spec(e, particle_diameter=d) for e in scene.emitters]
@@ -141,7 +185,7 @@ class Simulator:
         if len(x0):
             lo, hi = np.minimum(lo, x0.min(axis=0)), np.maximum(hi, x0.max(axis=0))
         # Cells of (h + skin) / REACH searched REACH cells deep: fewer candidates than cells of h + skin.
-        self.list_radius = (1.0 + SKIN) * h
+        self.list_radius = (1.0 + self.skin) * h
         self.grid = CellGrid.covering(lo, hi, self.list_radius / REACH, margin_cells=2 * REACH)
         self.no_slip = scene.wall_friction == "no_slip"
         self.boundary = build_boundary(scene.container, self.grid, particle_diameter=d, support_radius=h,
@@ -186,6 +230,23 @@ class Simulator:
         self.normal = np.zeros((pt, P, 3), f8)
         self.nhat = np.zeros((pt, P, 3), f8)
         self.curvature = np.zeros((pt, P), f8)
+        self._force_pressure = self.pressure
+        if self.dfsph:
+            self._inv_mass = 1.0 / self.mass
+            self._alpha, self._tait, self._zero, self._resid = (np.zeros(cap, f8) for _ in range(4))
+            # pi = p / delta^2 of the last step's solves (the warm starts, time-step free) and
+            # the unknowns of the running solve with their Jacobi buffers.
+            self._pi_rho, self._pi_v = np.zeros(cap, f8), np.zeros(cap, f8)
+            self._kappa, self._kappa_next = np.zeros(cap, f8), np.zeros(cap, f8)
+            self._work3 = np.zeros((cap, 3), f8)
+            self._active = np.zeros(cap, np.uint8)
+            self._force_pressure = self._zero
+            # 1/alpha of a particle in the bulk lattice (of the lightest phase's mass scale):
+            # below ALPHA_FLOOR of it a particle is isolated.
+            k = np.arange(-3, 4) * d
+            o = np.stack(np.meshgrid(k, k, k, indexing="ij"), axis=-1).reshape(-1, 3)
+            grad2 = float(np.sum(kernel_gradient(o, h) ** 2))
+            self._den_floor = _df.ALPHA_FLOOR * grad2 / float(self.mass.max())
 
         n0 = len(x0)
         self.x[:n0] = x0
@@ -214,10 +275,14 @@ class Simulator:
         self._pair_g = np.zeros((cap, slots), np.float32)
 
     def _emit(self):
+        n_before = self.n
         for e in self.emitters:
             k = e.emit_into(self.t, self.x, self.v, self.phase, self.ids, self.n, self.next_id)
             self.n += k
             self.next_id += k
+        if self.dfsph and self.n > n_before:
+            self._pi_rho[n_before:self.n] = 0.0
+            self._pi_v[n_before:self.n] = 0.0
 
     def _sort(self):
         n, g = self.n, self.grid
@@ -228,6 +293,11 @@ class Simulator:
         self.v, self._v2 = self._v2, self.v
         self.phase, self._phase2 = self._phase2, self.phase
         self.ids, self._ids2 = self._ids2, self.ids
+        if self.dfsph:  # the warm starts follow their particles (the Jacobi buffers are scratch here)
+            _df._gather_scalar(n, self._order, self._pi_rho, self._kappa)
+            self._pi_rho, self._kappa = self._kappa, self._pi_rho
+            _df._gather_scalar(n, self._order, self._pi_v, self._kappa)
+            self._pi_v, self._kappa = self._kappa, self._pi_v
 
     def _density(self):
         b, n, lists = self.boundary, self.n, self._lists
@@ -235,7 +305,7 @@ class Simulator:
             _density_pass(n, self.x, self.phase, lists.fluid, lists.fluid_count, b.positions, b.volumes,
                           lists.boundary_start, lists.boundary, self.h, self.mass, self.rest_density, self.tait_b,
                           self.scene.gamma, self.delta_lattice, self.modified, self.delta, self.density, self.volume,
-                          self.pressure, self._bgrad, self._nbr, self._nbr_count, self._pair_g, self._mixed)
+                          self._tait if self.dfsph else self.pressure, self._bgrad, self._nbr, self._nbr_count, self._pair_g, self._mixed)
             most = int(self._nbr_count[:n].max()) if n else 0
             if most <= self._nbr.shape[1]:
                 break
@@ -245,6 +315,15 @@ class Simulator:
             if not err <= self.max_density_error:  # also catches NaN
                 self._fail(f"density error {err:.3g} beyond the limit {self.max_density_error:g} "
                            "(physics.limits.max_density_error)", particle=worst)
+            if self.step_count > 0:  # the realised largest compression of a state a step produced
+                comp = float(self.delta[:n].max()) / self.delta_lattice - 1.0
+                if comp > self.stats.max_compression:
+                    self.stats.max_compression = comp
+        if self.dfsph:
+            _df._alpha_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
+                            self._bgrad, b.positions, lists.boundary_start, lists.boundary, self.h, self.delta_lattice,
+                            _df.C_B, self._den_floor, self._alpha, self._active)
+            _df._equivalent_pressure(n, self.delta, self._pi_rho, self._pi_v, self.pressure)
 
     def _forces(self):
         n, b, lists = self.n, self.boundary, self._lists
@@ -253,7 +332,7 @@ class Simulator:
             _colour_pass(n, self.x, self.phase, self.volume, self._nbr, self._nbr_count, self._mixed, self.h, self.colour)
             _normal_pass(n, self.x, self.volume, self.colour, self._nbr, self._nbr_count, self._pair_g, self._mixed,
                          self.h, self.normal, self.nhat)
-        _force_pass(n, self.x, self.v, self.phase, self.volume, self.pressure, self._bgrad,
+        _force_pass(n, self.x, self.v, self.phase, self.volume, self._force_pressure, self._bgrad,
                     self._nbr, self._nbr_count, self._pair_g, b.positions, b.friction_volumes, lists.boundary_start,
                     lists.boundary, self.h, self.mass, self.dyn_viscosity, self.delta_lattice, self.modified,
                     self.no_slip, sigma if self.tension else 0.0,
@@ -279,6 +358,117 @@ class Simulator:
             self._fail(f"time step {dt:.3g} s collapsed below the floor {self.min_time_step:.3g} s "
                        "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:n])))
         return min(dt, sc.max_time_step, limit)
+
+    # -- dfsph ------------------------------------------------------------------------
+
+    def _step_caps(self) -> float:
+        """The dfsph step's bounds that need no acceleration: viscous, capillary, max_time_step [s]."""
+        sc = self.scene
+        dt = sc.max_time_step
+        if self.max_kinematic_viscosity > 0:
+            dt = min(dt, 0.125 * self.h**2 / self.max_kinematic_viscosity)  # viscous criterion
+        if self.tension:  # Brackbill's capillary condition (explicit tension)
+            dt = min(dt, math.sqrt(float(self.rest_density.min()) * self.d**3 / (2 * math.pi * sc.interfacial_tension)))
+        return dt
+
+    def _reference_dt(self) -> float:
+        """The divergence solve's time scale [s], from the state alone: cfl d / |v|_max and the
+        force criterion for gravity, with the caps of :meth:`_step_caps` (no previous dt enters,
+        so a step truncated to land on a frame changes nothing after it)."""
+        n, sc = self.n, self.scene
+        _df._speed2(n, self.v, self._speed2)
+        vmax = math.sqrt(self._speed2[:n].max())
+        dt = self._step_caps()
+        if vmax > 0:
+            dt = min(dt, min(sc.cfl, DFSPH_MAX_SHIFT) * self.d / vmax)
+        g = float(np.sqrt(np.sum(sc.gravity**2)))
+        if g > 0:
+            dt = min(dt, 0.25 * math.sqrt(self.d / g))
+        if not math.isfinite(dt):  # at rest, no force: the WCSPH step
+            dt = sc.cfl * self.d / sc.speed_of_sound
+        return dt
+
+    def _time_step_dfsph(self, limit: float) -> float:
+        n = self.n
+        _squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
+        vmax = math.sqrt(self._speed2[:n].max())
+        amax = math.sqrt(self._accel2[:n].max())
+        if not (math.isfinite(vmax) and math.isfinite(amax)):
+            self._fail("non-finite velocity or acceleration")
+        if vmax > self.max_speed:
+            self._fail(f"speed {vmax:.4g} m/s beyond the limit {self.max_speed:g} m/s (physics.limits.max_speed)",
+                       particle=int(np.argmax(self._speed2[:n])))
+        sc = self.scene
+        dt = self._step_caps()
+        if vmax > 0:
+            dt = min(dt, min(sc.cfl, DFSPH_MAX_SHIFT) * self.d / vmax)  # Courant on the flow's own speed
+        if amax > 0:
+            dt = min(dt, 0.25 * math.sqrt(self.d / amax))  # force criterion (non-pressure forces)
+        if not math.isfinite(dt):
+            dt = sc.cfl * self.d / sc.speed_of_sound
+        if dt < self.min_time_step:
+            self._fail(f"time step {dt:.3g} s collapsed below the floor {self.min_time_step:.3g} s "
+                       "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:n])))
+        return min(dt, limit)
+
+    def _solve(self, stored, warm, base, scale, is_density, tol) -> int:
+        """Relaxed Jacobi from ``warm`` times the stored pi; the result (u or w) in ``_work3``,
+        the unknown in ``_kappa``. Returns the iterations."""
+        n, b = self.n, self.boundary
+        wall = _df.C_B * self.delta_lattice
+        _df._warm_start(n, stored, warm, self._kappa)
+        k = 0
+        while True:
+            _df._impulse_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
+                              self._bgrad, wall, self._kappa, base, scale, self._work3)
+            _df._jacobi_pass(n, self.x, self._nbr, self._nbr_count, self._pair_g, self._bgrad, self.delta_lattice,
+                             self.delta, is_density, self._alpha, self._active, self._work3, self._kappa,
+                             self._kappa_next, _df.OMEGA, self._resid)
+            k += 1
+            err = self._resid[:n].max() if is_density else self._resid[:n].sum() / n
+            if not err > tol:  # converged (NaN stops too; the time step check catches it)
+                break
+            if k >= DFSPH_MAX_ITERATIONS:
+                self.stats.capped_solves += 1
+                break
+            self._kappa, self._kappa_next = self._kappa_next, self._kappa
+        return k
+
+    def _advance_dfsph(self, limit: float) -> float:
+        """One DFSPH step after :meth:`prepare` (BK17 Algorithm 1): divergence solve, non-pressure
+        forces, dt, constant-density solve, x += u, v = u / dt."""
+        n, sc = self.n, self.scene
+        if n:
+            dt_v = self._reference_dt()
+            k = self._solve(self._pi_v, DFSPH_WARM_START * dt_v, self.v, 1.0, False, sc.divergence_tolerance / dt_v)
+            self.stats.divergence_iterations += k
+            _df._store(n, self._kappa, 1.0 / dt_v, self._pi_v)
+            _df._copy3(n, self._work3, self.v)
+        self._forces()
+        dt = self._time_step_dfsph(limit)
+        if n:
+            _df._copy3(n, self.v, self._v2)  # v before the kick, for a retry (_v2 is scratch between sorts)
+            shift2 = (DFSPH_MAX_SHIFT * self.d) ** 2
+            for attempt in range(DFSPH_TRIES):
+                if attempt:
+                    _df._copy3(n, self._v2, self.v)
+                _df._kick(n, self.v, self.accel, dt)
+                k = self._solve(self._pi_rho, DFSPH_WARM_START * dt * dt, self.v, dt, True,
+                                DFSPH_SAFETY * sc.density_tolerance)
+                self.stats.density_iterations += k
+                _df._speed2(n, self._work3, self._speed2)
+                umax2 = self._speed2[:n].max()
+                if not umax2 > shift2 or dt <= self.min_time_step:
+                    break
+                dt = max(0.9 * dt * math.sqrt(shift2 / umax2), self.min_time_step)
+                self.stats.retried_steps += 1
+            _df._store(n, self._kappa, 1.0 / (dt * dt), self._pi_rho)
+            _df._move(n, self.x, self.v, self._work3, dt)
+        keep_inside(sc.container, n, self.x, self.v, particle_diameter=self.d)
+        self.t += dt
+        self.step_count += 1
+        self.last_dt = dt
+        return dt
 
     def _fail(self, what: str, particle: int | None = None):
         n = self.n
@@ -330,6 +520,8 @@ class Simulator:
         float
             The step's dt [s].
         """
+        if self.dfsph:
+            return self._advance_dfsph(limit)
         self._forces()
         dt = self._time_step(limit)
         _integrate(self.n, self.x, self.v, self.accel, dt)
@@ -363,6 +555,9 @@ class Simulator:
             "phase_colors": np.array([p.colour for p in sc.phases]), "scene": sc.source_text,
             "scene_name": sc.name, "scale": sc.scale, "density_model": self.density_model,
             "mass": self.mass, "speed_of_sound": sc.speed_of_sound, "mpfluids_version": __version__,
+            "pressure_solver": sc.pressure_solver,
+            **({"max_density_error": sc.density_tolerance, "max_divergence_error": sc.divergence_tolerance}
+               if self.dfsph else {}),
         }
 
     # -- checkpoints -------------------------------------------------------------------
@@ -384,6 +579,8 @@ class Simulator:
             "next_id": np.int64(self.next_id), "emitted": np.array([e.emitted for e in self.emitters], np.int64),
             "emit_next_time": np.array([e.next_time for e in self.emitters], np.float64),
             "fingerprint": np.array(self.fingerprint()),
+            # dfsph: the last step's pressures (the warm starts) decide the next step's iterations
+            **({"pi_rho": self._pi_rho[:n].copy(), "pi_v": self._pi_v[:n].copy()} if self.dfsph else {}),
         }
 
     def restore_state(self, state, *, source: str = "checkpoint"):
@@ -395,6 +592,8 @@ class Simulator:
         if n > self.capacity:
             raise SimulationError(f"{source}: holds {n} particles, more than this scene's capacity {self.capacity}")
         self.x[:n], self.v[:n], self.phase[:n], self.ids[:n] = state["x"], state["v"], state["phase"], state["ids"]
+        if self.dfsph:
+            self._pi_rho[:n], self._pi_v[:n] = state["pi_rho"], state["pi_v"]
         self.n = n
         self.t = float(state["t"])
         self.step_count = int(state["step_count"])
