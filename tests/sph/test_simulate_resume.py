@@ -30,16 +30,24 @@ SCENE = box_scene(
     time={"end": 0.4, "frame_interval": 0.02},
 )
 
+#: Both pressure solvers (the scene exercises emission, tension, two phases and, for dfsph,
+#: the warm starts' permutation at sorts, their zeroing at emission and their checkpoint).
+SOLVERS = ["wcsph", "dfsph"]
+
+
+def scene_of(solver):
+    return {**SCENE, "physics": {**SCENE["physics"], "pressure_solver": solver}}
+
 
 def cli(*args, threads=2):
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
     return [sys.executable, "-m", "mpfluids.cli", *map(str, args)], env
 
 
-@pytest.fixture
-def scene_file(tmp_path):
+@pytest.fixture(params=SOLVERS)
+def scene_file(tmp_path, request):
     p = tmp_path / "scene.yaml"
-    p.write_text(yaml.safe_dump(SCENE))
+    p.write_text(yaml.safe_dump(scene_of(request.param)))
     return p
 
 
@@ -85,8 +93,9 @@ def test_one_and_two_threads_give_the_same_bits(scene_file, tmp_path):
     assert frames_equal(*outs) == 21
 
 
-def test_resume_in_process_and_refusals(tmp_path):
-    sc = scene_from_dict(SCENE, source="resume")
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_resume_in_process_and_refusals(tmp_path, solver):
+    sc = scene_from_dict(scene_of(solver), source="resume")
     ref = tmp_path / "ref.h5"
     simulate_to_file(sc, ref)
     # Interrupt after 5 frames by raising from the frame callback, as a crash would.
@@ -114,7 +123,7 @@ def test_resume_in_process_and_refusals(tmp_path):
     assert stats.note.startswith("no checkpoint in") and stats.note.endswith("starting from t = 0")
     assert frame_count(out) == 3 and read_frame(out, 0).time == 0.0
     # A checkpoint of another scene is refused.
-    other = scene_from_dict({**SCENE, "seed": 99, "jitter": 0.1}, source="other")
+    other = scene_from_dict({**scene_of(solver), "seed": 99, "jitter": 0.1}, source="other")
     with pytest.raises(KeyboardInterrupt):
         S._save_checkpoint = crash_after_five
         try:
