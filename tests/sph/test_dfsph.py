@@ -32,7 +32,7 @@ def response(sim, kappa):
     flat = np.full(sim.capacity, sim.delta_lattice)  # delta = delta_lattice: only the linear part is left
     resid, nxt = np.zeros(sim.capacity), np.zeros(sim.capacity)
     D._jacobi_pass(n, sim.x, sim._nbr, sim._nbr_count, sim._pair_g, sim._bgrad, sim.delta_lattice, flat, True,
-                   sim._alpha, sim._active, u, np.zeros(sim.capacity), nxt, 0.0, resid)
+                   sim._alpha, sim._active, u, np.zeros(sim.capacity), nxt, 0.0, resid, np.zeros(sim.capacity))
     return resid[:n] * sim.delta_lattice, u
 
 

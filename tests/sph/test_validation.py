@@ -9,10 +9,13 @@ from mpfluids.sph.simulate import Simulator
 G = 9.81
 
 # Martin & Moyce (1952), n^2 = 2 (docs/method.md, "Validation from outside the paper"): T = t sqrt(2g/a), Z = front / a.
+#: The pressure solvers every validation runs with (physics.pressure_solver).
+SOLVERS = ["wcsph", "dfsph"]
+
 MARTIN_MOYCE = np.array([(0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134), (4.034, 4.944)])
 
 
-def column_scene(a, d, *, width_particles=4, c=40.0, nu=0.01, end=1.0, interval=0.01):
+def column_scene(a, d, *, width_particles=4, c=40.0, nu=0.01, end=1.0, interval=0.01, solver="wcsph"):
     # A slab of width_particles standing for Martin & Moyce's 2D flow: its y faces are
     # symmetry planes (free-slip), the floor and the end walls hold the fluid (no-slip).
     w = width_particles * d
@@ -22,16 +25,17 @@ def column_scene(a, d, *, width_particles=4, c=40.0, nu=0.01, end=1.0, interval=
         "phases": [{"name": "water", "rest_density": 1000.0, "viscosity": nu}],
         "fluid": [{"phase": "water", "shape": "box", "min": [0, 0, 0], "max": [a, w, 2 * a]}],
         "physics": {"gravity": [0, 0, -G], "speed_of_sound": c, "cfl": 0.4, "wall_friction": "no_slip",
-                    "symmetry_faces": ["y-", "y+"]},
+                    "symmetry_faces": ["y-", "y+"], "pressure_solver": solver},
         "time": {"end": end, "frame_interval": interval},
     }, source="martin-moyce")
 
 
 @pytest.mark.slow
-def test_dam_break_front_follows_martin_moyce():
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_dam_break_front_follows_martin_moyce(solver):
     a, d = 0.4, 0.025
     t_end = 3.05 * np.sqrt(a / (2 * G))
-    sim = Simulator(column_scene(a, d, end=t_end))
+    sim = Simulator(column_scene(a, d, end=t_end, solver=solver))
     T, Z, lost = [], [], []
 
     def on_frame(s, k):
@@ -49,6 +53,8 @@ def test_dam_break_front_follows_martin_moyce():
     assert np.mean(np.abs(err)) <= 0.04, np.c_[ref, z_sim, err]
     assert np.all(np.abs(err) <= 0.07), np.c_[ref, z_sim, err]
     assert max(lost) == 0
+    print(f"martin-moyce {solver}: err {np.round(err, 4).tolist()} mean |err| {np.mean(np.abs(err)):.4f} "
+          f"steps {sim.stats.steps} max compression {sim.stats.max_compression:.4f} wall {sim.stats.wall_seconds:.1f} s")
 
 
 def test_resting_block_has_rest_density_at_walls():
@@ -74,7 +80,8 @@ def test_resting_block_has_rest_density_at_walls():
 
 
 @pytest.mark.slow
-def test_hydrostatic_column():
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_hydrostatic_column(solver):
     d, rho0 = 0.04, 1000.0
     sc = scene_from_dict({
         "particle_diameter": d,
@@ -84,11 +91,12 @@ def test_hydrostatic_column():
         # c = 80 m/s keeps the compression (and the lattice disorder it brings, which the
         # symmetric pressure gradient answers with a zeroth-order error of a few percent
         # of g) small; at c = 40 m/s the slope is 4.8% above rho0 g.
-        "physics": {"gravity": [0, 0, -G], "speed_of_sound": 80.0, "cfl": 0.4},
+        "physics": {"gravity": [0, 0, -G], "speed_of_sound": 80.0, "cfl": 0.4, "pressure_solver": solver},
         # The column rings (its acoustic period 4 H / c is 0.04 s; single frames' slopes scatter
         # by 30%): frames 0.02 s apart sampled two phases of it and passed or failed by chance.
-        # 0.0037 s samples the ringing evenly (162 frames in the averaging window).
-        "time": {"end": 1.6, "frame_interval": 0.0037},
+        # 0.0037 s samples the ringing evenly (162 frames in the averaging window). DFSPH has no
+        # acoustic ringing: 0.02 s.
+        "time": {"end": 1.6, "frame_interval": 0.0037 if solver == "wcsph" else 0.02},
     }, source="hydrostatic")
     sim = Simulator(sc)
     p_sum, z_sum, frames, lost = 0, 0, 0, []
@@ -118,16 +126,20 @@ def test_hydrostatic_column():
     # lattice rearranges under load and the symmetric gradient's zeroth-order error grows with
     # the disorder (a perfect lattice would need 2% less). Layer means within 9%, slope within 7%.
     bins = np.floor(z[interior] / d).astype(int)
+    slope = np.polyfit(depth, p[interior], 1)[0]
+    print(f"hydrostatic {solver}: slope / rho0 g {slope / (rho0 * G):.4f}, layers / rho0 g depth "
+          f"{[round(float(np.mean(p[interior][bins == b]) / np.mean(expected[bins == b])), 3) for b in np.unique(bins)]} "
+          f"steps {sim.stats.steps} max compression {sim.stats.max_compression:.4f} wall {sim.stats.wall_seconds:.1f} s")
     for b in np.unique(bins):
         m = bins == b
         assert np.mean(p[interior][m]) == pytest.approx(np.mean(expected[m]), rel=0.09), (b, depth[m].mean())
-    slope = np.polyfit(depth, p[interior], 1)[0]
     assert slope == pytest.approx(rho0 * G, rel=0.07)
     assert max(lost) == 0
 
 
 @pytest.mark.slow
-def test_light_phase_rises_above_heavy_phase():
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_light_phase_rises_above_heavy_phase(solver):
     d = 0.04
     sc = scene_from_dict({
         "particle_diameter": d, "seed": 7, "jitter": 0.1,
@@ -136,7 +148,8 @@ def test_light_phase_rises_above_heavy_phase():
                    {"name": "heavy", "rest_density": 1000.0, "viscosity": 0.02}],
         "fluid": [{"phase": "light", "shape": "box", "min": [0, 0, 0], "max": [0.4, 0.4, 0.4]},
                   {"phase": "heavy", "shape": "box", "min": [0, 0, 0.4], "max": [0.4, 0.4, 0.8]}],
-        "physics": {"gravity": [0, 0, -G], "speed_of_sound": 30.0, "interfacial_tension": 0.05, "cfl": 0.4},
+        "physics": {"gravity": [0, 0, -G], "speed_of_sound": 30.0, "interfacial_tension": 0.05, "cfl": 0.4,
+                    "pressure_solver": solver},
         "time": {"end": 2.5, "frame_interval": 0.5},
     }, source="separation")
     sim = Simulator(sc)
@@ -152,5 +165,7 @@ def test_light_phase_rises_above_heavy_phase():
     light, heavy = f["phase"] == 0, f["phase"] == 1
     assert f0["z"][light].mean() < f0["z"][heavy].mean() - 0.3  # it started upside down
     gap = f["z"][light].mean() - f["z"][heavy].mean()
+    print(f"buoyancy {solver}: gap {gap:.4f} steps {sim.stats.steps} max compression {sim.stats.max_compression:.4f} "
+          f"wall {sim.stats.wall_seconds:.1f} s")
     assert gap > 0.2, gap  # fully layered would be about 0.4
     assert np.count_nonzero(~sc.container.contains(np.c_[f["x"], f["y"], f["z"]], tol=0.5 * d)) == 0

@@ -120,7 +120,7 @@ def _impulse_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, ka
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
 def _jacobi_pass(n, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_density, alpha, active, u, kappa,
-                 kappa_next, omega, resid):
+                 kappa_next, omega, resid, lcp):
     """One relaxed Jacobi update from the residual of the current unknown.
 
     r_i = sum_j (u_i - u_j) . grad W_ij + u_i . G^b_i, plus delta_i - delta_lattice when
@@ -128,7 +128,9 @@ def _jacobi_pass(n, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_d
     (u a velocity; only ``active`` particles take part). kappa_next_i = max(0, kappa_i +
     omega alpha_i r_i). ``resid[i]`` receives r_i / delta_lattice (density) or
     max(r_i, 0) / delta_lattice for active particles and 0 for the others (divergence), whose
-    max and sum steer the iteration.
+    max and sum steer the iteration. ``lcp[i]`` receives the complementarity residual
+    |r_i| / delta_lattice where i is under pressure (kappa_i > 0) or compressed, else 0: the
+    one-sided residual alone accepts a pressure field that pushes too hard.
     """
     inv_dl = 1.0 / delta_lattice
     for i in nb.prange(n):
@@ -151,17 +153,22 @@ def _jacobi_pass(n, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_d
             resid[i] = r * inv_dl if r > 0.0 else 0.0
         else:
             resid[i] = 0.0
+            lcp[i] = 0.0
             kappa_next[i] = 0.0
             continue
+        lcp[i] = abs(r) * inv_dl if (r > 0.0 or kappa[i] > 0.0) else 0.0
         k = kappa[i] + omega * alpha[i] * r
         kappa_next[i] = k if k > 0.0 else 0.0
 
 
 @nb.njit(cache=True, parallel=True)
-def _warm_start(n, stored, factor, kappa):
-    """kappa_i = factor stored_i (the previous step's pi, scaled to this step's unknown)."""
+def _warm_start(n, stored, factor, resid, kappa):
+    """kappa_i = factor stored_i (the previous step's pi, scaled to this step's unknown) where
+    the residual without pressure ``resid`` is compressive, else 0 (as SPlisHSPlasH: a warm
+    start where nothing compresses would push apart what needs no pressure, and the
+    one-sided stopping test would accept it)."""
     for i in nb.prange(n):
-        kappa[i] = factor * stored[i]
+        kappa[i] = factor * stored[i] if resid[i] > 0.0 else 0.0
 
 
 @nb.njit(cache=True, parallel=True)

@@ -56,8 +56,11 @@ DFSPH_MAX_ITERATIONS = 100
 #: The density solve stops when the largest linearised compression is below this fraction
 #: of the target (the realised compression differs from the linearisation).
 DFSPH_SAFETY = 0.8
+#: The density solve also stops only when the mean complementarity residual (|error| where
+#: there is pressure or compression) is below this fraction of the target.
+DFSPH_MEAN_FRACTION = 0.1
 #: Warm start: each solve starts from this fraction of the previous step's pressure.
-DFSPH_WARM_START = 0.5
+DFSPH_WARM_START = 1.0
 #: Largest displacement of a DFSPH step, in particle diameters. The step's Courant bound
 #: uses the velocity before the pressure solve, which an impact can raise within the step;
 #: a step whose solved displacement goes beyond this is redone with a shorter dt (the
@@ -233,11 +236,11 @@ class Simulator:
         self._force_pressure = self.pressure
         if self.dfsph:
             self._inv_mass = 1.0 / self.mass
-            self._alpha, self._tait, self._zero, self._resid = (np.zeros(cap, f8) for _ in range(4))
+            self._alpha, self._tait, self._zero, self._resid, self._lcp = (np.zeros(cap, f8) for _ in range(5))
             # pi = p / delta^2 of the last step's solves (the warm starts, time-step free) and
             # the unknowns of the running solve with their Jacobi buffers.
             self._pi_rho, self._pi_v = np.zeros(cap, f8), np.zeros(cap, f8)
-            self._kappa, self._kappa_next = np.zeros(cap, f8), np.zeros(cap, f8)
+            self._kappa, self._kappa_next, self._phi = np.zeros(cap, f8), np.zeros(cap, f8), np.zeros(cap, f8)
             self._work3 = np.zeros((cap, 3), f8)
             self._active = np.zeros(cap, np.uint8)
             self._force_pressure = self._zero
@@ -409,6 +412,10 @@ class Simulator:
         if dt < self.min_time_step:
             self._fail(f"time step {dt:.3g} s collapsed below the floor {self.min_time_step:.3g} s "
                        "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:n])))
+        if dt < limit < 2 * dt:
+            # Two equal steps to the frame rather than a full one and a sliver: a short step's
+            # solve corrects the standing compression in little time, with a pressure as 1/dt^2.
+            return 0.5 * limit
         return min(dt, limit)
 
     def _solve(self, stored, warm, base, scale, is_density, tol) -> int:
@@ -416,17 +423,26 @@ class Simulator:
         the unknown in ``_kappa``. Returns the iterations."""
         n, b = self.n, self.boundary
         wall = _df.C_B * self.delta_lattice
-        _df._warm_start(n, stored, warm, self._kappa)
+        # the residual without pressure, where the warm start applies
+        _df._impulse_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
+                          self._bgrad, wall, self._zero, base, scale, self._work3)
+        _df._jacobi_pass(n, self.x, self._nbr, self._nbr_count, self._pair_g, self._bgrad, self.delta_lattice,
+                         self.delta, is_density, self._alpha, self._active, self._work3, self._zero,
+                         self._kappa_next, _df.OMEGA, self._resid, self._lcp)
+        _df._warm_start(n, stored, warm, self._resid, self._kappa)
         k = 0
         while True:
             _df._impulse_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
                               self._bgrad, wall, self._kappa, base, scale, self._work3)
             _df._jacobi_pass(n, self.x, self._nbr, self._nbr_count, self._pair_g, self._bgrad, self.delta_lattice,
                              self.delta, is_density, self._alpha, self._active, self._work3, self._kappa,
-                             self._kappa_next, _df.OMEGA, self._resid)
+                             self._kappa_next, _df.OMEGA, self._resid, self._lcp)
             k += 1
-            err = self._resid[:n].max() if is_density else self._resid[:n].sum() / n
-            if not err > tol:  # converged (NaN stops too; the time step check catches it)
+            if is_density:
+                done = not (self._resid[:n].max() > tol or self._lcp[:n].sum() / n > DFSPH_MEAN_FRACTION * tol)
+            else:
+                done = not self._resid[:n].sum() / n > tol
+            if done:  # converged (NaN stops too; the time step check catches it)
                 break
             if k >= DFSPH_MAX_ITERATIONS:
                 self.stats.capped_solves += 1
@@ -442,8 +458,9 @@ class Simulator:
             dt_v = self._reference_dt()
             k = self._solve(self._pi_v, DFSPH_WARM_START * dt_v, self.v, 1.0, False, sc.divergence_tolerance / dt_v)
             self.stats.divergence_iterations += k
-            _df._store(n, self._kappa, 1.0 / dt_v, self._pi_v)
             _df._copy3(n, self._work3, self.v)
+            # the impulse phi (stored as phi / dt_v: an impulse against the divergence of about a step)
+            self._kappa, self._phi = self._phi, self._kappa
         self._forces()
         dt = self._time_step_dfsph(limit)
         if n:
@@ -463,6 +480,7 @@ class Simulator:
                 dt = max(0.9 * dt * math.sqrt(shift2 / umax2), self.min_time_step)
                 self.stats.retried_steps += 1
             _df._store(n, self._kappa, 1.0 / (dt * dt), self._pi_rho)
+            _df._store(n, self._phi, 1.0 / dt_v, self._pi_v)
             _df._move(n, self.x, self.v, self._work3, dt)
         keep_inside(sc.container, n, self.x, self.v, particle_diameter=self.d)
         self.t += dt
