@@ -13,6 +13,15 @@ Prints particle-steps per second and the ratio, and writes benchmarks/results/sp
     python benchmarks/bench_sph.py                  # 20k, 126k, 252k, 3 repetitions
     python benchmarks/bench_sph.py --sizes 126000 --repeat 5
     python benchmarks/bench_sph.py --sizes 20000 --steps 50 --smoke
+
+Time to solution (``--time-to-solution``): our DFSPH (tension on) against SPlisHSPlasH's
+DFSPH (peers/splishsplash_dfsph.py, no tension) on the same blocks, each a whole run of
+``--end`` simulated seconds in a fresh process (construction to the end, numba cache warm,
+compilation excluded), with each tool's steps, iterations and largest density error
+max(rho/rho0) - 1 over every particle and step; written under "time_to_solution" in
+results/sph.json.
+
+    python benchmarks/bench_sph.py --time-to-solution --sizes 20000 126000 --repeat 3
 """
 
 from __future__ import annotations
@@ -34,6 +43,9 @@ from _machine import machine_info  # noqa: E402
 
 D = 0.1
 DT = 5e-4
+#: Time to solution: the largest density error is also taken from this time on [s] (the
+#: peer's blocks start overlapping its walls, with 12.6% compression in its first step).
+SETTLE = 0.1
 
 
 def our_scene(n_total: int, tension: float):
@@ -65,6 +77,95 @@ def our_scene(n_total: int, tension: float):
                     "cfl": 0.4, "max_time_step": DT},
         "time": {"end": 100.0, "frame_interval": 100.0},
     }, source=f"bench-{n_total}")
+
+
+def tts_scene(n_total: int, tension: float, tolerance: float, end: float):
+    """:func:`our_scene` with the dfsph solver to ``end`` [s], no fixed step cap, one frame at the end."""
+    from mpfluids.scene import scene_from_dict
+
+    raw = json.loads(json.dumps(our_scene(n_total, tension).raw))
+    raw["physics"].pop("max_time_step")
+    raw["physics"].update(pressure_solver="dfsph", max_density_error=tolerance)
+    raw["time"] = {"end": end, "frame_interval": end}
+    return scene_from_dict(raw, source=f"bench-tts-{n_total}")
+
+
+def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> dict:
+    """One whole DFSPH run of :func:`tts_scene`: wall time from construction to the end."""
+    from mpfluids.sph.simulate import Simulator
+
+    t0 = time.perf_counter()
+    sim = Simulator(tts_scene(n_total, tension, tolerance, end))
+    late = 0.0  # the largest error from t >= SETTLE on, as the peer script measures it too
+    while sim.t < end * (1 - 1e-9):  # Simulator.run without frames
+        sim.prepare()
+        if sim.t >= SETTLE and sim.step_count:
+            late = max(late, float(sim.delta[:sim.n].max()) / sim.delta_lattice - 1.0)
+        sim.advance(end - sim.t)
+    sim.prepare()  # the final state's densities (counted in the largest errors)
+    late = max(late, float(sim.delta[:sim.n].max()) / sim.delta_lattice - 1.0)
+    st = sim.stats
+    st.steps = sim.step_count
+    wall = time.perf_counter() - t0
+    assert np.all(np.isfinite(sim.x[:sim.n])), "our run went unstable"
+    return {"tool": "mpfluids", "method": "DFSPH", "n_particles": sim.n, "tension": tension, "end": end,
+            "max_density_error_target": tolerance, "wall_s": round(wall, 3), "steps": st.steps,
+            "density_iterations_per_step": round(st.density_iterations / max(st.steps, 1), 2),
+            "divergence_iterations_per_step": round(st.divergence_iterations / max(st.steps, 1), 2),
+            "retried_steps": st.retried_steps, "capped_solves": st.capped_solves,
+            "max_density_error": round(st.max_compression, 5), "max_density_error_after_settle": round(late, 5),
+            "settle_s": SETTLE}
+
+
+def run_peer_tts(n_total: int, end: float, max_error: float) -> dict | None:
+    """SPlisHSPlasH's DFSPH on the same blocks (``peers/splishsplash_dfsph.py``, a subprocess)."""
+    script = HERE / "peers" / "splishsplash_dfsph.py"
+    env = {**os.environ, "OMP_NUM_THREADS": "2", "LD_PRELOAD": "libGLdispatch.so.0"}
+    cmd = [sys.executable, str(script), "--n", str(n_total), "--end", str(end), "--max-error", str(max_error)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    for line in proc.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[len("RESULT "):])
+    print(f"SPlisHSPlasH did not run (exit {proc.returncode}): {proc.stderr[-400:]}", file=sys.stderr)
+    return None
+
+
+def time_to_solution(a) -> list:
+    """Interleaved whole runs of ours and the peer per size; medians of ``a.repeat`` (default 3)."""
+    repeat = a.repeat or 3
+    rows = []
+    for n in a.sizes:
+        ours, peer = [], []
+        for _ in range(repeat):
+            cmd = [sys.executable, str(Path(__file__).resolve()), "--tts-ours-only", "--sizes", str(n), "--end",
+                   str(a.end), "--tolerance", str(a.tolerance), "--threads", str(a.threads)]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
+            if not line:
+                raise RuntimeError(f"our run failed (exit {proc.returncode}): {proc.stderr[-2000:]}")
+            ours.append(json.loads(line[0][len("RESULT "):]) | {"loadavg": _loadavg()})
+            if not a.no_peer:
+                res = run_peer_tts(n, a.end, a.peer_max_error)
+                if res is not None:
+                    peer.append(res | {"loadavg": _loadavg()})
+        row = {"n_requested": n, "repeat": repeat, "ours": _median_of(ours, "wall_s"),
+               "splishsplash": _median_of(peer, "wall_s") if peer else None}
+        if row["splishsplash"]:
+            row["speedup_vs_peer"] = round(row["splishsplash"]["wall_s"] / row["ours"]["wall_s"], 3)
+        rows.append(row)
+        p = row["splishsplash"] or {}
+        print(f"{row['ours']['n_particles']:>8d} particles, {a.end:g} s: ours {row['ours']['wall_s']:.1f} s "
+              f"({row['ours']['steps']} steps, largest error {row['ours']['max_density_error']:.4f}), SPlisHSPlasH "
+              f"{p.get('wall_s', float('nan')):.1f} s ({p.get('steps')} steps, largest error {p.get('max_density_error')}), "
+              f"speedup {row.get('speedup_vs_peer', float('nan')):.2f} (medians of {repeat})", flush=True)
+    return rows
+
+
+def _loadavg() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:
+        return ""
 
 
 def step_times(sim, steps: int) -> np.ndarray:
@@ -166,10 +267,28 @@ def main(argv=None):
     ap.add_argument("--smoke", action="store_true", help="tiny run in this process, no result file")
     ap.add_argument("--ours-only", action="store_true", help=argparse.SUPPRESS)  # the child of run_ours_process
     ap.add_argument("--out", type=Path, default=HERE / "results" / "sph.json")
+    ap.add_argument("--time-to-solution", action="store_true", help="whole DFSPH runs against SPlisHSPlasH's DFSPH")
+    ap.add_argument("--end", type=float, default=1.0, help="time to solution: simulated seconds")
+    ap.add_argument("--tolerance", type=float, default=0.01, help="time to solution: our physics.max_density_error")
+    ap.add_argument("--peer-max-error", type=float, default=1.0, help="time to solution: the peer's MAX_ERROR [%%]")
+    ap.add_argument("--tts-ours-only", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     from mpfluids.parallel import set_threads
 
     set_threads(a.threads)
+    if a.tts_ours_only:
+        (n,) = a.sizes
+        print("RESULT " + json.dumps(run_ours_tts(n, 0.5, a.tolerance, a.end)), flush=True)
+        return []
+    if a.time_to_solution:
+        rows = time_to_solution(a)
+        if not a.smoke:
+            doc = json.loads(a.out.read_text()) if a.out.exists() else {"benchmark": "sph"}
+            doc["time_to_solution"] = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance,
+                                       "peer_max_error_percent": a.peer_max_error, "machine": machine_info(),
+                                       "rows": rows}
+            a.out.write_text(json.dumps(doc, indent=1))
+        return rows
     if a.ours_only:
         (n,) = a.sizes
         print("RESULT " + json.dumps({"ours_tension_off": run_ours(n, a.steps, a.warmup, 0.0),

@@ -23,6 +23,10 @@ def test_bench_sph_smoke():
     for key in ("ours_tension_off", "ours_tension_on"):
         assert row[key]["particle_steps_per_s"] > 0
         assert row[key]["n_particles"] == 2 * nx * ny * nz
+    # the time-to-solution run (ours, in this process: two steps of the dfsph solver)
+    tts = bench.run_ours_tts(2000, 0.5, 0.01, 0.03)
+    assert tts["steps"] >= 2 and tts["wall_s"] > 0 and tts["n_particles"] == 2 * nx * ny * nz
+    assert 0 <= tts["max_density_error"] <= 0.05
 
 
 def test_bench_surface_smoke(tmp_path):

@@ -204,10 +204,22 @@ def _move(n, x, v, u, dt):
 
 
 @nb.njit(cache=True, parallel=True)
-def _equivalent_pressure(n, delta, pi_rho, pi_v, pressure):
-    """p_i = delta_i^2 (pi_rho_i + pi_v_i) [Pa]: the pressure that acted during the last step."""
+def _accumulate_pressure(n, delta, pi_rho, pi_v, dt, acc):
+    """acc_i += dt delta_i^2 (pi_rho_i + pi_v_i): the step's pressure [Pa] times its dt."""
     for i in nb.prange(n):
-        pressure[i] = delta[i] * delta[i] * (pi_rho[i] + pi_v[i])
+        acc[i] += dt * delta[i] * delta[i] * (pi_rho[i] + pi_v[i])
+
+
+@nb.njit(cache=True, parallel=True)
+def _mean_pressure(n, delta, pi_rho, pi_v, acc, t_acc, pressure):
+    """pressure_i = acc_i / t_acc, the mean over the steps since the last frame (one step's
+    pressure scatters with the correction of the standing compression, as 1/dt^2), or
+    delta_i^2 (pi_rho_i + pi_v_i) of the last step when no step was accumulated."""
+    for i in nb.prange(n):
+        if t_acc > 0.0:
+            pressure[i] = acc[i] / t_acc
+        else:
+            pressure[i] = delta[i] * delta[i] * (pi_rho[i] + pi_v[i])
 
 
 @nb.njit(cache=True, parallel=True)

@@ -58,9 +58,12 @@ DFSPH_MAX_ITERATIONS = 100
 DFSPH_SAFETY = 0.8
 #: The density solve also stops only when the mean complementarity residual (|error| where
 #: there is pressure or compression) is below this fraction of the target.
-DFSPH_MEAN_FRACTION = 0.1
-#: Warm start: each solve starts from this fraction of the previous step's pressure.
+DFSPH_MEAN_FRACTION = 0.3
+#: Warm starts: the density and the divergence solve start from these fractions of the
+#: previous step's pressures (where the flow compresses). On the hydrostatic column 0.5
+#: (SPlisHSPlasH's) took about twice the density iterations of 1.0 and sagged more.
 DFSPH_WARM_START = 1.0
+DFSPH_WARM_START_V = 1.0
 #: Largest displacement of a DFSPH step, in particle diameters. The step's Courant bound
 #: uses the velocity before the pressure solve, which an impact can raise within the step;
 #: a step whose solved displacement goes beyond this is redone with a shorter dt (the
@@ -148,7 +151,9 @@ class Simulator:
     ``physics.pressure_solver: dfsph`` replaces the Tait pressure and the speed-of-sound
     step by Bender & Koschier's divergence-free and constant-density solves on the number
     density (:mod:`mpfluids.sph.dfsph`) with a step limited by the flow's own speed; the
-    non-pressure forces, boundaries and emitters are the same code.
+    non-pressure forces, boundaries and emitters are the same code. Its ``pressure`` is the
+    mean over the steps since the last frame of p_i = delta_i^2 (pi_rho_i + pi_v_i), the
+    pressure whose force (Eq. 17's form) the two solves applied.
 
     Parameters
     ----------
@@ -242,6 +247,8 @@ class Simulator:
             self._pi_rho, self._pi_v = np.zeros(cap, f8), np.zeros(cap, f8)
             self._kappa, self._kappa_next, self._phi = np.zeros(cap, f8), np.zeros(cap, f8), np.zeros(cap, f8)
             self._work3 = np.zeros((cap, 3), f8)
+            # the pressure [Pa] times dt summed over the steps since the last frame, and their time
+            self._p_acc, self._t_acc = np.zeros(cap, f8), 0.0
             self._active = np.zeros(cap, np.uint8)
             self._force_pressure = self._zero
             # 1/alpha of a particle in the bulk lattice (of the lightest phase's mass scale):
@@ -286,6 +293,7 @@ class Simulator:
         if self.dfsph and self.n > n_before:
             self._pi_rho[n_before:self.n] = 0.0
             self._pi_v[n_before:self.n] = 0.0
+            self._p_acc[n_before:self.n] = 0.0
 
     def _sort(self):
         n, g = self.n, self.grid
@@ -301,6 +309,8 @@ class Simulator:
             self._pi_rho, self._kappa = self._kappa, self._pi_rho
             _df._gather_scalar(n, self._order, self._pi_v, self._kappa)
             self._pi_v, self._kappa = self._kappa, self._pi_v
+            _df._gather_scalar(n, self._order, self._p_acc, self._kappa)
+            self._p_acc, self._kappa = self._kappa, self._p_acc
 
     def _density(self):
         b, n, lists = self.boundary, self.n, self._lists
@@ -326,7 +336,7 @@ class Simulator:
             _df._alpha_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
                             self._bgrad, b.positions, lists.boundary_start, lists.boundary, self.h, self.delta_lattice,
                             _df.C_B, self._den_floor, self._alpha, self._active)
-            _df._equivalent_pressure(n, self.delta, self._pi_rho, self._pi_v, self.pressure)
+            _df._mean_pressure(n, self.delta, self._pi_rho, self._pi_v, self._p_acc, self._t_acc, self.pressure)
 
     def _forces(self):
         n, b, lists = self.n, self.boundary, self._lists
@@ -403,8 +413,11 @@ class Simulator:
                        particle=int(np.argmax(self._speed2[:n])))
         sc = self.scene
         dt = self._step_caps()
-        if vmax > 0:
-            dt = min(dt, min(sc.cfl, DFSPH_MAX_SHIFT) * self.d / vmax)  # Courant on the flow's own speed
+        shift = min(sc.cfl, DFSPH_MAX_SHIFT) * self.d
+        if amax > 0:  # Courant on the flow's own speed after the kick: (vmax + amax dt) dt <= shift
+            dt = min(dt, 2 * shift / (vmax + math.sqrt(vmax * vmax + 4 * amax * shift)))
+        elif vmax > 0:
+            dt = min(dt, shift / vmax)
         if amax > 0:
             dt = min(dt, 0.25 * math.sqrt(self.d / amax))  # force criterion (non-pressure forces)
         if not math.isfinite(dt):
@@ -456,7 +469,7 @@ class Simulator:
         n, sc = self.n, self.scene
         if n:
             dt_v = self._reference_dt()
-            k = self._solve(self._pi_v, DFSPH_WARM_START * dt_v, self.v, 1.0, False, sc.divergence_tolerance / dt_v)
+            k = self._solve(self._pi_v, DFSPH_WARM_START_V * dt_v, self.v, 1.0, False, sc.divergence_tolerance / dt_v)
             self.stats.divergence_iterations += k
             _df._copy3(n, self._work3, self.v)
             # the impulse phi (stored as phi / dt_v: an impulse against the divergence of about a step)
@@ -477,11 +490,14 @@ class Simulator:
                 umax2 = self._speed2[:n].max()
                 if not umax2 > shift2 or dt <= self.min_time_step:
                     break
+                _df._store(n, self._kappa, 1.0 / (dt * dt), self._pi_rho)  # the retry starts from this pressure
                 dt = max(0.9 * dt * math.sqrt(shift2 / umax2), self.min_time_step)
                 self.stats.retried_steps += 1
             _df._store(n, self._kappa, 1.0 / (dt * dt), self._pi_rho)
             _df._store(n, self._phi, 1.0 / dt_v, self._pi_v)
             _df._move(n, self.x, self.v, self._work3, dt)
+            _df._accumulate_pressure(n, self.delta, self._pi_rho, self._pi_v, dt, self._p_acc)
+            self._t_acc += dt
         keep_inside(sc.container, n, self.x, self.v, particle_diameter=self.d)
         self.t += dt
         self.step_count += 1
@@ -618,6 +634,9 @@ class Simulator:
         self.next_frame = int(state["next_frame"])
         self.next_id = int(state["next_id"])
         self._lists_valid = False  # the positions changed under the lists
+        if self.dfsph:  # a checkpoint is of a frame: the pressure means start afresh (as after a frame)
+            self._p_acc[:n] = 0.0
+            self._t_acc = 0.0
         for e, emitted, nt in zip(self.emitters, state["emitted"], state["emit_next_time"]):
             e.emitted, e.next_time = int(emitted), float(nt)
 
@@ -650,6 +669,9 @@ class Simulator:
                     if on_frame is not None:
                         on_frame(self, frame)
                     self.stats.frames += 1
+                    if self.dfsph:  # the frames' pressure is the mean over the steps since the last one
+                        self._p_acc[:self.n] = 0.0
+                        self._t_acc = 0.0
                 if self.t >= end - tol:
                     break
                 t_before = self.t
