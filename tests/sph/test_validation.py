@@ -16,17 +16,26 @@ SOLVERS = ["wcsph", "dfsph"]
 #: default 1%). Its solve bounds the linearised compression at 0.8 of the target, but the
 #: linearisation misses up to twice the target again where a front slides along a wall or
 #: layers collide: realised 0.8-2.7% in these scenes (Martin & Moyce 0.86%, two layers 0.79%,
-#: hydrostatic 1.4%, buoyancy 2.4%, three phases 2.7%). The issue asks for <= 1x: open.
+#: hydrostatic 1.4%, buoyancy 2.4%, three phases 2.7%). A run beyond DFSPH_REALISED times
+#: the target fails; one between the target and that is the issue's open point (<= 1x) and
+#: is reported as an expected failure, with its figure.
 DFSPH_REALISED = 3.0
 
 
 def check_dfsph(sim):
-    """The realised compression of a DFSPH run stays within DFSPH_REALISED of its target.
+    """Call last in a test: a DFSPH run's realised compression against its target.
 
-    (Solves that stop at the iteration cap are counted in ``sim.stats.capped_solves``: up to
-    9 of 666 in these runs, at the first steps and at collisions; the step goes on.)"""
-    if sim.dfsph:
-        assert sim.stats.max_compression <= DFSPH_REALISED * sim.scene.density_tolerance, sim.stats
+    Fails beyond ``DFSPH_REALISED`` times the target, reports an expected failure (xfail)
+    above the target. (Solves that stop at the iteration cap are counted in
+    ``sim.stats.capped_solves``: up to 9 of 666 in these runs, at the first steps and at
+    collisions; the step goes on.)"""
+    if not sim.dfsph:
+        return
+    realised, target = sim.stats.max_compression, sim.scene.density_tolerance
+    assert realised <= DFSPH_REALISED * target, sim.stats
+    if realised > target:
+        pytest.xfail(f"DFSPH's realised largest compression {realised:.4f} is above its target {target} "
+                     "(open: issue 25)")
 
 
 MARTIN_MOYCE = np.array([(0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134), (4.034, 4.944)])
@@ -147,18 +156,21 @@ def test_hydrostatic_column(solver):
     # DFSPH: the frames' pressure is the mean over each frame interval; the column keeps
     # moving (median |v| about 0.03 m/s, the surface ripples), its layers' means run 0.74-0.89
     # of rho0 g depth (lowest near the surface, where the depth from the top 100 particles is
-    # the least certain) and its slope 0.97: only the slope holds WCSPH's bound (open problem).
-    layer_rel = 0.09 if solver == "wcsph" else 0.30
+    # the least certain) and its slope 0.97: the slope holds the bound, the layers do not (an
+    # expected failure below, open).
     slope = np.polyfit(depth, p[interior], 1)[0]
     print(f"hydrostatic {solver}: slope / rho0 g {slope / (rho0 * G):.4f}, layers / rho0 g depth "
           f"{[round(float(np.mean(p[interior][bins == b]) / np.mean(expected[bins == b])), 3) for b in np.unique(bins)]} "
           f"steps {sim.stats.steps} max compression {sim.stats.max_compression:.4f} wall {sim.stats.wall_seconds:.1f} s")
-    check_dfsph(sim)
-    for b in np.unique(bins):
-        m = bins == b
-        assert np.mean(p[interior][m]) == pytest.approx(np.mean(expected[m]), rel=layer_rel), (b, depth[m].mean())
     assert slope == pytest.approx(rho0 * G, rel=0.07)
     assert max(lost) == 0
+    off = [(b, depth[bins == b].mean()) for b in np.unique(bins)
+           if np.mean(p[interior][bins == b]) != pytest.approx(np.mean(expected[bins == b]), rel=0.09)]
+    if solver == "wcsph":
+        assert not off, off
+    elif off:
+        pytest.xfail(f"DFSPH's column layers off rho0 g depth by more than 9% at {len(off)} depths (open: issue 25)")
+    check_dfsph(sim)
 
 
 @pytest.mark.slow
@@ -191,9 +203,9 @@ def test_light_phase_rises_above_heavy_phase(solver):
     gap = f["z"][light].mean() - f["z"][heavy].mean()
     print(f"buoyancy {solver}: gap {gap:.4f} steps {sim.stats.steps} max compression {sim.stats.max_compression:.4f} "
           f"wall {sim.stats.wall_seconds:.1f} s")
-    check_dfsph(sim)
     assert gap > 0.2, gap  # fully layered would be about 0.4
     assert np.count_nonzero(~sc.container.contains(np.c_[f["x"], f["y"], f["z"]], tol=0.5 * d)) == 0
+    check_dfsph(sim)
 
 
 def layers_scene(phases, layers, *, d=0.05, width=0.3, end, solver, tension=0.0, seed=0, jitter=0.0):
@@ -234,7 +246,6 @@ def test_two_layers_rest_with_a_sharp_density_jump(solver):
     print(f"two layers {solver}: interface |rho/rho0 - 1| max {err:.4f}, max |v| {vmax:.4f} m/s "
           f"({vmax / np.sqrt(G * H):.4f} sqrt(gH)), mean {vmean / np.sqrt(G * H):.4f} sqrt(gH), steps {sim.stats.steps}, max compression "
           f"{sim.stats.max_compression:.4f}, wall {sim.stats.wall_seconds:.1f} s")
-    check_dfsph(sim)
     assert err < 0.02
     # Gravity starts at t = 0 and the layers settle by a fraction of a spacing: at 0.5 s both
     # solvers keep the fastest particle (at the free surface) below 0.08 sqrt(g H) and the mean
@@ -242,6 +253,7 @@ def test_two_layers_rest_with_a_sharp_density_jump(solver):
     assert vmax < 0.1 * np.sqrt(G * H)
     assert vmean < 0.03 * np.sqrt(G * H)
     assert zl > zh + 0.2
+    check_dfsph(sim)
 
 
 @pytest.mark.slow
@@ -262,6 +274,6 @@ def test_three_phases_layer_by_density(solver):
     wrong = wrong_order_fraction(sim.x[:n, 2], sim.phase[:n], sim.rest_density)
     print(f"three phases {solver}: wrong-order fraction {wrong:.4f}, steps {sim.stats.steps}, max compression "
           f"{sim.stats.max_compression:.4f}, wall {sim.stats.wall_seconds:.1f} s")
-    check_dfsph(sim)
     assert wrong < LAYERED_WRONG_ORDER
     assert np.count_nonzero(~sc.container.contains(sim.x[:n], tol=0.5 * sim.d)) == 0
+    check_dfsph(sim)
