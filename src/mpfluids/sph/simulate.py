@@ -351,7 +351,9 @@ class Simulator:
                     self.no_slip, sigma if self.tension else 0.0,
                     self.normal, self.nhat, self.curvature, self.scene.gravity, self.accel)
 
-    def _time_step(self, limit: float) -> float:
+    def _checked_speeds(self) -> tuple[float, float]:
+        """The largest speed and acceleration of the fluid [m/s, m/s^2]; the run stops where
+        either is not finite or the speed passes ``physics.limits.max_speed``."""
         n = self.n
         _squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
         vmax = math.sqrt(self._speed2[:n].max()) if n else 0.0
@@ -361,6 +363,10 @@ class Simulator:
         if vmax > self.max_speed:
             self._fail(f"speed {vmax:.4g} m/s beyond the limit {self.max_speed:g} m/s (physics.limits.max_speed)",
                        particle=int(np.argmax(self._speed2[:n])))
+        return vmax, amax
+
+    def _time_step(self, limit: float) -> float:
+        vmax, amax = self._checked_speeds()
         sc = self.scene
         dt = sc.cfl * self.d / (sc.speed_of_sound + vmax)  # CFL (docs/method.md, "Time step")
         if amax > 0:
@@ -369,7 +375,7 @@ class Simulator:
             dt = min(dt, 0.125 * self.h**2 / self.max_kinematic_viscosity)  # viscous criterion
         if dt < self.min_time_step:
             self._fail(f"time step {dt:.3g} s collapsed below the floor {self.min_time_step:.3g} s "
-                       "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:n])))
+                       "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:self.n])))
         return min(dt, sc.max_time_step, limit)
 
     # -- dfsph ------------------------------------------------------------------------
@@ -402,15 +408,7 @@ class Simulator:
         return dt
 
     def _time_step_dfsph(self, limit: float) -> float:
-        n = self.n
-        _squared_norms(n, self.v, self.accel, self._speed2, self._accel2)
-        vmax = math.sqrt(self._speed2[:n].max())
-        amax = math.sqrt(self._accel2[:n].max())
-        if not (math.isfinite(vmax) and math.isfinite(amax)):
-            self._fail("non-finite velocity or acceleration")
-        if vmax > self.max_speed:
-            self._fail(f"speed {vmax:.4g} m/s beyond the limit {self.max_speed:g} m/s (physics.limits.max_speed)",
-                       particle=int(np.argmax(self._speed2[:n])))
+        vmax, amax = self._checked_speeds()
         sc = self.scene
         dt = self._step_caps()
         shift = min(sc.cfl, DFSPH_MAX_SHIFT) * self.d
@@ -424,7 +422,7 @@ class Simulator:
             dt = sc.cfl * self.d / sc.speed_of_sound
         if dt < self.min_time_step:
             self._fail(f"time step {dt:.3g} s collapsed below the floor {self.min_time_step:.3g} s "
-                       "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:n])))
+                       "(physics.limits.min_time_step)", particle=int(np.argmax(self._accel2[:self.n])))
         if dt < limit < 2 * dt:
             # Two equal steps to the frame rather than a full one and a sliver: a short step's
             # solve corrects the standing compression in little time, with a pressure as 1/dt^2.
