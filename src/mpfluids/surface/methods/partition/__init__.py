@@ -92,8 +92,8 @@ from ....neighbours import nearest_points
 from ....parallel import for_chunks
 from .morphology import label_regions
 from .relabel import fields_through, relabelled, swept_samples
-from .multilabel import (KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_contour, multilabel_triangles,
-                         stack_fields, weld)
+from .multilabel import (KUHN_CONNECTIVITY, edge_samples, first_indices, grid_constraints, multilabel_contour,
+                         multilabel_triangles, stack_fields, weld)
 from .smoothing import mesh_topology, phase_pieces, region_volumes, smooth_partition
 
 __all__ = ["extract", "partition_surfaces", "CELL_FRACTION", "phase_meshes", "volume_pieces", "piece_volumes", "BAND_LOW", "BAND_HIGH",
@@ -185,14 +185,10 @@ _NEIGHBOUR_OFFSETS = [np.array(o) - 1 for o in sorted((o for o in np.ndindex(3, 
                                                       key=lambda o: (sum(abs(c - 1) for c in o), o))]
 
 
-@nb.njit(cache=True)
 def _first_occurrences(values, n_values):
     """np.unique(values, return_index=True) of values in [0, n_values): each distinct value
     (ascending) and the index of its first occurrence, in one pass instead of a sort."""
-    first = np.full(n_values, -1, dtype=np.int64)
-    for i in range(values.shape[0]):
-        if first[values[i]] < 0:
-            first[values[i]] = i
+    first = first_indices(values, n_values)
     distinct = np.flatnonzero(first >= 0)
     return distinct, first[distinct]
 

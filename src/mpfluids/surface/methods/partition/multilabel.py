@@ -692,8 +692,8 @@ def _word_starts(bitmap, wstart):
 
 
 @nb.njit(cache=True)
-def _first_of(inv, m):
-    """The first index i of every value of inv (in [0, m), all taken)."""
+def first_indices(inv, m):
+    """The first index i of every value of inv (values in [0, m)); -1 for a value that does not occur."""
     first = np.full(m, -1, dtype=np.int64)
     for i in range(inv.shape[0]):
         if first[inv[i]] < 0:
@@ -729,7 +729,7 @@ def sorted_ranks(flat):
     m = _word_starts(bitmap, wstart)
     inv = np.empty(n, dtype=np.int64)
     for_chunks(_key_ranks, n, flat, chunk_id, bitmap, wstart, inv, grain=GRAIN_ELEMENTS)
-    return _first_of(inv, m), inv
+    return first_indices(inv, m), inv
 
 
 def ranks_apply(flat) -> bool:
