@@ -37,14 +37,19 @@ def test_inflow_ends_when_the_particle_count_stops_changing():
     assert np.isnan(inflow_end_time([], []))
 
 
-def health_rows(scene, times, spray, wrong_order, lost, ske, n=None):
-    """Two phases per frame (heavy 1000 below light 200 at the end)."""
+def health_rows(scene, times, spray, wrong_order, lost, ske, n=None, step_error=None):
+    """Two phases per frame (heavy 1000 below light 200 at the end); ``step_error``: the
+    simulator's record of each frame (100 steps a frame), else none (a foreign file)."""
     rows = []
     for k, t in enumerate(times):
         for p, (name, rho, z) in enumerate((("light", 200.0, 2.0), ("heavy", 1000.0, 1.0))):
             rows.append(dict(scene=scene, frame=k, time=t, phase=p, phase_name=name, rest_density=rho,
                              n_particles=100 if n is None else n[k],
-                             density_error_mean=0.0, density_error_max=0.01, particles_lost=lost[k],
+                             density_error_mean=0.0, density_error_max=0.01 * (1 + p),
+                             density_error_p99=0.001 * (k + 1) * (1 + p),
+                             steps=np.nan if step_error is None else 100.0 * k,
+                             step_density_error_max=np.nan if step_error is None else step_error[k],
+                             particles_lost=lost[k],
                              kinetic_energy=ske[k] * 1200.0, specific_kinetic_energy=ske[k],
                              wrong_order_fraction=wrong_order[k], spray_fraction=spray[k], mean_height=z,
                              phase_spray_fraction=spray[k] * (1.5 if p == 0 else 0.5)))
@@ -56,7 +61,8 @@ TIMES = np.round(np.arange(11) * 0.5, 6)
 JET = dict(spray=[0.0, 0.3, 0.4, 0.02, 0.03, 0.04, 0.08, 0.03, 0.02, 0.01, 0.01],
            n=[10, 40, 70, 100, 130, 160, 180, 200, 200, 200, 200],
            wrong_order=[0.9, 0.8, 0.6, 0.4, 0.2, 0.09, 0.12, 0.08, 0.05, 0.04, 0.03],
-           lost=[0] * 11, ske=[0.0, 10.0, 40.0, 50.0, 20.0, 10.0, 5.0, 2.0, 1.0, 0.5, 0.2])
+           lost=[0] * 11, ske=[0.0, 10.0, 40.0, 50.0, 20.0, 10.0, 5.0, 2.0, 1.0, 0.5, 0.2],
+           step_error=[0.0, 0.01, 0.02, 0.09, 0.05, 0.03, 0.02, 0.02, 0.01, 0.01, 0.01])
 # never settles, loses particles, never above the spray target after the impact
 MIXED = dict(spray=[0.0, 0.01, 0.02, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01],
              wrong_order=[0.5] * 11, lost=[0, 0, 0, 2, 3, 3, 3, 3, 3, 3, 1],
@@ -138,3 +144,15 @@ def test_report_shows_spray_settling_and_lost_per_scene(tables):
     assert "jet: wrong-order pairs 0.9 -> 0.03, settled (below 0.1 for good) at t = 3.5 s" in c6.measured
     assert "mixed: wrong-order pairs 0.5 -> 0.5, not settled by the end (t = 5 s)" in c6.measured
     assert "particles lost 3" in c6.measured and c6.verdict == PARTLY   # jet layered, mixed not
+
+
+def test_compression_over_the_steps_and_the_frames(tables):
+    _, s = tables
+    # the simulator's record: the largest of every frame's largest over its steps, and the steps to the end
+    assert q(s, "jet", "density_error_max_steps") == pytest.approx(0.09)
+    assert q(s, "jet", "steps_final") == 1000
+    # a file without the record: not available, not zero
+    assert np.isnan(q(s, "mixed", "density_error_max_steps")) and np.isnan(q(s, "mixed", "steps_final"))
+    # over the frames: the worst phase's max, and its 99th percentile in the last frame (the largest)
+    assert q(s, "jet", "density_error_max") == pytest.approx(0.02)
+    assert q(s, "jet", "density_error_p99_max") == pytest.approx(0.022)

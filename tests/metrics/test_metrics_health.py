@@ -55,12 +55,16 @@ def test_mean_heights():
     assert h[1] < h[2] < h[0]
 
 
-def test_density_error_mean_and_max_per_phase():
+def test_density_error_mean_max_and_99th_percentile_per_phase():
     rho = np.array([200.0, 220.0, 1000.0, 990.0])
     ph = np.array([0, 0, 1, 1])
     err = density_error(rho, ph, REST[:2])
-    assert err[0] == pytest.approx((0.05, 0.1))
-    assert err[1] == pytest.approx((-0.005, 0.0))
+    # numpy's linear percentile of two values: 1% of the way down from the larger
+    assert err[0] == pytest.approx((0.05, 0.1, 0.099))
+    assert err[1] == pytest.approx((-0.005, 0.0, -0.0001))
+    # 101 errors 0, 0.001, ..., 0.1: the 99th percentile is 0.099, the one particle above it is left out
+    e = np.arange(101) / 1000.0
+    assert density_error(1000.0 * (1 + e), np.zeros(101, int), [1000.0])[0][2] == pytest.approx(0.099)
 
 
 def test_particles_lost_outside_the_container_beyond_tolerance():

@@ -93,3 +93,40 @@ def test_mass_and_particle_count_conserved_and_nothing_lost(tmp_path):
     assert sim.n == n0 and np.bincount(f["phase"]).tolist() == [240, 240]
     assert max(lost) == 0
     assert np.all(np.isfinite(f["x"])) and np.all(f["pressure"] >= 0)
+
+
+class _Frames:
+    """A writer that keeps what the simulator hands it."""
+
+    def __init__(self):
+        self.frames = []
+
+    def write(self, time, fields, attrs=None):
+        self.frames.append((time, attrs))
+
+
+@pytest.mark.parametrize("solver", ["wcsph", "dfsph"])
+def test_frames_record_steps_and_the_largest_compression_of_every_step(solver):
+    data = box_scene(**TWO_PHASE)
+    if solver == "dfsph":
+        data["physics"] = {**data["physics"], "pressure_solver": "dfsph"}
+    sim = Simulator(scene_from_dict(data, source="record"))
+    # The twin: the compression of every state the steps produce, read off after each density pass.
+    seen = []
+    prepare = sim.prepare
+
+    def recorded_prepare(**kw):
+        prepare(**kw)
+        n = sim.n
+        seen.append((sim.step_count, float(np.max(sim.density[:n] / sim.rest_density[sim.phase[:n]])) - 1.0))
+
+    sim.prepare = recorded_prepare
+    out = _Frames()
+    stats = sim.run(out)
+    steps = [a["Steps"] for _, a in out.frames]
+    assert steps[0] == 0 and steps[-1] == stats.steps and np.all(np.diff(steps) > 0)
+    for k, (_, attrs) in enumerate(out.frames):
+        lo = steps[k - 1] if k else -1
+        want = max(c for s, c in seen if lo < s <= steps[k])
+        assert attrs["MaxDensityError"] == want
+    assert max(a["MaxDensityError"] for _, a in out.frames) > 0  # the run compresses

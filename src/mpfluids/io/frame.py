@@ -32,6 +32,11 @@ class ParticleFrame:
     phase_names : list of str
     phase_colours : ndarray, shape (n_phases, 3), RGB in [0, 1]
     velocities, density, pressure : ndarray or None (absent in foreign particle files)
+    steps : int or None
+        Time steps the simulator took up to this frame (mpfluids' own files only).
+    max_density_error : float or None
+        The largest compression max_i rho_i/rho0_i - 1 of every time step since the previous
+        frame, this one included (mpfluids' own files only; frames sample it).
     """
 
     positions: np.ndarray
@@ -46,6 +51,8 @@ class ParticleFrame:
     density: np.ndarray | None = None
     pressure: np.ndarray | None = None
     ids: np.ndarray | None = None
+    steps: int | None = None
+    max_density_error: float | None = None
 
     @property
     def n_phases(self) -> int:

@@ -6,7 +6,11 @@ Layout::
                                   rest_density [kg/m^3] (one per phase), phase_names,
                                   phase_colors (n_phases, 3), scene (YAML text),
                                   mpfluids_version, format = "H5Part/mpfluids-1"
-    /Step#K                attrs: TimeValue [s]; 1-D datasets of equal length:
+    /Step#K                attrs: TimeValue [s]; from mpfluids' simulator also Steps (time
+                                  steps taken up to this frame) and MaxDensityError (the
+                                  largest compression max_i rho_i/rho0_i - 1 of the states of the steps
+                                  since the previous frame, this one included);
+                                  1-D datasets of equal length:
                                   x y z [m], vx vy vz [m/s], phase (int32),
                                   density [kg/m^3] (the density the solver used),
                                   pressure [Pa], id (int64, stable particle identity)
@@ -149,6 +153,8 @@ def read_frame(path, frame: int | None = None) -> ParticleFrame:
             time=float(g.attrs.get("TimeValue", 0.0)),
             phase_names=names, phase_colours=colours,
             velocities=opt("vx", "vy", "vz"), density=opt("density"), pressure=opt("pressure"), ids=opt("id"),
+            steps=int(g.attrs["Steps"]) if "Steps" in g.attrs else None,
+            max_density_error=float(g.attrs["MaxDensityError"]) if "MaxDensityError" in g.attrs else None,
         )
 
 
@@ -248,7 +254,7 @@ class FrameWriter:
             for k in range(self._next):
                 f[f"Step#{k}"] = h5py.ExternalLink(f"{rel}/{self._part(k).name}", f"/Step#{k}")
 
-    def write(self, time: float, fields: dict) -> int:
+    def write(self, time: float, fields: dict, attrs: dict | None = None) -> int:
         """Write one frame (atomically) and add it to the index.
 
         Parameters
@@ -257,6 +263,8 @@ class FrameWriter:
             Frame time [s] (``TimeValue``).
         fields : dict of str to ndarray, each shape (n,)
             Datasets by name (see the module docstring).
+        attrs : dict of str to scalar, optional
+            More attributes of the frame's group (the simulator's ``Steps`` and ``MaxDensityError``).
 
         Returns
         -------
@@ -267,6 +275,8 @@ class FrameWriter:
         with _atomic_h5(self._part(k)) as f:
             g = f.create_group(f"Step#{k}")
             g.attrs["TimeValue"] = float(time)
+            for key, value in (attrs or {}).items():
+                g.attrs[key] = value
             for name, arr in fields.items():
                 g.create_dataset(name, data=arr)
         self._next += 1

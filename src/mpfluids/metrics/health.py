@@ -52,7 +52,7 @@ LAYERED_WRONG_ORDER = 0.10
 
 
 def density_error(density, phase, rest_density) -> dict:
-    """Mean and max of rho/rho0 - 1 per phase.
+    """Mean, max and 99th percentile of rho/rho0 - 1 per phase.
 
     Parameters
     ----------
@@ -63,7 +63,8 @@ def density_error(density, phase, rest_density) -> dict:
 
     Returns
     -------
-    dict phase index -> (mean, max) [dimensionless]; (nan, nan) for a phase without particles.
+    dict phase index -> (mean, max, p99) [dimensionless]; nan for a phase without particles. The
+    99th percentile is the compression that all but the most compressed 1% stay below.
     """
     density = np.asarray(density, dtype=np.float64)
     phase = np.asarray(phase)
@@ -73,7 +74,7 @@ def density_error(density, phase, rest_density) -> dict:
     out = {}
     for k in range(rest.shape[0]):
         e = density[phase == k] / rest[k] - 1.0
-        out[k] = (float(e.mean()), float(e.max())) if e.size else (float("nan"), float("nan"))
+        out[k] = (float(e.mean()), float(e.max()), float(np.percentile(e, 99.0))) if e.size else (float("nan"),) * 3
     return out
 
 
@@ -301,14 +302,17 @@ def frame_health(frame, container, mass) -> list:
     -------
     list of dict
         Keys time [s], phase, phase_name, rest_density [kg/m^3], n_particles,
-        density_error_mean, density_error_max [1], particles_lost, kinetic_energy [J],
+        density_error_mean, density_error_max, density_error_p99 [1], steps and
+        step_density_error_max (the simulator's record of the time steps since the previous
+        frame: ``ParticleFrame.steps``, ``max_density_error``; nan where the file has none),
+        particles_lost, kinetic_energy [J],
         specific_kinetic_energy (kinetic energy / fluid mass) [J/kg],
         wrong_order_fraction [1], spray_fraction [1] (all phases), mean_height [m] and
         phase_spray_fraction [1] (the phase's particles that are spray); the per-frame
         values repeat on each phase row.
     """
     n_ph = frame.n_phases
-    nan2 = {p: (np.nan, np.nan) for p in range(n_ph)}
+    nan2 = {p: (np.nan,) * 3 for p in range(n_ph)}
     if frame.positions.shape[0] == 0:
         errs, lost, ke, wo, spray = nan2, 0, 0.0, np.nan, np.nan
         heights = np.full(n_ph, np.nan)
@@ -327,7 +331,10 @@ def frame_health(frame, container, mass) -> list:
                    for p in range(n_ph)]
     return [dict(time=frame.time, phase=p, phase_name=frame.phase_names[p], rest_density=float(frame.rest_density[p]),
                  n_particles=int(np.count_nonzero(frame.phase == p)), density_error_mean=errs[p][0],
-                 density_error_max=errs[p][1], particles_lost=lost, kinetic_energy=ke, specific_kinetic_energy=ske,
+                 density_error_max=errs[p][1], density_error_p99=errs[p][2],
+                 steps=np.nan if frame.steps is None else float(frame.steps),
+                 step_density_error_max=np.nan if frame.max_density_error is None else frame.max_density_error,
+                 particles_lost=lost, kinetic_energy=ke, specific_kinetic_energy=ske,
                  wrong_order_fraction=wo,
                  spray_fraction=spray, mean_height=heights[p], phase_spray_fraction=phase_spray[p])
             for p in range(n_ph)]

@@ -79,6 +79,10 @@ SUMMARY_QUANTITIES = {
     "spray_max_after_inflow": "largest spray fraction from the first impact and the end of the inflow on [1]",
     "density_error_max": "largest per-phase max of rho/rho0 - 1 over all frames [1]",
     "density_error_mean_final": "largest per-phase mean of rho/rho0 - 1 in the last frame [1]",
+    "density_error_p99_max": "largest per-phase 99th percentile of rho/rho0 - 1 over all frames [1]",
+    "density_error_max_steps": "largest rho/rho0 - 1 of any particle at any time step (the simulator's record; "
+                               "n/a for a file without it) [1]",
+    "steps_final": "time steps taken to the last frame (the simulator's record; n/a for a file without it)",
     "kinetic_energy_final": "kinetic energy in the last frame [J]",
     "kinetic_energy_max": "largest kinetic energy of any frame [J]",
     "sweep_min_defect_d": "iso sweep: smallest gap + overlap over the swept iso values [d]",
@@ -160,6 +164,10 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
         rows.append((scene, "", "spray_final", float(per_frame.loc[last, "spray_fraction"])))
         rows.append((scene, "", "density_error_max", float(g["density_error_max"].max())))
         rows.append((scene, "", "density_error_mean_final", float(g[g.frame == last]["density_error_mean"].max())))
+        rows.append((scene, "", "density_error_p99_max", float(g["density_error_p99"].max())))
+        # (NaN-skipping max: all NaN -- a file without the record -- gives NaN.)
+        rows.append((scene, "", "density_error_max_steps", float(g["step_density_error_max"].max())))
+        rows.append((scene, "", "steps_final", float(per_frame.loc[last, "steps"])))
         rows.append((scene, "", "kinetic_energy_final", float(per_frame.loc[last, "kinetic_energy"])))
         rows.append((scene, "", "kinetic_energy_max", float(per_frame["kinetic_energy"].max())))
     cs = contrast_summary(contrast)
@@ -221,10 +229,11 @@ def metrics_dataset(interface, surfaces, health) -> xr.Dataset:
     ds_surf = surfaces.set_index(["scene", "method", "frame"])[surf_vars].to_xarray()
     ds_surf = ds_surf.rename({v: f"total_{v}" for v in surf_vars if v != "time"})
     h = health.rename(columns={"frame": "step"})
-    ds_h = h.set_index(["scene", "step", "phase"])[["density_error_mean", "density_error_max", "n_particles",
-                                                     "mean_height", "phase_spray_fraction"]].to_xarray()
+    ds_h = h.set_index(["scene", "step", "phase"])[["density_error_mean", "density_error_max", "density_error_p99",
+                                                     "n_particles", "mean_height", "phase_spray_fraction"]].to_xarray()
     hs = h.groupby(["scene", "step"]).first()[["time", "particles_lost", "kinetic_energy",
-                                                "wrong_order_fraction", "spray_fraction"]].to_xarray()
+                                                "wrong_order_fraction", "spray_fraction", "steps",
+                                                "step_density_error_max"]].to_xarray()
     hs = hs.rename({"time": "step_time"})
     ds = xr.merge([ds_pair, ds_surf, ds_h, hs], join="outer", compat="no_conflicts")
     ds.attrs["description"] = "mpfluids metrics: interface defects per (scene, method, frame, pair); health per (scene, step, phase)"

@@ -178,10 +178,16 @@ def evaluate_claims(summary, scenes, methods) -> list:
     keys = [("density_contrast", "", "modified_max_error"), ("density_contrast", "", "standard_max_error")]
     mod, std = val(*keys[0]), val(*keys[1])
     flags = [mod < T["density_sharp"], std > T["density_smeared"]]
+    # What the scenes' solver compresses while they run: quoted beside the resting lattice, not judged.
+    compressed = [(s, "", q) for s in scenes for q in ("density_error_max_steps", "density_error_max",
+                                                       "density_error_p99_max") if (s, "", q) in S]
     claims.append(Claim(5, "The modified density keeps the density jump at an interface; the standard one smears it (Fig. 2)",
-                        f"max abs(rho/rho0 - 1) within h of a 1000/200 interface: modified {fmt(mod)}, standard {fmt(std)}",
+                        f"max abs(rho/rho0 - 1) within h of a 1000/200 interface: modified {fmt(mod)}, standard {fmt(std)}"
+                        + (f"; compression in the scenes (quoted, not judged; section *Simulation health*): "
+                           f"{quote(compressed)}" if compressed else ""),
                         verdict(flags),
-                        f"modified < {T['density_sharp']} and standard > {T['density_smeared']}", keys))
+                        f"modified < {T['density_sharp']} and standard > {T['density_smeared']} on the resting lattice",
+                        keys + compressed))
     # 6 layering
     sim_scenes = sorted({k[0] for k in S if k[2] == "wrong_order_final"})
     keys = [(s, "", q) for s in sim_scenes for q in ("wrong_order_initial", "wrong_order_final", "layer_order_final",
@@ -243,7 +249,9 @@ def evaluate_claims(summary, scenes, methods) -> list:
 _QNAME = {"gap_thickness_d": "gap", "overlap_thickness_d": "overlap", "normal_noise_deg": "normal noise [deg]",
           "free_surface_median_d": "free surface [d]", "volume_error_max_abs": "max abs volume error",
           "normal_noise_bulk_deg": "bulk normal noise [deg]",
-          "self_intersecting_faces_max": "self-intersecting faces (max)", "droplet_sphericity": "droplet sphericity"}
+          "self_intersecting_faces_max": "self-intersecting faces (max)", "droplet_sphericity": "droplet sphericity",
+          "density_error_max_steps": "max rho/rho0 - 1 (every step)", "density_error_max": "max rho/rho0 - 1 (frames)",
+          "density_error_p99_max": "99th percentile (frames)"}
 
 
 #: Rules in pipeline order (the runtimes table).
@@ -513,15 +521,21 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         md.append("")
 
     md.append("## Simulation health\n")
+    md.append("The solver, its speed of sound (WCSPH: the stiffness; the compression goes as (u_max / c)^2) and what "
+              "the model compresses: the largest rho/rho0 - 1 of any particle at any time step (the simulator's record; "
+              "n/a for a run written before it kept one), and over the written frames the largest and the largest 99th "
+              "percentile (per phase).\n")
     rows = []
-    for s in scenes:
-        rows.append((s, *(fmt(S.get((s, "", q))) for q in ("particles_lost_max", "density_error_max",
-                                                            "density_error_mean_final", "wrong_order_initial",
-                                                            "wrong_order_final", "kinetic_energy_max",
-                                                            "kinetic_energy_final"))))
-    md.append(_table(["Scene", "particles lost (max)", "max rho/rho0 - 1", "mean rho/rho0 - 1 (last, worst phase)",
-                      "wrong-order pairs (first)", "wrong-order pairs (last)", "kinetic energy max [J]",
-                      "kinetic energy last [J]"], rows))
+    for s, sc in scenes.items():
+        solver = sc.pressure_solver + (f" ({fmt(sc.density_tolerance)} target)" if sc.pressure_solver == "dfsph" else "")
+        rows.append((s, solver, fmt(sc.speed_of_sound), *(fmt(S.get((s, "", q))) for q in (
+            "steps_final", "density_error_max_steps", "density_error_max", "density_error_p99_max",
+            "density_error_mean_final", "particles_lost_max", "wrong_order_initial", "wrong_order_final",
+            "kinetic_energy_max", "kinetic_energy_final"))))
+    md.append(_table(["Scene", "solver", "c [m/s]", "steps", "max rho/rho0 - 1 (every step)",
+                      "max rho/rho0 - 1 (frames)", "99th percentile (frames)", "mean rho/rho0 - 1 (last, worst phase)",
+                      "particles lost (max)", "wrong-order pairs (first)", "wrong-order pairs (last)",
+                      "kinetic energy max [J]", "kinetic energy last [J]"], rows))
     md.append("")
     md.append(_health_over_time(S, health, scenes, config))
 

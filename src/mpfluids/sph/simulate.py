@@ -95,14 +95,18 @@ def _gather(n, order, x, v, phase, ids, x2, v2, phase2, ids2):
 
 @nb.njit(cache=True)
 def _worst_density_error(n, density, phase, rest_density):
+    """The particle of the largest |rho/rho0 - 1|, that error, and the largest compression rho/rho0 - 1."""
     worst = 0
     err_max = 0.0
+    compression = -1.0
     for i in range(n):
-        e = abs(density[i] / rest_density[phase[i]] - 1.0)
+        c = density[i] / rest_density[phase[i]] - 1.0
+        compression = max(compression, c)
+        e = abs(c)
         if not e <= err_max:  # NaN wins
             err_max = e
             worst = i
-    return worst, err_max
+    return worst, err_max, compression
 
 
 @dataclass
@@ -268,6 +272,11 @@ class Simulator:
         self.step_count = 0
         self.next_frame = 0
         self.last_dt = 0.0
+        # The largest rho/rho0 - 1 of the states since the last frame (a frame's MaxDensityError),
+        # counted only for states of steps after that frame's: a resumed run re-evaluates the
+        # checkpoint's state, which belongs to the frame before.
+        self._frame_error = -math.inf
+        self._frame_step = -1
         self.stats = RunStats()
         lim = scene.limits
         self.max_density_error = lim["max_density_error"]
@@ -324,10 +333,12 @@ class Simulator:
                 break
             self._widen_neighbour_list(most + 16)  # rare: a strongly compressed cluster
         if self.n:
-            worst, err = _worst_density_error(self.n, self.density, self.phase, self.rest_density)
+            worst, err, compression = _worst_density_error(self.n, self.density, self.phase, self.rest_density)
             if not err <= self.max_density_error:  # also catches NaN
                 self._fail(f"density error {err:.3g} beyond the limit {self.max_density_error:g} "
                            "(physics.limits.max_density_error)", particle=worst)
+            if self.step_count > self._frame_step:
+                self._frame_error = max(self._frame_error, compression)
             if self.step_count > 0:  # the realised largest compression of a state a step produced
                 comp = float(self.delta[:n].max()) / self.delta_lattice - 1.0
                 if comp > self.stats.max_compression:
@@ -631,6 +642,7 @@ class Simulator:
         self.step_count = int(state["step_count"])
         self.next_frame = int(state["next_frame"])
         self.next_id = int(state["next_id"])
+        self._frame_error, self._frame_step = -math.inf, self.step_count
         self._lists_valid = False  # the positions changed under the lists
         if self.dfsph:  # a checkpoint is of a frame: the pressure means start afresh (as after a frame)
             self._p_acc[:n] = 0.0
@@ -663,7 +675,9 @@ class Simulator:
                     frame = self.next_frame
                     self.next_frame += 1
                     if writer is not None:
-                        writer.write(self.t, self.fields_by_id())
+                        writer.write(self.t, self.fields_by_id(), attrs={
+                            "Steps": np.int64(self.step_count), "MaxDensityError": np.float64(self._frame_error if self._frame_error > -math.inf else math.nan)})
+                    self._frame_error, self._frame_step = -math.inf, self.step_count
                     if on_frame is not None:
                         on_frame(self, frame)
                     self.stats.frames += 1
