@@ -2,30 +2,24 @@
 
 Blender's Python module ``bpy`` (PyPI ``bpy``, the ``blender`` extra) pins numpy < 2 and one
 Python minor version, so it usually lives in an environment of its own. The test writes the
-USD file here (usd-core) and imports it in Blender in a subprocess of the first of:
-
-1. the interpreter named by ``MPFLUIDS_BPY_PYTHON``;
-2. this interpreter, if it has ``bpy``;
-3. ``~/.cache/mpfluids/bpy-venv/bin/python`` (or ``$MPFLUIDS_BPY_VENV``), which ``.ci/run``
-   creates (``python3 -m venv ~/.cache/mpfluids/bpy-venv && ~/.cache/mpfluids/bpy-venv/bin/pip
-   install bpy``).
+USD file here (usd-core) and imports it in Blender in a subprocess of the Python that
+:func:`mpfluids.render.cycles.bpy_python` finds (``MPFLUIDS_BPY_PYTHON``, this interpreter if
+it has ``bpy``, ``~/.cache/mpfluids/bpy-venv``, which ``.ci/run`` creates).
 
 Without any of them it is skipped, saying so. Known answers: the meshes and frames written.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from mpfluids.io.usd import write_usd_sequence
+from mpfluids.render.cycles import BPY_INSTALL, bpy_python
 
 #: Run inside Blender's Python: import the USD file, then per mesh object and frame the
 #: evaluated mesh's vertex and face counts and the mean of its world-space vertices.
@@ -53,20 +47,6 @@ for ob in scene.objects:
 print("MPFLUIDS-PROBE " + json.dumps(out))
 '''
 
-_DEFAULT_VENV = Path.home() / ".cache" / "mpfluids" / "bpy-venv"
-
-
-def _bpy_python() -> str | None:
-    given = os.environ.get("MPFLUIDS_BPY_PYTHON")
-    if given:
-        return given
-    if importlib.util.find_spec("bpy") is not None:
-        return sys.executable
-    venv = Path(os.environ.get("MPFLUIDS_BPY_VENV") or _DEFAULT_VENV)
-    python = venv / "bin" / "python"
-    return str(python) if python.exists() else None
-
-
 def _tetrahedron(offset):
     v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float) + offset
     return v, np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
@@ -92,11 +72,9 @@ def _sequence():
 @pytest.mark.parametrize("up_axis", ["Z", "Y"])
 def test_blender_imports_each_phase_as_one_animated_mesh(tmp_path, up_axis):
     pytest.importorskip("pxr", reason="writing the USD file needs usd-core (the 'usd' or 'test' extra)")
-    python = _bpy_python()
+    python = bpy_python()
     if python is None:
-        pytest.skip("no Python with Blender's bpy: bpy (PyPI, the 'blender' extra) pins numpy<2 and Python "
-                    "3.11, so it is kept in its own venv; make it with `python3 -m venv ~/.cache/mpfluids/bpy-venv "
-                    "&& ~/.cache/mpfluids/bpy-venv/bin/pip install bpy` (as .ci/run does) or set MPFLUIDS_BPY_PYTHON")
+        pytest.skip(f"no Python with Blender's bpy; make it with: {BPY_INSTALL} (as .ci/run does)")
     frames = _sequence()
     usd = write_usd_sequence(tmp_path / "fluid.usdc", frames, phase_names=["heavy", "light"],
                              frames_per_second=10.0, up_axis=up_axis)

@@ -1,7 +1,13 @@
-# Stage 4: figures. PyVista off-screen panels of every scene laid out as the paper's Figures
-# 7 to 9 (methods x extract_times, one camera per scene, the scene's phase colours, glass
-# containers), cut-aways with gaps and overlaps painted, close-ups of one patch of free surface
-# and one of interface per method, plots.
+# Stage 4: figures. Panels of every scene laid out as the paper's Figures 7 to 9 (methods x
+# extract_times, one camera per scene, the scene's phase colours, glass containers), drawn by
+# PyVista or ray-traced by Blender's Cycles (`render: {engine: cycles}`), cut-aways with gaps and
+# overlaps painted, close-ups of one patch of free surface and one of interface per method, plots.
+from mpfluids.render.cycles import render_settings  # noqa: E402
+
+# Checked when the workflow loads (an unknown engine or key, a value out of range, named).
+RENDER_ENGINE, RENDER_PARAMS = render_settings(config.get("render"), where=f"{', '.join(_sources)}: render")
+
+
 rule render_scene:
     input:
         unpack(scene_extractions),
@@ -12,7 +18,10 @@ rule render_scene:
         panels=directory(f"{OUT}/render/{{scene}}/panels"),
     params:
         layout=lambda w: PLAN.figure(w.scene),
-    threads: 1
+        engine=RENDER_ENGINE,
+        render=RENDER_PARAMS.as_dict(),
+    # Cycles renders on every core it is given; PyVista's panels take one.
+    threads: 2 if RENDER_ENGINE == "cycles" else 1
     resources:
         mem_mb=4000,
         runtime=60,

@@ -57,3 +57,40 @@ properties:
     description: >-
       fields of mpfluids.metrics.params.MeasureParams (checked against the dataclass when the
       workflow loads), e.g. free_surface_margin [h], subsamples, contact_level, min_interface_area [d^2]
+  render:
+    type: object
+    additionalProperties: false
+    description: >-
+      how the scenes' figures are rendered: the engine, and the fields of
+      mpfluids.render.cycles.RenderParams (checked against the dataclass when the workflow loads;
+      tests/render/test_cycles.py keeps these defaults and ranges equal to the dataclass's)
+    properties:
+      engine:
+        enum: [pyvista, cycles]
+        default: pyvista
+        description: >-
+          pyvista: rasterised off-screen panels; cycles: every panel ray-traced by Blender's Cycles
+          on the CPU (needs Blender's Python module bpy, the 'blender' extra, in its own venv
+          ~/.cache/mpfluids/bpy-venv or MPFLUIDS_BPY_PYTHON; usd-core on this side)
+      panel_height:
+        type: integer
+        minimum: 16
+        maximum: 4096
+        default: 360
+        description: "height of each panel [pixels], both engines; the width follows the container's shape"
+      samples:
+        type: integer
+        minimum: 1
+        maximum: 4096
+        default: 32
+        description: "Cycles: path-tracing samples per pixel (at most; adaptive sampling may stop earlier)"
+      denoise:
+        type: boolean
+        default: true
+        description: "Cycles: denoise each panel with OpenImageDenoise (if Blender's build has it)"
+      transmission:
+        type: number
+        minimum: 0
+        maximum: 1
+        default: 0.25
+        description: "Cycles: the liquids' transmission weight, 0 opaque glossy to 1 clear coloured liquid"

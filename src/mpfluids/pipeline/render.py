@@ -5,6 +5,8 @@ Every output is written atomically.
 
 from __future__ import annotations
 
+import json
+import time
 from pathlib import Path
 
 import h5py
@@ -17,6 +19,7 @@ import yaml
 from ..io.atomic import atomic_dir, atomic_file
 from ..io.h5part import frame_times, read_container, read_frame
 from ..render.closeup import CLOSEUP_HALF_WIDTH, clip_to_box, closeup_patches
+from ..render.cycles import ENGINES, RenderParams, render_cycles_panels
 from ..render.paper import METHOD_LABELS, panel_grid
 from ..render.plots import (compose_grid, plot_defects, plot_density_contrast, plot_health, plot_iso_sweep,
                             section_figure)
@@ -136,11 +139,16 @@ def render_extraction(extract_dir, out_png, *, frames=None, window_size=(640, 48
 
 
 def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: str, out_png, panels_dir,
-                        title: str, panel_height: int = 360) -> Path:
+                        title: str, engine: str = "pyvista", params: RenderParams | None = None, threads: int = 1,
+                        log=None) -> Path:
     """All panels of one scene (one camera, the scene's phase colours) and their labelled grid.
 
     The layout is :func:`mpfluids.render.paper.panel_grid`'s: methods lettered in the order
-    given, the frames' times as labels; a legend names each phase's colour and density.
+    given, the frames' times as labels; a legend names each phase's colour and density. The
+    panels are PyVista's (:class:`mpfluids.render.scene.PanelRenderer`) or ray-traced by
+    Blender's Cycles (:func:`mpfluids.render.cycles.render_cycles_panels`, one Blender process
+    for the figure), from the same :class:`~mpfluids.render.scene.SceneView`; the labels and
+    the grid are the same either way.
 
     Parameters
     ----------
@@ -157,31 +165,62 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
     out_png : path-like
         The labelled grid.
     panels_dir : path-like
-        Directory for the panels, ``{method}_{frame}.png`` (replaced as a whole).
+        Directory for the panels, ``{method}_{frame}.png``, and ``render.json`` (engine,
+        settings, seconds per panel) (replaced as a whole).
     title : str
-    panel_height : int
-        Height of each panel [pixels]; the width follows the container's shape.
+    engine : {"pyvista", "cycles"}
+        :data:`mpfluids.render.cycles.ENGINES`.
+    params : mpfluids.render.cycles.RenderParams, optional
+        Panel height [pixels] (the width follows the container's shape) and Cycles' settings.
+    threads : int
+        CPU threads for Cycles.
+    log : file-like, optional
+        Blender's output and the render times.
 
     Returns
     -------
     pathlib.Path
         ``out_png``.
+
+    Raises
+    ------
+    ValueError
+        An unknown engine.
+    mpfluids.render.cycles.CyclesError
+        Cycles asked for, and no Python with bpy found, or Blender failed.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    params = params or RenderParams()
     first = read_frame(h5path, 0)
     colours = _phase_colours(first.n_phases, first.phase_colours)
     names = first.phase_names or [f"phase {k}" for k in range(first.n_phases)]
     densities = first.rest_density
     times = frame_times(h5path)
     layout = panel_grid(methods, frames, [times[fr] for fr in frames], rows=rows)
-    view = scene_view(read_container(h5path), include=_emitter_points(h5path), height=panel_height)
-    img = {}
-    with PanelRenderer(view, colours) as renderer:
-        for m in methods:
-            for fr in frames:
-                img[(m, fr)] = renderer.render(read_phase_meshes(extract_dirs[(m, fr)], colours.shape[0]))
+    view = scene_view(read_container(h5path), include=_emitter_points(h5path), height=params.panel_height)
+    t0 = time.perf_counter()
+    record = dict(engine=engine, **params.as_dict(), window_size=list(view.window_size))
+    if engine == "cycles":
+        meshes = {(m, fr): read_phase_meshes(extract_dirs[(m, fr)], colours.shape[0]) for m in methods for fr in frames}
+        out = render_cycles_panels(view, colours, names, meshes, params=params, threads=threads, log=log)
+        img = out["images"]
+        record.update(threads=threads, denoiser=out["denoiser"],
+                      panel_seconds={f"{m}_{fr}": s for (m, fr), s in out["seconds"].items()})
+    else:
+        img = {}
+        with PanelRenderer(view, colours) as renderer:
+            for m in methods:
+                for fr in frames:
+                    img[(m, fr)] = renderer.render(read_phase_meshes(extract_dirs[(m, fr)], colours.shape[0]))
+    record["seconds"] = time.perf_counter() - t0
+    if log is not None:
+        print(f"{engine}: {len(img)} panels of {view.window_size[0]} x {view.window_size[1]} pixels in "
+              f"{record['seconds']:.1f} s", file=log)
     with atomic_dir(panels_dir) as tmp:
         for (m, fr), image in img.items():
             save_image(image, Path(tmp) / f"{m}_{fr}.png")
+        (Path(tmp) / "render.json").write_text(json.dumps(record, indent=1))
     grid = [[img[cell] for cell in row] for row in layout["cells"]]
     legend = [(c, f"{n} ({rho:g} kg/m³)") for c, n, rho in zip(colours, names, densities)]
     fig = compose_grid(grid, row_labels=layout["row_labels"], col_labels=layout["col_labels"], title=title,
