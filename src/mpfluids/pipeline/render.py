@@ -166,7 +166,7 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
         The labelled grid.
     panels_dir : path-like
         Directory for the panels, ``{method}_{frame}.png``, and ``render.json`` (engine,
-        settings, seconds per panel) (replaced as a whole).
+        settings, seconds; Cycles: wall-clock and CPU seconds per panel) (replaced as a whole).
     title : str
     engine : {"pyvista", "cycles"}
         :data:`mpfluids.render.cycles.ENGINES`.
@@ -206,7 +206,8 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
         out = render_cycles_panels(view, colours, names, meshes, params=params, threads=threads, log=log)
         img = out["images"]
         record.update(threads=threads, denoiser=out["denoiser"],
-                      panel_seconds={f"{m}_{fr}": s for (m, fr), s in out["seconds"].items()})
+                      panel_seconds={f"{m}_{fr}": s for (m, fr), s in out["seconds"].items()},
+                      panel_cpu_seconds={f"{m}_{fr}": s for (m, fr), s in out["cpu_seconds"].items()})
     else:
         img = {}
         with PanelRenderer(view, colours) as renderer:

@@ -18,12 +18,14 @@ JSON job file.
 
 from __future__ import annotations
 
+import collections
 import importlib.util
 import json
 import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +34,7 @@ import numpy as np
 
 from ..params import Params, spec
 
-__all__ = ["ENGINES", "RenderParams", "render_settings", "bpy_python", "BPY_INSTALL", "CyclesError",
+__all__ = ["ENGINES", "RenderParams", "render_settings", "bpy_python", "require_bpy", "BPY_INSTALL", "CyclesError",
            "box_glass", "render_cycles_panels"]
 
 #: The render engines of the workflow's ``render.engine``; the first is the default.
@@ -122,6 +124,22 @@ class CyclesError(RuntimeError):
     """Blender could not be found or did not render."""
 
 
+def require_bpy() -> str:
+    """:func:`bpy_python`, or an error that names the config key and how to install bpy.
+
+    Raises
+    ------
+    CyclesError
+        No Python with bpy found.
+    """
+    python = bpy_python()
+    if python is None:
+        raise CyclesError("render.engine: cycles needs Blender's Python module bpy, and none was found "
+                          f"(MPFLUIDS_BPY_PYTHON, this Python, {_DEFAULT_VENV}); make it with: {BPY_INSTALL}; "
+                          "or set render.engine: pyvista")
+    return python
+
+
 def box_glass(lower, upper) -> tuple:
     """The glass of a box container: its four walls and floor (open at the top), slightly outside it.
 
@@ -195,7 +213,9 @@ def render_cycles_panels(view, colours, phase_names, meshes, *, params: RenderPa
     -------
     dict
         ``images``: (method, frame) -> uint8 ndarray (height, width, 3); ``seconds``:
-        (method, frame) -> render time of that panel in Blender [s]; ``denoiser``: the
+        (method, frame) -> render time of that panel in Blender [s]; ``cpu_seconds``: the
+        same in CPU time of all of Blender's threads [s] (what a busy machine does not
+        stretch); ``denoiser``: the
         denoiser used (None: none); ``total_seconds``: the whole call, Blender's start and the
         USD files included [s].
 
@@ -211,11 +231,7 @@ def render_cycles_panels(view, colours, phase_names, meshes, *, params: RenderPa
 
     t0 = time.perf_counter()
     params = params or RenderParams()
-    python = bpy_python()
-    if python is None:
-        raise CyclesError("render.engine: cycles needs Blender's Python module bpy, and none was found "
-                          f"(MPFLUIDS_BPY_PYTHON, this Python, {_DEFAULT_VENV}); make it with: {BPY_INSTALL}; "
-                          "or set render.engine: pyvista")
+    python = require_bpy()
     names = [str(n) for n in phase_names]
     colours = np.asarray(colours, float)
     with tempfile.TemporaryDirectory(prefix="mpfluids-cycles-") as tmp:
@@ -246,23 +262,35 @@ def render_cycles_panels(view, colours, phase_names, meshes, *, params: RenderPa
         # Blender's own Python environment: no PYTHONPATH of ours (a numpy 2 on it breaks bpy).
         env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
         # -I: not the script's directory first on sys.path, where this module would hide Blender's
-        # own "cycles" add-on.
+        # own "cycles" add-on. Its output goes to the log as it comes (a figure takes minutes).
         try:
-            run = subprocess.run([python, "-I", str(_SCRIPT), str(job_file)], capture_output=True, text=True,
-                                 timeout=timeout, env=env, cwd=work)
-        except (OSError, subprocess.TimeoutExpired) as exc:
+            proc = subprocess.Popen([python, "-I", str(_SCRIPT), str(job_file)], stdout=subprocess.PIPE,
+                                    stderr=subprocess.STDOUT, text=True, env=env, cwd=work)
+        except OSError as exc:
             raise CyclesError(f"Blender's Python {python} did not run the panels: {exc}") from None
-        if log is not None:
-            log.write(run.stdout)
-            log.write(run.stderr)
-        done = [json.loads(ln.split(" ", 1)[1]) for ln in run.stdout.splitlines() if ln.startswith("MPFLUIDS-DONE ")]
-        if run.returncode != 0 or not done:
-            raise CyclesError(f"Blender ({python}) failed rendering {job_file} (exit {run.returncode}):\n"
-                              f"{run.stdout[-2000:]}\n{run.stderr[-3000:]}")
+        timer = threading.Timer(timeout, proc.kill)
+        timer.start()
+        tail, done = collections.deque(maxlen=60), []
+        try:
+            for line in proc.stdout:
+                tail.append(line)
+                if log is not None:
+                    log.write(line)
+                    log.flush()
+                if line.startswith("MPFLUIDS-DONE "):
+                    done.append(json.loads(line.split(" ", 1)[1]))
+            code = proc.wait()
+        finally:
+            timer.cancel()
+        if code != 0 or not done:
+            raise CyclesError(f"Blender ({python}) failed rendering {job_file} (exit {code}"
+                              f"{', stopped after %g s' % timeout if code < 0 else ''}):\n{''.join(tail)}")
         import matplotlib.image as mpimg
         images = {}
         for key, path in out_png.items():
             img = mpimg.imread(path)
             images[key] = (np.round(255 * img[..., :3]) if img.dtype != np.uint8 else img[..., :3]).astype(np.uint8)
-    seconds = {(p["method"], p["frame"]): p["seconds"] for p in done[0]["panels"]}
-    return dict(images=images, seconds=seconds, denoiser=done[0]["denoiser"], total_seconds=time.perf_counter() - t0)
+    panels = done[0]["panels"]
+    return dict(images=images, seconds={(p["method"], p["frame"]): p["seconds"] for p in panels},
+                cpu_seconds={(p["method"], p["frame"]): p["cpu_seconds"] for p in panels},
+                denoiser=done[0]["denoiser"], total_seconds=time.perf_counter() - t0)
