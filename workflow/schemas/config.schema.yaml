@@ -82,7 +82,7 @@ properties:
         type: integer
         minimum: 1
         maximum: 4096
-        default: 32
+        default: 16
         description: "Cycles: path-tracing samples per pixel (at most; adaptive sampling may stop earlier)"
       denoise:
         type: boolean

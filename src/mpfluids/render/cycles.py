@@ -63,9 +63,9 @@ class RenderParams(Params):
         360, unit="pixels", ge=16, le=4096,
         help="height of each panel of a scene's figure; the width follows the container's shape on screen")
     samples: int = spec(
-        32, unit="samples per pixel", ge=1, le=4096,
+        16, unit="samples per pixel", ge=1, le=4096,
         help="Cycles' path-tracing samples per pixel (at most: adaptive sampling stops earlier where the "
-             "image has converged); with denoising a few tens suffice")
+             "image has converged); denoised, 16 look as 32 do at half the time")
     denoise: bool = spec(
         True, unit="", help="denoise each Cycles panel with OpenImageDenoise (if Blender's build has it)")
     transmission: float = spec(
