@@ -22,8 +22,8 @@ from matplotlib.path import Path as Polygon
 from scipy.spatial import ConvexHull
 
 from mpfluids.containers import Box
-from mpfluids.render.cycles import (ENGINES, CyclesError, RenderParams, box_glass, bpy_python,
-                                    render_cycles_panels, render_settings)
+from mpfluids.pipeline.render import render_cycles_panels
+from mpfluids.render.cycles import ENGINES, CyclesError, RenderParams, box_glass, bpy_python, render_settings
 from mpfluids.render.scene import scene_view
 from mpfluids.surface import Mesh
 from test_render import sphere

@@ -2,7 +2,7 @@
 # extract_times, one camera per scene, the scene's phase colours, glass containers), drawn by
 # PyVista or ray-traced by Blender's Cycles (`render: {engine: cycles}`), cut-aways with gaps and
 # overlaps painted, close-ups of one patch of free surface and one of interface per method, plots.
-from mpfluids.render.cycles import render_settings, require_bpy  # noqa: E402
+from mpfluids.pipeline.render import render_settings, require_bpy  # noqa: E402
 
 # Checked when the workflow loads (an unknown engine or key, a value out of range, named; and
 # for Cycles, that Blender's Python is there), not when the figures are due after the runs.

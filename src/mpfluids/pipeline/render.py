@@ -5,7 +5,12 @@ Every output is written atomically.
 
 from __future__ import annotations
 
+import collections
 import json
+import os
+import subprocess
+import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -19,14 +24,17 @@ import yaml
 from ..io.atomic import atomic_dir, atomic_file
 from ..io.h5part import frame_times, read_container, read_frame
 from ..render.closeup import CLOSEUP_HALF_WIDTH, clip_to_box, closeup_patches
-from ..render.cycles import ENGINES, RenderParams, render_cycles_panels
+from ..io.usd import write_usd_sequence
+from ..render.cycles import (ENGINES, CyclesError, RenderParams, blender_command, cycles_job, phase_arrays,
+                             render_settings, require_bpy)
 from ..render.paper import METHOD_LABELS, panel_grid
 from ..render.plots import (compose_grid, plot_defects, plot_density_contrast, plot_health, plot_iso_sweep,
                             section_figure)
 from ..render.scene import PanelRenderer, render_panel, scene_view
 from .measure import read_phase_meshes
 
-__all__ = ["save_figure", "save_image", "render_extraction", "render_scene_figure", "render_sections_figure",
+__all__ = ["save_figure", "save_image", "render_extraction", "render_scene_figure", "render_cycles_panels",
+           "render_sections_figure", "render_settings", "require_bpy",
            "render_closeup_figure",
            "render_plots"]
 
@@ -146,7 +154,7 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
     The layout is :func:`mpfluids.render.paper.panel_grid`'s: methods lettered in the order
     given, the frames' times as labels; a legend names each phase's colour and density. The
     panels are PyVista's (:class:`mpfluids.render.scene.PanelRenderer`) or ray-traced by
-    Blender's Cycles (:func:`mpfluids.render.cycles.render_cycles_panels`, one Blender process
+    Blender's Cycles (:func:`render_cycles_panels`, one Blender process
     for the figure), from the same :class:`~mpfluids.render.scene.SceneView`; the labels and
     the grid are the same either way.
 
@@ -170,8 +178,9 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
     title : str
     engine : {"pyvista", "cycles"}
         :data:`mpfluids.render.cycles.ENGINES`.
-    params : mpfluids.render.cycles.RenderParams, optional
-        Panel height [pixels] (the width follows the container's shape) and Cycles' settings.
+    params : mpfluids.render.cycles.RenderParams or mapping, optional
+        Panel height [pixels] (the width follows the container's shape) and Cycles' settings
+        (a mapping: its fields, checked).
     threads : int
         CPU threads for Cycles.
     log : file-like, optional
@@ -191,7 +200,8 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    params = params or RenderParams()
+    if not isinstance(params, RenderParams):
+        params = RenderParams.from_mapping(params, where="render")
     first = read_frame(h5path, 0)
     colours = _phase_colours(first.n_phases, first.phase_colours)
     names = first.phase_names or [f"phase {k}" for k in range(first.n_phases)]
@@ -227,6 +237,107 @@ def render_scene_figure(h5path, extract_dirs: dict, *, methods, frames, rows: st
     fig = compose_grid(grid, row_labels=layout["row_labels"], col_labels=layout["col_labels"], title=title,
                        legend=legend)
     return save_figure(fig, out_png)
+
+
+def render_cycles_panels(view, colours, phase_names, meshes, *, params: RenderParams | None = None,
+                         threads: int = 1, log=None, workdir=None, timeout: float = 7200.0) -> dict:
+    """Every panel of one figure ray-traced by Cycles, in one Blender process.
+
+    Writes one USD file per method holding its frames as time samples
+    (:func:`mpfluids.io.usd.write_usd_sequence`), the job of
+    :func:`mpfluids.render.cycles.cycles_job`, runs :mod:`mpfluids.render.blender_cycles` in
+    Blender's Python and reads the panels back.
+
+    Parameters
+    ----------
+    view : mpfluids.render.scene.SceneView
+        Camera, field of view, panel size and container of every panel.
+    colours : array_like, shape (n_phases, 3)
+        Phase colours, sRGB in [0, 1].
+    phase_names : sequence of str
+        One per phase (the USD prims' names).
+    meshes : dict
+        (method, frame) -> sequence of :class:`mpfluids.surface.Mesh`, one per phase [m];
+        one panel each. Frames are the USD time codes (integers).
+    params : RenderParams, optional
+        Samples, denoising, transmission (``panel_height`` is the view's business).
+    threads : int
+        CPU threads Cycles uses.
+    log : file-like, optional
+        Blender's output, line by line as it comes, with the time per panel.
+    workdir : path-like, optional
+        Where the USD files, the job and the PNGs go (default: a temporary directory, removed).
+    timeout : float
+        Seconds before Blender is stopped [s].
+
+    Returns
+    -------
+    dict
+        ``images``: (method, frame) -> uint8 ndarray (height, width, 3); ``seconds``:
+        (method, frame) -> render time of that panel in Blender [s]; ``cpu_seconds``: the
+        same in CPU time of all of Blender's threads [s] (what a busy machine does not
+        stretch); ``denoiser``: the denoiser used (None: none); ``total_seconds``: the whole
+        call, Blender's start and the USD files included [s].
+
+    Raises
+    ------
+    mpfluids.render.cycles.CyclesError
+        No Python with bpy (naming the config key and how to install it), or Blender failed
+        (with the end of its output).
+    ImportError
+        Without usd-core (the USD files).
+    """
+    t0 = time.perf_counter()
+    params = params or RenderParams()
+    command = blender_command("job.json")   # first: no bpy stops here, before any file is written
+    names = [str(n) for n in phase_names]
+    with tempfile.TemporaryDirectory(prefix="mpfluids-cycles-") as tmp:
+        work = Path(workdir) if workdir is not None else Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
+        usd = {}
+        for method in sorted({m for m, _ in meshes}):
+            frames = sorted(fr for m, fr in meshes if m == method)
+            usd[method] = write_usd_sequence(work / f"{method}.usdc",
+                                             ((fr, phase_arrays(meshes[(method, fr)], names)) for fr in frames),
+                                             phase_names=names, comment=f"mpfluids Cycles panels, method {method}")
+        out_png = {key: work / f"{key[0]}_{key[1]}.png" for key in meshes}
+        job = cycles_job(view, np.asarray(colours, float), names, [(m, fr, out_png[(m, fr)]) for m, fr in meshes],
+                         usd=usd, params=params, threads=threads)
+        job_file = work / "job.json"
+        job_file.write_text(json.dumps(job))
+        command[-1] = str(job_file)
+        # Blender's own Python environment: no PYTHONPATH of ours (a numpy 2 on it breaks bpy).
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+        try:
+            proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                                    cwd=work)
+        except OSError as exc:
+            raise CyclesError(f"Blender's Python {command[0]} did not run the panels: {exc}") from None
+        timer = threading.Timer(timeout, proc.kill)
+        timer.start()
+        tail, done = collections.deque(maxlen=60), []
+        try:
+            for line in proc.stdout:   # to the log as it comes: a figure takes minutes
+                tail.append(line)
+                if log is not None:
+                    log.write(line)
+                    log.flush()
+                if line.startswith("MPFLUIDS-DONE "):
+                    done.append(json.loads(line.split(" ", 1)[1]))
+            code = proc.wait()
+        finally:
+            timer.cancel()
+        if code != 0 or not done:
+            raise CyclesError(f"Blender ({command[0]}) failed rendering {job_file} (exit {code}"
+                              f"{', stopped after %g s' % timeout if code < 0 else ''}):\n{''.join(tail)}")
+        images = {}
+        for key, path in out_png.items():
+            img = plt.imread(path)
+            images[key] = (np.round(255 * img[..., :3]) if img.dtype != np.uint8 else img[..., :3]).astype(np.uint8)
+    panels = done[0]["panels"]
+    return dict(images=images, seconds={(p["method"], p["frame"]): p["seconds"] for p in panels},
+                cpu_seconds={(p["method"], p["frame"]): p["cpu_seconds"] for p in panels},
+                denoiser=done[0]["denoiser"], total_seconds=time.perf_counter() - t0)
 
 
 def render_sections_figure(sections: dict, *, methods, frames, out_png, title: str) -> Path:

@@ -28,12 +28,14 @@ Job (JSON object)::
 One scene for every panel: each method's USD file imported once (each phase one mesh
 object, animated by its time samples), the other methods' objects hidden from the render,
 ``frame_set`` per panel. Prints one ``MPFLUIDS-PANEL {json}`` line per panel rendered
-(method, frame, seconds: wall-clock, cpu_seconds: of every thread) and ``MPFLUIDS-DONE {json}`` at the end (denoiser used).
+(method, frame, seconds: wall-clock, cpu_seconds: of every thread) and ``MPFLUIDS-DONE
+{json}`` at the end (the denoiser used, every panel).
 
 Looks: liquids a glossy Principled BSDF (IOR 1.33) in the phase colour, partly transmissive;
-the container glass with a wall thickness (a Solidify modifier), IOR 1.5, transparent to
-shadow rays (light reaches the liquid through the glass without caustics, which path tracing
-resolves only with many samples); a light grey ground plane under it; a sun with a soft angle
+the container glass with a wall thickness (a Solidify modifier, applied, sharp at its rims),
+IOR 1.5, faintly blue, transparent to shadow rays (light reaches the liquid through the glass
+without caustics, which path tracing resolves only with many samples); a grey ground plane
+under it (albedo 0.5); a sun with a soft angle
 from above the camera's left and a uniform white world; the "Standard" view transform, so
 that the phase colours come out as given.
 """
@@ -50,7 +52,9 @@ import numpy as np
 from mathutils import Matrix
 
 #: Sun: angular diameter [deg] (soft shadows), strength [W/m^2]; direction it comes from in
-#: camera coordinates (right, up, towards the camera) before adding world-up.
+#: camera coordinates (right, up, towards the camera) before adding world-up. World: a
+#: uniform white of this strength (the shadows' light). Ground albedo (linear), the liquids'
+#: roughness, the glass's colour (multiplied in at each surface a ray crosses) and roughness.
 SUN_ANGLE = 12.0
 SUN_STRENGTH = 2.2
 SUN_FROM = (-0.5, 0.0, 0.35)

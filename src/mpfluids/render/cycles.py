@@ -12,21 +12,16 @@ version, so it usually lives in a venv of its own; :func:`bpy_python` finds it. 
 go to Blender as USD (:func:`mpfluids.io.usd.write_usd_sequence`, the writer of
 ``mpfluids extract --usd``): one file per method with the figure's frames as time samples.
 One Blender process renders every panel of a figure, running
-:mod:`mpfluids.render.blender_cycles` (standard library, ``bpy`` and ``numpy`` only) on a
-JSON job file.
+:mod:`mpfluids.render.blender_cycles` (standard library, ``bpy`` and ``numpy`` only) on the
+JSON job of :func:`cycles_job`; :func:`mpfluids.pipeline.render.render_cycles_panels` writes
+the files and runs it (only ``io`` and ``pipeline`` touch files).
 """
 
 from __future__ import annotations
 
-import collections
 import importlib.util
-import json
 import os
-import subprocess
 import sys
-import tempfile
-import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +30,7 @@ import numpy as np
 from ..params import Params, spec
 
 __all__ = ["ENGINES", "RenderParams", "render_settings", "bpy_python", "require_bpy", "BPY_INSTALL", "CyclesError",
-           "box_glass", "render_cycles_panels"]
+           "box_glass", "phase_arrays", "cycles_job", "blender_command"]
 
 #: The render engines of the workflow's ``render.engine``; the first is the default.
 ENGINES = ("pyvista", "cycles")
@@ -174,18 +169,34 @@ def _glass_surfaces(view) -> list:
     return out
 
 
-def _with_normals(mesh):
-    """(vertices, faces, area-weighted vertex normals) of a Mesh, for smooth shading in Blender."""
+def phase_arrays(meshes, phase_names) -> dict:
+    """One frame's phase meshes as :func:`mpfluids.io.usd.write_usd_sequence` takes them.
+
+    Parameters
+    ----------
+    meshes : sequence of mpfluids.surface.Mesh
+        One per phase [m].
+    phase_names : sequence of str
+
+    Returns
+    -------
+    dict
+        name -> (vertices (m, 3) [m], faces (f, 3), area-weighted unit vertex normals (m, 3)
+        or None for an empty mesh): Blender shades them smooth with these normals.
+    """
     from .scene import _polydata  # the same normals the PyVista panels shade with
-    if mesh.n_triangles == 0:
-        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), None
-    pd = _polydata(mesh)
-    return np.asarray(mesh.vertices), np.asarray(mesh.faces), np.asarray(pd.point_data["Normals"])
+    out = {}
+    for name, mesh in zip(phase_names, meshes):
+        if mesh.n_triangles == 0:
+            out[str(name)] = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), None)
+        else:
+            out[str(name)] = (np.asarray(mesh.vertices), np.asarray(mesh.faces),
+                              np.asarray(_polydata(mesh).point_data["Normals"]))
+    return out
 
 
-def render_cycles_panels(view, colours, phase_names, meshes, *, params: RenderParams | None = None,
-                         threads: int = 1, log=None, workdir=None, timeout: float = 7200.0) -> dict:
-    """Every panel of one figure ray-traced by Cycles, in one Blender process.
+def cycles_job(view, colours, phase_names, panels, *, usd: dict, params: RenderParams, threads: int) -> dict:
+    """The job :mod:`mpfluids.render.blender_cycles` runs: every setting in its units.
 
     Parameters
     ----------
@@ -194,103 +205,37 @@ def render_cycles_panels(view, colours, phase_names, meshes, *, params: RenderPa
     colours : array_like, shape (n_phases, 3)
         Phase colours, sRGB in [0, 1].
     phase_names : sequence of str
-        One per phase (the USD prims' names).
-    meshes : dict
-        (method, frame) -> sequence of :class:`mpfluids.surface.Mesh`, one per phase [m];
-        one panel each. Frames are the USD time codes (integers).
-    params : RenderParams, optional
-        Samples, denoising, transmission (``panel_height`` is the view's business).
+    panels : sequence of (method, frame, out_png)
+        The panels, in order: frame = the USD time code.
+    usd : dict
+        method -> path of its USD file.
+    params : RenderParams
     threads : int
-        CPU threads Cycles uses.
-    log : file-like, optional
-        Blender's output and the time per panel are written here.
-    workdir : path-like, optional
-        Where the USD files, the job and the PNGs go (default: a temporary directory, removed).
-    timeout : float
-        Seconds before Blender is stopped [s].
+        CPU threads for Cycles.
 
     Returns
     -------
-    dict
-        ``images``: (method, frame) -> uint8 ndarray (height, width, 3); ``seconds``:
-        (method, frame) -> render time of that panel in Blender [s]; ``cpu_seconds``: the
-        same in CPU time of all of Blender's threads [s] (what a busy machine does not
-        stretch); ``denoiser``: the
-        denoiser used (None: none); ``total_seconds``: the whole call, Blender's start and the
-        USD files included [s].
-
-    Raises
-    ------
-    CyclesError
-        No Python with bpy (naming the config key and how to install it), or Blender failed
-        (with the end of its output).
-    ImportError
-        Without usd-core (the USD files).
+    dict (JSON-ready)
     """
-    from ..io.usd import write_usd_sequence
+    glass = _glass_surfaces(view)
+    points = np.concatenate([v for v, _ in glass]) if glass else np.array([view.lower, view.upper])
+    size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+    thickness = _GLASS_THICKNESS * size
+    return dict(resolution=list(view.window_size), samples=params.samples, denoise=params.denoise,
+                threads=int(threads), transmission=params.transmission, size=size,
+                camera=dict(position=list(view.camera[0]), focal=list(view.camera[1]), up=list(view.camera[2]),
+                            view_angle=view.view_angle),
+                phases=[dict(name=str(n), colour=[float(x) for x in c]) for n, c in zip(phase_names, colours)],
+                glass=[dict(vertices=v.tolist(), faces=f.tolist()) for v, f in glass], glass_thickness=thickness,
+                ground=float(min(points[:, 2].min(), view.lower[2]) - thickness),
+                methods={m: str(p) for m, p in usd.items()},
+                panels=[dict(method=m, frame=int(fr), out=str(out)) for m, fr, out in panels])
 
-    t0 = time.perf_counter()
-    params = params or RenderParams()
-    python = require_bpy()
-    names = [str(n) for n in phase_names]
-    colours = np.asarray(colours, float)
-    with tempfile.TemporaryDirectory(prefix="mpfluids-cycles-") as tmp:
-        work = Path(workdir) if workdir is not None else Path(tmp)
-        work.mkdir(parents=True, exist_ok=True)
-        usd = {}
-        for method in sorted({m for m, _ in meshes}):
-            frames = sorted(fr for m, fr in meshes if m == method)
-            seq = ((fr, {n: _with_normals(mesh) for n, mesh in zip(names, meshes[(method, fr)])}) for fr in frames)
-            usd[method] = str(write_usd_sequence(work / f"{method}.usdc", seq, phase_names=names,
-                                                 comment=f"mpfluids Cycles panels, method {method}"))
-        glass = _glass_surfaces(view)
-        points = np.concatenate([v for v, _ in glass]) if glass else np.array([view.lower, view.upper])
-        size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-        thickness = _GLASS_THICKNESS * size
-        out_png = {key: str(work / f"{key[0]}_{key[1]}.png") for key in meshes}
-        job = dict(resolution=list(view.window_size), samples=params.samples, denoise=params.denoise,
-                   threads=int(threads), transmission=params.transmission, size=size,
-                   camera=dict(position=list(view.camera[0]), focal=list(view.camera[1]), up=list(view.camera[2]),
-                               view_angle=view.view_angle),
-                   phases=[dict(name=n, colour=[float(x) for x in c]) for n, c in zip(names, colours)],
-                   glass=[dict(vertices=v.tolist(), faces=f.tolist()) for v, f in glass],
-                   glass_thickness=thickness,
-                   ground=float(min(points[:, 2].min(), view.lower[2]) - thickness),
-                   methods=usd, panels=[dict(method=m, frame=int(fr), out=out_png[(m, fr)]) for m, fr in meshes])
-        job_file = work / "job.json"
-        job_file.write_text(json.dumps(job))
-        # Blender's own Python environment: no PYTHONPATH of ours (a numpy 2 on it breaks bpy).
-        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
-        # -I: not the script's directory first on sys.path, where this module would hide Blender's
-        # own "cycles" add-on. Its output goes to the log as it comes (a figure takes minutes).
-        try:
-            proc = subprocess.Popen([python, "-I", str(_SCRIPT), str(job_file)], stdout=subprocess.PIPE,
-                                    stderr=subprocess.STDOUT, text=True, env=env, cwd=work)
-        except OSError as exc:
-            raise CyclesError(f"Blender's Python {python} did not run the panels: {exc}") from None
-        timer = threading.Timer(timeout, proc.kill)
-        timer.start()
-        tail, done = collections.deque(maxlen=60), []
-        try:
-            for line in proc.stdout:
-                tail.append(line)
-                if log is not None:
-                    log.write(line)
-                    log.flush()
-                if line.startswith("MPFLUIDS-DONE "):
-                    done.append(json.loads(line.split(" ", 1)[1]))
-            code = proc.wait()
-        finally:
-            timer.cancel()
-        if code != 0 or not done:
-            raise CyclesError(f"Blender ({python}) failed rendering {job_file} (exit {code}"
-                              f"{', stopped after %g s' % timeout if code < 0 else ''}):\n{''.join(tail)}")
-        import matplotlib.image as mpimg
-        images = {}
-        for key, path in out_png.items():
-            img = mpimg.imread(path)
-            images[key] = (np.round(255 * img[..., :3]) if img.dtype != np.uint8 else img[..., :3]).astype(np.uint8)
-    panels = done[0]["panels"]
-    return dict(images=images, seconds={(p["method"], p["frame"]): p["seconds"] for p in panels},
-                cpu_seconds={(p["method"], p["frame"]): p["cpu_seconds"] for p in panels},
-                denoiser=done[0]["denoiser"], total_seconds=time.perf_counter() - t0)
+
+def blender_command(job_file) -> list:
+    """The command that runs a job in Blender's Python (:func:`require_bpy`).
+
+    ``-I``: not the script's directory first on ``sys.path``, where this module would hide
+    Blender's own ``cycles`` add-on.
+    """
+    return [require_bpy(), "-I", str(_SCRIPT), str(job_file)]
