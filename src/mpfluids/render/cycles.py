@@ -200,11 +200,8 @@ def cycles_job(view, colours, phase_names, panels, *, usd: dict, params: RenderP
 
     Parameters
     ----------
-    view : mpfluids.render.scene.SceneView
-        Camera, field of view, panel size and container of every panel.
-    colours : array_like, shape (n_phases, 3)
-        Phase colours, sRGB in [0, 1].
-    phase_names : sequence of str
+    view, colours, phase_names
+        The panels' SceneView, the phase colours (n_phases, 3) in sRGB [0, 1] and names.
     panels : sequence of (method, frame, out_png)
         The panels, in order: frame = the USD time code.
     usd : dict
