@@ -35,7 +35,7 @@ import numba as nb
 import numpy as np
 
 from ...grid import bounding_box
-from ...neighbours import REACH, CellGrid, assign_cells, counting_sort, point_cell, row_range_reach
+from ...neighbours import REACH, CellGrid, assign_cells, cell_coord, counting_sort, point_cell
 from ...parallel import GRAIN_PARTICLES, for_chunks
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
@@ -114,6 +114,19 @@ class AnisotropicKernels:
 
 
 @nb.njit(cache=True, inline="always")
+def _slab_gap(v, origin, cs, c, n, slack):
+    """Distance [m] from coordinate v to the slab of cells c along one axis (0 inside it; the
+    first and last slabs reach on to infinity, as cell_coord clamps), less ``slack``, at least 0."""
+    lo = origin + c * cs
+    g = 0.0
+    if c > 0 and v < lo:
+        g = lo - v
+    elif c < n - 1 and v > lo + cs:
+        g = v - (lo + cs)
+    return max(0.0, g - slack)
+
+
+@nb.njit(cache=True, inline="always")
 def _moments(xs, ps, same_phase, i, cell_start, origin, inv_cell, dims, reach, l, with_covariance):
     """Weighted sums over particle i's neighbours within l (Eqs. 26 to 28, 34, 35), as offsets
     from x_i (which keeps them well conditioned): sum w, sum w d, and with ``with_covariance``
@@ -131,9 +144,29 @@ def _moments(xs, ps, same_phase, i, cell_start, origin, inv_cell, dims, reach, l
     s12 = 0.0
     s22 = 0.0
     cnt = 0
+    # Only the rows of cells, and the cells of each row, that reach within l of x_i (a third of
+    # the (2 reach + 1)^3 cells lie beyond): the particles left out all lie beyond l, so the
+    # sums add the same terms in the same order. (slack: rounding of the cell bounds.)
+    cs = 1.0 / inv_cell
+    slack = 1e-9 * l
+    nx = dims[0]
     for dz in range(-reach, reach + 1):
+        if cz + dz < 0 or cz + dz >= dims[2]:
+            continue
+        gz = _slab_gap(xs[i, 2], origin[2], cs, cz + dz, dims[2], slack)
         for dy in range(-reach, reach + 1):
-            s, e = row_range_reach(cell_start, dims, cx, cy + dy, cz + dz, reach)
+            if cy + dy < 0 or cy + dy >= dims[1]:
+                continue
+            gy = _slab_gap(xs[i, 1], origin[1], cs, cy + dy, dims[1], slack)
+            rem = l2 - gy * gy - gz * gz
+            if rem <= 0.0:
+                continue
+            half = math.sqrt(rem) + slack
+            lo = max(cx - reach, cell_coord(xs[i, 0] - half, origin[0], inv_cell, nx))
+            hi = min(cx + reach, cell_coord(xs[i, 0] + half, origin[0], inv_cell, nx))
+            base = nx * (cy + dy + dims[1] * (cz + dz))
+            s = cell_start[base + lo]
+            e = cell_start[base + hi + 1]
             for j in range(s, e):
                 if same_phase and ps[j] != ps[i]:
                     continue
