@@ -87,3 +87,54 @@ def test_volume_pressures_solve_the_grounded_laplacian_as_scipy_does(n_regions, 
     np.testing.assert_allclose(dense, reference, rtol=1e-10, atol=1e-12)
     monkeypatch.setattr(smoothing, "DENSE_SOLVE_MAX", 0)  # the sparse path for large coupled systems
     np.testing.assert_allclose(smoothing._volume_pressures(a, ra, rb, n_regions, rhs), reference, rtol=1e-12, atol=1e-14)
+
+
+def _sphere_mesh(rng, n, centre, radius):
+    """A closed triangulated sphere (the convex hull of n random points on it), faces facing out."""
+    from scipy.spatial import ConvexHull
+
+    p = rng.normal(size=(n, 3))
+    p = centre + radius * p / np.linalg.norm(p, axis=1, keepdims=True)
+    f = ConvexHull(p).simplices.astype(np.int64)
+    a, b, c = p[f[:, 0]], p[f[:, 1]], p[f[:, 2]]
+    out = np.einsum("ij,ij->i", np.cross(b - a, c - a), a - centre) > 0
+    f[~out] = f[~out][:, [0, 2, 1]]
+    return p, f
+
+
+def _enclosed(x, faces, regions, n_regions):
+    """Each region's volume by the divergence theorem from the origin (signed tetrahedra), in numpy."""
+    a, b, c = x[faces[:, 0]], x[faces[:, 1]], x[faces[:, 2]]
+    v = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    return (np.bincount(regions[:, 0], weights=v, minlength=n_regions + 1)
+            - np.bincount(regions[:, 1], weights=v, minlength=n_regions + 1))[:n_regions]
+
+
+@pytest.mark.parametrize("patch", [True, False])
+def test_volume_rounds_give_every_region_its_volume_also_when_only_the_rest_moves(patch, rng, monkeypatch):
+    """A pool (a shell) holding a drop, and a far droplet that a capped step brings to its volume
+    in several rounds: each region ends at its target; moving only the regions still off (their
+    patch of the mesh, or the whole mesh with the others held) gives the same mesh to rounding."""
+    meshes = [_sphere_mesh(rng, 3000, np.zeros(3), 1.0), _sphere_mesh(rng, 1500, np.zeros(3), 0.3),
+              _sphere_mesh(rng, 60, np.array([3.0, 0.0, 0.0]), 0.05)]
+    # (pool | air, drop | pool, droplet | air): normals out of the first region.
+    sides = [(0, 3), (1, 0), (2, 3)]
+    xs, fs, rs, off = [], [], [], 0
+    for (p, f), s in zip(meshes, sides):
+        xs.append(p)
+        fs.append(f + off)
+        rs.append(np.tile(s, (f.shape[0], 1)))
+        off += p.shape[0]
+    x0, faces, regions = np.concatenate(xs), np.concatenate(fs), np.concatenate(rs).astype(np.int64)
+    target = _enclosed(x0, faces, regions, 3) * np.array([1.001, 1.02, 1.6])
+    if not patch:
+        monkeypatch.setattr(smoothing, "PATCH_FRACTION", 0.0)
+    used, step = [], smoothing._Patch.step
+    monkeypatch.setattr(smoothing._Patch, "step", lambda self, *a: used.append(1) or step(self, *a))
+    x = smoothing._restore(x0.copy(), faces, regions, 3, target, 12, 0.004, None)
+    assert bool(used) == patch
+    np.testing.assert_allclose(_enclosed(x, faces, regions, 3), target, rtol=1e-4)
+    if patch:
+        monkeypatch.setattr(smoothing, "PATCH_FRACTION", 0.0)
+        full = smoothing._restore(x0.copy(), faces, regions, 3, target, 12, 0.004, None)
+        np.testing.assert_allclose(x, full, rtol=0, atol=1e-12)

@@ -415,11 +415,96 @@ def _interface_steps(beg, end, p, regions, n_regions, max_step, dl):
         dl[t] = d
 
 
+@nb.njit(cache=True)
+def _patch_triangles(faces, regions, n_regions, active, vstart, tris, n_vertices):
+    """The patch of a union mesh that volume rounds on the ``active`` regions move: its moving
+    vertices (those of the triangles with an active region on a side) and every triangle
+    around them, both as masks; the patch's boundary vertices stay (no active triangle holds them)."""
+    moving = np.zeros(n_vertices, dtype=np.bool_)
+    for t in range(faces.shape[0]):
+        if active[min(regions[t, 0], n_regions)] or active[min(regions[t, 1], n_regions)]:
+            for r in range(3):
+                moving[faces[t, r]] = True
+    ring = np.zeros(faces.shape[0], dtype=np.bool_)
+    for v in range(n_vertices):
+        if moving[v]:
+            for q in range(vstart[v], vstart[v + 1]):
+                ring[tris[q]] = True
+    return moving, ring
+
+
+class _Patch:
+    """The triangles around the vertices of the active regions, as a mesh of their own, and the
+    regions' volumes as they change: the enclosed volume at the patch's making plus the change of
+    the patch's signed volumes (its boundary does not move, so that change does not depend on the
+    reference point, which stays fixed)."""
+
+    def __init__(self, x, faces, regions, n_regions, active, incidence, vol):
+        act = np.append(active, False)  # the air is never active
+        moving, ring = _patch_triangles(faces, regions, n_regions, act, *incidence, x.shape[0])
+        tri = np.flatnonzero(ring)  # in triangle order: every vertex sums its triangles as the full mesh does
+        used = np.zeros(x.shape[0], dtype=bool)
+        used[faces[tri].ravel()] = True
+        self.vertices = np.flatnonzero(used)
+        local = np.cumsum(used) - 1
+        self.faces = local[faces[tri]]
+        self.regions = np.ascontiguousarray(regions[tri])
+        self.moving = np.flatnonzero(moving[self.vertices])
+        self.incidence = _incidences(self.faces, self.vertices.shape[0])
+        self.active = active.copy()
+        self.n_regions = n_regions
+        self.measures = (np.empty(tri.shape[0]), np.empty(tri.shape[0]), np.empty((tri.shape[0], 3)))
+        self.dl = np.empty(tri.shape[0])
+        xl = x[self.vertices]
+        self.ref = xl.mean(axis=0)
+        self.vol0 = vol.copy()
+        self.sub0 = self._sums(xl)
+        self.x = xl
+
+    def _sums(self, xl):
+        vol_t, area2, nrm = self.measures
+        for_chunks(_tri_measures, vol_t.shape[0], xl, self.faces, self.ref, vol_t, area2, nrm, grain=GRAIN_ELEMENTS)
+        return _region_sums(vol_t, self.regions, self.n_regions)
+
+    def volumes(self, x):
+        """Every region's enclosed volume at positions ``x`` [m^3] (the patch's measures kept for :meth:`step`)."""
+        self.x = x[self.vertices]
+        return self.vol0 + (self._sums(self.x) - self.sub0)
+
+    def step(self, x, active, rhs, max_step):
+        """One volume round on the active regions (a subset of the patch's), ``x`` moved in place."""
+        _, area2, nrm = self.measures
+        p = _grounded_pressures(area2, self.regions, self.n_regions, active, rhs, None)
+        for_chunks(_interface_steps, len(self.dl), p, self.regions, self.n_regions, float(max_step), self.dl,
+                   grain=GRAIN_ELEMENTS)
+        disp = np.empty_like(self.x)
+        for_chunks(_offsets, len(disp), *self.incidence, nrm, area2, self.dl, True, disp, grain=GRAIN_ELEMENTS)
+        x[self.vertices[self.moving]] += disp[self.moving]
+
+
+def _grounded_pressures(area2, regions, n_regions, active, rhs, pairs):
+    """:func:`_volume_pressures` of the active regions (``None``: all), every other region held
+    (p = 0, grounded as the air is), with the air's p appended."""
+    if active is None:
+        p = _volume_pressures(area2, regions[:, 0], regions[:, 1], n_regions, rhs, pairs, regions, 0.5)
+    else:
+        g = np.where(np.append(active, False)[np.minimum(regions, n_regions)], regions, n_regions)
+        p = _volume_pressures(area2, g[:, 0], g[:, 1], n_regions, np.where(active, rhs, 0.0), None, g, 0.5)
+    return np.append(p, 0.0)
+
+
+#: With free vertices, volume rounds after the first move only the triangles around the regions still
+#: off their volume (:class:`_Patch`) once those are at most this fraction of all triangles.
+PATCH_FRACTION = 0.25
+
+
 def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints, incidence=None, tol=1e-4,
              measures=None, volume_floor=0.0):
     """Move every interface along its normal until each region encloses its target volume to
     within ``tol`` of it or ``volume_floor`` [m^3], whichever is larger (as far as
-    ``constraints`` let it). ``incidence``: :func:`_incidences` of the faces; ``measures``:
+    ``constraints`` let it). The first round moves every region; each later one only the regions
+    still off their volume, the others held (a sliver that takes several rounds does not move, or
+    measure, the rest of the mesh). ``incidence``: :func:`_incidences` of the faces; ``measures``:
     arrays for :func:`_measures` to reuse."""
     regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
@@ -428,13 +513,31 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
         incidence = _incidences(faces, x.shape[0])
     dl = np.empty(faces.shape[0])
     disp = np.empty_like(x)
-    for _ in range(rounds):
-        vol_t, area2, nrm = measures = _measures(x, faces, measures)
-        vol = _region_sums(vol_t, regions, n_regions)
-        if np.all(np.abs(target - vol) <= np.maximum(tol * np.abs(target), volume_floor)):
+    patch = None
+    for r in range(rounds):
+        if patch is None:
+            vol_t, area2, nrm = measures = _measures(x, faces, measures)
+            vol = _region_sums(vol_t, regions, n_regions)
+        else:
+            vol = patch.volumes(x)
+        off = np.abs(target - vol) > np.maximum(tol * np.abs(target), volume_floor)
+        if not off.any():
             break
+        if patch is not None and (off & ~patch.active).any():
+            # (A held region pushed off by an active neighbour: measure the whole mesh again.)
+            vol_t, area2, nrm = measures = _measures(x, faces, measures)
+            vol = _region_sums(vol_t, regions, n_regions)
+            off = np.abs(target - vol) > np.maximum(tol * np.abs(target), volume_floor)
+            patch = None
+        if r and patch is None and constraints is None:
+            patch = _Patch(x, faces, regions, n_regions, off, incidence, vol)
+            if patch.regions.shape[0] > PATCH_FRACTION * faces.shape[0]:
+                patch = None
+        if patch is not None:
+            patch.step(x, off, target - vol, max_step)
+            continue
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
-        p = np.append(_volume_pressures(area2, ra, rb, n_regions, target - vol, pairs, regions, 0.5), 0.0)
+        p = _grounded_pressures(area2, regions, n_regions, off if r else None, target - vol, pairs)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
         for_chunks(_interface_steps, len(dl), p, regions, n_regions, float(max_step), dl, grain=GRAIN_ELEMENTS)
         for_chunks(_offsets, len(disp), *incidence, nrm, area2, dl, True, disp, grain=GRAIN_ELEMENTS)
