@@ -127,3 +127,44 @@ def test_settle_puts_points_near_a_margin_exactly_on_it():
     cons.settle(x)
     assert np.array_equal(x[near], cons.start[near] + EDGE_MARGIN * cons.edge[near])
     assert np.allclose(x[mid], cons.start[mid] + 0.4 * cons.edge[mid], atol=1e-15)
+
+
+def test_every_edge_point_is_its_edges_crossing_in_every_triangle():
+    """Three phases of random smooth fields over several blocks: each triangle corner on a grid
+    edge lies at that edge's crossing as the module docstring defines it (the zero of
+    phi_a - phi_b between phases a and b, of F - iso at the air), computed here in numpy from
+    the samples, and every triangle holding the same point holds it bit for bit."""
+    from mpfluids.surface.methods.partition.multilabel import KEY_STRIDE, edge_samples
+
+    rng = np.random.default_rng(7)
+    shape = (21, 19, 23)
+    grid = Grid(np.array([0.1, -0.2, 0.3]), 0.05, shape)
+    ijk = np.stack(np.meshgrid(*[np.arange(n) for n in shape], indexing="ij"), axis=-1).astype(np.float64)
+    phi = []
+    for _ in range(3):
+        f = np.zeros(shape)
+        for c, w in zip(rng.uniform(0, np.array(shape), (4, 3)), rng.uniform(0.3, 0.8, 4)):
+            f += w * np.exp(-np.sum((ijk - c) ** 2, axis=-1) / 30.0)
+        phi.append(SparseField.from_dense(np.clip(f, 0.0, 1.0).astype(np.float32), grid))
+    iso = 0.3
+    keys, coords, _ = multilabel_triangles(phi, iso=iso)
+    assert keys.shape[0] > 1000
+    keys, coords = keys.ravel(), coords.reshape(-1, 3)
+    edge = keys % KEY_STRIDE < 7
+    lo, hi = edge_samples(keys[edge], shape)
+    (va, _), (vb, _) = sample_values(phi, lo), sample_values(phi, hi)
+    la, lb = sample_labels(va, iso), sample_labels(vb, iso)
+    assert np.all(la != lb)
+    cols = np.arange(la.size)
+    air = (la == 3) | (lb == 3)
+    pa, pb = np.minimum(la, 2), np.minimum(lb, 2)
+    fa = np.where(air, va.sum(axis=0) - iso, va[pa, cols] - va[pb, cols])
+    fb = np.where(air, vb.sum(axis=0) - iso, vb[pa, cols] - vb[pb, cols])
+    t = np.where(fa == fb, 0.5, np.clip(fa / np.where(fa == fb, 1.0, fa - fb), 0.0, 1.0))
+    a = np.stack(np.unravel_index(lo, shape), axis=1)
+    b = np.stack(np.unravel_index(hi, shape), axis=1)
+    want = grid.origin + (a + t[:, None] * (b - a)) * grid.spacing
+    np.testing.assert_allclose(coords[edge], want, rtol=0, atol=1e-12)
+    # One position per key: the first corner with each key against all the others.
+    u, first, inv = np.unique(keys, return_index=True, return_inverse=True)
+    assert np.array_equal(coords, coords[first][inv])

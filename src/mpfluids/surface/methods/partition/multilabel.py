@@ -288,6 +288,12 @@ def _mt(lo_t, hi_t, todo, index, fill, data, B, n0, n1, n2, vis, iso, origin, s,
     n_ph = index.shape[0]
     air = n_ph
     nbx, nby, nbz = index.shape[1], index.shape[2], index.shape[3]
+    # Each cut grid edge's point, computed once per block for the tetrahedra around it (the same
+    # arithmetic every time): by the edge's lower sample in the block and its code (0..6);
+    # ``stamp`` holds u + 1 where the block u has computed it.
+    W = B + 1
+    e_pt = np.empty((W * W * W * 7, 3))
+    stamp = np.zeros(W * W * W * 7, dtype=np.int64)
     for u in range(lo_t, hi_t):  # of todo.shape[0], in chunks (for_chunks)
         t = todo[u]
         if not count_only and tri_off[t + 1] == tri_off[t]:
@@ -358,10 +364,16 @@ def _mt(lo_t, hi_t, todo, index, fill, data, B, n0, n1, n2, vis, iso, origin, s,
                             ib, jb, kb = a + (hi & 1), b + ((hi >> 1) & 1), c + ((hi >> 2) & 1)
                             if lab[ia, ja, ka] == lab[ib, jb, kb]:
                                 continue
-                            f = _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb)
-                            ep[e, 0] = origin[0] + (i0 + ia + f * (ib - ia)) * s
-                            ep[e, 1] = origin[1] + (j0 + ja + f * (jb - ja)) * s
-                            ep[e, 2] = origin[2] + (k0 + ka + f * (kb - ka)) * s
+                            slot = ((ia * W + ja) * W + ka) * 7 + edge_code[tt, e]
+                            if stamp[slot] != u + 1:
+                                f = _crossing(vals, F, lab, iso, air, ia, ja, ka, ib, jb, kb)
+                                e_pt[slot, 0] = origin[0] + (i0 + ia + f * (ib - ia)) * s
+                                e_pt[slot, 1] = origin[1] + (j0 + ja + f * (jb - ja)) * s
+                                e_pt[slot, 2] = origin[2] + (k0 + ka + f * (kb - ka)) * s
+                                stamp[slot] = u + 1
+                            ep[e, 0] = e_pt[slot, 0]
+                            ep[e, 1] = e_pt[slot, 1]
+                            ep[e, 2] = e_pt[slot, 2]
                             pkey[e] = (((np.int64(i0 + ia) * n1 + (j0 + ja)) * n2 + (k0 + ka)) * KEY_STRIDE
                                        + edge_code[tt, e])
                         nf = 0
