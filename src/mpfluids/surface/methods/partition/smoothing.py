@@ -502,9 +502,9 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
              measures=None, volume_floor=0.0):
     """Move every interface along its normal until each region encloses its target volume to
     within ``tol`` of it or ``volume_floor`` [m^3], whichever is larger (as far as
-    ``constraints`` let it). The first round moves every region; each later one only the regions
-    still off their volume, the others held (a sliver that takes several rounds does not move, or
-    measure, the rest of the mesh). ``incidence``: :func:`_incidences` of the faces; ``measures``:
+    ``constraints`` let it). With free vertices the first round moves every region, each later
+    one only the regions still off their volume, the others held (a sliver that takes several
+    rounds does not move, or measure, the rest of the mesh). ``incidence``: :func:`_incidences` of the faces; ``measures``:
     arrays for :func:`_measures` to reuse."""
     regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
@@ -537,7 +537,10 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
             patch.step(x, off, target - vol, max_step)
             continue
         # Volume equations: sum over neighbours l of area_kl (p_k - p_l) = target_k - vol_k.
-        p = _grounded_pressures(area2, regions, n_regions, off if r else None, target - vol, pairs)
+        # (Kept to the grid, a region whose edges stop it stays off: there every region moves
+        # each round, as its neighbours' moves let it.)
+        p = _grounded_pressures(area2, regions, n_regions, off if r and constraints is None else None, target - vol,
+                                pairs)
         # Capped: the linear model overshoots on a mesh the Laplacian collapsed (a lone particle).
         for_chunks(_interface_steps, len(dl), p, regions, n_regions, float(max_step), dl, grain=GRAIN_ELEMENTS)
         for_chunks(_offsets, len(disp), *incidence, nrm, area2, dl, True, disp, grain=GRAIN_ELEMENTS)
