@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import itertools
 import sys
+import types
 from concurrent.futures import ThreadPoolExecutor
 
 import numba as nb
 
-__all__ = ["set_threads", "for_chunks", "GRAIN_ELEMENTS", "GRAIN_PARTICLES", "start_numba_target"]
+__all__ = ["set_threads", "for_chunks", "GRAIN_ELEMENTS", "GRAIN_PARTICLES", "start_numba_target", "sized_kernel",
+           "SizedKernel", "PARALLEL_MIN_PARTICLES"]
 
 
 def set_threads(n: int | None) -> int:
@@ -94,6 +96,53 @@ def _take_chunks(kernel, bounds, ticket, args) -> None:
     m = len(bounds) - 1
     while (i := next(ticket)) < m:
         kernel(bounds[i], bounds[i + 1], *args)
+
+
+#: Fewest particles for which a :class:`SizedKernel` runs its ``parallel=True`` (prange) variant.
+#: numba compiles a prange loop's body twice (the kernel and its gufunc), so the parallel variant
+#: of the simulation's passes compiled 2.3 times slower than the serial one (29 s against 12.5 s
+#: of CPU for a first simulate); below this count a scene's whole run is shorter than that
+#: difference, above it the passes' second thread pays for it.
+PARALLEL_MIN_PARTICLES = 4096
+
+
+class SizedKernel:
+    """A loop kernel as two numba dispatchers of one function: serial for small calls, prange for large.
+
+    The prange loop of ``py_func`` is a plain ``range`` in the serial variant; each iteration
+    writes its own outputs, so both give the same bits. Each variant compiles on its first call
+    only (a small scene never compiles the parallel one) and has its own cache index (numba's
+    cache key does not tell the two apart).
+
+    Parameters
+    ----------
+    py_func : function
+        The kernel; its first argument is the loop's length n unless called through :meth:`for_size`.
+    **options
+        numba.njit options of both variants (``parallel`` is set here).
+    """
+
+    def __init__(self, py_func, **options):
+        serial = types.FunctionType(py_func.__code__, py_func.__globals__, py_func.__name__, py_func.__defaults__,
+                                    py_func.__closure__)
+        serial.__qualname__ = py_func.__qualname__ + "_serial"  # its own cache files
+        serial.__doc__ = py_func.__doc__
+        self.serial = nb.njit(**options)(serial)
+        self.parallel = nb.njit(parallel=True, **options)(py_func)
+        self.py_func = py_func
+        self.__doc__ = py_func.__doc__
+
+    def for_size(self, n: int):
+        """The variant for a loop over ``n`` particles."""
+        return self.parallel if n >= PARALLEL_MIN_PARTICLES else self.serial
+
+    def __call__(self, n, *args):
+        return self.for_size(n)(n, *args)
+
+
+def sized_kernel(**options):
+    """Decorator: ``@sized_kernel(cache=True, ...)`` makes a :class:`SizedKernel` of a prange kernel."""
+    return lambda py_func: SizedKernel(py_func, **options)
 
 
 # Imported by numba when it sets up its CPU target (at the first kernel call), for features no

@@ -35,6 +35,7 @@ from ..kernels import lattice_kernel_sum, lattice_number_density
 from ..lattice import site_offsets
 from ..containers import Box, Cylinder, Goblet
 from ..neighbours import CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from ..parallel import sized_kernel
 
 __all__ = ["BoundarySet", "boundary_volumes", "build_boundary", "wall_volume_factor", "keep_inside", "BOX_FACES"]
 
@@ -62,9 +63,10 @@ def wall_volume_factor(particle_diameter: float, support_radius: float) -> float
     return lattice_kernel_sum(site_offsets(reach, d, plane=True), h) / lattice_number_density(d, h)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _volumes(xb, ones, cell_start, origin, inv_cell, dims, h, gamma, out):
-    for i in nb.prange(xb.shape[0]):
+    # Serial: once per run, milliseconds for a container's walls; a prange kernel compiled 2.4 s longer.
+    for i in range(xb.shape[0]):
         cx, cy, cz = point_cell(xb[i, 0], xb[i, 1], xb[i, 2], origin, inv_cell, dims)
         out[i] = gamma / kernel_sum(xb[i, 0], xb[i, 1], xb[i, 2], xb, ones, cell_start, dims, cx, cy, cz, 1, h)
 
@@ -184,9 +186,9 @@ def build_boundary(container, grid: CellGrid, *, particle_diameter: float, suppo
     return BoundarySet(pos, boundary_volumes(pos, h, gamma=wall_volume_factor(d, h)), grid, no_slip=held)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _keep_in_box(n, x, v, lo, hi, closed):
-    for i in nb.prange(n):
+    for i in range(n):  # serial: see forces._integrate
         for c in range(3):
             if x[i, c] < lo[c]:
                 x[i, c] = lo[c]
@@ -215,9 +217,9 @@ def _pull_in_radially(x, v, i, cx, cy, r_max):
             v[i, 1] -= vr * uy
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed):
-    for i in nb.prange(n):
+    for i in range(n):  # serial: see forces._integrate
         if x[i, 2] < bottom:
             x[i, 2] = bottom
             if v[i, 2] < 0.0:
@@ -229,7 +231,7 @@ def _keep_in_cylinder(n, x, v, cx, cy, radius, bottom, top, closed):
         _pull_in_radially(x, v, i, cx, cy, radius)
 
 
-@nb.njit(cache=True, parallel=True)
+@sized_kernel(cache=True)
 def _keep_in_goblet(n, x, v, cx, cy, prof_r, prof_z, shell):
     # In the (r, z) half-plane the wall is the profile polyline; its outward normal of
     # segment (dr, dz) is (dz, -dr) / length (down at the floor, out at the side).

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..kernels import cubic_pair, lattice_number_density
 from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, offset
+from ..parallel import sized_kernel
 from ..particles import check_particle_arrays
 from .verlet import NEIGHBOUR_SLOTS, CandidateLists, boundary_near
 
@@ -39,7 +40,7 @@ def _power(x, gamma):
     return x ** gamma
 
 
-@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+@sized_kernel(cache=True, fastmath=PAIR_FASTMATH)
 def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mass, rest_density, tait_b, gamma,
                   delta_lattice, modified, delta, density, volume, pressure, bgrad, nbr, nbr_count, pair_g, mixed):
     """Fill delta, density (the model's), volume and clamped pressure of the first n particles,

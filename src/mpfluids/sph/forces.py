@@ -30,6 +30,7 @@ import numpy as np
 
 from ..kernels import cubic_dw, cubic_w
 from ..neighbours import offset
+from ..parallel import sized_kernel
 from .density import PAIR_FASTMATH, _check_particles, _sorted_densities
 
 __all__ = ["accelerations"]
@@ -41,7 +42,7 @@ def _independent_indicators(n_phases):
     return 1 if n_phases == 2 else n_phases
 
 
-@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+@sized_kernel(cache=True, fastmath=PAIR_FASTMATH)
 def _colour_pass(n, x, phase, volume, nbr, nbr_count, mixed, h, colour):
     """Shepard-normalised indicator colour per phase (Eq. 19): colour[i, k].
 
@@ -70,7 +71,7 @@ def _colour_pass(n, x, phase, volume, nbr, nbr_count, mixed, h, colour):
             colour[i, k] /= den
 
 
-@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+@sized_kernel(cache=True, fastmath=PAIR_FASTMATH)
 def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal, nhat):
     """Colour gradient per phase (Eq. 20) and its unit vector (zero below 0.1 / h).
 
@@ -121,7 +122,7 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal,
             nhat[i, k, 2] = n2 * inv
 
 
-@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+@sized_kernel(cache=True, fastmath=PAIR_FASTMATH)
 def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g, bx, bfriction, bstart, bcand, h, mass, dyn_viscosity, delta_lattice, modified, no_slip, sigma, normal, nhat, curvature, gravity,
                 accel):
     """Acceleration of the first n particles: pressure, viscosity, boundary, tension, gravity.
@@ -240,20 +241,22 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
         accel[i, 2] = f2 / mi + gravity[2]
 
 
-@nb.njit(cache=True, parallel=True)
+# Serial: a pass of a few flops per particle, memory-bound, gains little from a second thread and
+# compiled three times slower as a prange kernel (as the other per-particle updates of a step).
+@nb.njit(cache=True)
 def _integrate(n, x, v, accel, dt):
     """Symplectic Euler: v += dt a, then x += dt v with the new v."""
-    for i in nb.prange(n):
+    for i in range(n):
         for c in range(3):
             vc = v[i, c] + dt * accel[i, c]
             v[i, c] = vc
             x[i, c] += dt * vc
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _squared_norms(n, v, accel, speed2, accel2):
     """|v_i|^2 and |a_i|^2 into preallocated arrays (their maxima set the time step)."""
-    for i in nb.prange(n):
+    for i in range(n):
         speed2[i] = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
         accel2[i] = accel[i, 0] ** 2 + accel[i, 1] ** 2 + accel[i, 2] ** 2
 

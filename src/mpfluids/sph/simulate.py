@@ -79,9 +79,9 @@ class SimulationError(RuntimeError):
     """The simulation became unstable; the message names step, time, phase and particle."""
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _gather(n, order, x, v, phase, ids, x2, v2, phase2, ids2):
-    for s in nb.prange(n):
+    for s in range(n):  # serial: see forces._integrate
         i = order[s]
         x2[s, 0] = x[i, 0]
         x2[s, 1] = x[i, 1]

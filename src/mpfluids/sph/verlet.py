@@ -22,6 +22,7 @@ import numba as nb
 import numpy as np
 
 from ..neighbours import REACH, CellGrid, cells_near_points, neighbour_row, offset, point_cell, row_count
+from ..parallel import sized_kernel
 
 __all__ = ["CandidateLists", "NEIGHBOUR_SLOTS"]
 
@@ -38,7 +39,7 @@ NEIGHBOUR_SLOTS = 48
 CHUNKS = 64
 
 
-@nb.njit(cache=True, parallel=True)
+@sized_kernel(cache=True)
 def _fluid_candidates(x, cell_start, dims, radius, gathered_x, gathered_j, r2, cand, cand_count, need):
     """cand[i, :cand_count[i]] = the cell-sorted points within ``radius`` of x_i (i included), ascending.
 
@@ -124,12 +125,12 @@ def _fluid_candidates(x, cell_start, dims, radius, gathered_x, gathered_j, r2, c
                             cand_count[i] = count
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _fluid_candidates_naive(n, x, cell_start, origin, inv_cell, dims, radius, cand, cand_count):
     """:func:`_fluid_candidates` particle by particle through its 125 cells (the tests' twin)."""
     r2max = radius * radius
     stride = cand.shape[1]
-    for i in nb.prange(n):
+    for i in range(n):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
@@ -144,7 +145,7 @@ def _fluid_candidates_naive(n, x, cell_start, origin, inv_cell, dims, radius, ca
         cand_count[i] = count
 
 
-@nb.njit(cache=True, parallel=True)
+@sized_kernel(cache=True)
 def _boundary_candidates(n, x, bx, bcell_start, bnear, origin, inv_cell, dims, radius, fill, start, cand, count):
     """Boundary points within ``radius`` of each x_i, as CSR: count them (``fill`` False, into
     ``count``), or write them (``fill`` True) into ``cand[start[i]:start[i + 1]]``.
@@ -180,10 +181,10 @@ def _exclusive_scan(count, n, start):
     return total
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True)
 def _shift2(n, x, x_built, out):
-    """out[i] = |x_i - x_built_i|^2 [m^2] for the first n particles."""
-    for i in nb.prange(n):
+    """out[i] = |x_i - x_built_i|^2 [m^2] for the first n particles (serial: see forces._integrate)."""
+    for i in range(n):
         out[i] = offset(x[i, 0], x[i, 1], x[i, 2], x_built, i)[3]
 
 
@@ -239,7 +240,7 @@ class CandidateLists:
             raise ValueError(f"cells of {grid.cell_size:g} m are smaller than radius / {REACH} ({radius:g} m / {REACH})")
         args = (grid.origin, 1.0 / grid.cell_size, grid.dims, float(radius))
         while n:
-            _fluid_candidates(x, cell_start, grid.dims, float(radius), self._gathered_x, self._gathered_j, self._r2,
+            _fluid_candidates.for_size(n)(x, cell_start, grid.dims, float(radius), self._gathered_x, self._gathered_j, self._r2,
                               self.fluid, self.fluid_count, self._need)
             wider = int(self._need.max())
             if wider:  # rare: a compressed cluster
