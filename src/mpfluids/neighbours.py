@@ -260,22 +260,6 @@ def counting_sort(cell_of: np.ndarray, grid: CellGrid, *, n: int | None = None,
     return order, cell_start
 
 
-@nb.njit(cache=True, nogil=True)
-def _cells_near(beg, end, cell_start, dims, reach, out):
-    nx = dims[0]
-    ny = dims[1]
-    for cz in range(beg, end):  # of dims[2] (one thread: see cells_near_points)
-        for cy in range(ny):
-            for cx in range(nx):
-                found = False
-                for row in range(row_count(reach)):
-                    s, e = neighbour_row(cell_start, dims, cx, cy, cz, row, reach)
-                    if e > s:
-                        found = True
-                        break
-                out[cx + nx * (cy + ny * cz)] = found
-
-
 def cells_near_points(cell_start: np.ndarray, grid: CellGrid, *, reach: int) -> np.ndarray:
     """Which cells have a point of a cell-sorted set within ``reach`` cells (the (2 reach + 1)^3 block).
 
@@ -300,9 +284,18 @@ def cells_near_points(cell_start: np.ndarray, grid: CellGrid, *, reach: int) -> 
                          f"{cell_start.shape}")
     if reach < 0:
         raise ValueError(f"reach must be >= 0, got {reach}")
-    out = np.empty(grid.n_cells, dtype=np.bool_)
-    _cells_near(0, int(grid.dims[2]), cell_start, grid.dims, int(reach), out)  # one thread: as assign_cells
-    return out
+    nx, ny, nz = (int(k) for k in grid.dims)
+    near = (cell_start[1:] > cell_start[:-1]).reshape(nz, ny, nx)  # occupied cells, [cz, cy, cx]
+    # The block is a box: grow the occupied cells by ``reach`` along each axis in turn (array
+    # operations: no kernel to compile for a call made once per simulation).
+    for axis in range(3):
+        grown = np.moveaxis(near.copy(), axis, 0)
+        along = np.moveaxis(near, axis, 0)
+        for s in range(1, min(int(reach), along.shape[0] - 1) + 1):
+            grown[s:] |= along[:-s]
+            grown[:-s] |= along[s:]
+        near = np.moveaxis(grown, 0, axis)
+    return np.ascontiguousarray(near).reshape(-1)
 
 
 @nb.njit(cache=True, nogil=True)

@@ -257,8 +257,9 @@ def _integrate(n, x, v, accel, dt):
 def _squared_norms(n, v, accel, speed2, accel2):
     """|v_i|^2 and |a_i|^2 into preallocated arrays (their maxima set the time step)."""
     for i in range(n):
-        speed2[i] = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
-        accel2[i] = accel[i, 0] ** 2 + accel[i, 1] ** 2 + accel[i, 2] ** 2
+        # x * x: x ** 2 compiles numba's integer-power loop (the same bits)
+        speed2[i] = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2]
+        accel2[i] = accel[i, 0] * accel[i, 0] + accel[i, 1] * accel[i, 1] + accel[i, 2] * accel[i, 2]
 
 
 def accelerations(positions, velocities, phase, rest_density, kinematic_viscosity, *, particle_diameter,

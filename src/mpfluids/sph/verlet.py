@@ -171,17 +171,6 @@ def _boundary_candidates(n, x, bx, bcell_start, bnear, origin, inv_cell, dims, r
 
 
 @nb.njit(cache=True)
-def _exclusive_scan(count, n, start):
-    """start[0] = 0, start[i + 1] = start[i] + count[i] for the first n entries; returns the total."""
-    total = 0
-    start[0] = 0
-    for i in range(n):
-        total += count[i]
-        start[i + 1] = total
-    return total
-
-
-@nb.njit(cache=True)
 def _shift2(n, x, x_built, out):
     """out[i] = |x_i - x_built_i|^2 [m^2] for the first n particles (serial: see forces._integrate)."""
     for i in range(n):
@@ -252,7 +241,8 @@ class CandidateLists:
             self.fluid = np.zeros((self.capacity, most + 8), np.int32)  # rare: a compressed cluster
         _boundary_candidates(n, x, bx, bcell_start, bnear, *args, False, self.boundary_start, self.boundary,
                              self._boundary_count)
-        total = _exclusive_scan(self._boundary_count, n, self.boundary_start)
+        np.cumsum(self._boundary_count[:n], out=self.boundary_start[1:n + 1])
+        total = int(self.boundary_start[n])
         if total > self.boundary.shape[0]:
             self.boundary = np.zeros(total + total // 4, np.int32)
         _boundary_candidates(n, x, bx, bcell_start, bnear, *args, True, self.boundary_start, self.boundary,
