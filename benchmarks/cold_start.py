@@ -1,53 +1,150 @@
-"""Which kernels a first `mpfluids` command compiles, and how long each takes.
+"""The first `mpfluids` commands after an install: whole commands with an empty numba cache.
 
-    python benchmarks/cold_start.py extract 'heavy=tests/data/splishsplash/vtk/ParticleData_heavy_{}.vtk' \
-        'light=tests/data/splishsplash/vtk/ParticleData_light_{}.vtk' --particle-radius 0.05 --up y --frame 5 \
-        --out /tmp/cold --quiet
+    python benchmarks/cold_start.py [--runs 3] [--json results/cold_start.json]
 
-runs the command in this process with an empty numba cache of its own (a temporary
-``NUMBA_CACHE_DIR``), as the first run after an install does, and prints the whole time and,
-per compiled function, the seconds numba spent compiling it (its ``numba:compile`` events;
-a kernel's time includes the functions it calls, which are listed too). ``[par]`` marks
-``parallel=True`` kernels.
+runs each of issue 23's commands ``--runs`` times as its own process (``python -m
+mpfluids.cli``, as the ``mpfluids`` script does), each time with a new empty
+``NUMBA_CACHE_DIR``, and prints the median wall time, the spread and the one-minute load
+average at each start (on a shared machine the load says how far to trust a figure):
+
+- ``simulate``: a 480-particle two-phase box with interfacial tension to 0.1 s (103 steps);
+- ``extract``: one frame of the two-phase SPlisHSPlasH dam break in ``tests/data`` (the
+  README's example, default method);
+- ``--help``, ``extract --help`` and an argument error, which must not compile or import numba.
+
+    python benchmarks/cold_start.py --kernels simulate scene.yaml --out /tmp/o.h5 --quiet
+
+runs one command in this process instead, with an empty cache of its own, and lists per
+compiled function the wall and CPU seconds numba spent compiling it (its ``numba:compile``
+events; a kernel's time includes the functions it calls, which are listed too). ``[par]``
+marks ``parallel=True`` variants.
 """
 
 from __future__ import annotations
 
+import argparse
 import collections
+import json
 import os
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: The small scene of the ``simulate`` figure: 480 particles of two phases, tension on.
+SMALL_SCENE = """\
+particle_diameter: 0.1
+container: {shape: box, min: [0, 0, 0], max: [1.2, 0.6, 1.0]}
+phases:
+  - {name: light, rest_density: 200, viscosity: 0.01, color: [0.2, 0.4, 1.0]}
+  - {name: heavy, rest_density: 1000, viscosity: 0.01, color: [1.0, 0.8, 0.1]}
+fluid:
+  - {phase: heavy, shape: box, min: [0, 0, 0], max: [0.5, 0.6, 0.8]}
+  - {phase: light, shape: box, min: [0.7, 0, 0], max: [1.2, 0.6, 0.8]}
+physics: {gravity: [0, 0, -9.81], speed_of_sound: 40, interfacial_tension: 0.5, cfl: 0.4}
+time: {end: 0.1, frame_interval: 0.05}
+"""
+
+_VTK = "tests/data/splishsplash/vtk/ParticleData_{}_{{}}.vtk"
 
 
-def main(argv: list[str]) -> int:
+def commands(work: Path) -> dict[str, list[str]]:
+    """The timed commands (arguments of ``mpfluids``), their outputs under ``work``."""
+    scene = work / "small_scene.yaml"
+    scene.write_text(SMALL_SCENE)
+    return {
+        "simulate (480 particles, 0.1 s)": ["simulate", str(scene), "--out", str(work / "out.h5"), "--quiet"],
+        "extract (one SPlisHSPlasH frame, default method)": [
+            "extract", "heavy=" + _VTK.format("heavy"), "light=" + _VTK.format("light"), "--particle-radius", "0.05",
+            "--up", "y", "--frame", "5", "--out", str(work / "meshes"), "--quiet"],
+        "--help": ["--help"],
+        "extract --help": ["extract", "--help"],
+        "extract, argument error": ["extract", "x.h5", "--out", str(work / "o"), "--iso", "1.0"],
+    }
+
+
+def time_cold(args: list[str], work: Path) -> tuple[float, float, int]:
+    """Wall seconds, the load average at the start and the exit code of one run with an empty cache."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="cache_", dir=work),
+               PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    load = os.getloadavg()[0]
+    t = time.perf_counter()
+    rc = subprocess.run([sys.executable, "-m", "mpfluids.cli", *args], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
+                        stderr=subprocess.DEVNULL).returncode
+    return time.perf_counter() - t, load, rc
+
+
+def measure(runs: int) -> dict:
+    """Each command ``runs`` times, in turn (so that a change of load touches them alike)."""
+    with tempfile.TemporaryDirectory(prefix="mpfluids_cold_") as tmp:
+        work = Path(tmp)
+        cmds = commands(work)
+        got = {name: [] for name in cmds}
+        for _ in range(runs):
+            for name, args in cmds.items():
+                got[name].append(time_cold(args, work))
+    out = {}
+    for name, rows in got.items():
+        wall = [r[0] for r in rows]
+        out[name] = {"median_s": statistics.median(wall), "min_s": min(wall), "max_s": max(wall),
+                     "load": [round(r[1], 1) for r in rows], "exit_codes": sorted({r[2] for r in rows})}
+    return out
+
+
+def compiled_kernels(argv: list[str]) -> int:
+    """Run one command in this process with an empty cache; list what numba compiled."""
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="mpfluids_cold_")
     from numba.core import event
 
-    seconds = collections.defaultdict(float)
-    started = {}
+    wall, cpu, started = collections.defaultdict(float), collections.defaultdict(float), {}
 
     class Compiles(event.Listener):
         def on_start(self, ev):
-            started[id(ev.data["dispatcher"]), str(ev.data["args"])] = time.perf_counter()
+            started[id(ev.data["dispatcher"]), str(ev.data["args"])] = time.perf_counter(), time.process_time()
 
         def on_end(self, ev):
             d = ev.data["dispatcher"]
             t0 = started.pop((id(d), str(ev.data["args"])), None)
             if t0 is not None:
                 par = " [par]" if d.targetoptions.get("parallel") else ""
-                seconds[f"{d.py_func.__module__}.{d.py_func.__name__}{par}"] += time.perf_counter() - t0
+                key = f"{d.py_func.__module__}.{d.py_func.__qualname__}{par}"
+                wall[key] += time.perf_counter() - t0[0]
+                cpu[key] += time.process_time() - t0[1]
 
     event.register("numba:compile", Compiles())
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     from mpfluids.cli import main as mpfluids
 
     rc = mpfluids(argv)
-    total = time.perf_counter() - t
-    print(f"exit {rc}: {total:.1f} s in all, {len(seconds)} functions compiled")
-    for name, s in sorted(seconds.items(), key=lambda kv: -kv[1]):
-        print(f"{s:7.2f} s  {name}")
+    print(f"exit {rc}: {time.perf_counter() - t:.1f} s wall, {time.process_time() - c:.1f} s CPU, "
+          f"{len(wall)} functions compiled, load {os.getloadavg()[0]:.1f}")
+    print("   wall      CPU  function")
+    for name, s in sorted(wall.items(), key=lambda kv: -cpu[kv[0]]):
+        print(f"{s:7.2f}  {cpu[name]:7.2f}  {name}")
     return rc
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["--kernels"]:
+        return compiled_kernels(argv[1:])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=3, help="runs of each command (default 3)")
+    ap.add_argument("--json", type=Path, help="also write the figures here")
+    a = ap.parse_args(argv)
+    res = measure(a.runs)
+    print(f"{'command':50s} {'median':>8s} {'min':>7s} {'max':>7s}  load at each start")
+    for name, r in res.items():
+        bad = "" if r["exit_codes"] in ([0], [2]) else f"  exit codes {r['exit_codes']}"
+        print(f"{name:50s} {r['median_s']:7.2f}s {r['min_s']:6.2f}s {r['max_s']:6.2f}s  {r['load']}{bad}")
+    if a.json:
+        from _machine import machine_info
+
+        a.json.write_text(json.dumps({"commands": res, "runs": a.runs, "machine": machine_info()}, indent=1) + "\n")
+    return 0
 
 
 if __name__ == "__main__":

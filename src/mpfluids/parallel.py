@@ -44,7 +44,8 @@ def set_threads(n: int | None) -> int:
 # 1.7 s), and the first extraction after an install spent most of its minute on that. A call
 # costs some 50-100 us more than a prange loop's start (a sleeping thread to wake): nothing for
 # the extraction's few dozen calls per frame, too much for the simulation's passes, called every
-# step (a 2,000-particle column for 1.6 s ran in 12.2 s against 7.1 s), which stay prange kernels.
+# step (a 2,000-particle column for 1.6 s ran in 12.2 s against 7.1 s), which are prange kernels
+# from PARALLEL_MIN_PARTICLES on and serial below (SizedKernel).
 _POOLS: dict[int, ThreadPoolExecutor] = {}
 #: Chunks per thread: a few, so that threads that drew chunks of little work take more.
 _CHUNKS_PER_THREAD = 4

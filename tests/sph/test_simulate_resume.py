@@ -39,9 +39,14 @@ def scene_of(solver):
     return {**SCENE, "physics": {**SCENE["physics"], "pressure_solver": solver}}
 
 
-def cli(*args, threads=2):
+def cli(*args, threads=2, parallel_from=None):
+    """The command and environment of ``mpfluids *args``; ``parallel_from``: PARALLEL_MIN_PARTICLES there."""
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
-    return [sys.executable, "-m", "mpfluids.cli", *map(str, args)], env
+    if parallel_from is None:
+        return [sys.executable, "-m", "mpfluids.cli", *map(str, args)], env
+    code = (f"import mpfluids.parallel as p; p.PARALLEL_MIN_PARTICLES = {int(parallel_from)}; "
+            "from mpfluids.cli import run; run()")
+    return [sys.executable, "-c", code, *map(str, args)], env
 
 
 @pytest.fixture(params=SOLVERS)
@@ -83,14 +88,15 @@ def test_sigkill_then_resume_is_bitwise_identical(scene_file, tmp_path):
 
 
 @pytest.mark.slow
-def test_one_and_two_threads_give_the_same_bits(scene_file, tmp_path):
+def test_serial_passes_and_parallel_ones_at_one_and_two_threads_give_the_same_bits(scene_file, tmp_path):
+    # The scene is below PARALLEL_MIN_PARTICLES: its passes run serial unless told otherwise.
     outs = []
-    for threads in (1, 2):
-        out = tmp_path / f"t{threads}.h5"
-        cmd, env = cli("simulate", scene_file, "--out", out, "--quiet", threads=threads)
+    for k, (threads, parallel_from) in enumerate([(2, None), (1, 0), (2, 0)]):
+        out = tmp_path / f"run{k}.h5"
+        cmd, env = cli("simulate", scene_file, "--out", out, "--quiet", threads=threads, parallel_from=parallel_from)
         subprocess.run(cmd, env=env, check=True, capture_output=True)
         outs.append(out)
-    assert frames_equal(*outs) == 21
+    assert frames_equal(outs[0], outs[1]) == frames_equal(outs[0], outs[2]) == 21
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
