@@ -1,6 +1,6 @@
 """The first `mpfluids` commands after an install: whole commands with an empty numba cache.
 
-    python benchmarks/cold_start.py [--runs 3] [--json results/cold_start.json]
+    python benchmarks/cold_start.py [--runs 3] [--only extract] [--json benchmarks/results/cold_start.json]
 
 runs each of issue 23's commands ``--runs`` times as its own process (``python -m
 mpfluids.cli``, as the ``mpfluids`` script does), each time with a new empty
@@ -78,15 +78,18 @@ def time_cold(args: list[str], work: Path) -> tuple[float, float, int]:
     return time.perf_counter() - t, load, rc
 
 
-def measure(runs: int) -> dict:
-    """Each command ``runs`` times, in turn (so that a change of load touches them alike)."""
+def measure(runs: int, only: str = "") -> dict:
+    """Each command (whose name contains ``only``) ``runs`` times, in turn (so that a change of
+    load touches them alike); prints each run as it ends."""
     with tempfile.TemporaryDirectory(prefix="mpfluids_cold_") as tmp:
         work = Path(tmp)
-        cmds = commands(work)
+        cmds = {name: args for name, args in commands(work).items() if only in name}
         got = {name: [] for name in cmds}
-        for _ in range(runs):
+        for k in range(runs):
             for name, args in cmds.items():
                 got[name].append(time_cold(args, work))
+                wall, load, rc = got[name][-1]
+                print(f"run {k + 1}: {name}: {wall:.2f} s (load {load:.1f}, exit {rc})", flush=True)
     out = {}
     for name, rows in got.items():
         wall = [r[0] for r in rows]
@@ -134,8 +137,9 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=3, help="runs of each command (default 3)")
     ap.add_argument("--json", type=Path, help="also write the figures here")
+    ap.add_argument("--only", default="", help="only the commands whose name contains this (e.g. extract)")
     a = ap.parse_args(argv)
-    res = measure(a.runs)
+    res = measure(a.runs, a.only)
     print(f"{'command':50s} {'median':>8s} {'min':>7s} {'max':>7s}  load at each start")
     for name, r in res.items():
         bad = "" if r["exit_codes"] in ([0], [2]) else f"  exit codes {r['exit_codes']}"
