@@ -1,6 +1,6 @@
 """The first `mpfluids` commands after an install: whole commands with an empty numba cache.
 
-    python benchmarks/cold_start.py [--runs 3] [--only extract] [--json benchmarks/results/cold_start.json]
+    python benchmarks/cold_start.py [--runs 3] [--only extract] [--json FILE]
 
 runs each of issue 23's commands ``--runs`` times as its own process (``python -m
 mpfluids.cli``, as the ``mpfluids`` script does), each time with a new empty
