@@ -49,12 +49,13 @@ ALPHA_FLOOR = 1e-9
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
 def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart, bcand, h, delta_lattice, c_b,
-                den_floor, alpha, active):
+                den_floor, alpha, active, v, delta, pi_rho, pi_v, acc, t_acc, pressure, speed2):
     """alpha_i (the inverse diagonal, 0 for an isolated particle) and the divergence activity flag.
 
     ``nbr``/``nbr_count``/``pair_g``/``bgrad``: the step's lists from ``_density_pass``
     (grad W_ij = pair_g x_ij, 0 for i itself); ``bcand[bstart[i]:bstart[i + 1]]`` the
-    boundary candidates (counted within h for ``active``).
+    boundary candidates (counted within h for ``active``). In the same sweep (one parallel
+    loop fewer a step): ``pressure`` as :func:`_mean_pressure` and ``speed2`` = |v_i|^2.
     """
     h2 = h * h
     for i in nb.prange(n):
@@ -84,6 +85,35 @@ def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart
             * inv_mass[phase[i]] + s2
         alpha[i] = 1.0 / den if den > den_floor else 0.0
         active[i] = 1 if nbr_count[i] - 1 + within >= MIN_NEIGHBOURS else 0
+        _mean_pressure_at(i, delta, pi_rho, pi_v, acc, t_acc, pressure)
+        speed2[i] = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
+
+
+@nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def _impulse_at(i, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, kappa, base, scale, out):
+    """out_i of :func:`_impulse_pass` (one particle: the body every solve sweep shares)."""
+    xi0 = x[i, 0]
+    xi1 = x[i, 1]
+    xi2 = x[i, 2]
+    ki = kappa[i]
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for a in range(nbr_count[i]):
+        j = nbr[i, a]
+        d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+        c = (ki + kappa[j]) * pair_g[i, a]
+        s0 += c * d0
+        s1 += c * d1
+        s2 += c * d2
+    c = wall * ki
+    s0 += c * bgrad[i, 0]
+    s1 += c * bgrad[i, 1]
+    s2 += c * bgrad[i, 2]
+    im = inv_mass[phase[i]]
+    out[i, 0] = scale * base[i, 0] - im * s0
+    out[i, 1] = scale * base[i, 1] - im * s1
+    out[i, 2] = scale * base[i, 2] - im * s2
 
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
@@ -94,28 +124,46 @@ def _impulse_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, ka
     density: kappa = psi, base = v*, scale = dt (out = u).
     """
     for i in nb.prange(n):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        ki = kappa[i]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
-            c = (ki + kappa[j]) * pair_g[i, a]
-            s0 += c * d0
-            s1 += c * d1
-            s2 += c * d2
-        c = wall * ki
-        s0 += c * bgrad[i, 0]
-        s1 += c * bgrad[i, 1]
-        s2 += c * bgrad[i, 2]
-        im = inv_mass[phase[i]]
-        out[i, 0] = scale * base[i, 0] - im * s0
-        out[i, 1] = scale * base[i, 1] - im * s1
-        out[i, 2] = scale * base[i, 2] - im * s2
+        _impulse_at(i, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, kappa, base, scale, out)
+
+
+@nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def _residual_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, u, uscale):
+    """r_i = sum_j (u_i - u_j) . grad W_ij + u_i . G^b_i with u = uscale * the given field."""
+    xi0 = x[i, 0]
+    xi1 = x[i, 1]
+    xi2 = x[i, 2]
+    u0 = uscale * u[i, 0]
+    u1 = uscale * u[i, 1]
+    u2 = uscale * u[i, 2]
+    r = 0.0
+    for a in range(nbr_count[i]):
+        j = nbr[i, a]
+        d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+        r += pair_g[i, a] * ((u0 - uscale * u[j, 0]) * d0 + (u1 - uscale * u[j, 1]) * d1
+                             + (u2 - uscale * u[j, 2]) * d2)
+    return r + delta_lattice * (u0 * bgrad[i, 0] + u1 * bgrad[i, 1] + u2 * bgrad[i, 2])
+
+
+@nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def _jacobi_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_density, alpha, active, u, kappa,
+               kappa_next, omega, resid, lcp):
+    """Particle i of :func:`_jacobi_pass`."""
+    inv_dl = 1.0 / delta_lattice
+    r = _residual_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, u, 1.0)
+    if is_density:
+        r += delta[i] - delta_lattice
+        resid[i] = r * inv_dl
+    elif active[i]:
+        resid[i] = r * inv_dl if r > 0.0 else 0.0
+    else:
+        resid[i] = 0.0
+        lcp[i] = 0.0
+        kappa_next[i] = 0.0
+        return
+    lcp[i] = abs(r) * inv_dl if (r > 0.0 or kappa[i] > 0.0) else 0.0
+    k = kappa[i] + omega * alpha[i] * r
+    kappa_next[i] = k if k > 0.0 else 0.0
 
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
@@ -132,43 +180,79 @@ def _jacobi_pass(n, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_d
     |r_i| / delta_lattice where i is under pressure (kappa_i > 0) or compressed, else 0: the
     one-sided residual alone accepts a pressure field that pushes too hard.
     """
-    inv_dl = 1.0 / delta_lattice
     for i in nb.prange(n):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
-        u0 = u[i, 0]
-        u1 = u[i, 1]
-        u2 = u[i, 2]
-        r = 0.0
-        for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
-            r += pair_g[i, a] * ((u0 - u[j, 0]) * d0 + (u1 - u[j, 1]) * d1 + (u2 - u[j, 2]) * d2)
-        r += delta_lattice * (u0 * bgrad[i, 0] + u1 * bgrad[i, 1] + u2 * bgrad[i, 2])
+        _jacobi_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_density, alpha, active, u, kappa,
+                   kappa_next, omega, resid, lcp)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
+def _solve(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_density, alpha, active,
+           base, scale, stored, warm, tol, mean_tol, max_iterations, kappa, kappa_next, out, resid, lcp):
+    """A whole relaxed Jacobi solve (BK17 Algorithms 2 and 3), two sweeps an iteration.
+
+    Starts from kappa_i = warm stored_i where the residual without pressure (of u = scale
+    base) is compressive, else 0 (as SPlisHSPlasH: a warm start where nothing compresses
+    would push apart what needs no pressure, and the one-sided stopping test would accept
+    it); then :func:`_impulse_pass` and :func:`_jacobi_pass` until the density solve's
+    largest residual is at most ``tol`` and its mean complementarity residual at most
+    ``mean_tol`` (divergence: the mean residual at most ``tol``), or ``max_iterations``.
+    The reductions are serial loops in index order: the same bits with any thread count.
+
+    Returns
+    -------
+    iterations : int
+    capped : bool
+        Stopped at ``max_iterations``.
+    flipped : bool
+        The unknown that gave ``out`` is in ``kappa_next`` (the caller swaps the buffers).
+    out_max2 : float
+        max_i |out_i|^2 of the result.
+    """
+    wall = C_B * delta_lattice
+    inv_dl = 1.0 / delta_lattice
+    for i in nb.prange(n):  # the residual without pressure, and the warm start where it compresses
+        r = _residual_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, base, scale)
         if is_density:
             r += delta[i] - delta_lattice
-            resid[i] = r * inv_dl
-        elif active[i]:
-            resid[i] = r * inv_dl if r > 0.0 else 0.0
+        elif not active[i]:
+            r = 0.0
+        kappa[i] = warm * stored[i] if r * inv_dl > 0.0 else 0.0
+    k = 0
+    capped = False
+    flipped = False
+    while True:
+        for i in nb.prange(n):
+            _impulse_at(i, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, kappa, base, scale, out)
+        for i in nb.prange(n):
+            _jacobi_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, delta, is_density, alpha, active, out,
+                       kappa, kappa_next, OMEGA, resid, lcp)
+        k += 1
+        rmax = 0.0
+        rsum = 0.0
+        lsum = 0.0
+        for i in range(n):  # serial: a fixed order
+            ri = resid[i]
+            if ri > rmax or ri != ri:  # NaN stays (and stops the solve: the time step check catches it)
+                rmax = ri
+            rsum += ri
+            lsum += lcp[i]
+        if is_density:
+            done = not (rmax > tol or lsum / n > mean_tol)
         else:
-            resid[i] = 0.0
-            lcp[i] = 0.0
-            kappa_next[i] = 0.0
-            continue
-        lcp[i] = abs(r) * inv_dl if (r > 0.0 or kappa[i] > 0.0) else 0.0
-        k = kappa[i] + omega * alpha[i] * r
-        kappa_next[i] = k if k > 0.0 else 0.0
-
-
-@nb.njit(cache=True, parallel=True)
-def _warm_start(n, stored, factor, resid, kappa):
-    """kappa_i = factor stored_i (the previous step's pi, scaled to this step's unknown) where
-    the residual without pressure ``resid`` is compressive, else 0 (as SPlisHSPlasH: a warm
-    start where nothing compresses would push apart what needs no pressure, and the
-    one-sided stopping test would accept it)."""
-    for i in nb.prange(n):
-        kappa[i] = factor * stored[i] if resid[i] > 0.0 else 0.0
+            done = not rsum / n > tol
+        if done:
+            break
+        if k >= max_iterations:
+            capped = True
+            break
+        kappa, kappa_next = kappa_next, kappa
+        flipped = not flipped
+    out_max2 = 0.0
+    for i in range(n):
+        s = out[i, 0] * out[i, 0] + out[i, 1] * out[i, 1] + out[i, 2] * out[i, 2]
+        if s > out_max2 or s != s:
+            out_max2 = s
+    return k, capped, flipped, out_max2
 
 
 @nb.njit(cache=True, parallel=True)
@@ -179,56 +263,48 @@ def _store(n, kappa, factor, stored):
 
 
 @nb.njit(cache=True, parallel=True)
-def _kick(n, v, accel, dt):
-    """v += dt a (the non-pressure forces)."""
+def _kick(n, v, accel, dt, vstar):
+    """vstar = v + dt a (the non-pressure forces; v kept for a retry of the step)."""
     for i in nb.prange(n):
         for c in range(3):
-            v[i, c] += dt * accel[i, c]
+            vstar[i, c] = v[i, c] + dt * accel[i, c]
 
 
 @nb.njit(cache=True, parallel=True)
-def _copy3(n, src, dst):
-    for i in nb.prange(n):
-        for c in range(3):
-            dst[i, c] = src[i, c]
-
-
-@nb.njit(cache=True, parallel=True)
-def _move(n, x, v, u, dt):
-    """x += u, v = u / dt."""
+def _finish(n, x, v, u, dt, psi, phi, dt_v, delta, pi_rho, pi_v, acc):
+    """The end of a step in one sweep: pi_rho = psi / dt^2, pi_v = phi / dt_v (the warm starts,
+    time-step free), x += u, v = u / dt, and acc_i += dt delta_i^2 (pi_rho_i + pi_v_i), the
+    step's pressure [Pa] times its dt."""
     inv = 1.0 / dt
+    f_rho = 1.0 / (dt * dt)
+    f_v = 1.0 / dt_v
     for i in nb.prange(n):
+        pr = f_rho * psi[i]
+        pv = f_v * phi[i]
+        pi_rho[i] = pr
+        pi_v[i] = pv
         for c in range(3):
             x[i, c] += u[i, c]
             v[i, c] = u[i, c] * inv
+        acc[i] += dt * delta[i] * delta[i] * (pr + pv)
 
 
-@nb.njit(cache=True, parallel=True)
-def _accumulate_pressure(n, delta, pi_rho, pi_v, dt, acc):
-    """acc_i += dt delta_i^2 (pi_rho_i + pi_v_i): the step's pressure [Pa] times its dt."""
-    for i in nb.prange(n):
-        acc[i] += dt * delta[i] * delta[i] * (pi_rho[i] + pi_v[i])
-
-
-@nb.njit(cache=True, parallel=True)
-def _mean_pressure(n, delta, pi_rho, pi_v, acc, t_acc, pressure):
+@nb.njit(cache=True, inline="always")
+def _mean_pressure_at(i, delta, pi_rho, pi_v, acc, t_acc, pressure):
     """pressure_i = acc_i / t_acc, the mean over the steps since the last frame (one step's
     pressure scatters with the correction of the standing compression, as 1/dt^2), or
     delta_i^2 (pi_rho_i + pi_v_i) of the last step when no step was accumulated."""
-    for i in nb.prange(n):
-        if t_acc > 0.0:
-            pressure[i] = acc[i] / t_acc
-        else:
-            pressure[i] = delta[i] * delta[i] * (pi_rho[i] + pi_v[i])
+    if t_acc > 0.0:
+        pressure[i] = acc[i] / t_acc
+    else:
+        pressure[i] = delta[i] * delta[i] * (pi_rho[i] + pi_v[i])
 
 
 @nb.njit(cache=True, parallel=True)
-def _speed2(n, v, out):
-    for i in nb.prange(n):
-        out[i] = v[i, 0] ** 2 + v[i, 1] ** 2 + v[i, 2] ** 2
-
-
-@nb.njit(cache=True, parallel=True)
-def _gather_scalar(n, order, a, out):
+def _gather3(n, order, a, b, c, a2, b2, c2):
+    """a2, b2, c2 = a, b, c in the order ``order`` (the warm starts follow their particles)."""
     for s in nb.prange(n):
-        out[s] = a[order[s]]
+        i = order[s]
+        a2[s] = a[i]
+        b2[s] = b[i]
+        c2[s] = c[i]

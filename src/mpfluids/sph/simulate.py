@@ -305,12 +305,11 @@ class Simulator:
         self.phase, self._phase2 = self._phase2, self.phase
         self.ids, self._ids2 = self._ids2, self.ids
         if self.dfsph:  # the warm starts follow their particles (the Jacobi buffers are scratch here)
-            _df._gather_scalar(n, self._order, self._pi_rho, self._kappa)
+            _df._gather3(n, self._order, self._pi_rho, self._pi_v, self._p_acc, self._kappa, self._kappa_next,
+                         self._phi)
             self._pi_rho, self._kappa = self._kappa, self._pi_rho
-            _df._gather_scalar(n, self._order, self._pi_v, self._kappa)
-            self._pi_v, self._kappa = self._kappa, self._pi_v
-            _df._gather_scalar(n, self._order, self._p_acc, self._kappa)
-            self._p_acc, self._kappa = self._kappa, self._p_acc
+            self._pi_v, self._kappa_next = self._kappa_next, self._pi_v
+            self._p_acc, self._phi = self._phi, self._p_acc
 
     def _density(self):
         b, n, lists = self.boundary, self.n, self._lists
@@ -335,8 +334,8 @@ class Simulator:
         if self.dfsph:
             _df._alpha_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
                             self._bgrad, b.positions, lists.boundary_start, lists.boundary, self.h, self.delta_lattice,
-                            _df.C_B, self._den_floor, self._alpha, self._active)
-            _df._mean_pressure(n, self.delta, self._pi_rho, self._pi_v, self._p_acc, self._t_acc, self.pressure)
+                            _df.C_B, self._den_floor, self._alpha, self._active, self.v, self.delta, self._pi_rho,
+                            self._pi_v, self._p_acc, self._t_acc, self.pressure, self._speed2)
 
     def _forces(self):
         n, b, lists = self.n, self.boundary, self._lists
@@ -395,8 +394,7 @@ class Simulator:
         force criterion for gravity, with the caps of :meth:`_step_caps` (no previous dt enters,
         so a step truncated to land on a frame changes nothing after it)."""
         n, sc = self.n, self.scene
-        _df._speed2(n, self.v, self._speed2)
-        vmax = math.sqrt(self._speed2[:n].max())
+        vmax = math.sqrt(self._speed2[:n].max())  # |v|^2 from the alpha pass of prepare()
         dt = self._step_caps()
         if vmax > 0:
             dt = min(dt, min(sc.cfl, DFSPH_MAX_SHIFT) * self.d / vmax)
@@ -429,37 +427,20 @@ class Simulator:
             return 0.5 * limit
         return min(dt, limit)
 
-    def _solve(self, stored, warm, base, scale, is_density, tol) -> int:
-        """Relaxed Jacobi from ``warm`` times the stored pi; the result (u or w) in ``_work3``,
-        the unknown in ``_kappa``. Returns the iterations."""
-        n, b = self.n, self.boundary
-        wall = _df.C_B * self.delta_lattice
-        # the residual without pressure, where the warm start applies
-        _df._impulse_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
-                          self._bgrad, wall, self._zero, base, scale, self._work3)
-        _df._jacobi_pass(n, self.x, self._nbr, self._nbr_count, self._pair_g, self._bgrad, self.delta_lattice,
-                         self.delta, is_density, self._alpha, self._active, self._work3, self._zero,
-                         self._kappa_next, _df.OMEGA, self._resid, self._lcp)
-        _df._warm_start(n, stored, warm, self._resid, self._kappa)
-        k = 0
-        while True:
-            _df._impulse_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
-                              self._bgrad, wall, self._kappa, base, scale, self._work3)
-            _df._jacobi_pass(n, self.x, self._nbr, self._nbr_count, self._pair_g, self._bgrad, self.delta_lattice,
-                             self.delta, is_density, self._alpha, self._active, self._work3, self._kappa,
-                             self._kappa_next, _df.OMEGA, self._resid, self._lcp)
-            k += 1
-            if is_density:
-                done = not (self._resid[:n].max() > tol or self._lcp[:n].sum() / n > DFSPH_MEAN_FRACTION * tol)
-            else:
-                done = not self._resid[:n].sum() / n > tol
-            if done:  # converged (NaN stops too; the time step check catches it)
-                break
-            if k >= DFSPH_MAX_ITERATIONS:
-                self.stats.capped_solves += 1
-                break
+    def _solve(self, stored, warm, base, scale, is_density, tol) -> tuple[int, float]:
+        """Relaxed Jacobi from ``warm`` times the stored pi (:func:`mpfluids.sph.dfsph._solve`);
+        the result (u or w) in ``_work3``, the unknown in ``_kappa``. Returns the iterations
+        and max |result|^2."""
+        k, capped, flipped, out_max2 = _df._solve(
+            self.n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g, self._bgrad,
+            self.delta_lattice, self.delta, is_density, self._alpha, self._active, base, scale, stored, warm, tol,
+            DFSPH_MEAN_FRACTION * tol, DFSPH_MAX_ITERATIONS, self._kappa, self._kappa_next, self._work3,
+            self._resid, self._lcp)
+        if flipped:
             self._kappa, self._kappa_next = self._kappa_next, self._kappa
-        return k
+        if capped:
+            self.stats.capped_solves += 1
+        return k, out_max2
 
     def _advance_dfsph(self, limit: float) -> float:
         """One DFSPH step after :meth:`prepare` (BK17 Algorithm 1): divergence solve, non-pressure
@@ -467,34 +448,29 @@ class Simulator:
         n, sc = self.n, self.scene
         if n:
             dt_v = self._reference_dt()
-            k = self._solve(self._pi_v, DFSPH_WARM_START_V * dt_v, self.v, 1.0, False, sc.divergence_tolerance / dt_v)
+            k, _ = self._solve(self._pi_v, DFSPH_WARM_START_V * dt_v, self.v, 1.0, False,
+                               sc.divergence_tolerance / dt_v)
             self.stats.divergence_iterations += k
-            _df._copy3(n, self._work3, self.v)
+            self.v, self._work3 = self._work3, self.v  # v = w
             # the impulse phi (stored as phi / dt_v: an impulse against the divergence of about a step)
             self._kappa, self._phi = self._phi, self._kappa
         self._forces()
         dt = self._time_step_dfsph(limit)
         if n:
-            _df._copy3(n, self.v, self._v2)  # v before the kick, for a retry (_v2 is scratch between sorts)
+            vstar = self._v2  # v + dt a (_v2 is scratch between sorts); v stays for a retry
             shift2 = (DFSPH_MAX_SHIFT * self.d) ** 2
             for attempt in range(DFSPH_TRIES):
-                if attempt:
-                    _df._copy3(n, self._v2, self.v)
-                _df._kick(n, self.v, self.accel, dt)
-                k = self._solve(self._pi_rho, DFSPH_WARM_START * dt * dt, self.v, dt, True,
-                                DFSPH_SAFETY * sc.density_tolerance)
+                _df._kick(n, self.v, self.accel, dt, vstar)
+                k, umax2 = self._solve(self._pi_rho, DFSPH_WARM_START * dt * dt, vstar, dt, True,
+                                       DFSPH_SAFETY * sc.density_tolerance)
                 self.stats.density_iterations += k
-                _df._speed2(n, self._work3, self._speed2)
-                umax2 = self._speed2[:n].max()
                 if not umax2 > shift2 or dt <= self.min_time_step:
                     break
                 _df._store(n, self._kappa, 1.0 / (dt * dt), self._pi_rho)  # the retry starts from this pressure
                 dt = max(0.9 * dt * math.sqrt(shift2 / umax2), self.min_time_step)
                 self.stats.retried_steps += 1
-            _df._store(n, self._kappa, 1.0 / (dt * dt), self._pi_rho)
-            _df._store(n, self._phi, 1.0 / dt_v, self._pi_v)
-            _df._move(n, self.x, self.v, self._work3, dt)
-            _df._accumulate_pressure(n, self.delta, self._pi_rho, self._pi_v, dt, self._p_acc)
+            _df._finish(n, self.x, self.v, self._work3, dt, self._kappa, self._phi, dt_v, self.delta, self._pi_rho,
+                        self._pi_v, self._p_acc)
             self._t_acc += dt
         keep_inside(sc.container, n, self.x, self.v, particle_diameter=self.d)
         self.t += dt
