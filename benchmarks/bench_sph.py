@@ -137,26 +137,32 @@ def time_to_solution(a) -> list:
     for n in a.sizes:
         ours, peer = [], []
         for _ in range(repeat):
-            cmd = [sys.executable, str(Path(__file__).resolve()), "--tts-ours-only", "--sizes", str(n), "--end",
-                   str(a.end), "--tolerance", str(a.tolerance), "--threads", str(a.threads)]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
-            if not line:
-                raise RuntimeError(f"our run failed (exit {proc.returncode}): {proc.stderr[-2000:]}")
-            ours.append(json.loads(line[0][len("RESULT "):]) | {"loadavg": _loadavg()})
+            if not a.no_ours:
+                cmd = [sys.executable, str(Path(__file__).resolve()), "--tts-ours-only", "--sizes", str(n), "--end",
+                       str(a.end), "--tolerance", str(a.tolerance), "--threads", str(a.threads)]
+                load0 = _loadavg()
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+                line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
+                if not line:
+                    raise RuntimeError(f"our run failed (exit {proc.returncode}): {proc.stderr[-2000:]}")
+                ours.append(json.loads(line[0][len("RESULT "):]) | {"loadavg_start": load0, "loadavg": _loadavg()})
             if not a.no_peer:
+                load0 = _loadavg()
                 res = run_peer_tts(n, a.end, a.peer_max_error)
                 if res is not None:
-                    peer.append(res | {"loadavg": _loadavg()})
-        row = {"n_requested": n, "repeat": repeat, "ours": _median_of(ours, "wall_s"),
-               "splishsplash": _median_of(peer, "wall_s") if peer else None}
-        if row["splishsplash"]:
+                    peer.append(res | {"loadavg_start": load0, "loadavg": _loadavg()})
+        row = {"n_requested": n, "repeat": repeat, "ours": _median_of(ours, "wall_s") if ours else None,
+               "splishsplash": _median_of(peer, "wall_s") if peer else None,
+               # every run whole (seconds, steps, iterations, largest errors, load), not only the medians
+               "ours_runs": ours, "splishsplash_runs": peer}
+        if row["splishsplash"] and row["ours"]:
             row["speedup_vs_peer"] = round(row["splishsplash"]["wall_s"] / row["ours"]["wall_s"], 3)
         rows.append(row)
-        p = row["splishsplash"] or {}
-        print(f"{row['ours']['n_particles']:>8d} particles, {a.end:g} s: ours {row['ours']['wall_s']:.1f} s "
-              f"({row['ours']['steps']} steps, largest error {row['ours']['max_density_error']:.4f}), SPlisHSPlasH "
-              f"{p.get('wall_s', float('nan')):.1f} s ({p.get('steps')} steps, largest error {p.get('max_density_error')}), "
+        o, p = row["ours"] or {}, row["splishsplash"] or {}
+        print(f"{n:>8d} particles, {a.end:g} s: ours {o.get('wall_s', float('nan')):.1f} s ({o.get('steps')} steps, "
+              f"largest error {o.get('max_density_error')}, from {SETTLE:g} s {o.get('max_density_error_after_settle')}), "
+              f"SPlisHSPlasH {p.get('wall_s', float('nan')):.1f} s ({p.get('steps')} steps, largest error "
+              f"{p.get('max_density_error')}, from {SETTLE:g} s {p.get('max_density_error_after_settle')}), "
               f"speedup {row.get('speedup_vs_peer', float('nan')):.2f} (medians of {repeat})", flush=True)
     return rows
 
@@ -263,6 +269,7 @@ def main(argv=None):
     ap.add_argument("--warmup", type=int, default=10)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--no-ours", action="store_true", help="time to solution: the peer's runs only")
     ap.add_argument("--repeat", type=int, default=None, help="repetitions, each in fresh processes (default 3, smoke 1)")
     ap.add_argument("--smoke", action="store_true", help="tiny run in this process, no result file")
     ap.add_argument("--ours-only", action="store_true", help=argparse.SUPPRESS)  # the child of run_ours_process
@@ -272,6 +279,9 @@ def main(argv=None):
     ap.add_argument("--tolerance", type=float, default=0.01, help="time to solution: our physics.max_density_error")
     ap.add_argument("--peer-max-error", type=float, default=1.0, help="time to solution: the peer's MAX_ERROR [%%]")
     ap.add_argument("--tts-ours-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--sweep", action="store_true",
+                    help="time to solution: append the rows to time_to_solution_sweep instead of replacing "
+                         "time_to_solution (settings tried to find the same largest error on both sides)")
     a = ap.parse_args(argv)
     from mpfluids.parallel import set_threads
 
@@ -284,9 +294,12 @@ def main(argv=None):
         rows = time_to_solution(a)
         if not a.smoke:
             doc = json.loads(a.out.read_text()) if a.out.exists() else {"benchmark": "sph"}
-            doc["time_to_solution"] = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance,
-                                       "peer_max_error_percent": a.peer_max_error, "machine": machine_info(),
-                                       "rows": rows}
+            entry = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance,
+                     "peer_max_error_percent": a.peer_max_error, "machine": machine_info(), "rows": rows}
+            if a.sweep:  # a setting tried on the way to the same accuracy: kept beside the comparison
+                doc.setdefault("time_to_solution_sweep", []).append(entry)
+            else:
+                doc["time_to_solution"] = entry
             a.out.write_text(json.dumps(doc, indent=1))
         return rows
     if a.ours_only:

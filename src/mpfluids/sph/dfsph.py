@@ -49,31 +49,25 @@ ALPHA_FLOOR = 1e-9
 
 @nb.njit(cache=True, parallel=True, fastmath=PAIR_FASTMATH)
 def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart, bcand, h, delta_lattice, c_b,
-                den_floor, alpha, active, v, delta, pi_rho, pi_v, acc, t_acc, pressure, speed2):
+                den_floor, alpha, active, v, delta, pi_rho, pi_v, acc, t_acc, pressure, speed2, zero):
     """alpha_i (the inverse diagonal, 0 for an isolated particle) and the divergence activity flag.
 
     ``nbr``/``nbr_count``/``pair_g``/``bgrad``: the step's lists from ``_density_pass``
     (grad W_ij = pair_g x_ij, 0 for i itself); ``bcand[bstart[i]:bstart[i + 1]]`` the
     boundary candidates (counted within h for ``active``). In the same sweep (one parallel
-    loop fewer a step): ``pressure`` as :func:`_mean_pressure` and ``speed2`` = |v_i|^2.
+    loop fewer a step): ``pressure`` as :func:`_mean_pressure_at` and ``speed2`` = |v_i|^2.
+    ``zero``: zeros (n,).
     """
     h2 = h * h
     for i in nb.prange(n):
         xi0 = x[i, 0]
         xi1 = x[i, 1]
         xi2 = x[i, 2]
-        g0 = 0.0
-        g1 = 0.0
-        g2 = 0.0
+        g0, g1, g2 = _pair_sum(i, x, nbr, nbr_count, pair_g, 1.0, zero)  # G^f_i
         s2 = 0.0
         for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
             g = pair_g[i, a]
-            g0 += g * d0
-            g1 += g * d1
-            g2 += g * d2
-            s2 += (g * g * r2) * inv_mass[phase[j]]
+            s2 += (g * g * offset(xi0, xi1, xi2, x, nbr[i, a])[3]) * inv_mass[phase[nbr[i, a]]]
         within = 0
         for a in range(bstart[i], bstart[i + 1]):
             if offset(xi0, xi1, xi2, bx, bcand[a])[3] < h2:
@@ -90,22 +84,29 @@ def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart
 
 
 @nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
-def _impulse_at(i, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, kappa, base, scale, out):
-    """out_i of :func:`_impulse_pass` (one particle: the body every solve sweep shares)."""
+def _pair_sum(i, x, nbr, nbr_count, pair_g, wi, w):
+    """sum_j (wi + w_j) grad W_ij over particle i's fluid neighbours, as three floats."""
     xi0 = x[i, 0]
     xi1 = x[i, 1]
     xi2 = x[i, 2]
-    ki = kappa[i]
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
     for a in range(nbr_count[i]):
         j = nbr[i, a]
         d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
-        c = (ki + kappa[j]) * pair_g[i, a]
+        c = (wi + w[j]) * pair_g[i, a]
         s0 += c * d0
         s1 += c * d1
         s2 += c * d2
+    return s0, s1, s2
+
+
+@nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
+def _impulse_at(i, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, kappa, base, scale, out):
+    """out_i of :func:`_impulse_pass` (one particle: the body every solve sweep shares)."""
+    ki = kappa[i]
+    s0, s1, s2 = _pair_sum(i, x, nbr, nbr_count, pair_g, ki, kappa)
     c = wall * ki
     s0 += c * bgrad[i, 0]
     s1 += c * bgrad[i, 1]

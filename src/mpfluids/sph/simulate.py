@@ -335,7 +335,7 @@ class Simulator:
             _df._alpha_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
                             self._bgrad, b.positions, lists.boundary_start, lists.boundary, self.h, self.delta_lattice,
                             _df.C_B, self._den_floor, self._alpha, self._active, self.v, self.delta, self._pi_rho,
-                            self._pi_v, self._p_acc, self._t_acc, self.pressure, self._speed2)
+                            self._pi_v, self._p_acc, self._t_acc, self.pressure, self._speed2, self._zero)
 
     def _forces(self):
         n, b, lists = self.n, self.boundary, self._lists
