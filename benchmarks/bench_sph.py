@@ -117,11 +117,12 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> 
             "settle_s": SETTLE}
 
 
-def run_peer_tts(n_total: int, end: float, max_error: float) -> dict | None:
+def run_peer_tts(n_total: int, end: float, max_error: float, cfl_factor: float = 0.5, threads: int = 2) -> dict | None:
     """SPlisHSPlasH's DFSPH on the same blocks (``peers/splishsplash_dfsph.py``, a subprocess)."""
     script = HERE / "peers" / "splishsplash_dfsph.py"
-    env = {**os.environ, "OMP_NUM_THREADS": "2", "LD_PRELOAD": "libGLdispatch.so.0"}
-    cmd = [sys.executable, str(script), "--n", str(n_total), "--end", str(end), "--max-error", str(max_error)]
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "LD_PRELOAD": "libGLdispatch.so.0"}
+    cmd = [sys.executable, str(script), "--n", str(n_total), "--end", str(end), "--max-error", str(max_error),
+           "--cfl-factor", str(cfl_factor)]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     for line in proc.stdout.splitlines():
         if line.startswith("RESULT "):
@@ -148,7 +149,7 @@ def time_to_solution(a) -> list:
                 ours.append(json.loads(line[0][len("RESULT "):]) | {"loadavg_start": load0, "loadavg": _loadavg()})
             if not a.no_peer:
                 load0 = _loadavg()
-                res = run_peer_tts(n, a.end, a.peer_max_error)
+                res = run_peer_tts(n, a.end, a.peer_max_error, a.peer_cfl_factor, a.threads)
                 if res is not None:
                     peer.append(res | {"loadavg_start": load0, "loadavg": _loadavg()})
         row = {"n_requested": n, "repeat": repeat, "ours": _median_of(ours, "wall_s") if ours else None,
@@ -278,6 +279,8 @@ def main(argv=None):
     ap.add_argument("--end", type=float, default=1.0, help="time to solution: simulated seconds")
     ap.add_argument("--tolerance", type=float, default=0.01, help="time to solution: our physics.max_density_error")
     ap.add_argument("--peer-max-error", type=float, default=1.0, help="time to solution: the peer's MAX_ERROR [%%]")
+    ap.add_argument("--peer-cfl-factor", type=float, default=0.5,
+                    help="time to solution: the peer's cflFactor (its step is cflFactor 0.4 d / |v + a dt|_max; default 0.5, its own)")
     ap.add_argument("--tts-ours-only", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--sweep", action="store_true",
                     help="time to solution: append the rows to time_to_solution_sweep instead of replacing "
@@ -295,7 +298,8 @@ def main(argv=None):
         if not a.smoke:
             doc = json.loads(a.out.read_text()) if a.out.exists() else {"benchmark": "sph"}
             entry = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance,
-                     "peer_max_error_percent": a.peer_max_error, "machine": machine_info(), "rows": rows}
+                     "peer_max_error_percent": a.peer_max_error, "peer_cfl_factor": a.peer_cfl_factor,
+                     "machine": machine_info(), "rows": rows}
             if a.sweep:  # a setting tried on the way to the same accuracy: kept beside the comparison
                 doc.setdefault("time_to_solution_sweep", []).append(entry)
             else:
