@@ -22,6 +22,16 @@ max(rho/rho0) - 1 over every particle and step; written under "time_to_solution"
 results/sph.json.
 
     python benchmarks/bench_sph.py --time-to-solution --sizes 20000 126000 --repeat 3
+
+The comparison is at the same *largest* density error (issue 25: at most 1.5%), taken from
+``SETTLE`` on for both (the peer's blocks start overlapping its walls). The two tolerances do
+not mean the same: ours (``--tolerance``, physics.max_density_error) bounds the largest
+linearised compression of every step, the peer's maxError (``--peer-max-error``) its *mean*
+compression, so at equal settings the peer's largest error is several times ours. Each side
+is therefore run at the setting that brings its own largest error to the bound (found with
+``--sweep`` runs, stored under ``time_to_solution_sweep``: the peer's maxError and
+``--peer-cfl-factor``, our tolerance), and those settings are the ones in
+benchmarks/README.md's table.
 """
 
 from __future__ import annotations
@@ -79,23 +89,26 @@ def our_scene(n_total: int, tension: float):
     }, source=f"bench-{n_total}")
 
 
-def tts_scene(n_total: int, tension: float, tolerance: float, end: float):
-    """:func:`our_scene` with the dfsph solver to ``end`` [s], no fixed step cap, one frame at the end."""
+def tts_scene(n_total: int, tension: float, tolerance: float, end: float, cfl: float = 0.4):
+    """:func:`our_scene` with the dfsph solver to ``end`` [s], no fixed step cap, one frame at the end.
+
+    ``cfl``: physics.cfl (the dfsph step moves the fastest particle min(cfl, 0.15) d).
+    """
     from mpfluids.scene import scene_from_dict
 
     raw = json.loads(json.dumps(our_scene(n_total, tension).raw))
     raw["physics"].pop("max_time_step")
-    raw["physics"].update(pressure_solver="dfsph", max_density_error=tolerance)
+    raw["physics"].update(pressure_solver="dfsph", max_density_error=tolerance, cfl=cfl)
     raw["time"] = {"end": end, "frame_interval": end}
     return scene_from_dict(raw, source=f"bench-tts-{n_total}")
 
 
-def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> dict:
+def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float, cfl: float = 0.4) -> dict:
     """One whole DFSPH run of :func:`tts_scene`: wall time from construction to the end."""
     from mpfluids.sph.simulate import Simulator
 
     t0 = time.perf_counter()
-    sim = Simulator(tts_scene(n_total, tension, tolerance, end))
+    sim = Simulator(tts_scene(n_total, tension, tolerance, end, cfl))
     late = 0.0  # the largest error from t >= SETTLE on, as the peer script measures it too
     while sim.t < end * (1 - 1e-9):  # Simulator.run without frames
         sim.prepare()
@@ -109,7 +122,7 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> 
     wall = time.perf_counter() - t0
     assert np.all(np.isfinite(sim.x[:sim.n])), "our run went unstable"
     return {"tool": "mpfluids", "method": "DFSPH", "n_particles": sim.n, "tension": tension, "end": end,
-            "max_density_error_target": tolerance, "wall_s": round(wall, 3), "steps": st.steps,
+            "max_density_error_target": tolerance, "cfl": cfl, "wall_s": round(wall, 3), "steps": st.steps,
             "density_iterations_per_step": round(st.density_iterations / max(st.steps, 1), 2),
             "divergence_iterations_per_step": round(st.divergence_iterations / max(st.steps, 1), 2),
             "retried_steps": st.retried_steps, "capped_solves": st.capped_solves,
@@ -140,7 +153,7 @@ def time_to_solution(a) -> list:
         for _ in range(repeat):
             if not a.no_ours:
                 cmd = [sys.executable, str(Path(__file__).resolve()), "--tts-ours-only", "--sizes", str(n), "--end",
-                       str(a.end), "--tolerance", str(a.tolerance), "--threads", str(a.threads)]
+                       str(a.end), "--tolerance", str(a.tolerance), "--cfl", str(a.cfl), "--threads", str(a.threads)]
                 load0 = _loadavg()
                 proc = subprocess.run(cmd, capture_output=True, text=True)
                 line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
@@ -279,6 +292,8 @@ def main(argv=None):
     ap.add_argument("--end", type=float, default=1.0, help="time to solution: simulated seconds")
     ap.add_argument("--tolerance", type=float, default=0.01, help="time to solution: our physics.max_density_error")
     ap.add_argument("--peer-max-error", type=float, default=1.0, help="time to solution: the peer's MAX_ERROR [%%]")
+    ap.add_argument("--cfl", type=float, default=0.4,
+                    help="time to solution: our physics.cfl (the step moves the fastest particle min(cfl, 0.15) d)")
     ap.add_argument("--peer-cfl-factor", type=float, default=0.5,
                     help="time to solution: the peer's cflFactor (its step is cflFactor 0.4 d / |v + a dt|_max; default 0.5, its own)")
     ap.add_argument("--tts-ours-only", action="store_true", help=argparse.SUPPRESS)
@@ -291,13 +306,13 @@ def main(argv=None):
     set_threads(a.threads)
     if a.tts_ours_only:
         (n,) = a.sizes
-        print("RESULT " + json.dumps(run_ours_tts(n, 0.5, a.tolerance, a.end)), flush=True)
+        print("RESULT " + json.dumps(run_ours_tts(n, 0.5, a.tolerance, a.end, a.cfl)), flush=True)
         return []
     if a.time_to_solution:
         rows = time_to_solution(a)
         if not a.smoke:
             doc = json.loads(a.out.read_text()) if a.out.exists() else {"benchmark": "sph"}
-            entry = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance,
+            entry = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance, "cfl": a.cfl,
                      "peer_max_error_percent": a.peer_max_error, "peer_cfl_factor": a.peer_cfl_factor,
                      "machine": machine_info(), "rows": rows}
             if a.sweep:  # a setting tried on the way to the same accuracy: kept beside the comparison

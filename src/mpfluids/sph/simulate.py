@@ -66,10 +66,11 @@ DFSPH_WARM_START = 1.0
 DFSPH_WARM_START_V = 1.0
 #: Largest displacement of a DFSPH step, in particle diameters. The step's Courant bound
 #: uses the velocity before the pressure solve, which an impact can raise within the step;
-#: a step whose solved displacement goes beyond this is redone with a shorter dt (the
-#: linearisation's error grows as the square of the shift: on the small two-block dam break
-#: 0.029 d gave 0.02% beyond the prediction, 0.23 d 0.6%, 0.34 d 1%, 0.56 d 20%). The
-#: Courant bound itself is min(cfl, DFSPH_MAX_SHIFT) d / |v|_max.
+#: a step whose solved displacement goes beyond min(cfl, DFSPH_MAX_SHIFT) d is redone with a
+#: shorter dt (the linearisation's error grows as the square of the shift: on the small
+#: two-block dam break 0.029 d gave 0.02% beyond the prediction, 0.23 d 0.6%, 0.34 d 1%, 0.56 d
+#: 20%; on the 20k one the largest realised error over 1 s was 1.9% at 0.15 d, 2.7% at 0.2 d).
+#: The Courant bound itself is min(cfl, DFSPH_MAX_SHIFT) d / |v|_max.
 DFSPH_MAX_SHIFT = 0.15
 #: Tries of a DFSPH step before it goes on with the displacement it has.
 DFSPH_TRIES = 4
@@ -458,7 +459,7 @@ class Simulator:
         dt = self._time_step_dfsph(limit)
         if n:
             vstar = self._v2  # v + dt a (_v2 is scratch between sorts); v stays for a retry
-            shift2 = (DFSPH_MAX_SHIFT * self.d) ** 2
+            shift2 = (min(sc.cfl, DFSPH_MAX_SHIFT) * self.d) ** 2  # the Courant bound's shift
             for attempt in range(DFSPH_TRIES):
                 _df._kick(n, self.v, self.accel, dt, vstar)
                 k, umax2 = self._solve(self._pi_rho, DFSPH_WARM_START * dt * dt, vstar, dt, True,
