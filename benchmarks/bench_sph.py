@@ -17,7 +17,8 @@ Prints particle-steps per second and the ratio, and writes benchmarks/results/sp
 Time to solution (``--time-to-solution``): our DFSPH (tension on) against SPlisHSPlasH's
 DFSPH (peers/splishsplash_dfsph.py, no tension) on the same blocks, each a whole run of
 ``--end`` simulated seconds in a fresh process (construction to the end, numba cache warm,
-compilation excluded), with each tool's steps, iterations and largest density error
+compilation excluded; wall seconds, and the CPU seconds of all the process's threads, which
+a crowded machine moves less than the wall time), with each tool's steps, iterations and largest density error
 max(rho/rho0) - 1 over every particle and step; written under "time_to_solution" in
 results/sph.json.
 
@@ -107,7 +108,7 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float, cfl
     """One whole DFSPH run of :func:`tts_scene`: wall time from construction to the end."""
     from mpfluids.sph.simulate import Simulator
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sim = Simulator(tts_scene(n_total, tension, tolerance, end, cfl))
     late = 0.0  # the largest error from t >= SETTLE on, as the peer script measures it too
     while sim.t < end * (1 - 1e-9):  # Simulator.run without frames
@@ -119,10 +120,11 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float, cfl
     late = max(late, float(sim.delta[:sim.n].max()) / sim.delta_lattice - 1.0)
     st = sim.stats
     st.steps = sim.step_count
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     assert np.all(np.isfinite(sim.x[:sim.n])), "our run went unstable"
     return {"tool": "mpfluids", "method": "DFSPH", "n_particles": sim.n, "tension": tension, "end": end,
-            "max_density_error_target": tolerance, "cfl": cfl, "wall_s": round(wall, 3), "steps": st.steps,
+            "max_density_error_target": tolerance, "cfl": cfl, "wall_s": round(wall, 3),
+            "cpu_s": round(cpu, 3), "steps": st.steps,
             "density_iterations_per_step": round(st.density_iterations / max(st.steps, 1), 2),
             "divergence_iterations_per_step": round(st.divergence_iterations / max(st.steps, 1), 2),
             "retried_steps": st.retried_steps, "capped_solves": st.capped_solves,

@@ -4,7 +4,7 @@
 
 Usage (threads via OMP_NUM_THREADS; LD_PRELOAD=libGLdispatch.so.0, see /work/shared/peers/README.md):
     OMP_NUM_THREADS=2 python splishsplash_dfsph.py --n 20000 --end 1.0 --max-error 1.0
-Prints ``RESULT {json}``: wall time from construction to the end of the run, steps, the
+Prints ``RESULT {json}``: wall and CPU time (all threads) from construction to the end of the run, steps, the
 solver's iterations per step, and the largest density error max(rho/rho0) - 1 over every
 particle after every step (read from the density field buffer, zero copy).
 
@@ -73,7 +73,7 @@ def main():
         iters[0] += ts.getValueInt(sph.TimeStepDFSPH.SOLVER_ITERATIONS)
         iters[1] += ts.getValueInt(sph.TimeStepDFSPH.SOLVER_ITERATIONS_V)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     base = sph.Exec.SimulatorBase()
     base.init(sceneFile=scene_file, useCache=True, outputDir=os.path.join(a.workdir, "out_" + tag),
               initialPause=False, useGui=False, stopAt=a.end)
@@ -98,7 +98,7 @@ def main():
         fm = sim.getFluidModel(i)
         models.append((fm, fm.getDensity0()))
     base.runSimulation()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     n = sum(fm.numActiveParticles() for fm, _ in models)
     # construction and deferred init (boundary sampling) up to the end of the first step
     first = {"init_and_first_step_s": round(stamps[0] - t0, 3) if stamps else None,
@@ -106,7 +106,7 @@ def main():
     base.cleanup()
     res = {"tool": "SPlisHSPlasH 2.19.0", "method": "DFSPH", "n_particles": n, "block_dims": dims,
            "threads": os.environ.get("OMP_NUM_THREADS", "default"), "end": a.end, "steps": steps[0],
-           "wall_s": round(wall, 3), "density_iterations_per_step": round(iters[0] / max(steps[0], 1), 2),
+           "wall_s": round(wall, 3), "cpu_s": round(cpu, 3), "density_iterations_per_step": round(iters[0] / max(steps[0], 1), 2),
            "divergence_iterations_per_step": round(iters[1] / max(steps[0], 1), 2),
            "max_density_error": round(worst[0], 5), "max_density_error_after_settle": round(worst[1], 5),
            "settle_s": a.settle,
