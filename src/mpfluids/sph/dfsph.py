@@ -24,8 +24,10 @@ pressure force is the one of the WCSPH path (Eq. 17 and the mirrored wall term):
   G^f_i = sum_j grad W_ij.
 
 Each kernel writes only particle i with the neighbour list's order, and the reductions that
-steer the iteration (max, sum) are numpy's over the arrays the kernels wrote (serial, fixed
-order): bitwise the same with any thread count.
+steer the iteration (max, sum) are serial loops in index order over the arrays the sweeps
+wrote: bitwise the same with any thread count. A whole solve is one call (:func:`_solve`):
+its parallel loops cost a thread wake-up each, some 20 ms apiece on a crowded 2-core machine,
+so a step has as few of them as the data dependencies allow (two per Jacobi iteration).
 """
 
 from __future__ import annotations
