@@ -17,11 +17,22 @@ Prints particle-steps per second and the ratio, and writes benchmarks/results/sp
 Time to solution (``--time-to-solution``): our DFSPH (tension on) against SPlisHSPlasH's
 DFSPH (peers/splishsplash_dfsph.py, no tension) on the same blocks, each a whole run of
 ``--end`` simulated seconds in a fresh process (construction to the end, numba cache warm,
-compilation excluded), with each tool's steps, iterations and largest density error
+compilation excluded; wall seconds, and the CPU seconds of all the process's threads, which
+a crowded machine moves less than the wall time), with each tool's steps, iterations and largest density error
 max(rho/rho0) - 1 over every particle and step; written under "time_to_solution" in
 results/sph.json.
 
     python benchmarks/bench_sph.py --time-to-solution --sizes 20000 126000 --repeat 3
+
+The comparison is at the same *largest* density error (issue 25: at most 1.5%), taken from
+``SETTLE`` on for both (the peer's blocks start overlapping its walls). The two tolerances do
+not mean the same: ours (``--tolerance``, physics.max_density_error) bounds the largest
+linearised compression of every step, the peer's maxError (``--peer-max-error``) its *mean*
+compression, so at equal settings the peer's largest error is several times ours. Each side
+is therefore run at the setting that brings its own largest error to the bound (found with
+``--sweep`` runs, stored under ``time_to_solution_sweep``: the peer's maxError and
+``--peer-cfl-factor``, our tolerance), and those settings are the ones in
+benchmarks/README.md's table.
 """
 
 from __future__ import annotations
@@ -79,23 +90,26 @@ def our_scene(n_total: int, tension: float):
     }, source=f"bench-{n_total}")
 
 
-def tts_scene(n_total: int, tension: float, tolerance: float, end: float):
-    """:func:`our_scene` with the dfsph solver to ``end`` [s], no fixed step cap, one frame at the end."""
+def tts_scene(n_total: int, tension: float, tolerance: float, end: float, cfl: float = 0.4):
+    """:func:`our_scene` with the dfsph solver to ``end`` [s], no fixed step cap, one frame at the end.
+
+    ``cfl``: physics.cfl (the dfsph step moves the fastest particle min(cfl, 0.15) d).
+    """
     from mpfluids.scene import scene_from_dict
 
     raw = json.loads(json.dumps(our_scene(n_total, tension).raw))
     raw["physics"].pop("max_time_step")
-    raw["physics"].update(pressure_solver="dfsph", max_density_error=tolerance)
+    raw["physics"].update(pressure_solver="dfsph", max_density_error=tolerance, cfl=cfl)
     raw["time"] = {"end": end, "frame_interval": end}
     return scene_from_dict(raw, source=f"bench-tts-{n_total}")
 
 
-def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> dict:
+def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float, cfl: float = 0.4) -> dict:
     """One whole DFSPH run of :func:`tts_scene`: wall time from construction to the end."""
     from mpfluids.sph.simulate import Simulator
 
-    t0 = time.perf_counter()
-    sim = Simulator(tts_scene(n_total, tension, tolerance, end))
+    t0, c0 = time.perf_counter(), time.process_time()
+    sim = Simulator(tts_scene(n_total, tension, tolerance, end, cfl))
     late = 0.0  # the largest error from t >= SETTLE on, as the peer script measures it too
     while sim.t < end * (1 - 1e-9):  # Simulator.run without frames
         sim.prepare()
@@ -106,10 +120,11 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> 
     late = max(late, float(sim.delta[:sim.n].max()) / sim.delta_lattice - 1.0)
     st = sim.stats
     st.steps = sim.step_count
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     assert np.all(np.isfinite(sim.x[:sim.n])), "our run went unstable"
     return {"tool": "mpfluids", "method": "DFSPH", "n_particles": sim.n, "tension": tension, "end": end,
-            "max_density_error_target": tolerance, "wall_s": round(wall, 3), "steps": st.steps,
+            "max_density_error_target": tolerance, "cfl": cfl, "wall_s": round(wall, 3),
+            "cpu_s": round(cpu, 3), "steps": st.steps,
             "density_iterations_per_step": round(st.density_iterations / max(st.steps, 1), 2),
             "divergence_iterations_per_step": round(st.divergence_iterations / max(st.steps, 1), 2),
             "retried_steps": st.retried_steps, "capped_solves": st.capped_solves,
@@ -117,11 +132,12 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float) -> 
             "settle_s": SETTLE}
 
 
-def run_peer_tts(n_total: int, end: float, max_error: float) -> dict | None:
+def run_peer_tts(n_total: int, end: float, max_error: float, cfl_factor: float = 0.5, threads: int = 2) -> dict | None:
     """SPlisHSPlasH's DFSPH on the same blocks (``peers/splishsplash_dfsph.py``, a subprocess)."""
     script = HERE / "peers" / "splishsplash_dfsph.py"
-    env = {**os.environ, "OMP_NUM_THREADS": "2", "LD_PRELOAD": "libGLdispatch.so.0"}
-    cmd = [sys.executable, str(script), "--n", str(n_total), "--end", str(end), "--max-error", str(max_error)]
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "LD_PRELOAD": "libGLdispatch.so.0"}
+    cmd = [sys.executable, str(script), "--n", str(n_total), "--end", str(end), "--max-error", str(max_error),
+           "--cfl-factor", str(cfl_factor)]
     proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
     for line in proc.stdout.splitlines():
         if line.startswith("RESULT "):
@@ -137,26 +153,32 @@ def time_to_solution(a) -> list:
     for n in a.sizes:
         ours, peer = [], []
         for _ in range(repeat):
-            cmd = [sys.executable, str(Path(__file__).resolve()), "--tts-ours-only", "--sizes", str(n), "--end",
-                   str(a.end), "--tolerance", str(a.tolerance), "--threads", str(a.threads)]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
-            if not line:
-                raise RuntimeError(f"our run failed (exit {proc.returncode}): {proc.stderr[-2000:]}")
-            ours.append(json.loads(line[0][len("RESULT "):]) | {"loadavg": _loadavg()})
+            if not a.no_ours:
+                cmd = [sys.executable, str(Path(__file__).resolve()), "--tts-ours-only", "--sizes", str(n), "--end",
+                       str(a.end), "--tolerance", str(a.tolerance), "--cfl", str(a.cfl), "--threads", str(a.threads)]
+                load0 = _loadavg()
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+                line = [x for x in proc.stdout.splitlines() if x.startswith("RESULT ")]
+                if not line:
+                    raise RuntimeError(f"our run failed (exit {proc.returncode}): {proc.stderr[-2000:]}")
+                ours.append(json.loads(line[0][len("RESULT "):]) | {"loadavg_start": load0, "loadavg": _loadavg()})
             if not a.no_peer:
-                res = run_peer_tts(n, a.end, a.peer_max_error)
+                load0 = _loadavg()
+                res = run_peer_tts(n, a.end, a.peer_max_error, a.peer_cfl_factor, a.threads)
                 if res is not None:
-                    peer.append(res | {"loadavg": _loadavg()})
-        row = {"n_requested": n, "repeat": repeat, "ours": _median_of(ours, "wall_s"),
-               "splishsplash": _median_of(peer, "wall_s") if peer else None}
-        if row["splishsplash"]:
+                    peer.append(res | {"loadavg_start": load0, "loadavg": _loadavg()})
+        row = {"n_requested": n, "repeat": repeat, "ours": _median_of(ours, "wall_s") if ours else None,
+               "splishsplash": _median_of(peer, "wall_s") if peer else None,
+               # every run whole (seconds, steps, iterations, largest errors, load), not only the medians
+               "ours_runs": ours, "splishsplash_runs": peer}
+        if row["splishsplash"] and row["ours"]:
             row["speedup_vs_peer"] = round(row["splishsplash"]["wall_s"] / row["ours"]["wall_s"], 3)
         rows.append(row)
-        p = row["splishsplash"] or {}
-        print(f"{row['ours']['n_particles']:>8d} particles, {a.end:g} s: ours {row['ours']['wall_s']:.1f} s "
-              f"({row['ours']['steps']} steps, largest error {row['ours']['max_density_error']:.4f}), SPlisHSPlasH "
-              f"{p.get('wall_s', float('nan')):.1f} s ({p.get('steps')} steps, largest error {p.get('max_density_error')}), "
+        o, p = row["ours"] or {}, row["splishsplash"] or {}
+        print(f"{n:>8d} particles, {a.end:g} s: ours {o.get('wall_s', float('nan')):.1f} s ({o.get('steps')} steps, "
+              f"largest error {o.get('max_density_error')}, from {SETTLE:g} s {o.get('max_density_error_after_settle')}), "
+              f"SPlisHSPlasH {p.get('wall_s', float('nan')):.1f} s ({p.get('steps')} steps, largest error "
+              f"{p.get('max_density_error')}, from {SETTLE:g} s {p.get('max_density_error_after_settle')}), "
               f"speedup {row.get('speedup_vs_peer', float('nan')):.2f} (medians of {repeat})", flush=True)
     return rows
 
@@ -263,6 +285,7 @@ def main(argv=None):
     ap.add_argument("--warmup", type=int, default=10)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--no-peer", action="store_true")
+    ap.add_argument("--no-ours", action="store_true", help="time to solution: the peer's runs only")
     ap.add_argument("--repeat", type=int, default=None, help="repetitions, each in fresh processes (default 3, smoke 1)")
     ap.add_argument("--smoke", action="store_true", help="tiny run in this process, no result file")
     ap.add_argument("--ours-only", action="store_true", help=argparse.SUPPRESS)  # the child of run_ours_process
@@ -271,22 +294,33 @@ def main(argv=None):
     ap.add_argument("--end", type=float, default=1.0, help="time to solution: simulated seconds")
     ap.add_argument("--tolerance", type=float, default=0.01, help="time to solution: our physics.max_density_error")
     ap.add_argument("--peer-max-error", type=float, default=1.0, help="time to solution: the peer's MAX_ERROR [%%]")
+    ap.add_argument("--cfl", type=float, default=0.4,
+                    help="time to solution: our physics.cfl (the step moves the fastest particle min(cfl, 0.15) d)")
+    ap.add_argument("--peer-cfl-factor", type=float, default=0.5,
+                    help="time to solution: the peer's cflFactor (its step is cflFactor 0.4 d / |v + a dt|_max; default 0.5, its own)")
     ap.add_argument("--tts-ours-only", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--sweep", action="store_true",
+                    help="time to solution: append the rows to time_to_solution_sweep instead of replacing "
+                         "time_to_solution (settings tried to find the same largest error on both sides)")
     a = ap.parse_args(argv)
     from mpfluids.parallel import set_threads
 
     set_threads(a.threads)
     if a.tts_ours_only:
         (n,) = a.sizes
-        print("RESULT " + json.dumps(run_ours_tts(n, 0.5, a.tolerance, a.end)), flush=True)
+        print("RESULT " + json.dumps(run_ours_tts(n, 0.5, a.tolerance, a.end, a.cfl)), flush=True)
         return []
     if a.time_to_solution:
         rows = time_to_solution(a)
         if not a.smoke:
             doc = json.loads(a.out.read_text()) if a.out.exists() else {"benchmark": "sph"}
-            doc["time_to_solution"] = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance,
-                                       "peer_max_error_percent": a.peer_max_error, "machine": machine_info(),
-                                       "rows": rows}
+            entry = {"threads": a.threads, "end": a.end, "tolerance": a.tolerance, "cfl": a.cfl,
+                     "peer_max_error_percent": a.peer_max_error, "peer_cfl_factor": a.peer_cfl_factor,
+                     "machine": machine_info(), "rows": rows}
+            if a.sweep:  # a setting tried on the way to the same accuracy: kept beside the comparison
+                doc.setdefault("time_to_solution_sweep", []).append(entry)
+            else:
+                doc["time_to_solution"] = entry
             a.out.write_text(json.dumps(doc, indent=1))
         return rows
     if a.ours_only:
