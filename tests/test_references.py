@@ -17,6 +17,7 @@ Checked in ``src/``, ``tests/``, ``benchmarks/``, ``workflow/``, ``docs/`` and t
 import ast
 import functools
 import importlib
+import importlib.util
 import io
 import re
 import subprocess
@@ -34,12 +35,21 @@ PATH = re.compile(r"(?<![\w/.$-])((?:tests|docs|src|config|workflow|benchmarks|r
 SECTION = re.compile(r'docs/method\.md, "([^"]+)"')
 
 
+def _module_file_exists(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ImportError:
+        return False
+
+
 def _resolves(name: str) -> bool:
     parts = name.split(".")
     for cut in range(len(parts), 0, -1):
         try:
             obj = importlib.import_module(".".join(parts[:cut]))
         except ImportError:
+            if cut == len(parts) and _module_file_exists(name):
+                return True  # a module that runs elsewhere (render.blender_cycles: inside Blender, with bpy)
             continue
         for attr in parts[cut:]:
             if not hasattr(obj, attr):
