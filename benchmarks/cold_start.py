@@ -82,11 +82,15 @@ def measure(runs: int, only: str = "") -> dict:
     """Each command (whose name contains ``only``) ``runs`` times, in turn (so that a change of
     load touches them alike); prints each run as it ends."""
     with tempfile.TemporaryDirectory(prefix="mpfluids_cold_") as tmp:
-        work = Path(tmp)
-        cmds = {name: args for name, args in commands(work).items() if only in name}
-        got = {name: [] for name in cmds}
+        names = [name for name in commands(Path(tmp)) if only in name]
+        got = {name: [] for name in names}
         for k in range(runs):
-            for name, args in cmds.items():
+            # Outputs of each run in a folder of their own: extract skips the frames it finds written.
+            work = Path(tmp) / f"run_{k + 1}"
+            work.mkdir()
+            cmds = commands(work)
+            for name in names:
+                args = cmds[name]
                 got[name].append(time_cold(args, work))
                 wall, load, rc = got[name][-1]
                 print(f"run {k + 1}: {name}: {wall:.2f} s (load {load:.1f}, exit {rc})", flush=True)
