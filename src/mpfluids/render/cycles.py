@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..params import Params, spec
+from ..surface.attributes import mesh_vertex_normals
 
 __all__ = ["ENGINES", "RenderParams", "render_settings", "bpy_python", "require_bpy", "BPY_INSTALL", "CyclesError",
            "box_glass", "phase_arrays", "cycles_job", "blender_command"]
@@ -184,14 +185,13 @@ def phase_arrays(meshes, phase_names) -> dict:
         name -> (vertices (m, 3) [m], faces (f, 3), area-weighted unit vertex normals (m, 3)
         or None for an empty mesh): Blender shades them smooth with these normals.
     """
-    from .scene import _polydata  # the same normals the PyVista panels shade with
     out = {}
     for name, mesh in zip(phase_names, meshes):
         if mesh.n_triangles == 0:
             out[str(name)] = (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), None)
         else:
             out[str(name)] = (np.asarray(mesh.vertices), np.asarray(mesh.faces),
-                              np.asarray(_polydata(mesh).point_data["Normals"]))
+                              mesh_vertex_normals(mesh.vertices, mesh.faces))
     return out
 
 

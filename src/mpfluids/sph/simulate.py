@@ -652,8 +652,9 @@ class Simulator:
                     frame = self.next_frame
                     self.next_frame += 1
                     if writer is not None:
+                        largest = self._frame_error if self._frame_error > -math.inf else math.nan  # no particles
                         writer.write(self.t, self.fields_by_id(), attrs={
-                            "Steps": np.int64(self.step_count), "MaxDensityError": np.float64(self._frame_error if self._frame_error > -math.inf else math.nan)})
+                            "Steps": np.int64(self.step_count), "MaxDensityError": np.float64(largest)})
                     self._frame_error, self._frame_step = -math.inf, self.step_count
                     if on_frame is not None:
                         on_frame(self, frame)
