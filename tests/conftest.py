@@ -25,9 +25,41 @@ def make_scene():
     return make
 
 
+#: Test files that read the same session-wide computations (``realistic_frames``' cached
+#: extractions of the splashing frames): under pytest-xdist they run in one worker, which
+#: computes each extraction once.
+SHARED_WORK = {f"tests/{f}": "realistic frames" for f in (
+    "surface/test_surface_realistic.py", "surface/test_mesh_validity.py", "metrics/test_metrics_validity.py")}
+
+#: The files that take longest (a minute or more of CPU each, in this order), started first so
+#: that the workers finish together rather than one of them running the last long file alone.
+LONGEST_FIRST = ["tests/pipeline/test_pipeline_smoke.py", "tests/sph/test_validation.py",
+                 "tests/surface/test_surface_realistic.py", "tests/surface/test_mesh_validity.py",
+                 "tests/sph/test_simulate_resume.py", "tests/pipeline/test_pipeline_resume.py"]
+
+
+def _file_of(nodeid: str) -> str:
+    return nodeid.split("::", 1)[0]
+
+
 def pytest_collection_modifyitems(config, items):
-    # The compile test runs first: while numba's cache is still empty (a clean clone, as in CI)
-    # its first process compiles the extraction's kernels into the cache every later test loads,
-    # instead of into a private cache of its own (about a minute of CI).
-    first = [it for it in items if it.name == "test_first_process_says_it_compiles_and_the_second_does_not"]
-    items[:] = first + [it for it in items if it not in first]
+    rank = {f: k for k, f in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda it: rank.get(_file_of(it.nodeid), len(rank)))  # stable: the rest as collected
+
+
+def pytest_configure(config):
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False  # keep LONGEST_FIRST's order, not "most tests first"
+
+
+@pytest.hookimpl(optionalhook=True)  # xdist's hook: absent under -p no:xdist
+def pytest_xdist_make_scheduler(config, log):
+    from xdist.scheduler import LoadScopeScheduling
+
+    class ByFileSharingWork(LoadScopeScheduling):
+        """One work unit per test file (module-scoped fixtures run once), SHARED_WORK's files as one."""
+
+        def _split_scope(self, nodeid):
+            return SHARED_WORK.get(_file_of(nodeid), _file_of(nodeid))
+
+    return ByFileSharingWork(config, log)

@@ -188,23 +188,17 @@ def test_open_frames_options():
 def test_first_process_says_it_compiles_and_the_second_does_not(tmp_path):
     """With an empty numba cache the first process compiles (and says so once); the second loads the cache.
 
-    The cache is the session's own when no surface kernel is in it yet (this test runs first:
-    conftest.py), so that the later tests load what it compiled; else an empty one of its own.
+    The cache is one of the test's own: the session's is shared with the other pytest-xdist
+    worker, which may fill it at any moment.
     """
     import os
     import subprocess
-
-    from mpfluids.pipeline.sequence import _cache_places
 
     code = ("import os, sys; sys.path[:0] = [sys.argv[1], os.path.dirname(sys.argv[1])]; import test_extract_sequence as t; "
             "s = t.extract_sequence(t._frames(), sys.argv[2], method='symmetric', selection=sys.argv[3], "
             "progress=False); print('computed', s.computed, 'compiled', s.compiled)")
     src = Path(__file__).resolve().parents[2] / "src"
-    env = dict(os.environ, PYTHONPATH=str(src))
-    places = _cache_places(src / "mpfluids" / "surface")
-    session_cache_empty = not any(p.is_dir() and any(p.glob("*.nbi")) for p in places)
-    if not (session_cache_empty and os.access(places[0].parent, os.W_OK)):
-        env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
     runs = [subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent), str(tmp_path / "m"), sel],
                            env=env, capture_output=True, text=True) for sel in ("1", "2")]
     for r in runs:
