@@ -170,3 +170,52 @@ def test_one_small_cycles_frame_shows_every_phase_the_glass_and_the_ground():
     # Shadows: the drops keep the sun off part of the ground under and beside them (0.16 of the
     # pixels measured, 0.04 without the ground).
     assert m["shadow"] >= 0.08, m
+
+
+@pytest.mark.slow
+def test_closeups_by_cycles_render_each_patch_in_blender_and_show_the_lower_phase(tmp_path, monkeypatch):
+    """Known answers: one Blender run per close-up patch (free surface, interface) with every
+    method's panel square at ``panel_height``; the interface patch shows only the heavier
+    phase's mesh, so its hue is in that row, and the free-surface row shows the light phase's."""
+    python, why = _runnable_bpy()
+    if python is None:
+        pytest.skip(why)
+    pytest.importorskip("pxr", reason="the meshes go to Blender as USD: needs usd-core (the 'usd' or 'test' extra)")
+    from mpfluids.io.h5part import read_frame
+    from mpfluids.io.mesh import write_ply
+    from mpfluids.pipeline import render as pipeline_render
+    from mpfluids.surface import extract_surfaces
+
+    h5 = ROOT / "resources" / "frames" / "dam_break_2phase.h5"
+    fr = read_frame(h5, 0)
+    res = extract_surfaces(fr.positions, fr.phase, fr.rest_density, method="symmetric",
+                           particle_diameter=fr.particle_diameter, support_radius=fr.support_radius)
+    for k, mesh in enumerate(res.meshes):
+        write_ply(tmp_path / "symmetric" / f"phase_{k}.ply", mesh.vertices, mesh.faces)
+    calls = []
+    real = pipeline_render.render_cycles_panels
+
+    def spy(view, colours, names, meshes, **kw):
+        out = real(view, colours, names, meshes, **kw)
+        calls.append((view, sorted(meshes), {key: img.shape for key, img in out["images"].items()}, out["images"]))
+        return out
+
+    monkeypatch.setattr(pipeline_render, "render_cycles_panels", spy)
+    png = pipeline_render.render_closeup_figure(h5, {"symmetric": tmp_path / "symmetric"}, methods=["symmetric"],
+                                                frame=0, out_png=tmp_path / "closeups.png", title="test",
+                                                engine="cycles", params=RenderParams(samples=4, panel_height=40),
+                                                threads=2)
+    assert png.exists()
+    assert [c[1] for c in calls] == [[("symmetric", 0)], [("symmetric", 0)]]   # two patches, one Blender run each
+    assert all(c[2] == {("symmetric", 0): (40, 40, 3)} and c[0].kind == "bounds" for c in calls)
+
+    def share(img, rgb):
+        hsv = np.array([colorsys.rgb_to_hsv(*px) for px in img.reshape(-1, 3) / 255.0])
+        dh = np.abs(hsv[:, 0] - colorsys.rgb_to_hsv(*rgb)[0])
+        return float(((np.minimum(dh, 1 - dh) < 0.06) & (hsv[:, 1] > 0.3)).mean())
+
+    blue, yellow = fr.phase_colours
+    free, interface = (c[3][("symmetric", 0)] for c in calls)
+    assert share(interface, yellow) > 0.05 and share(interface, blue) < 0.01, (share(interface, yellow),
+                                                                              share(interface, blue))
+    assert share(free, blue) > 0.05, share(free, blue)

@@ -65,7 +65,9 @@ rule render_closeups:
     params:
         methods=METHODS,
         frame=lambda w: PLAN.frames(w.scene)[-1],
-    threads: 1
+        engine=RENDER_ENGINE,
+        render=RENDER_PARAMS.as_dict(),
+    threads: 2 if RENDER_ENGINE == "cycles" else 1
     resources:
         mem_mb=4000,
         runtime=10,

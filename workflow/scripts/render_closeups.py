@@ -1,4 +1,4 @@
-"""Adapter: a scene's last extracted frame -> close-ups of free surface and interface, every method."""
+"""Adapter: a scene's last extracted frame -> close-ups of free surface and interface, every method (PyVista or Cycles, as the config's ``render.engine``)."""
 
 import os
 
@@ -14,4 +14,5 @@ methods = list(sm.params.methods)
 with open(sm.log[0], "w") as log:
     print(render_closeup_figure(sm.input.frames, {m: sm.input[m] for m in methods}, methods=methods,
                                 frame=int(sm.params.frame), out_png=sm.output[0],
-                                title=f"{sm.wildcards.scene}: close-ups"), file=log)
+                                title=f"{sm.wildcards.scene}: close-ups", engine=sm.params.engine,
+                                params=sm.params.render, threads=sm.threads, log=log), file=log)

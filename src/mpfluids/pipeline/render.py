@@ -383,12 +383,14 @@ def render_plots(surfaces_csv, health_csv, contrast_csv, sweep_csv, *, defects_p
 
 
 def render_closeup_figure(h5path, extract_dirs: dict, *, methods, frame: int, out_png, title: str,
-                          panel_size: int = 360) -> Path:
+                          engine: str = "pyvista", params: RenderParams | None = None, threads: int = 1,
+                          log=None) -> Path:
     """Close-ups of one frame: a patch of free surface and one of interface, every method side by side.
 
     The patches are :func:`mpfluids.render.closeup.closeup_patches` of the frame's particles
     (the same place for every method); each panel shows the meshes' faces inside the patch's
-    box, lit and seen as the scene's panels are.
+    box, lit and seen as the scene's panels are, by the scene figure's engine (PyVista, or
+    Cycles: one Blender process per patch, every method's panel in it).
 
     Parameters
     ----------
@@ -401,14 +403,25 @@ def render_closeup_figure(h5path, extract_dirs: dict, *, methods, frame: int, ou
         Frame index in ``h5path``.
     out_png : path-like
     title : str
-    panel_size : int
-        Width and height of each panel [pixels].
+    engine : {"pyvista", "cycles"}
+        :data:`mpfluids.render.cycles.ENGINES`.
+    params : mpfluids.render.cycles.RenderParams or mapping, optional
+        ``panel_height``: width and height of each (square) panel [pixels]; Cycles' settings.
+    threads : int
+        CPU threads for Cycles.
+    log : file-like, optional
+        Blender's output.
 
     Returns
     -------
     pathlib.Path
         ``out_png``.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if not isinstance(params, RenderParams):
+        params = RenderParams.from_mapping(params, where="render")
+    side = params.panel_height
     fr = read_frame(h5path, frame)
     colours = _phase_colours(fr.n_phases, fr.phase_colours)
     names = fr.phase_names or [f"phase {k}" for k in range(fr.n_phases)]
@@ -416,14 +429,16 @@ def render_closeup_figure(h5path, extract_dirs: dict, *, methods, frame: int, ou
     meshes = {m: read_phase_meshes(extract_dirs[m], fr.n_phases) for m in methods}
     grid, row_labels = [], []
     for patch in patches:
-        view = scene_view(lower=patch.lower, upper=patch.upper, window_size=(panel_size, panel_size))
-        row = []
-        with PanelRenderer(view, colours) as renderer:
-            for m in methods:
-                shown = [clip_to_box(mesh, patch.lower, patch.upper) if k in patch.phases else mesh.empty()
-                         for k, mesh in enumerate(meshes[m])]
-                row.append(renderer.render(shown))
-        grid.append(row)
+        view = scene_view(lower=patch.lower, upper=patch.upper, window_size=(side, side))
+        shown = {m: [clip_to_box(mesh, patch.lower, patch.upper) if k in patch.phases else mesh.empty()
+                     for k, mesh in enumerate(meshes[m])] for m in methods}
+        if engine == "cycles":
+            out = render_cycles_panels(view, colours, names, {(m, 0): shown[m] for m in methods}, params=params,
+                                       threads=threads, log=log)
+            grid.append([out["images"][(m, 0)] for m in methods])
+        else:
+            with PanelRenderer(view, colours) as renderer:
+                grid.append([renderer.render(shown[m]) for m in methods])
         what = ", ".join(names[k] for k in patch.phases) if patch.name == "interface" else "all phases"
         row_labels.append(f"{patch.name} ({what})")
     legend = [(c, n) for c, n in zip(colours, names)]

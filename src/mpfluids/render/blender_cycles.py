@@ -251,7 +251,10 @@ def _import_method(scene, path, materials):
         if ob.type != "MESH":
             continue
         cache = [m for m in ob.modifiers if m.type == "MESH_SEQUENCE_CACHE"]
-        prim = cache[0].object_path if cache else ob.name
+        # One time sample (a close-up) imports as a static mesh, no cache modifier: the object is
+        # named after its prim, with Blender's ".001" where an earlier method's has that name
+        # (prim names hold no ".": _prim_name).
+        prim = cache[0].object_path if cache else ob.name.split(".", 1)[0]
         name = prim.rstrip("/").rsplit("/", 1)[-1]
         mat = materials.get(name)
         if mat is None:
