@@ -33,3 +33,7 @@ extract:
   symmetric: {cell_size: 0.05}
   anisotropic: {cell_size: 0.05}
   multiphase: {cell_size: 0.05}
+# Figures 7 to 9 ray-traced as the paper's were: Blender's Cycles on the CPU (the 'blender'
+# extra, bpy in a venv of its own), the defaults of mpfluids.render.cycles.RenderParams (16
+# samples, denoised). The default profile keeps PyVista's rasterised panels, within its 30 minutes.
+render: {engine: cycles}

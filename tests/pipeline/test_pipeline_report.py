@@ -45,3 +45,19 @@ def test_busy_time_leaves_out_the_idle_time_between_a_run_and_a_partial_rerun(tm
     span = run_span(tmp_path)
     assert span["wall_s"] == pytest.approx(86_460.0, abs=1e-3)
     assert span["busy_s"] == pytest.approx(640.0 + 60.0, abs=1e-3)
+
+
+def test_render_line_states_the_engine_settings_and_the_median_panel_time():
+    from mpfluids.report.build import render_line
+
+    cycles = {"engine": "cycles", "window_size": [246, 360], "samples": 16, "threads": 2, "denoiser": "OPENIMAGEDENOISE",
+              "panel_seconds": {"a_0": 3.0, "a_1": 1.0, "b_0": 10.0, "b_1": 2.0},
+              "panel_cpu_seconds": {"a_0": 6.0, "a_1": 2.0, "b_0": 20.0, "b_1": 4.0}, "seconds": 30.5}
+    line = render_line(cycles)
+    # median of 1, 2, 3, 10 s is 2.5 s; of the CPU seconds 5
+    for part in ("Cycles", "2 threads", "246 x 360 pixels", "16 samples", "OPENIMAGEDENOISE", "4 panels",
+                 "2.5 s each", "longest 10 s", "5 CPU-s", "30.5 s for the figure"):
+        assert part in line, (part, line)
+    assert "not denoised" in render_line({**cycles, "denoiser": None})
+    line = render_line({"engine": "pyvista", "window_size": [246, 360], "seconds": 13.7})
+    assert "PyVista" in line and "246 x 360" in line and "13.7 s" in line

@@ -63,6 +63,7 @@ def report_inputs(wildcards):
     files["iso_sweep"] = rules.measure_iso_sweep.output[0]
     for s in PLAN.scene_names():
         files[f"figure_{s}"] = rules.render_scene.output.figure.format(scene=s)
+        files[f"panels_{s}"] = rules.render_scene.output.panels.format(scene=s)   # render.json: engine, times
         files[f"sections_{s}"] = rules.render_sections.output[0].format(scene=s)
         files[f"closeups_{s}"] = rules.render_closeups.output[0].format(scene=s)
     files.update({f"plot_{Path(path).stem}": path for path in rules.render_plots.output})

@@ -11,8 +11,9 @@ set_threads(sm.threads)
 
 plan = Plan(dict(sm.params.config), root=Path(sm.scriptdir).resolve().parents[1])
 figures = {k: v for k, v in sm.input.items() if k.startswith(("figure_", "sections_", "closeups_", "plot_"))}
+renders = {k.removeprefix("panels_"): Path(v) / "render.json" for k, v in sm.input.items() if k.startswith("panels_")}
 with open(sm.log[0], "w") as log:
     out = build_report(Path(sm.input.summary).parent, figures, Path(sm.output.report).parent,
                        config=dict(sm.params.config), scenes={s: plan.scene_object(s) for s in sm.params.scenes},
-                       benchmark_dir=sm.params.benchmarks)
+                       benchmark_dir=sm.params.benchmarks, renders=renders)
     print(out, file=log)

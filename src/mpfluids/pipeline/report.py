@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import json
 import shutil
 from pathlib import Path
 
@@ -99,7 +100,8 @@ def run_span(benchmark_dir) -> dict:
     return dict(start=min(starts), end=max(ends), wall_s=max(ends) - min(starts), busy_s=busy)
 
 
-def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir) -> Path:
+def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir,
+                 renders: dict | None = None) -> Path:
     """Write ``report.md``, ``claims.csv`` and ``figures/*.png`` into ``out_dir``.
 
     Parameters
@@ -116,6 +118,9 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
         Scene name -> mpfluids.scene.Scene as run (scale applied).
     benchmark_dir : path-like
         Folder of the Snakemake benchmark TSV files (:func:`stage_runtimes`).
+    renders : dict, optional
+        Scene name -> the ``render.json`` of its figure's panels
+        (:func:`mpfluids.pipeline.render.render_scene_figure`: engine, settings, seconds).
 
     Returns
     -------
@@ -133,6 +138,7 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
     md, claims = report_markdown(
         summary, pd.read_csv(tables_dir / "interface.csv"), pd.read_csv(tables_dir / "health.csv"), figures=figs,
         config=config, scenes=scenes, runtimes=stage_runtimes(benchmark_dir), run_span=run_span(benchmark_dir),
+        renders={s: json.loads(Path(path).read_text()) for s, path in (renders or {}).items()},
         measure=MeasureParams.from_mapping(config.get("measure"), where="config: measure"), machine=machine_info(),
         packages=package_versions(), generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
     report = out_dir / "report.md"

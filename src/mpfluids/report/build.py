@@ -23,7 +23,7 @@ from ..metrics.summary import SUMMARY_QUANTITIES, SWEEP_SCENES
 from ..render.paper import PAPER_SCENES
 from ..surface import calibration
 
-__all__ = ["THRESHOLDS", "STAGE_ORDER", "Claim", "evaluate_claims", "claims_table", "fmt", "report_markdown"]
+__all__ = ["THRESHOLDS", "STAGE_ORDER", "Claim", "evaluate_claims", "claims_table", "fmt", "render_line", "report_markdown"]
 
 #: Verdict thresholds (thicknesses in particle diameters d).
 THRESHOLDS = dict(
@@ -336,9 +336,24 @@ def _health_over_time(S, health, scenes, config) -> str:
     return "\n".join(md)
 
 
+def render_line(record: dict) -> str:
+    """How a scene figure's panels were made, from its ``render.json``, in one sentence."""
+    w, h = record["window_size"]
+    if record["engine"] != "cycles":
+        return f"Panels rasterised by PyVista (VTK, off-screen), {w} x {h} pixels; all of them in {fmt(record['seconds'])} s."
+    wall = sorted(record["panel_seconds"].values())
+    cpu = sorted(record["panel_cpu_seconds"].values())
+    median = lambda v: 0.5 * (v[(len(v) - 1) // 2] + v[len(v) // 2])
+    denoised = f"denoised by {record['denoiser']}" if record.get("denoiser") else "not denoised"
+    return (f"Panels ray-traced by Blender's Cycles on the CPU ({record['threads']} threads), {w} x {h} pixels, "
+            f"{record['samples']} samples per pixel, {denoised}; {len(wall)} panels, {fmt(median(wall))} s each "
+            f"(median; longest {fmt(wall[-1])} s; {fmt(median(cpu))} CPU-s), {fmt(record['seconds'])} s for the figure "
+            "with Blender's start and the USD files.")
+
+
 def report_markdown(summary, interface, health, *, figures: dict, config: dict, scenes: dict, runtimes,
                     measure: MeasureParams, machine: dict, packages: dict, generated: str,
-                    run_span: dict | None = None) -> tuple[str, list]:
+                    run_span: dict | None = None, renders: dict | None = None) -> tuple[str, list]:
     """The report's markdown and the claims it judges.
 
     Parameters
@@ -362,6 +377,9 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         :func:`mpfluids.report.machine.package_versions`.
     generated : str
         When the report was generated (shown).
+    renders : dict, optional
+        Scene name -> its figure's render record (``render.json``: engine, settings, seconds;
+        Cycles: seconds per panel), stated under the figure.
 
     Returns
     -------
@@ -543,6 +561,8 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
     for s in scenes:
         if f"figure_{s}" in figs:
             md.append(f"### {s}\n\n![{s}]({figs[f'figure_{s}']})\n")
+            if s in (renders or {}):
+                md.append(render_line(renders[s]) + "\n")
         if f"sections_{s}" in figs:
             md.append(f"Cut-away (phase colours; gap magenta, overlap black, unclaimed within h of the free surface "
                       f"pale):\n\n![{s} sections]({figs[f'sections_{s}']})\n")
