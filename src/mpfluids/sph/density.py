@@ -17,10 +17,10 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_pair, lattice_number_density
-from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, offset
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort
 from ..parallel import sized_kernel
 from ..particles import check_particle_arrays
-from .verlet import NEIGHBOUR_SLOTS, CandidateLists, boundary_near
+from .verlet import NEIGHBOUR_SLOTS, CandidateLists, boundary_pair_at, boundary_near, pair_at
 
 __all__ = ["densities_both"]
 
@@ -67,17 +67,13 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
     h2 = h * h
     stride = nbr.shape[1]
     for i in nb.prange(n):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
         sum_w = 0.0
         sum_mw = 0.0
         count = 0
         ki = phase[i]
         other = 0
         for a in range(cand_count[i]):
-            j = cand[i, a]
-            r2 = offset(xi0, xi1, xi2, x, j)[3]
+            j, _, _, _, r2 = pair_at(x, i, cand, a)
             if r2 < h2:
                 w, g = cubic_pair(r2, h)
                 kj = phase[j]
@@ -96,8 +92,7 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
         b1 = 0.0
         b2 = 0.0
         for a in range(bstart[i], bstart[i + 1]):
-            b = bcand[a]
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, bx, b)
+            b, d0, d1, d2, r2 = boundary_pair_at(x, i, bx, bcand, a)
             if r2 < h2:
                 w, g = cubic_pair(r2, h)
                 sum_bw += bvol[b] * w

@@ -29,9 +29,9 @@ import numba as nb
 import numpy as np
 
 from ..kernels import cubic_dw, cubic_w
-from ..neighbours import offset
 from ..parallel import sized_kernel
 from .density import PAIR_FASTMATH, _check_particles, _sorted_densities
+from .verlet import boundary_pair_at, pair_at
 
 __all__ = ["accelerations"]
 
@@ -58,13 +58,10 @@ def _colour_pass(n, x, phase, volume, nbr, nbr_count, mixed, h, colour):
         if not mixed[i]:
             colour[i, phase[i]] = 1.0
             continue
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
         den = 0.0
         for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            vw = volume[j] * cubic_w(math.sqrt(offset(xi0, xi1, xi2, x, j)[3]), h)
+            j, _, _, _, r2 = pair_at(x, i, nbr, a)
+            vw = volume[j] * cubic_w(math.sqrt(r2), h)
             den += vw
             colour[i, phase[j]] += vw
         for k in range(n_phases):
@@ -94,17 +91,13 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal,
                     normal[i, k, c] = 0.0
                     nhat[i, k, c] = 0.0
             continue
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
         # One sweep of the list for all indicators (three or more phases accumulate in
         # normal[i], which stays in L1; a sweep per indicator repeated every gather).
         for k in range(n_phases):
             for c in range(3):
                 normal[i, k, c] = 0.0
         for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+            j, d0, d1, d2, _ = pair_at(x, i, nbr, a)
             vg = volume[j] * pair_g[i, a]
             for k in range(n_phases):
                 dc = vg * (colour[j, k] - colour[i, k])
@@ -145,9 +138,6 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
     # Two phases: the second indicator's half of the force equals the first's.
     sigma_k = sigma if curvature.shape[1] == 2 else 0.5 * sigma
     for i in nb.prange(n):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
         vi0 = v[i, 0]
         vi1 = v[i, 1]
         vi2 = v[i, 2]
@@ -160,8 +150,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
         f1 = 0.0
         f2 = 0.0
         for a in range(nbr_count[i]):
-            j = nbr[i, a]
-            d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+            j, d0, d1, d2, r2 = pair_at(x, i, nbr, a)
             g = pair_g[i, a]  # grad W_ij = g * x_ij; 0 for i itself
             kj = phase[j]
             vj = volume[j]
@@ -187,8 +176,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
             w1 = 0.0
             w2 = 0.0
             for a in range(bstart[i], bstart[i + 1]):
-                b = bcand[a]
-                d0, d1, d2, r2 = offset(xi0, xi1, xi2, bx, b)
+                b, d0, d1, d2, r2 = boundary_pair_at(x, i, bx, bcand, a)
                 if r2 < h2 and r2 > 0.0 and bfriction[b] > 0.0:
                     r = math.sqrt(r2)
                     c = bfriction[b] * (vi0 * d0 + vi1 * d1 + vi2 * d2) / (r2 + eta2) * cubic_dw(r, h) / r
@@ -214,8 +202,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
                 s1 = 0.0
                 s2 = 0.0
                 for a in range(nbr_count[i]):
-                    j = nbr[i, a]
-                    d0, d1, d2, r2 = offset(xi0, xi1, xi2, x, j)
+                    j, d0, d1, d2, r2 = pair_at(x, i, nbr, a)
                     shepard += volume[j] * cubic_w(math.sqrt(r2), h)
                     vg = volume[j] * pair_g[i, a]
                     s0 += vg * d0

@@ -13,7 +13,9 @@ Static boundary particles get the same treatment as CSR lists (most fluid partic
 have none).
 
 Every kernel writes only particle i, in the order of the cell search, so the lists (and
-the sums over them) do not depend on the thread count.
+the sums over them) do not depend on the thread count. The step's kernels read an entry of
+either list, and its offset from particle i, through :func:`pair_at` and
+:func:`boundary_pair_at`.
 """
 
 from __future__ import annotations
@@ -32,6 +34,22 @@ SKIN = 0.15
 #: Neighbour slots per particle at first (widened when a step needs more): a lattice's 27
 #: neighbours within h and the compression and mixing of the scenes.
 NEIGHBOUR_SLOTS = 48
+
+
+@nb.njit(cache=True, inline="always")
+def pair_at(x, i, rows, a):
+    """Entry a of particle i's row list: (j, d0, d1, d2, r2), j = rows[i, a], x_i - x_j [m] and its square [m^2]."""
+    j = rows[i, a]
+    d0, d1, d2, r2 = offset(x[i, 0], x[i, 1], x[i, 2], x, j)
+    return j, d0, d1, d2, r2
+
+
+@nb.njit(cache=True, inline="always")
+def boundary_pair_at(x, i, bx, bcand, a):
+    """Entry a of the boundary CSR list: (b, d0, d1, d2, r2), b = bcand[a], x_i - bx_b [m] and its square [m^2]."""
+    b = bcand[a]
+    d0, d1, d2, r2 = offset(x[i, 0], x[i, 1], x[i, 2], bx, b)
+    return b, d0, d1, d2, r2
 
 
 #: Work units of the blocked search (rows of blocks, dealt out in turn so that both
