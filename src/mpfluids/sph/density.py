@@ -67,13 +67,14 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
     h2 = h * h
     stride = nbr.shape[1]
     for i in nb.prange(n):
+        xi = x[i, 0], x[i, 1], x[i, 2]
         sum_w = 0.0
         sum_mw = 0.0
         count = 0
         ki = phase[i]
         other = 0
         for a in range(cand_count[i]):
-            j, _, _, _, r2 = pair_at(x, i, cand, a)
+            j, _, _, _, r2 = pair_at(xi, x, cand, i, a)
             if r2 < h2:
                 w, g = cubic_pair(r2, h)
                 kj = phase[j]
@@ -92,7 +93,7 @@ def _density_pass(n, x, phase, cand, cand_count, bx, bvol, bstart, bcand, h, mas
         b1 = 0.0
         b2 = 0.0
         for a in range(bstart[i], bstart[i + 1]):
-            b, d0, d1, d2, r2 = boundary_pair_at(x, i, bx, bcand, a)
+            b, d0, d1, d2, r2 = boundary_pair_at(xi, bx, bcand, a)
             if r2 < h2:
                 w, g = cubic_pair(r2, h)
                 sum_bw += bvol[b] * w

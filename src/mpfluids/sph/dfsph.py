@@ -62,15 +62,16 @@ def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart
     """
     h2 = h * h
     for i in nb.prange(n):
+        xi = x[i, 0], x[i, 1], x[i, 2]
         g0, g1, g2 = _pair_sum(i, x, nbr, nbr_count, pair_g, 1.0, zero)  # G^f_i
         s2 = 0.0
         for a in range(nbr_count[i]):
-            j, _, _, _, r2 = pair_at(x, i, nbr, a)
+            j, _, _, _, r2 = pair_at(xi, x, nbr, i, a)
             g = pair_g[i, a]
             s2 += (g * g * r2) * inv_mass[phase[j]]
         within = 0
         for a in range(bstart[i], bstart[i + 1]):
-            if boundary_pair_at(x, i, bx, bcand, a)[4] < h2:
+            if boundary_pair_at(xi, bx, bcand, a)[4] < h2:
                 within += 1
         b0 = delta_lattice * bgrad[i, 0]
         b1 = delta_lattice * bgrad[i, 1]
@@ -86,11 +87,12 @@ def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart
 @nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def _pair_sum(i, x, nbr, nbr_count, pair_g, wi, w):
     """sum_j (wi + w_j) grad W_ij over particle i's fluid neighbours, as three floats."""
+    xi = x[i, 0], x[i, 1], x[i, 2]
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
     for a in range(nbr_count[i]):
-        j, d0, d1, d2, _ = pair_at(x, i, nbr, a)
+        j, d0, d1, d2, _ = pair_at(xi, x, nbr, i, a)
         c = (wi + w[j]) * pair_g[i, a]
         s0 += c * d0
         s1 += c * d1
@@ -127,12 +129,13 @@ def _impulse_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, wall, ka
 @nb.njit(cache=True, inline="always", fastmath=PAIR_FASTMATH)
 def _residual_at(i, x, nbr, nbr_count, pair_g, bgrad, delta_lattice, u, uscale):
     """r_i = sum_j (u_i - u_j) . grad W_ij + u_i . G^b_i with u = uscale * the given field."""
+    xi = x[i, 0], x[i, 1], x[i, 2]
     u0 = uscale * u[i, 0]
     u1 = uscale * u[i, 1]
     u2 = uscale * u[i, 2]
     r = 0.0
     for a in range(nbr_count[i]):
-        j, d0, d1, d2, _ = pair_at(x, i, nbr, a)
+        j, d0, d1, d2, _ = pair_at(xi, x, nbr, i, a)
         r += pair_g[i, a] * ((u0 - uscale * u[j, 0]) * d0 + (u1 - uscale * u[j, 1]) * d1
                              + (u2 - uscale * u[j, 2]) * d2)
     return r + delta_lattice * (u0 * bgrad[i, 0] + u1 * bgrad[i, 1] + u2 * bgrad[i, 2])

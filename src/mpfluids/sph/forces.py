@@ -58,9 +58,10 @@ def _colour_pass(n, x, phase, volume, nbr, nbr_count, mixed, h, colour):
         if not mixed[i]:
             colour[i, phase[i]] = 1.0
             continue
+        xi = x[i, 0], x[i, 1], x[i, 2]
         den = 0.0
         for a in range(nbr_count[i]):
-            j, _, _, _, r2 = pair_at(x, i, nbr, a)
+            j, _, _, _, r2 = pair_at(xi, x, nbr, i, a)
             vw = volume[j] * cubic_w(math.sqrt(r2), h)
             den += vw
             colour[i, phase[j]] += vw
@@ -91,13 +92,14 @@ def _normal_pass(n, x, volume, colour, nbr, nbr_count, pair_g, mixed, h, normal,
                     normal[i, k, c] = 0.0
                     nhat[i, k, c] = 0.0
             continue
+        xi = x[i, 0], x[i, 1], x[i, 2]
         # One sweep of the list for all indicators (three or more phases accumulate in
         # normal[i], which stays in L1; a sweep per indicator repeated every gather).
         for k in range(n_phases):
             for c in range(3):
                 normal[i, k, c] = 0.0
         for a in range(nbr_count[i]):
-            j, d0, d1, d2, _ = pair_at(x, i, nbr, a)
+            j, d0, d1, d2, _ = pair_at(xi, x, nbr, i, a)
             vg = volume[j] * pair_g[i, a]
             for k in range(n_phases):
                 dc = vg * (colour[j, k] - colour[i, k])
@@ -138,6 +140,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
     # Two phases: the second indicator's half of the force equals the first's.
     sigma_k = sigma if curvature.shape[1] == 2 else 0.5 * sigma
     for i in nb.prange(n):
+        xi = x[i, 0], x[i, 1], x[i, 2]
         vi0 = v[i, 0]
         vi1 = v[i, 1]
         vi2 = v[i, 2]
@@ -150,7 +153,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
         f1 = 0.0
         f2 = 0.0
         for a in range(nbr_count[i]):
-            j, d0, d1, d2, r2 = pair_at(x, i, nbr, a)
+            j, d0, d1, d2, r2 = pair_at(xi, x, nbr, i, a)
             g = pair_g[i, a]  # grad W_ij = g * x_ij; 0 for i itself
             kj = phase[j]
             vj = volume[j]
@@ -176,7 +179,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
             w1 = 0.0
             w2 = 0.0
             for a in range(bstart[i], bstart[i + 1]):
-                b, d0, d1, d2, r2 = boundary_pair_at(x, i, bx, bcand, a)
+                b, d0, d1, d2, r2 = boundary_pair_at(xi, bx, bcand, a)
                 if r2 < h2 and r2 > 0.0 and bfriction[b] > 0.0:
                     r = math.sqrt(r2)
                     c = bfriction[b] * (vi0 * d0 + vi1 * d1 + vi2 * d2) / (r2 + eta2) * cubic_dw(r, h) / r
@@ -202,7 +205,7 @@ def _force_pass(n, x, v, phase, volume, pressure, bgrad, nbr, nbr_count, pair_g,
                 s1 = 0.0
                 s2 = 0.0
                 for a in range(nbr_count[i]):
-                    j, d0, d1, d2, r2 = pair_at(x, i, nbr, a)
+                    j, d0, d1, d2, r2 = pair_at(xi, x, nbr, i, a)
                     shepard += volume[j] * cubic_w(math.sqrt(r2), h)
                     vg = volume[j] * pair_g[i, a]
                     s0 += vg * d0

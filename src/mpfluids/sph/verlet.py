@@ -37,18 +37,22 @@ NEIGHBOUR_SLOTS = 48
 
 
 @nb.njit(cache=True, inline="always")
-def pair_at(x, i, rows, a):
-    """Entry a of particle i's row list: (j, d0, d1, d2, r2), j = rows[i, a], x_i - x_j [m] and its square [m^2]."""
+def pair_at(xi, x, rows, i, a):
+    """Entry a of particle i's row list: (j, d0, d1, d2, r2), j = rows[i, a], x_i - x_j [m] and its square [m^2].
+
+    ``xi`` is x_i as a tuple, read once by the caller: a loop that writes an array would
+    otherwise load x[i] again for every pair (numba's arrays may alias).
+    """
     j = rows[i, a]
-    d0, d1, d2, r2 = offset(x[i, 0], x[i, 1], x[i, 2], x, j)
+    d0, d1, d2, r2 = offset(xi[0], xi[1], xi[2], x, j)
     return j, d0, d1, d2, r2
 
 
 @nb.njit(cache=True, inline="always")
-def boundary_pair_at(x, i, bx, bcand, a):
+def boundary_pair_at(xi, bx, bcand, a):
     """Entry a of the boundary CSR list: (b, d0, d1, d2, r2), b = bcand[a], x_i - bx_b [m] and its square [m^2]."""
     b = bcand[a]
-    d0, d1, d2, r2 = offset(x[i, 0], x[i, 1], x[i, 2], bx, b)
+    d0, d1, d2, r2 = offset(xi[0], xi[1], xi[2], bx, b)
     return b, d0, d1, d2, r2
 
 
