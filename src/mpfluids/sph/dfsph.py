@@ -66,8 +66,8 @@ def _alpha_pass(n, x, phase, inv_mass, nbr, nbr_count, pair_g, bgrad, bx, bstart
         g0, g1, g2 = _pair_sum(i, x, nbr, nbr_count, pair_g, 1.0, zero)  # G^f_i
         s2 = 0.0
         for a in range(nbr_count[i]):
-            j, _, _, _, r2 = pair_at(xi, x, nbr, i, a)
             g = pair_g[i, a]
+            j, _, _, _, r2 = pair_at(xi, x, nbr, i, a)
             s2 += (g * g * r2) * inv_mass[phase[j]]
         within = 0
         for a in range(bstart[i], bstart[i + 1]):
