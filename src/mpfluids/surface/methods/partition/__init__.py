@@ -109,6 +109,12 @@ CELL_FRACTION = METHODS["partition"].cell_fraction
 ISO_HALF_CELL = 0.16971
 #: Iterations of the smoothing at cell size d/2; scaled by (d / 2 / cell_size)^2 otherwise.
 SMOOTHING_ITERATIONS_HALF_CELL = 10
+#: Steps of the junction vertices alone (triple lines along themselves) after every free Laplacian
+#: step: the triple lines at the container wall and between the blobs of a mixing frame are the
+#: roughest part of the committed cylinder's meshes (60-90% of its bulk normal noise, within h of
+#: a triple line); 4 bring the report's cylinder frames from 22.7 to 22.0 deg (2: 22.0, 8: 22.3,
+#: 16: 22.5: a line straighter than the sheets beside it kinks them), the lattices unchanged.
+JUNCTION_STEPS = 4
 #: Grid-kept Laplacian steps after the fit to the freely smoothed mesh, at cell size d/2 (scaled
 #: as the smoothing's): 4 bring the droplet lattice's normal error from 10.9 to 6.7 deg; 12 gain
 #: 0.2 deg there and lose the wave's amplitude (RMS distance from it 0.291 -> 0.300 d).
@@ -507,7 +513,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
                 max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8,
-                volume_floor=volume_floor, topology=topology)
+                volume_floor=volume_floor, topology=topology, junction_steps=JUNCTION_STEPS)
             timings["smoothing"] = timings.get("smoothing", 0.0) + time.perf_counter() - t
             if r < rounds and not settled:
                 # The labels follow the freely smoothed surface; the next contour is kept to the grid.

@@ -39,7 +39,8 @@ import numpy as np
 from ....parallel import GRAIN_ELEMENTS, for_chunks
 from .morphology import _root  # the one union-find root search (path halving)
 
-__all__ = ["label_masks", "smooth_partition", "mesh_topology", "region_volumes", "phase_pieces"]
+__all__ = ["label_masks", "smooth_partition", "mesh_topology", "region_volumes", "phase_pieces",
+           "junction_vertices"]
 
 
 @nb.njit(cache=True)
@@ -93,6 +94,26 @@ def _laplace(beg, end, x, start, nbr, w, out):
         out[v, 0] = x[v, 0] + w * (mx - x[v, 0])
         out[v, 1] = x[v, 1] + w * (my - x[v, 1])
         out[v, 2] = x[v, 2] + w * (mz - x[v, 2])
+
+
+@nb.njit(cache=True, nogil=True)
+def _subset_laplace(beg, end, x, start, nbr, w, subset, out):
+    """out[i] = vertex subset[i] after one umbrella step (the other vertices held)."""
+    for i in range(beg, end):  # of subset.shape[0], in chunks (for_chunks)
+        v = subset[i]
+        mx, my, mz = _ring_mean(x, start, nbr, v)
+        out[i, 0] = x[v, 0] + w * (mx - x[v, 0])
+        out[i, 1] = x[v, 1] + w * (my - x[v, 1])
+        out[i, 2] = x[v, 2] + w * (mz - x[v, 2])
+
+
+def junction_vertices(faces, pairs, n_vertices: int) -> np.ndarray:
+    """The vertices touching three labels or more (triple lines, quadruple points), int64 ascending."""
+    masks = label_masks(faces, pairs, n_vertices)
+    count = np.zeros(masks.shape[0], dtype=np.int64)
+    for b in range(int(pairs.max()) + 1 if pairs.size else 0):
+        count += (masks >> b) & 1
+    return np.flatnonzero(count >= 3)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -650,7 +671,8 @@ def mesh_topology(faces, pairs, n_vertices: int):
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
                      volume_rounds: int = 8, max_step: float = np.inf, regions=None, target=None,
-                     constraints=None, surface=None, volume_floor: float = 0.0, topology=None):
+                     constraints=None, surface=None, volume_floor: float = 0.0, topology=None,
+                     junction_steps: int = 0):
     """Smoothed vertex positions of a union mesh, each phase (or each piece) keeping its volume.
 
     Parameters
@@ -693,6 +715,12 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     topology : tuple, optional
         :func:`mesh_topology` of ``faces`` and ``pairs`` (computed when not given; ``partition``
         smooths each contour twice when it is its last).
+    junction_steps : int >= 0
+        Without ``constraints``: after every Laplacian step, this many more of the junction
+        vertices alone (:func:`junction_vertices`; each moves along its own line, as in every
+        step), the sheets held (default 0). A triple line is a one-dimensional chain, which
+        the sheets' steps straighten over a few cells only; its kinks at the particle scale
+        are creases of every sheet meeting there.
 
     Returns
     -------
@@ -703,6 +731,8 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         raise ValueError(f"iterations must be >= 0, got {iterations}")
     if not 0.0 < weight <= 1.0:
         raise ValueError(f"weight must lie in (0, 1], got {weight!r}")
+    if int(junction_steps) < 0:
+        raise ValueError(f"junction_steps must be >= 0, got {junction_steps}")
     x = np.array(vertices, dtype=np.float64, copy=True)
     if iterations == 0 or faces.shape[0] == 0:
         return x
@@ -733,10 +763,18 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         if constraints is None:
             raise ValueError("a surface to fit needs the grid constraints")
         constraints.onto_surface(x, surface, _oriented_normals(surface, faces, sign, incidence, measures, vn))
+    junctions = (junction_vertices(faces, pairs, x.shape[0]) if junction_steps and constraints is None
+                 else np.zeros(0, dtype=np.int64))
+    line = np.empty((junctions.size, 3))
+    line_steps = int(junction_steps) if junctions.size else 0
     for _ in range(iterations):
         if constraints is None:
             for_chunks(_laplace, len(x), x, start, nbr, float(weight), y, grain=GRAIN_ELEMENTS)
             x, y = y, x
+            for _ in range(line_steps):
+                for_chunks(_subset_laplace, line.shape[0], x, start, nbr, float(weight), junctions, line,
+                           grain=GRAIN_ELEMENTS)
+                x[junctions] = line
         else:
             # Only the normal part of the step: the tangential part would slide a vertex along
             # its edge and move the surface with it.
