@@ -113,7 +113,9 @@ SMOOTHING_ITERATIONS_HALF_CELL = 10
 #: step: the triple lines at the container wall and between the blobs of a mixing frame are the
 #: roughest part of the committed cylinder's meshes (60-90% of its bulk normal noise, within h of
 #: a triple line); 4 bring the report's cylinder frames from 22.7 to 22.0 deg (2: 22.0, 8: 22.3,
-#: 16: 22.5: a line straighter than the sheets beside it kinks them), the lattices unchanged.
+#: 16: 22.5: a line straighter than the sheets beside it kinks them); the lattices' normal errors
+#: within 0.01 deg, the wave's RMS distance 0.2871 -> 0.2872 d. On the 256k two-phase block the
+#: labels then settle in 5 rounds instead of 4 (1.21x whole process, under load).
 JUNCTION_STEPS = 4
 #: Grid-kept Laplacian steps after the fit to the freely smoothed mesh, at cell size d/2 (scaled
 #: as the smoothing's): 4 bring the droplet lattice's normal error from 10.9 to 6.7 deg; 12 gain
