@@ -97,14 +97,22 @@ def _laplace(beg, end, x, start, nbr, w, out):
 
 
 @nb.njit(cache=True, nogil=True)
-def _subset_laplace(beg, end, x, start, nbr, w, subset, out):
-    """out[i] = vertex subset[i] after one umbrella step (the other vertices held)."""
-    for i in range(beg, end):  # of subset.shape[0], in chunks (for_chunks)
-        v = subset[i]
-        mx, my, mz = _ring_mean(x, start, nbr, v)
-        out[i, 0] = x[v, 0] + w * (mx - x[v, 0])
-        out[i, 1] = x[v, 1] + w * (my - x[v, 1])
-        out[i, 2] = x[v, 2] + w * (mz - x[v, 2])
+def _subset_steps(x, start, nbr, w, subset, steps, buf):
+    """``steps`` umbrella steps of the vertices ``subset`` alone (the others held), x moved in
+    place; each step reads the old positions (buf: shape (subset.shape[0], 3)). Serial: the
+    junctions are a small share of the vertices, and one call spares a thread dispatch per step."""
+    for _ in range(steps):
+        for i in range(subset.shape[0]):
+            v = subset[i]
+            mx, my, mz = _ring_mean(x, start, nbr, v)
+            buf[i, 0] = x[v, 0] + w * (mx - x[v, 0])
+            buf[i, 1] = x[v, 1] + w * (my - x[v, 1])
+            buf[i, 2] = x[v, 2] + w * (mz - x[v, 2])
+        for i in range(subset.shape[0]):
+            v = subset[i]
+            x[v, 0] = buf[i, 0]
+            x[v, 1] = buf[i, 1]
+            x[v, 2] = buf[i, 2]
 
 
 def junction_vertices(faces, pairs, n_vertices: int) -> np.ndarray:
@@ -771,10 +779,8 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         if constraints is None:
             for_chunks(_laplace, len(x), x, start, nbr, float(weight), y, grain=GRAIN_ELEMENTS)
             x, y = y, x
-            for _ in range(line_steps):
-                for_chunks(_subset_laplace, line.shape[0], x, start, nbr, float(weight), junctions, line,
-                           grain=GRAIN_ELEMENTS)
-                x[junctions] = line
+            if line_steps:
+                _subset_steps(x, start, nbr, float(weight), junctions, line_steps, line)
         else:
             # Only the normal part of the step: the tangential part would slide a vertex along
             # its edge and move the surface with it.
