@@ -66,7 +66,7 @@ def test_every_method_has_its_code_and_the_partition_cell_fraction_is_partitions
 
 def test_specs_keep_class_attribute_access_to_the_defaults():
     # Other modules read the defaults as class attributes (ExtractParams.smoothing_weight, ...).
-    assert (ExtractParams.smoothing_weight, ExtractParams.centre_smoothing, ExtractParams.relabel_rounds) == (0.75, 0.5, 12)
+    assert (ExtractParams.smoothing_weight, ExtractParams.centre_smoothing, ExtractParams.relabel_rounds) == (0.75, 0.5, 24)
     assert ExtractParams.cell_size is None and ExtractParams.narrow_band is True
     assert ExtractParams().as_dict() == {name: spec.default for name, spec in PARAM_SPECS.items()}
 

@@ -145,7 +145,7 @@ class ExtractParams(Params):
         True, unit="", methods=("partition",),
         help="keep every vertex on its grid edge while smoothing: never a self-intersecting mesh")
     relabel_rounds: int = spec(
-        12, unit="1", ge=0, methods=("partition",),
+        24, unit="1", ge=0, methods=("partition",),
         help="most rounds in which samples the freely smoothed surface has passed change label (with "
              "keep_to_grid; they stop once the labels settle)")
     centre_smoothing: float = spec(

@@ -45,7 +45,8 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    sample it has moved past takes the label of the side it is now on
    (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again (only
    the blocks holding a changed sample: :func:`~mpfluids.surface.methods.partition.multilabel.multilabel_contour`), and
-   once the labels have settled (at most ``relabel_rounds`` rounds, ``RELABEL_SETTLED``) every
+   once the labels have settled (at most ``relabel_rounds`` rounds, ``RELABEL_SETTLED``,
+   ``RELABEL_SHRINK``) every
    vertex of the last contour is put where its
    grid edge meets the smoothed mesh's tangent plane, kept strictly between the edge's two
    samples (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`), given a
@@ -133,13 +134,22 @@ VOLUME_ROUNDS_KEPT = 24
 #: smoothing running, while every other piece was within 1e-4 after the second).
 VOLUME_FLOOR = 1e-3
 #: The relabel rounds stop once no more than this fraction of the contour's vertex count of
-#: samples change label for the first time (the changes of that round are still contoured).
+#: samples change label for the first time (the changes of that round are still contoured),
+#: and no more than ``RELABEL_SHRINK`` of the previous round's.
 #: Samples by the surface flip back and forth from round to round and are not counted: on a
-#: settled block of 256k particles the first-time changes fall to 0.1% in four rounds, while
+#: settled block of 256k particles the first-time changes fall to 0.1% in five rounds, while
 #: where phases mix at the particle scale they stay above it for ten rounds or more, and
 #: every round smooths the interfaces further (bulk normal noise of the committed cylinder
 #: frame: 53.9 deg after 3 rounds, 44.7 after 12; the wave's RMS distance unchanged).
 RELABEL_SETTLED = 0.001
+#: ... and the labels count as settled only while the first-time changes at least halve from
+#: round to round: then the rounds left would change no more samples than the last one did
+#: (a geometric series of ratio 1/2 or less), as on a settled block (ratios 0.2-0.5). Where
+#: phases mix, the count falls below 0.1% but no longer shrinks (ratios 0.6 to over 1,
+#: the interfaces still moving), and the rounds go on to ``relabel_rounds``: the report's
+#: cylinder frames at 15 and 50 (bulk normal noise 35.3 and 25.6 deg after 12 and 11
+#: rounds, 34.2 and 24.5 after 24).
+RELABEL_SHRINK = 0.5
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
 BAND_HIGH = 0.7
@@ -415,8 +425,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         the side it is now on (:mod:`~mpfluids.surface.methods.partition.relabel`), so that
         the final, grid-kept contour follows the smooth surface instead of the colour
         field's terraces. The rounds stop once the labels have settled (at most
-        ``RELABEL_SETTLED`` of the vertex count of samples change for the first time).
-        Default ``ExtractParams``' (12).
+        ``RELABEL_SETTLED`` of the vertex count of samples change for the first time, and at
+        most ``RELABEL_SHRINK`` of the previous round's). Default ``ExtractParams``' (24).
     centre_smoothing : float in [0, 1], optional
         lambda of the kernel centres xbar_j = (1 - lambda) x_j + lambda xw_j (Yu & Turk's
         Eq. 24, xw_j the weighted mean of every particle within 2h) [dimensionless]; 0: the
@@ -488,6 +498,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         stats["relabelled"], stats["relabelled_first_time"] = [], []
         ever_changed = np.zeros(0, dtype=np.int64)
         settled = False
+        last_first_time = np.inf  # (the first round has no ratio: its count alone decides)
         contour, changed = None, None
         nearest = nearest_samples(grid, x)
         volume_floor = VOLUME_FLOOR * float(particle_diameter) ** 3
@@ -530,7 +541,9 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 stats["relabelled_first_time"].append(int(first_time.size))
                 timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t
                 # Once the labels have settled, the next contour is the final one.
-                settled = first_time.size <= RELABEL_SETTLED * vertices.shape[0]
+                settled = (first_time.size <= RELABEL_SETTLED * vertices.shape[0]
+                           and first_time.size <= RELABEL_SHRINK * last_first_time)
+                last_first_time = first_time.size
                 if changed.size:
                     phi = relabelled_phi
                     continue
