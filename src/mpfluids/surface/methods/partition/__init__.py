@@ -116,7 +116,8 @@ SMOOTHING_ITERATIONS_HALF_CELL = 10
 #: a triple line); 4 bring the report's cylinder frames from 22.7 to 22.0 deg (2: 22.0, 8: 22.3,
 #: 16: 22.5: a line straighter than the sheets beside it kinks them); the lattices' normal errors
 #: within 0.01 deg, the wave's RMS distance 0.2871 -> 0.2872 d. On the 256k two-phase block the
-#: labels then settle in 5 rounds instead of 4 (1.21x whole process, under load).
+#: labels then settle in 5 rounds instead of 4 (with ``RELABEL_SHRINK``: 1.13x the whole process's
+#: wall time, 1.16x its CPU time, paired medians at load 1-5).
 JUNCTION_STEPS = 4
 #: Grid-kept Laplacian steps after the fit to the freely smoothed mesh, at cell size d/2 (scaled
 #: as the smoothing's): 4 bring the droplet lattice's normal error from 10.9 to 6.7 deg; 12 gain
@@ -145,7 +146,7 @@ RELABEL_SETTLED = 0.001
 #: ... and the labels count as settled only while the first-time changes at least halve from
 #: round to round: then the rounds left would change no more samples than the last one did
 #: (a geometric series of ratio 1/2 or less), as on a settled block (ratios 0.2-0.5). Where
-#: phases mix, the count falls below 0.1% but no longer shrinks (ratios 0.6 to over 1,
+#: phases mix, the count falls below 0.1% but no longer shrinks (ratios 0.55 to 1.6,
 #: the interfaces still moving), and the rounds go on to ``relabel_rounds``: the report's
 #: cylinder frames at 15 and 50 (bulk normal noise 35.3 and 25.6 deg after 12 and 11
 #: rounds, 34.2 and 24.5 after 24).
