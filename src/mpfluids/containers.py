@@ -54,6 +54,18 @@ class Box:
                 p[:, 2] > self.upper[2])
         return inside
 
+    def cross_section_area(self, z) -> np.ndarray:
+        """Horizontal cross-section [m^2] at heights z [m] (array_like, shape (m,)): the floor's area inside, 0 outside."""
+        z = np.asarray(z, dtype=np.float64)
+        a = float(np.prod(self.upper[:2] - self.lower[:2]))
+        return np.where((z >= self.lower[2]) & (z <= self.upper[2]), a, 0.0)
+
+    def volume_below(self, z) -> np.ndarray:
+        """Volume [m^3] of the container below heights z [m] (array_like, shape (m,)); an open top goes on up."""
+        z = np.asarray(z, dtype=np.float64)
+        top = np.inf if not self.closed else self.upper[2]
+        return float(np.prod(self.upper[:2] - self.lower[:2])) * np.clip(np.minimum(z, top) - self.lower[2], 0.0, None)
+
     def sample_wall(self, particle_diameter: float) -> np.ndarray:
         """Akinci boundary particles d/2 outside the walls, spaced about d (Akinci et al. 2012).
 
@@ -112,6 +124,18 @@ class Cylinder:
         if self.closed:
             ok &= p[:, 2] <= self.bottom + self.height + tol
         return ok
+
+    def cross_section_area(self, z) -> np.ndarray:
+        """Horizontal cross-section [m^2] at heights z [m] (array_like, shape (m,)): pi R^2 inside, 0 outside."""
+        z = np.asarray(z, dtype=np.float64)
+        top = self.bottom + self.height if self.closed else np.inf
+        return np.where((z >= self.bottom) & (z <= top), math.pi * self.radius**2, 0.0)
+
+    def volume_below(self, z) -> np.ndarray:
+        """Volume [m^3] of the container below heights z [m] (array_like, shape (m,)); an open top goes on up."""
+        z = np.asarray(z, dtype=np.float64)
+        top = self.bottom + self.height if self.closed else np.inf
+        return math.pi * self.radius**2 * np.clip(np.minimum(z, top) - self.bottom, 0.0, None)
 
     def sample_wall(self, particle_diameter: float) -> np.ndarray:
         """Boundary particles (nb, 3) [m] d/2 outside the wall; as :meth:`Box.sample_wall`."""
@@ -173,6 +197,30 @@ class Goblet:
         rim = self.profile[-1, 1]
         below_rim = (z >= self.profile[0, 1] - tol) & (r <= self.radius_at(np.minimum(z, rim)) + tol)
         return np.where(z > rim, True, below_rim)
+
+    def cross_section_area(self, z) -> np.ndarray:
+        """Horizontal cross-section pi r(z)^2 [m^2] at heights z [m] (array_like, shape (m,)); 0 below the
+        bottom, and above the rim the rim's (the drink may stand no higher, but a level is still defined)."""
+        z = np.asarray(z, dtype=np.float64)
+        return math.pi * self.radius_at(z) ** 2
+
+    def volume_below(self, z) -> np.ndarray:
+        """Volume [m^3] inside the wall below heights z [m] (array_like, shape (m,)); above the rim the
+        rim's cylinder goes on up. Exact: r is linear in z on each profile segment, so a segment from
+        (r0, z0) to (r1, z1) holds pi (z1 - z0) (r0^2 + r0 r1 + r1^2) / 3."""
+        z = np.asarray(z, dtype=np.float64)
+        rp, zp = self.profile[:, 0], self.profile[:, 1]
+        zc = np.clip(z, zp[0], zp[-1])
+        k = np.clip(np.searchsorted(zp, zc, side="right") - 1, 0, len(zp) - 2)  # segment holding zc
+        seg = math.pi * np.diff(zp) * (rp[:-1] ** 2 + rp[:-1] * rp[1:] + rp[1:] ** 2) / 3.0
+        full = np.concatenate([[0.0], np.cumsum(seg)])  # volume below each profile point
+        dz = np.diff(zp)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r_end = np.where(dz[k] > 0, rp[k] + (rp[k + 1] - rp[k]) * (zc - zp[k]) / np.where(dz[k] > 0, dz[k], 1.0),
+                             rp[k + 1])
+        part = math.pi * (zc - zp[k]) * (rp[k] ** 2 + rp[k] * r_end + r_end**2) / 3.0
+        above = math.pi * rp[-1] ** 2 * np.clip(z - zp[-1], 0.0, None)
+        return np.where(z <= zp[0], 0.0, full[k] + part + above)
 
     def sample_wall(self, particle_diameter: float) -> np.ndarray:
         """Boundary particles (nb, 3) [m] d/2 outside the wall; as :meth:`Box.sample_wall`."""

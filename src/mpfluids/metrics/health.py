@@ -42,13 +42,18 @@ from ..parallel import GRAIN_PARTICLES, for_chunks
 
 __all__ = ["SPRAY_NEIGHBOURS", "density_error", "particles_lost", "drop_lost_particles", "kinetic_energy",
            "wrong_order_fraction", "phase_mean_heights", "neighbour_counts", "spray_fraction", "frame_health",
-           "LAYERED_WRONG_ORDER", "settle_time", "first_impact_time", "inflow_end_time"]
+           "LAYERED_WRONG_ORDER", "settle_time", "first_impact_time", "inflow_end_time", "ABOVE_SURFACE_D",
+           "fill_level", "flat_interfaces"]
 
 #: A particle with fewer fluid neighbours than this within h is spray (see the module docstring).
 SPRAY_NEIGHBOURS = 10
 
 #: Wrong-order fraction below which the phases count as layered by density.
 LAYERED_WRONG_ORDER = 0.10
+
+#: A particle higher than this many particle diameters above the fill level (:func:`fill_level`)
+#: is counted in ``above_surface`` (issue 24: a calm drink has none; its top layer lies within d/2).
+ABOVE_SURFACE_D = 2.0
 
 
 def density_error(density, phase, rest_density) -> dict:
@@ -209,6 +214,78 @@ def phase_mean_heights(z, phase, n_phases: int) -> np.ndarray:
     return np.array([z[phase == k].mean() if np.any(phase == k) else np.nan for k in range(n_phases)])
 
 
+def fill_level(volume, container, *, tol: float = 1e-9) -> float:
+    """Height [m] up to which ``volume`` fills the container: the free surface of that fluid at rest.
+
+    Parameters
+    ----------
+    volume : float
+        Fluid volume [m^3], >= 0 (n d^3 for n particles of diameter d).
+    container : object with ``bounds()`` and ``volume_below(z)`` (monotone in z)
+    tol : float, optional, keyword-only
+        Bisection tolerance [m].
+
+    Returns
+    -------
+    float
+        [m]; the container's floor for no volume, nan if it cannot hold the volume (a closed
+        container filled beyond its lid).
+    """
+    lo, hi = (float(np.asarray(c)[2]) for c in container.bounds())
+    if not volume > 0:
+        return lo
+    if float(container.volume_below(np.array([hi]))[0]) < volume:
+        # an open top goes on up (volume_below keeps growing); a closed one is full
+        span = float(container.volume_below(np.array([hi + 1.0]))[0]) - float(container.volume_below(np.array([hi]))[0])
+        if not span > 0:
+            return float("nan")
+        while float(container.volume_below(np.array([hi]))[0]) < volume:
+            hi += max(hi - lo, 1.0)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if float(container.volume_below(np.array([mid]))[0]) < volume:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def flat_interfaces(z, phase, rest_density) -> list:
+    """The interfaces of the layered state: each pair of phases adjacent in density, and its height.
+
+    Phases with particles are ordered by rest density, heaviest first; consecutive ones meet
+    in the layering. The height of the interface between phase a and the next lighter b is
+    where the fluid's particles, sorted by height, have passed all of a's and the heavier
+    phases' (the mid-point of the two particles there): the level a flat interface would have
+    with the same particles below it (for equal particle volumes, the same volume below).
+
+    Parameters
+    ----------
+    z : array_like, shape (n,)
+        Heights [m].
+    phase : array_like of int, shape (n,)
+    rest_density : array_like, shape (n_phases,) [kg/m^3]
+
+    Returns
+    -------
+    list of (a, b, height)
+        a heavier than b (phase indices), height [m]; bottom to top.
+    """
+    z = np.sort(np.asarray(z, dtype=np.float64))
+    phase = np.asarray(phase)
+    rest = np.atleast_1d(np.asarray(rest_density, dtype=np.float64))
+    if z.shape != phase.shape:
+        raise ValueError(f"z and phase must have the same shape, got {z.shape} and {phase.shape}")
+    counts = np.bincount(phase.astype(np.int64), minlength=rest.shape[0])[:rest.shape[0]]
+    present = [k for k in np.argsort(-rest, kind="stable") if counts[k] > 0]
+    out = []
+    below = 0
+    for a, b in zip(present[:-1], present[1:]):
+        below += int(counts[a])
+        out.append((int(a), int(b), 0.5 * (z[below - 1] + z[below])))
+    return out
+
+
 @nb.njit(cache=True, nogil=True)
 def _neighbour_counts(beg, end, xs, cell_start, origin, inv_cell, dims, h, out):
     h2 = h * h
@@ -293,8 +370,8 @@ def frame_health(frame, container, mass) -> list:
     frame : mpfluids.io.frame.ParticleFrame
         Positions (n, 3) [m], phase (n,), velocities (n, 3) [m/s] and density (n,)
         [kg/m^3] (either may be None), rest_density (n_phases,) [kg/m^3].
-    container : object with ``contains(points, tol=)``
-        The scene's container.
+    container : object with ``contains(points, tol=)``, ``bounds()`` and ``volume_below(z)``
+        The scene's container (:mod:`mpfluids.containers`).
     mass : array_like, shape (n_phases,)
         Particle mass of each phase [kg].
 
@@ -307,8 +384,10 @@ def frame_health(frame, container, mass) -> list:
         frame: ``ParticleFrame.steps``, ``max_density_error``; nan where the file has none),
         particles_lost, kinetic_energy [J],
         specific_kinetic_energy (kinetic energy / fluid mass) [J/kg],
-        wrong_order_fraction [1], spray_fraction [1] (all phases), mean_height [m] and
-        phase_spray_fraction [1] (the phase's particles that are spray); the per-frame
+        wrong_order_fraction [1], spray_fraction [1] (all phases), mean_height [m],
+        phase_spray_fraction [1] (the phase's particles that are spray), fill_level [m] (where
+        the particles' lattice volume n d^3 fills the container, :func:`fill_level`) and
+        above_surface (particles more than :data:`ABOVE_SURFACE_D` d above it); the per-frame
         values repeat on each phase row.
     """
     n_ph = frame.n_phases
@@ -325,6 +404,9 @@ def frame_health(frame, container, mass) -> list:
         heights = phase_mean_heights(frame.positions[:, 2], frame.phase, n_ph)
         is_spray = neighbour_counts(frame.positions, support_radius=frame.support_radius) < SPRAY_NEIGHBOURS
         spray = float(is_spray.mean())
+    d = frame.particle_diameter
+    level = fill_level(frame.positions.shape[0] * d**3, container)
+    above = int(np.count_nonzero(frame.positions[:, 2] > level + ABOVE_SURFACE_D * d)) if np.isfinite(level) else 0
     fluid_mass = float(np.sum(np.atleast_1d(np.asarray(mass, dtype=np.float64))[frame.phase]))
     ske = ke / fluid_mass if fluid_mass > 0 else np.nan
     phase_spray = [float(is_spray[frame.phase == p].mean()) if np.any(frame.phase == p) else np.nan
@@ -336,7 +418,8 @@ def frame_health(frame, container, mass) -> list:
                  step_density_error_max=np.nan if frame.max_density_error is None else frame.max_density_error,
                  particles_lost=lost, kinetic_energy=ke, specific_kinetic_energy=ske,
                  wrong_order_fraction=wo,
-                 spray_fraction=spray, mean_height=heights[p], phase_spray_fraction=phase_spray[p])
+                 spray_fraction=spray, mean_height=heights[p], phase_spray_fraction=phase_spray[p],
+                 fill_level=level, above_surface=above)
             for p in range(n_ph)]
 
 

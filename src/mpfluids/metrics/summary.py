@@ -13,7 +13,7 @@ import pandas as pd
 import xarray as xr
 
 from .density_contrast import contrast_summary
-from .health import LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS, first_impact_time, inflow_end_time, settle_time
+from .health import ABOVE_SURFACE_D, LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS, first_impact_time, inflow_end_time, settle_time
 
 __all__ = ["SUMMARY_QUANTITIES", "SWEEP_SCENES", "tidy_tables", "summarise", "sweep_summary", "metrics_dataset"]
 
@@ -85,6 +85,11 @@ SUMMARY_QUANTITIES = {
     "steps_final": "time steps taken to the last frame (the simulator's record; n/a for a file without it)",
     "kinetic_energy_final": "kinetic energy in the last frame [J]",
     "kinetic_energy_max": "largest kinetic energy of any frame [J]",
+    "kinetic_energy_ratio_final": "kinetic energy in the last frame / its largest over the frames [1]",
+    "above_surface_final": f"particles more than {ABOVE_SURFACE_D:g} d above the fill level (the flat free surface of "
+                           "the particles' volume) in the last frame (n/a for a health table without it)",
+    "interface_area_ratio_final": "largest liquid-liquid interface area / flat interface across the container, over "
+                                  "the pairs adjacent in density, in the last extracted frame (n/a: none) [1]",
     "sweep_min_defect_d": "iso sweep: smallest gap + overlap over the swept iso values [d]",
     "sweep_best_iso": "iso sweep: the iso value giving that smallest gap + overlap [1]",
     "sweep_best_gap_d": "iso sweep: gap at that iso [d]",
@@ -105,7 +110,7 @@ def _largest_from(t, values, t0):
     return float(t[k]), float(values[k])
 
 
-def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
+def summarise(surfaces, phases, health, contrast, interface=None) -> pd.DataFrame:
     """The summary quantities (:data:`SUMMARY_QUANTITIES`) per scene and method.
 
     Parameters
@@ -115,6 +120,10 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
         ``frame`` column beside those of :func:`mpfluids.metrics.health.frame_health`).
     contrast : pandas.DataFrame
         :func:`mpfluids.metrics.density_contrast.density_profile`.
+    interface : pandas.DataFrame, optional
+        The ``interface`` tidy table; with its ``interface_area_ratio`` column
+        (:func:`mpfluids.pipeline.measure.measure_frame_files`) it gives
+        ``interface_area_ratio_final``.
 
     Returns
     -------
@@ -170,6 +179,16 @@ def summarise(surfaces, phases, health, contrast) -> pd.DataFrame:
         rows.append((scene, "", "steps_final", float(per_frame.loc[last, "steps"])))
         rows.append((scene, "", "kinetic_energy_final", float(per_frame.loc[last, "kinetic_energy"])))
         rows.append((scene, "", "kinetic_energy_max", float(per_frame["kinetic_energy"].max())))
+        ke_max = float(per_frame["kinetic_energy"].max())
+        rows.append((scene, "", "kinetic_energy_ratio_final",
+                     float(per_frame.loc[last, "kinetic_energy"]) / ke_max if ke_max > 0 else float("nan")))
+        rows.append((scene, "", "above_surface_final",
+                     float(per_frame.loc[last, "above_surface"]) if "above_surface" in per_frame else float("nan")))
+    if interface is not None and "interface_area_ratio" in interface:
+        for scene, g in interface.groupby("scene", sort=True):
+            last = g[g.frame == g.frame.max()]["interface_area_ratio"].dropna()
+            # every method's rows carry the same reference area (the symmetric surfaces on one grid)
+            rows.append((scene, "", "interface_area_ratio_final", float(last.max()) if len(last) else float("nan")))
     cs = contrast_summary(contrast)
     rows.append(("density_contrast", "", "modified_max_error", cs["modified_max_error"]))
     rows.append(("density_contrast", "", "standard_max_error", cs["standard_max_error"]))

@@ -29,10 +29,10 @@ from ..io.fields import load_fields
 from ..io.h5part import frame_count, read_container, read_frame
 from ..io.mesh import read_ply
 from ..kernels import lattice_number_density
-from ..metrics.defects import section_labels
+from ..metrics.defects import pair_label, section_labels
 from ..metrics.density_contrast import density_profile
 from ..metrics.extraction import measure_extraction
-from ..metrics.health import frame_health, drop_lost_particles
+from ..metrics.health import frame_health, drop_lost_particles, flat_interfaces
 from ..metrics.iso_sweep import SWEEP_METHODS, best_iso, flat_lattice, iso_sweep, sweep_isos
 from ..metrics.params import MeasureParams
 from ..metrics.summary import metrics_dataset, summarise, sweep_summary, tidy_tables
@@ -126,6 +126,22 @@ def _clean(obj):
     return obj
 
 
+def _add_flat_areas(pairs, frame, container):
+    """Beside each pair's interface area, that of a flat interface across the container where the
+    layered state puts it (``flat_area`` [m^2], ``interface_height`` [m]; nan for a pair that is not
+    adjacent in density, or without a container) and their ratio (issue 24: an emulsion has many
+    times the flat area)."""
+    flat = {}
+    if container is not None and frame.positions.shape[0]:
+        for a, b, z in flat_interfaces(frame.positions[:, 2], frame.phase, frame.rest_density):
+            flat[pair_label(a, b)] = (z, float(container.cross_section_area(np.array([z]))[0]))
+    for r in pairs:
+        z, area = flat.get(r["pair"], (np.nan, np.nan))
+        r["interface_height"] = z
+        r["flat_area"] = area
+        r["interface_area_ratio"] = r["interface_area"] / area if area > 0 else np.nan
+
+
 def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: str, method: str, frame: int,
                         params: MeasureParams = MeasureParams()) -> dict:
     """Measure one extraction directory (``phase_<k>.ply`` + ``fields.npz``) against its frame.
@@ -158,6 +174,7 @@ def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: st
     meshes = read_phase_meshes(extract_dir, fr.n_phases)
     m = measure_extraction(fr, inside, grid, meshes, method=method, mass=mass, params=params)
     m["surface"]["particles_dropped"] = n_lost
+    _add_flat_areas(m["pairs"], fr, container)
     lo, hi = container.bounds() if container is not None else (fr.positions.min(axis=0), fr.positions.max(axis=0))
     y_mid = 0.5 * (float(np.asarray(lo)[1]) + float(np.asarray(hi)[1]))
     labels, extent = section_labels(inside, m["fluid"], grid, axis=1, position=y_mid, region=m["region"])
@@ -317,7 +334,8 @@ def combine(frame_jsons, health_csvs, contrast_csv, out_dir, *, sweep_csv=None) 
     out_dir.mkdir(parents=True, exist_ok=True)
     tables = tidy_tables(json.loads(Path(p).read_text()) for p in frame_jsons)
     tables["health"] = pd.concat([pd.read_csv(p) for p in health_csvs], ignore_index=True)
-    tables["summary"] = summarise(tables["surfaces"], tables["phases"], tables["health"], pd.read_csv(contrast_csv))
+    tables["summary"] = summarise(tables["surfaces"], tables["phases"], tables["health"], pd.read_csv(contrast_csv),
+                                   tables["interface"])
     if sweep_csv is not None:
         tables["summary"] = pd.concat([tables["summary"], sweep_summary(pd.read_csv(sweep_csv))], ignore_index=True)
     for name, df in tables.items():

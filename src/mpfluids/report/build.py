@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..metrics.health import LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS
+from ..metrics.health import ABOVE_SURFACE_D, LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS
 from ..metrics.params import MeasureParams
 from ..metrics.iso_sweep import ISO_RULE
 from ..metrics.summary import SUMMARY_QUANTITIES, SWEEP_SCENES
@@ -36,6 +36,13 @@ THRESHOLDS = dict(
     density_smeared=0.10,  # standard density off by more than 10 %: smeared
     layered=LAYERED_WRONG_ORDER,  # heavier-above-lighter pair fraction below this in the last frame: layered
     spray=0.05,            # target (paper profile): spray fraction below 5 % from the first impact on
+    # At rest in layers (issue 24), every scene's last frame: kinetic energy at most 1 % of its largest,
+    # wrong-order fraction at most 0.05, every interface of the layering at most 1.5x a flat one across the
+    # container (an emulsion has many times that), no particle more than ABOVE_SURFACE_D d above the fill level.
+    rest_kinetic=0.01,
+    rest_wrong_order=0.05,
+    rest_interface=1.5,
+    rest_above_surface=0,
 )
 
 CONFIRMED, PARTLY, NOT = "confirmed", "partly", "not confirmed"
@@ -351,6 +358,29 @@ def render_line(record: dict) -> str:
             "with Blender's start and the USD files.")
 
 
+def _at_rest(S, scenes) -> str:
+    """The table of issue 24's rest targets: each scene's last frame against ``THRESHOLDS["rest_*"]``."""
+    T = THRESHOLDS
+    out = [f"At rest in layers (the last frame): kinetic energy at most {fmt(100 * T['rest_kinetic'])} % of its "
+           f"largest, wrong-order fraction at most {fmt(T['rest_wrong_order'])}, every interface between phases "
+           f"adjacent in density at most {fmt(T['rest_interface'])}x the area of a flat interface across the "
+           f"container at its height (the interface area of section *Definitions*, in the last extracted frame; "
+           f"an emulsion has many times that), and no particle more than {fmt(ABOVE_SURFACE_D)} d above the fill "
+           f"level (where the particles' volume n d^3 would stand at rest).\n"]
+    rows = []
+    for s in scenes:
+        q = {k: S.get((s, "", k), float("nan")) for k in ("kinetic_energy_ratio_final", "wrong_order_final",
+                                                         "interface_area_ratio_final", "above_surface_final")}
+        limits = (T["rest_kinetic"], T["rest_wrong_order"], T["rest_interface"], T["rest_above_surface"])
+        fails = [v > lim for v, lim in zip(q.values(), limits) if np.isfinite(v)]  # n/a (old tables) is no fail
+        verdict = "not met" if any(fails) else ("met" if len(fails) == len(limits) else "n/a")
+        rows.append((s, fmt(S.get((s, "", "end_time"))), *(fmt(v) for v in q.values()), verdict))
+    out.append(_table(["Scene", "end [s]", "kinetic energy last / max", "wrong-order (last)",
+                       "interface area / flat (worst pair)", f"particles above the surface + {fmt(ABOVE_SURFACE_D)} d",
+                       "at rest"], rows))
+    return "\n".join(out) + "\n"
+
+
 def report_markdown(summary, interface, health, *, figures: dict, config: dict, scenes: dict, runtimes,
                     measure: MeasureParams, machine: dict, packages: dict, generated: str,
                     run_span: dict | None = None, renders: dict | None = None) -> tuple[str, list]:
@@ -555,6 +585,7 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
                       "particles lost (max)", "wrong-order pairs (first)", "wrong-order pairs (last)",
                       "kinetic energy max [J]", "kinetic energy last [J]"], rows))
     md.append("")
+    md.append(_at_rest(S, scenes))
     md.append(_health_over_time(S, health, scenes, config))
 
     md.append("## Figures\n")
