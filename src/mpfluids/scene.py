@@ -66,6 +66,7 @@ class EmitterSpec:
     stop: float  # s (inf when unset)
     rate: float  # particles/s cap (inf when unset)
     max_particles: int  # total cap (large when unset)
+    taper: int = 0  # the last this many particles leave through a narrowing disc (0: none)
 
 
 @dataclass(frozen=True)
@@ -370,8 +371,11 @@ def _build(data: dict, source: str, source_text: str) -> Scene:
             phase=phase_index(e["phase"], f"{key}.phase"), center=np.asarray(e["center"], float),
             normal=n / np.linalg.norm(n), radius=float(e["radius"]), speed=float(e["speed"]),
             start=float(e["start"]), stop=stop, rate=float(e.get("rate", math.inf)) * scale,
-            max_particles=max(int(round(max_p * scale)), 1) if max_p is not None else 2**62))
+            max_particles=max(int(round(max_p * scale)), 1) if max_p is not None else 2**62,
+            taper=int(round(int(e.get("taper", 0)) * scale))))
         _require(math.isfinite(stop) or max_p is not None, source, key, "needs a stop time or max_particles")
+        _require(int(e.get("taper", 0)) == 0 or (max_p is not None and int(e["taper"]) <= max_p), source,
+                 f"{key}.taper", "needs max_particles and must not exceed it")
 
     _require(bool(fluid) or bool(emitters), source, "fluid", "the scene has no fluid blocks and no emitters")
     phys, time = data["physics"], data["time"]

@@ -4,6 +4,13 @@ A layer (the disc's lattice sites at spacing d) is emitted every d / speed secon
 stream leaves the disc at the lattice spacing; ``rate`` (particles per second) can only
 slow that down. Emission stops at ``stop`` or after ``max_particles``; the last layer is
 cut to the remaining count (lowest site indices first), so totals are exact.
+
+A ramped end (``taper`` = T > 0 particles): while fewer than T particles remain (N), a layer
+takes only the ceil(n_sites sqrt(N / T)) sites nearest the disc's centre (at least one): the
+jet narrows about its axis at the same speed and spacing, and since dN/dt is then
+proportional to sqrt(N), the flow falls linearly in time to nothing, over 2 T / Q0 seconds
+(Q0 the full flow). An abrupt end leaves the crater the jet dug to collapse at once and
+throw a column up (issue 24: the cocktail).
 """
 
 from __future__ import annotations
@@ -63,6 +70,7 @@ class Emitter:
     interval: float
     emitted: int = 0
     next_time: float = 0.0
+    by_distance: np.ndarray | None = None  # site indices nearest the centre first (the taper's order)
 
     @classmethod
     def from_spec(cls, spec: EmitterSpec, *, particle_diameter: float) -> "Emitter":
@@ -82,7 +90,10 @@ class Emitter:
         d = float(particle_diameter)
         sites = disc_sites(spec.center, spec.normal, spec.radius, particle_diameter=d)
         interval = max(d / spec.speed, len(sites) / spec.rate)
-        return cls(spec=spec, sites=sites, velocity=spec.speed * spec.normal, interval=interval, next_time=spec.start)
+        # stable: equally distant sites keep their index order (the disc's lattice is symmetric)
+        by_distance = np.argsort(np.linalg.norm(sites - np.asarray(spec.center, float), axis=1), kind="stable")
+        return cls(spec=spec, sites=sites, velocity=spec.speed * spec.normal, interval=interval, next_time=spec.start,
+                   by_distance=by_distance)
 
     def capacity(self, end_time: float) -> int:
         """Largest number of particles this source can emit up to ``end_time`` [s] (sizes the state arrays)."""
@@ -94,7 +105,16 @@ class Emitter:
         """Number of particles to emit at time t [s] (0 if no layer is due)."""
         if t + 1e-12 < self.next_time or t >= self.spec.stop or self.emitted >= self.spec.max_particles:
             return 0
-        return int(min(len(self.sites), self.spec.max_particles - self.emitted))
+        remaining = self.spec.max_particles - self.emitted
+        if remaining < self.spec.taper:
+            return int(min(max(math.ceil(len(self.sites) * math.sqrt(remaining / self.spec.taper)), 1), remaining))
+        return int(min(len(self.sites), remaining))
+
+    def layer_sites(self, k: int) -> np.ndarray:
+        """The k sites (k, 3) [m] of the layer due: the first k, or within a taper the k nearest the centre."""
+        if self.spec.max_particles - self.emitted < self.spec.taper:
+            return self.sites[np.sort(self.by_distance[:k])]
+        return self.sites[:k]
 
     def emit_into(self, t: float, x: np.ndarray, v: np.ndarray, phase: np.ndarray, ids: np.ndarray,
                   start: int, next_id: int) -> int:
@@ -120,7 +140,7 @@ class Emitter:
         k = self.due(t)
         if k == 0:
             return 0
-        x[start:start + k] = self.sites[:k]
+        x[start:start + k] = self.layer_sites(k)
         v[start:start + k] = self.velocity
         phase[start:start + k] = self.spec.phase
         ids[start:start + k] = np.arange(next_id, next_id + k)
