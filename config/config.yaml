@@ -17,8 +17,8 @@ scenes:
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 0.3           # 3,672 red + 4,131 blue + 4,131 yellow particles, d = 0.149 m
-    end: 5.0
-    extract_times: [0.0, 0.5, 1.5, 5.0]   # stacked in reverse, collapsing, mixing, layered
+    end: 8.0             # at rest in layers (issue 24; the scene file says why and what it costs)
+    extract_times: [0.0, 0.5, 1.5, 8.0]   # stacked in reverse, collapsing, mixing, at rest in layers
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 0.26          # 7,801 yellow + 28,548 red particles, d = 0.157 m

@@ -13,6 +13,28 @@
 #   0.5 m^2/s for all phases 3.0 % (2.9 %). The phases lie in layers (wrong-order fraction
 #   < 0.1) from t = 4.5 s on (4.0 s at 0.2 m^2/s). At h = 0.2 m and c = 50 m/s this is
 #   Monaghan's alpha = 10 nu / (h c) = 0.5.
+# - speed_of_sound 50 m/s (since the first version; issue 24 part 2 asks why): WCSPH's
+#   stiffness, the compression going as (u_max / c)^2. The collapsing 3.9 m column runs up the
+#   far wall, its fastest particle at 16.6 m/s (0.7 s, default profile), Mach 0.33: that run
+#   compresses by at most 0.115 (rho/rho0 - 1 over the frames), 0.092 at the 99th percentile.
+#   40 m/s, as the other two scenes, would take 1.2x fewer steps and compress about 1.5x more
+#   (to some 0.18, the dam break's figure at its 14 m/s); 60 m/s 1.2x more steps for 0.7x.
+#   With pressure_solver: dfsph c sets no pressure (only limits.max_speed = 3 c and the step of
+#   a fluid at rest with no force), but dfsph is not used here (below).
+#
+# Issue 24 (the default profile, scale 0.3, ends where the phases are at rest in layers):
+# measured by continuing the default profile's committed run (WCSPH, this scene) from its
+# t = 5 s frame. At 5 s the kinetic energy is 0.32 % of its largest (202 kJ) and the
+# interfaces 1.36x (blue-red) and 1.43x (red-yellow) the area of a flat one across the
+# cylinder (28.3 m^2), but the wrong-order fraction is 0.079 (target 0.05): blobs of the
+# lighter phases still rise along the wall. It falls about 0.013 a second: 0.070 at 5.9 s and
+# 0.064 at 6.2 s (interfaces 1.32x and 1.35x, kinetic energy 0.16 %, no particle above the
+# surface), so 0.05 near 7.3 s if it keeps that pace; config/config.yaml ends at 8 s. Cost: at
+# rest the WCSPH step is c-limited, 850 steps a simulated second, so 8 s takes some 2,550 steps
+# more than the 4,677 to 5 s.
+# - pressure_solver stays wcsph: dfsph (issue 25) at scale 0.3 went unstable at t = 1.48 s
+#   (a yellow particle, 100 kg/m^3, pressed onto the floor under the 9x heavier blue reached
+#   1,049 m/s: the shared pressure accelerates the lightest phase most).
 name: cylinder_3phase
 particle_diameter: 0.1
 support_radius: 0.2

@@ -22,6 +22,20 @@
 #   the collapse reaches 2 sqrt(g 5 m) = 14 m/s; max rho/rho0 - 1 0.2 (one particle; 0.16
 #   at 60 m/s), spray 4.8 % (3.6 % at 60 m/s) with both columns 5 m tall.
 # - interfacial_tension 0.5 kept: 0 gives the same spray (24 % and 24 %, raised layout).
+#
+# Issue 24 (end at rest in layers; default profile, scale 0.26) is NOT met by this scene yet:
+# the collapse leaves a standing wave along the 12 m box (period about 2 L / sqrt(g H) = 4 s
+# at the 3.4 m depth) that free-slip walls and nu = 0.2 m^2/s hardly damp (viscous decay of
+# that mode about 4 nu k^2 = 0.05 /s). WCSPH (the committed default run): kinetic energy 17.5 %
+# of its largest at 4.5 s, wrong-order 0.062. pressure_solver: dfsph from t = 0 (issue 25; the
+# same scene otherwise), to 7.9 s: 1,997 steps to 4.5 s (WCSPH 3,647), largest density error
+# of any step 1.8 % to 4.5 s, 2.0 % to 7.9 s (WCSPH 17.8 % in the frames); wrong-order 0.056
+# at 4.5 s, 0.036 at 5 s, 0.007-0.018 from 6 s on; interface 1.18x (4.5 s), 1.12x (6 s), 1.05x
+# (7.9 s) a flat one across the box (72 m^2): layered, but sloshing: kinetic energy 17.6 % (4.5 s), 6.7 % (5 s),
+# 22.7 % (6 s), 8.5 % (7.2 s), 4.5 % (7.9 s) of its largest, the wave running up the end walls
+# (speeds to 22 m/s at 6.5 s). 3,797 steps to 7.9 s, 1,228 CPU seconds at load 6-8. Not tried
+# for want of time: damping the wave with no-slip walls (physics.wall_friction: no_slip; a
+# bottom boundary layer sqrt(2 nu / omega) = 0.5 m deep at nu = 0.2) and nu = 0.5 m^2/s.
 name: dam_break_2phase
 particle_diameter: 0.1
 support_radius: 0.2
