@@ -20,6 +20,21 @@
 # fraction stays < 0.1 from 8.7 s on (0.014 at 12 s); spray after the pour < 0.3 % (the
 # falling jet itself counts as spray: stretched by its fall, its layers lie farther apart
 # than h). At scale 0.25 to t = 9 s: 0 lost, wrong-order 0.10 at 9 s.
+#
+# Issue 24 (the drink ends calm, at rest in layers), default profile (scale 0.26):
+# - The red pour ends on a ramp, taper 18000 (emitters[].taper; README "Scene files"): its last
+#   18,000 particles (4,680 at scale 0.26) leave through a disc narrowing about its centre, the
+#   flow falling linearly to nothing over 2 x 18,000 / 18,900 per s = 1.9 s, so the pour ends at
+#   9.0 s instead of 8.1 s (full flow to 7.1 s). With the abrupt end the crater the red jet dug
+#   through the yellow closed at once and threw a column up: the committed default run had 422
+#   particles more than 2 d above the fill level at 10 s, up to 28 d (4.4 m), speeds to 11.9
+#   m/s at 9 s, the interface 1.73x a flat one across the goblet (45.9 m^2 at z = 4.35 m) and
+#   kinetic energy 4.7 % of its largest (361 kJ). With the taper (continued from that run's
+#   t = 7.0 s frame, before the ramp begins, with this scene; WCSPH): no column (speeds at most
+#   7.3 m/s from 7 s on), at most 110 particles above the surface + 2 d (3.6 d high: the slosh
+#   at 10 s), none from 10.8 s on; at 12 s kinetic energy 7.0 kJ (1.9 % of the largest),
+#   wrong-order 0.033, the interface 1.32x flat, none above. 712 steps a simulated second after
+#   the pour (3,562 from 7 s to 12 s).
 name: cocktail
 particle_diameter: 0.1
 support_radius: 0.2
@@ -34,6 +49,7 @@ phases:
 fluid: []
 emitters:
   - {phase: yellow, center: [0, 0, 6.0], normal: [0, 0, -1], radius: 1.6, speed: 2.5, start: 0.0, max_particles: 30005}
-  - {phase: red, center: [0.8, 0, 6.0], normal: [0, 0, -1], radius: 1.6, speed: 2.5, start: 2.0, max_particles: 109802}
+  - {phase: red, center: [0.8, 0, 6.0], normal: [0, 0, -1], radius: 1.6, speed: 2.5, start: 2.0, max_particles: 109802,
+     taper: 18000}
 physics: {gravity: [0, 0, -9.81], speed_of_sound: 40, interfacial_tension: 0.5, cfl: 0.4}
 time: {end: 12.0, frame_interval: 0.1}
