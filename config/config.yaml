@@ -5,7 +5,7 @@
 # fraction below 0.1 from then on): about 3.8 s (dam break), 4.3 s (cylinder) and 9.2 s
 # (cocktail; its pour ends at 8.1 s), as at scale 1, so both profiles ended at 4.5, 5 and 10 s.
 # Issue 24 asks for ends at rest in layers (the report's table "At rest in layers"): the
-# cylinder now ends at 8 s here and the cocktail, whose pour ends on a ramp, at 12 s; the dam
+# cylinder now ends at 8 s here and the cocktail, whose pour ends on a ramp, at 14 s; the dam
 # break does not come to rest within this profile's budget yet (its scene file says what it
 # costs). The paper profile keeps its ends until it is re-run.
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
@@ -25,8 +25,8 @@ scenes:
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 0.26          # 7,801 yellow + 28,548 red particles, d = 0.157 m
-    end: 12.0            # calm (issue 24: the red pour now ends on a ramp at 9.0 s; the scene file says why)
-    extract_times: [2.0, 5.0, 8.0, 12.0]  # yellow poured, red pouring, pour tapering, calm in layers
+    end: 14.0            # calm (issue 24: the red pour now ends on a ramp at 9.0 s; the scene file says why)
+    extract_times: [2.0, 5.0, 8.0, 14.0]  # yellow poured, red pouring, pour tapering, calm in layers
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}       # gap counted deeper than 1 h below the free surface
 # Every method on the same grid, cells of 0.075 m, about d/2 (partition's default; the others

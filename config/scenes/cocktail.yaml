@@ -32,9 +32,12 @@
 #   kinetic energy 4.7 % of its largest (361 kJ). With the taper (continued from that run's
 #   t = 7.0 s frame, before the ramp begins, with this scene; WCSPH): no column (speeds at most
 #   7.3 m/s from 7 s on), at most 110 particles above the surface + 2 d (3.6 d high: the slosh
-#   at 10 s), none from 10.8 s on; at 12 s kinetic energy 7.0 kJ (1.9 % of the largest),
-#   wrong-order 0.033, the interface 1.32x flat, none above. 712 steps a simulated second after
-#   the pour (3,562 from 7 s to 12 s).
+#   at 10 s), none from 10.8 s on. Kinetic energy 7.0 kJ at 12 s (1.9 % of the largest), 3.8
+#   kJ (1.05 %) at 13.2 s, 3.3 kJ (0.92 %) at 13.4 s, 3.0 kJ (0.83 %) at 14 s; wrong-order
+#   0.033 at 12 s, 0.018 at 13.4 s, 0.013 at 14 s; the interface 1.32x flat at 12 s, 1.12x at
+#   14 s; none above the surface from 10.8 s on. So config/config.yaml ends at 14 s (the first
+#   frames under 1 % come at 13.4 s). 712 steps a simulated second once the pour is done
+#   (3,562 from 7 s to 12 s, 1,314 from 12 s to 14 s: 36 s wall on the idle machine).
 name: cocktail
 particle_diameter: 0.1
 support_radius: 0.2
