@@ -33,9 +33,17 @@
 # at 4.5 s, 0.036 at 5 s, 0.007-0.018 from 6 s on; interface 1.18x (4.5 s), 1.12x (6 s), 1.05x
 # (7.9 s) a flat one across the box (72 m^2): layered, but sloshing: kinetic energy 17.6 % (4.5 s), 6.7 % (5 s),
 # 22.7 % (6 s), 8.5 % (7.2 s), 4.5 % (7.9 s) of its largest, the wave running up the end walls
-# (speeds to 22 m/s at 6.5 s). 3,797 steps to 7.9 s, 1,228 CPU seconds at load 6-8. Not tried
-# for want of time: damping the wave with no-slip walls (physics.wall_friction: no_slip; a
-# bottom boundary layer sqrt(2 nu / omega) = 0.5 m deep at nu = 0.2) and nu = 0.5 m^2/s.
+# (speeds to 22 m/s at 6.5 s). 3,797 steps to 7.9 s, 1,228 CPU seconds at load 6-8.
+# Damping the wave (tried as a continuation of the committed WCSPH run from its 4.5 s frame,
+# WCSPH, so the first 4.5 s are those of nu = 0.2): no-slip walls (physics.wall_friction:
+# no_slip; a bottom boundary layer sqrt(2 nu / omega) = 0.8 m deep) and nu = 0.5 m^2/s
+# (alpha = 10 nu / (h c) = 0.4 at scale 0.26): the next kinetic-energy peak 136 kJ at 6.1 s
+# (12.6 %; 22.7 % free-slip at nu = 0.2, dfsph), 53 kJ (4.9 %) at 7 s; wrong-order 0.012-0.018,
+# interface 1.27x flat at 7 s; 1,839 steps from 4.5 s to 7 s, 222 s wall on the idle machine.
+# Halving the peaks every half period (2 s), 1 % comes near 14 s: some 11,000 WCSPH steps,
+# about 16 min of this job alone at the committed run's 0.087 s a step: beyond this profile's
+# 30 min with the other jobs. So the dam break keeps 4.5 s and the scene its free-slip walls
+# and nu = 0.2 until a run to rest fits (a faster solver, or a stronger damping to agree on).
 name: dam_break_2phase
 particle_diameter: 0.1
 support_radius: 0.2
