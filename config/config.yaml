@@ -5,7 +5,7 @@
 # fraction below 0.1 from then on): about 3.8 s (dam break), 4.3 s (cylinder) and 9.2 s
 # (cocktail; its pour ends at 8.1 s), as at scale 1, so both profiles ended at 4.5, 5 and 10 s.
 # Issue 24 asks for ends at rest in layers (the report's table "At rest in layers"): the
-# cylinder now ends at 8 s here and the cocktail, whose pour ends on a ramp, at 14 s; the dam
+# cylinder now ends at 8.5 s here and the cocktail, whose pour ends on a ramp, at 14 s; the dam
 # break does not come to rest within this profile's budget yet (its scene file says what it
 # costs). The paper profile keeps its ends until it is re-run.
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
@@ -20,8 +20,8 @@ scenes:
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 0.3           # 3,672 red + 4,131 blue + 4,131 yellow particles, d = 0.149 m
-    end: 8.0             # at rest in layers (issue 24; the scene file says why and what it costs)
-    extract_times: [0.0, 0.5, 1.5, 8.0]   # stacked in reverse, collapsing, mixing, at rest in layers
+    end: 8.5             # at rest in layers (issue 24; the scene file says why and what it costs)
+    extract_times: [0.0, 0.5, 1.5, 8.5]   # stacked in reverse, collapsing, mixing, at rest in layers
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 0.26          # 7,801 yellow + 28,548 red particles, d = 0.157 m

@@ -27,11 +27,13 @@
 # t = 5 s frame. At 5 s the kinetic energy is 0.32 % of its largest (202 kJ) and the
 # interfaces 1.36x (blue-red) and 1.43x (red-yellow) the area of a flat one across the
 # cylinder (28.3 m^2), but the wrong-order fraction is 0.079 (target 0.05): blobs of the
-# lighter phases still rise along the wall. It falls about 0.013 a second: 0.070 at 5.9 s and
-# 0.064 at 6.2 s (interfaces 1.32x and 1.35x, kinetic energy 0.16 %, no particle above the
-# surface), so 0.05 near 7.3 s if it keeps that pace; config/config.yaml ends at 8 s. Cost: at
-# rest the WCSPH step is c-limited, 850 steps a simulated second, so 8 s takes some 2,550 steps
-# more than the 4,677 to 5 s.
+# lighter phases still rise along the wall. It falls about 0.01 a second: 0.070 at 5.9 s, 0.064
+# at 6.2 s, 0.057 at 7 s, 0.051 at 7.8 s, 0.048 at 8 s, 0.044 at 8.5 s; the interfaces 1.26x /
+# 1.25x at 7 s, 1.21x / 1.20x at 8 s, 1.18x / 1.18x at 8.5 s; kinetic energy 16-330 J (under
+# 0.2 %), no particle above the surface. config/config.yaml ends at 8.5 s, leaving a margin
+# under 0.05 (a run from t = 0 differs in its bits from this continuation). Cost: at rest the
+# WCSPH step is c-limited, 850 steps a simulated second (1,955 from 6.2 s to 8.5 s, 112 s wall
+# on the idle machine), so 8.5 s takes some 2,970 steps more than the 4,677 to 5 s.
 # - pressure_solver stays wcsph: dfsph (issue 25) at scale 0.3 went unstable at t = 1.48 s
 #   (a yellow particle, 100 kg/m^3, pressed onto the floor under the 9x heavier blue reached
 #   1,049 m/s: the shared pressure accelerates the lightest phase most).
