@@ -261,10 +261,8 @@ def flat_interfaces(z, phase, rest_density) -> list:
 
     Parameters
     ----------
-    z : array_like, shape (n,)
-        Heights [m].
-    phase : array_like of int, shape (n,)
-    rest_density : array_like, shape (n_phases,) [kg/m^3]
+    z, phase, rest_density : array_like, shapes (n,), (n,), (n_phases,)
+        Heights [m], phase indices, rest densities [kg/m^3], as :func:`wrong_order_fraction`.
 
     Returns
     -------
