@@ -231,19 +231,21 @@ def fill_level(volume, container, *, tol: float = 1e-9) -> float:
         [m]; the container's floor for no volume, nan if it cannot hold the volume (a closed
         container filled beyond its lid).
     """
+    def below(z):
+        return float(container.volume_below(np.array([z]))[0])
+
     lo, hi = (float(np.asarray(c)[2]) for c in container.bounds())
     if not volume > 0:
         return lo
-    if float(container.volume_below(np.array([hi]))[0]) < volume:
+    if below(hi) < volume:
         # an open top goes on up (volume_below keeps growing); a closed one is full
-        span = float(container.volume_below(np.array([hi + 1.0]))[0]) - float(container.volume_below(np.array([hi]))[0])
-        if not span > 0:
+        if not below(hi + 1.0) - below(hi) > 0:
             return float("nan")
-        while float(container.volume_below(np.array([hi]))[0]) < volume:
+        while below(hi) < volume:
             hi += max(hi - lo, 1.0)
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if float(container.volume_below(np.array([mid]))[0]) < volume:
+        if below(mid) < volume:
             lo = mid
         else:
             hi = mid

@@ -178,8 +178,8 @@ def summarise(surfaces, phases, health, contrast, interface=None) -> pd.DataFram
         rows.append((scene, "", "density_error_max_steps", float(g["step_density_error_max"].max())))
         rows.append((scene, "", "steps_final", float(per_frame.loc[last, "steps"])))
         rows.append((scene, "", "kinetic_energy_final", float(per_frame.loc[last, "kinetic_energy"])))
-        rows.append((scene, "", "kinetic_energy_max", float(per_frame["kinetic_energy"].max())))
         ke_max = float(per_frame["kinetic_energy"].max())
+        rows.append((scene, "", "kinetic_energy_max", ke_max))
         rows.append((scene, "", "kinetic_energy_ratio_final",
                      float(per_frame.loc[last, "kinetic_energy"]) / ke_max if ke_max > 0 else float("nan")))
         rows.append((scene, "", "above_surface_final",

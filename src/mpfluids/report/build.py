@@ -348,13 +348,12 @@ def render_line(record: dict) -> str:
     w, h = record["window_size"]
     if record["engine"] != "cycles":
         return f"Panels rasterised by PyVista (VTK, off-screen), {w} x {h} pixels; all of them in {fmt(record['seconds'])} s."
-    wall = sorted(record["panel_seconds"].values())
-    cpu = sorted(record["panel_cpu_seconds"].values())
-    median = lambda v: 0.5 * (v[(len(v) - 1) // 2] + v[len(v) // 2])
+    wall = list(record["panel_seconds"].values())
+    cpu = list(record["panel_cpu_seconds"].values())
     denoised = f"denoised by {record['denoiser']}" if record.get("denoiser") else "not denoised"
     return (f"Panels ray-traced by Blender's Cycles on the CPU ({record['threads']} threads), {w} x {h} pixels, "
-            f"{record['samples']} samples per pixel, {denoised}; {len(wall)} panels, {fmt(median(wall))} s each "
-            f"(median; longest {fmt(wall[-1])} s; {fmt(median(cpu))} CPU-s), {fmt(record['seconds'])} s for the figure "
+            f"{record['samples']} samples per pixel, {denoised}; {len(wall)} panels, {fmt(np.median(wall))} s each "
+            f"(median; longest {fmt(max(wall))} s; {fmt(np.median(cpu))} CPU-s), {fmt(record['seconds'])} s for the figure "
             "with Blender's start and the USD files.")
 
 

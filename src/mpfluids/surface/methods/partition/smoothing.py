@@ -117,7 +117,10 @@ def _subset_steps(x, start, nbr, w, subset, steps, buf):
 
 def junction_vertices(faces, pairs, n_vertices: int) -> np.ndarray:
     """The vertices touching three labels or more (triple lines, quadruple points), int64 ascending."""
-    masks = label_masks(faces, pairs, n_vertices)
+    return _junctions(label_masks(faces, pairs, n_vertices), pairs)
+
+
+def _junctions(masks, pairs):
     count = np.zeros(masks.shape[0], dtype=np.int64)
     for b in range(int(pairs.max()) + 1 if pairs.size else 0):
         count += (masks >> b) & 1
@@ -669,12 +672,14 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
 
 def mesh_topology(faces, pairs, n_vertices: int):
     """What :func:`smooth_partition` needs of a union mesh's connectivity: the triangles around
-    every vertex (CSR ``(start, tris)``) and every vertex's ring of neighbours whose label set
-    contains its own (CSR ``(start, nbr)``), as ``(incidence, neighbours)``."""
+    every vertex (CSR ``(start, tris)``), every vertex's ring of neighbours whose label set
+    contains its own (CSR ``(start, nbr)``) and the junction vertices (:func:`junction_vertices`),
+    as ``(incidence, neighbours, junctions)``."""
     faces = np.ascontiguousarray(faces, dtype=np.int64)
     pairs = np.ascontiguousarray(pairs, dtype=np.int64)
     incidence = _incidences(faces, int(n_vertices))
-    return incidence, _neighbours(int(n_vertices), faces, label_masks(faces, pairs, int(n_vertices)), incidence)
+    masks = label_masks(faces, pairs, int(n_vertices))
+    return incidence, _neighbours(int(n_vertices), faces, masks, incidence), _junctions(masks, pairs)
 
 
 def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, weight: float,
@@ -761,7 +766,7 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
     if target.shape != (n_regions,) or regions.min() < 0:
         raise ValueError(f"target must have one volume per region, shape ({n_regions},), got {target.shape}, "
                          f"and regions must be >= 0")
-    incidence, (start, nbr) = mesh_topology(faces, pairs, x.shape[0]) if topology is None else topology
+    incidence, (start, nbr), junctions = mesh_topology(faces, pairs, x.shape[0]) if topology is None else topology
     y = np.empty_like(x)
     sign = _orientation(pairs) if constraints is not None else None
     # One set of per-triangle arrays (and of vertex normals) for every step and round.
@@ -771,10 +776,8 @@ def smooth_partition(vertices, faces, pairs, n_phases: int, *, iterations: int, 
         if constraints is None:
             raise ValueError("a surface to fit needs the grid constraints")
         constraints.onto_surface(x, surface, _oriented_normals(surface, faces, sign, incidence, measures, vn))
-    junctions = (junction_vertices(faces, pairs, x.shape[0]) if junction_steps and constraints is None
-                 else np.zeros(0, dtype=np.int64))
-    line = np.empty((junctions.size, 3))
-    line_steps = int(junction_steps) if junctions.size else 0
+    line_steps = int(junction_steps) if junctions.size and constraints is None else 0
+    line = np.empty((junctions.size if line_steps else 0, 3))
     for _ in range(iterations):
         if constraints is None:
             for_chunks(_laplace, len(x), x, start, nbr, float(weight), y, grain=GRAIN_ELEMENTS)
