@@ -1,13 +1,9 @@
 # Default profile: the three paper scenes at a quarter of the paper's particle counts or more
 # (Tables 1 and 2, Figure 9), d = 0.15-0.16 m; for `snakemake -j2` on 2 cores in at most 30
 # minutes (results/report/ states each run's time).
-# End times: half a second to a second after the phases lie in layers for good (wrong-order
-# fraction below 0.1 from then on): about 3.8 s (dam break), 4.3 s (cylinder) and 9.2 s
-# (cocktail; its pour ends at 8.1 s), as at scale 1, so both profiles ended at 4.5, 5 and 10 s.
-# Issue 24 asks for ends at rest in layers (the report's table "At rest in layers"): the
-# cylinder now ends at 8.5 s here and the cocktail, whose pour ends on a ramp, at 14 s; the dam
-# break does not come to rest within this profile's budget yet (its scene file says what it
-# costs). The paper profile keeps its ends until it is re-run.
+# End times: at rest in layers (issue 24; the report's table "At rest in layers"): the dam break
+# at 9 s (its walls no-slip and nu = 0.5 since then), the cylinder at 8.5 s, the cocktail, whose
+# pour now ends on a ramp, at 14 s; each scene file says why.
 # Frames to extract are given as times [s]; frame = round(t / frame_interval).
 profile: default
 results: results
@@ -15,8 +11,8 @@ scenes:
   dam_break_2phase:
     file: config/scenes/dam_break_2phase.yaml
     scale: 0.26          # 31,768 blue + 31,616 yellow particles, d = 0.157 m
-    end: 4.5
-    extract_times: [0.5, 1.5, 3.0, 4.5]   # collapsing, mixing, separating, layered
+    end: 9.0             # at rest in layers (issue 24; the scene file says why and what it costs)
+    extract_times: [0.5, 1.5, 3.0, 9.0]   # collapsing, mixing, separating, at rest in layers
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 0.3           # 3,672 red + 4,131 blue + 4,131 yellow particles, d = 0.149 m

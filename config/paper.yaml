@@ -2,28 +2,27 @@
 # 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m; for this 2-core machine,
 # `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours (results/paper/report/
 # states each run's time). About 3 G particle-steps of simulation in all.
-# End times: half a second to a second after the phases lie in layers for good (wrong-order
-# fraction below 0.1 from then on); the settling time hardly moves with resolution (the
-# viscosity is a kinematic one, not tied to h): dam break about 3.8-4.0 s, cylinder 4.3-4.5 s,
-# cocktail 8.7-9.2 s (its pour ends at 8.1 s), so the ends are 4.5 s, 5 s and 10 s.
+# End times: at rest in layers (issue 24; the report's table "At rest in layers"), as in the
+# default profile: the dam break at 9 s (no-slip walls, nu = 0.5), the cylinder at 8.5 s, the
+# cocktail, its pour ending on a ramp, at 14 s; each scene file says why.
 profile: paper
 results: results/paper
 scenes:
   dam_break_2phase:
     file: config/scenes/dam_break_2phase.yaml
     scale: 1.0
-    end: 4.5
-    extract_times: [0.5, 1.5, 3.0, 4.5]   # collapsing, mixing, separating, layered
+    end: 9.0
+    extract_times: [0.5, 1.5, 3.0, 9.0]   # collapsing, mixing, separating, at rest in layers
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 1.0
-    end: 5.0
-    extract_times: [0.0, 0.5, 1.5, 5.0]   # stacked in reverse, collapsing, mixing, layered
+    end: 8.5
+    extract_times: [0.0, 0.5, 1.5, 8.5]   # stacked in reverse, collapsing, mixing, at rest in layers
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 1.0
-    end: 10.0
-    extract_times: [2.0, 5.0, 8.0, 10.0]  # yellow poured, red pouring, pour ended, layered
+    end: 14.0
+    extract_times: [2.0, 5.0, 8.0, 14.0]  # yellow poured, red pouring, pour tapering, calm in layers
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}
 # Every method on the same grid, cells of d/2 = 0.05 m (partition's default; the others default
