@@ -61,3 +61,15 @@ def test_render_line_states_the_engine_settings_and_the_median_panel_time():
     assert "not denoised" in render_line({**cycles, "denoiser": None})
     line = render_line({"engine": "pyvista", "window_size": [246, 360], "seconds": 13.7})
     assert "PyVista" in line and "246 x 360" in line and "13.7 s" in line
+
+
+def test_only_the_planned_jobs_files_count(tmp_path):
+    # a frame extracted by an earlier plan (extract/old.tsv, 500 s a day before) is not part of this run
+    _benches(tmp_path, [("simulate/dam.tsv", 600.0, 1_086_600.0), ("extract/a.tsv", 40.0, 1_086_640.0),
+                        ("extract/old.tsv", 500.0, 1_000_000.0)])
+    planned = [tmp_path / "simulate/dam.tsv", tmp_path / "extract/a.tsv", tmp_path / "render_scene/not_yet.tsv"]
+    rt = stage_runtimes(tmp_path, files=planned).set_index("rule")
+    assert rt.loc["extract", "jobs"] == 1 and rt.loc["extract", "total_s"] == pytest.approx(40.0)
+    span = run_span(tmp_path, files=planned)
+    assert span["wall_s"] == pytest.approx(640.0, abs=1e-3) and span["busy_s"] == pytest.approx(640.0, abs=1e-3)
+    assert stage_runtimes(tmp_path).set_index("rule").loc["extract", "jobs"] == 2  # default: every file

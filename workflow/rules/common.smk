@@ -68,3 +68,17 @@ def report_inputs(wildcards):
         files[f"closeups_{s}"] = rules.render_closeups.output[0].format(scene=s)
     files.update({f"plot_{Path(path).stem}": path for path in rules.render_plots.output})
     return files
+
+
+def run_benchmarks(wildcards):
+    """The benchmark file of every job the plan runs but the report's own: the report's runtimes
+    (a file left from a frame or scene no longer planned is not counted)."""
+    scenes = PLAN.scene_names()
+    frames = [dict(scene=s, method=m, frame=f) for s in scenes for m in METHODS for f in PLAN.frames(s)]
+    files = [rules.extract.benchmark.format(**job) for job in frames]
+    files += [rules.measure_frame.benchmark.format(**job) for job in frames]
+    for rule in (rules.simulate, rules.measure_health, rules.render_scene, rules.render_sections, rules.render_closeups):
+        files += [rule.benchmark.format(scene=s) for s in scenes]
+    for rule in (rules.measure_density_contrast, rules.measure_iso_sweep, rules.measure_tables, rules.render_plots):
+        files.append(str(rule.benchmark))
+    return files

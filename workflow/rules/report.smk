@@ -9,6 +9,7 @@ rule report:
         claims=f"{OUT}/report/claims.csv",
     params:
         benchmarks=f"{OUT}/benchmarks",
+        benchmark_files=run_benchmarks,
         config=config,
         scenes=lambda w: PLAN.scene_names(),
     threads: 1

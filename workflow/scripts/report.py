@@ -15,5 +15,6 @@ renders = {k.removeprefix("panels_"): Path(v) / "render.json" for k, v in sm.inp
 with open(sm.log[0], "w") as log:
     out = build_report(Path(sm.input.summary).parent, figures, Path(sm.output.report).parent,
                        config=dict(sm.params.config), scenes={s: plan.scene_object(s) for s in sm.params.scenes},
-                       benchmark_dir=sm.params.benchmarks, renders=renders)
+                       benchmark_dir=sm.params.benchmarks, benchmark_files=list(sm.params.benchmark_files),
+                       renders=renders)
     print(out, file=log)

@@ -26,13 +26,25 @@ __all__ = ["stage_runtimes", "run_span", "build_report"]
 REPORT_RULE = "report"
 
 
-def stage_runtimes(benchmark_dir) -> pd.DataFrame:
+def _benchmark_files(benchmark_dir, files):
+    """The ``.tsv`` files under ``benchmark_dir`` (all, or those of ``files`` that exist), sorted."""
+    bdir = Path(benchmark_dir)
+    if files is None:
+        return sorted(bdir.rglob("*.tsv"))
+    return sorted(p for p in map(Path, files) if p.is_file())
+
+
+def stage_runtimes(benchmark_dir, *, files=None) -> pd.DataFrame:
     """Per rule: jobs, total and largest wall time from Snakemake's ``benchmark:`` files.
 
     Parameters
     ----------
     benchmark_dir : path-like
         ``{rule}/.../{job}.tsv`` files; a malformed file is skipped.
+    files : iterable of path-like, optional, keyword-only
+        Only these files under ``benchmark_dir`` (the jobs of the run described; a file left
+        from a frame or scene no longer planned is not counted), those missing skipped;
+        default every file there.
 
     Returns
     -------
@@ -41,7 +53,7 @@ def stage_runtimes(benchmark_dir) -> pd.DataFrame:
     """
     rows = []
     bdir = Path(benchmark_dir)
-    for p in sorted(bdir.rglob("*.tsv")):
+    for p in _benchmark_files(bdir, files):
         rule = p.relative_to(bdir).parts[0]
         if rule == REPORT_RULE:
             continue
@@ -59,7 +71,7 @@ def stage_runtimes(benchmark_dir) -> pd.DataFrame:
                                   max_rss_mb=("max_rss_mb", "max")).reset_index()
 
 
-def run_span(benchmark_dir) -> dict:
+def run_span(benchmark_dir, *, files=None) -> dict:
     """Wall-clock span of the run whose ``benchmark:`` files are in ``benchmark_dir``.
 
     A benchmark file is written when its job ends, so a job ran from its file's
@@ -72,6 +84,8 @@ def run_span(benchmark_dir) -> dict:
     Parameters
     ----------
     benchmark_dir : path-like
+    files : iterable of path-like, optional, keyword-only
+        As in :func:`stage_runtimes`.
 
     Returns
     -------
@@ -80,7 +94,7 @@ def run_span(benchmark_dir) -> dict:
         without files.
     """
     starts, ends = [], []
-    for p in Path(benchmark_dir).rglob("*.tsv"):
+    for p in _benchmark_files(benchmark_dir, files):
         if p.relative_to(benchmark_dir).parts[0] == REPORT_RULE:
             continue
         try:
@@ -101,7 +115,7 @@ def run_span(benchmark_dir) -> dict:
 
 
 def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: dict, benchmark_dir,
-                 renders: dict | None = None) -> Path:
+                 benchmark_files=None, renders: dict | None = None) -> Path:
     """Write ``report.md``, ``claims.csv`` and ``figures/*.png`` into ``out_dir``.
 
     Parameters
@@ -118,6 +132,8 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
         Scene name -> mpfluids.scene.Scene as run (scale applied).
     benchmark_dir : path-like
         Folder of the Snakemake benchmark TSV files (:func:`stage_runtimes`).
+    benchmark_files : iterable of path-like, optional
+        The benchmark files of the run's jobs there (default all the folder's).
     renders : dict, optional
         Scene name -> the ``render.json`` of its figure's panels
         (:func:`mpfluids.pipeline.render.render_scene_figure`: engine, settings, seconds).
@@ -137,7 +153,8 @@ def build_report(tables_dir, figures: dict, out_dir, *, config: dict, scenes: di
         figs[name] = f"figures/{name}.png"
     md, claims = report_markdown(
         summary, pd.read_csv(tables_dir / "interface.csv"), pd.read_csv(tables_dir / "health.csv"), figures=figs,
-        config=config, scenes=scenes, runtimes=stage_runtimes(benchmark_dir), run_span=run_span(benchmark_dir),
+        config=config, scenes=scenes, runtimes=stage_runtimes(benchmark_dir, files=benchmark_files),
+        run_span=run_span(benchmark_dir, files=benchmark_files),
         renders={s: json.loads(Path(path).read_text()) for s, path in (renders or {}).items()},
         measure=MeasureParams.from_mapping(config.get("measure"), where="config: measure"), machine=machine_info(),
         packages=package_versions(), generated=_dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"))
