@@ -34,9 +34,12 @@
 # under 0.05 (a run from t = 0 differs in its bits from this continuation). Cost: at rest the
 # WCSPH step is c-limited, 850 steps a simulated second (1,955 from 6.2 s to 8.5 s, 112 s wall
 # on the idle machine), so 8.5 s takes some 2,970 steps more than the 4,677 to 5 s.
-# - pressure_solver stays wcsph: dfsph (issue 25) at scale 0.3 went unstable at t = 1.48 s
-#   (a yellow particle, 100 kg/m^3, pressed onto the floor under the 9x heavier blue reached
-#   1,049 m/s: the shared pressure accelerates the lightest phase most).
+# - pressure_solver stays wcsph, the paper's. dfsph (issue 25) at scale 0.3 went unstable at
+#   t = 1.48 s (a yellow particle, 100 kg/m^3, pressed onto the floor under the 9x heavier blue
+#   reached 1,049 m/s): its wall force was the WCSPH mirror's (factor 2), which made the solve's
+#   diagonal negative for a particle pressed into a wall (mpfluids.sph.dfsph says why). With the
+#   adjoint wall force (factor 1) dfsph runs this scene at scale 0.1 to 4 s: 1,180 steps, the
+#   largest density error of any step 1.9 %, wrong-order 0.11 at 4 s.
 name: cylinder_3phase
 particle_diameter: 0.1
 support_radius: 0.2

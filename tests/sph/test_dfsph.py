@@ -53,6 +53,28 @@ def test_alpha_is_the_exact_diagonal():
         assert dpred[i] == pytest.approx(-1.0 / sim._alpha[i], rel=1e-6)
 
 
+def test_pressure_response_is_symmetric_at_walls_and_every_diagonal_positive():
+    # The density response to the unknowns is A = B^T M^-1 B when the wall force is the adjoint
+    # of the wall's share of the constraint (C_B = 1): symmetric, positive semi-definite, so
+    # relaxed Jacobi has a positive diagonal everywhere, also for a particle pressed into a
+    # wall (with the WCSPH mirror's 2 that diagonal goes negative and its alpha was floored
+    # to 0: a light particle under a heavy phase on the floor was never relieved).
+    sim = Simulator(two_phase())
+    sim.prepare()
+    n = sim.n
+    assert np.all(sim._alpha[:n] > 0)
+    wall = np.argsort(-np.sum(sim._bgrad[:n] ** 2, axis=1))[:6]  # the particles nearest a wall
+    for i in wall:
+        e_i = np.zeros(sim.capacity)
+        e_i[i] = 1.0
+        col_i, _ = response(sim, e_i)
+        for j in np.flatnonzero(col_i)[:8]:
+            e_j = np.zeros(sim.capacity)
+            e_j[j] = 1.0
+            col_j, _ = response(sim, e_j)
+            assert col_i[j] == pytest.approx(col_j[i], rel=1e-9, abs=1e-12 * abs(col_i[i]))
+
+
 def test_pressure_impulse_conserves_momentum_away_from_walls():
     data = box_scene(seed=5, jitter=0.2, container={"shape": "box", "min": [0, 0, 0], "max": [1.0, 1.0, 1.0]},
                      fluid=[{"phase": "water", "shape": "box", "min": [0.3, 0.3, 0.3], "max": [0.7, 0.7, 0.7]}])

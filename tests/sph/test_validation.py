@@ -15,8 +15,10 @@ SOLVERS = ["wcsph", "dfsph"]
 #: DFSPH's realised largest compression against its target (physics.max_density_error,
 #: default 1%). Its solve bounds the linearised compression at 0.8 of the target, but the
 #: linearisation misses up to twice the target again where a front slides along a wall or
-#: layers collide: realised 0.8-2.7% in these scenes (Martin & Moyce 0.86%, two layers 0.79%,
-#: hydrostatic 1.4%, buoyancy 2.4%, three phases 2.7%). A run beyond DFSPH_REALISED times
+#: layers collide: realised 1.2-2.8% in these scenes (Martin & Moyce 1.44%, two layers 1.40%,
+#: hydrostatic 1.18%, buoyancy 2.79%, three phases 2.76%; with the WCSPH wall mirror's c_b = 2,
+#: which made the system unsymmetric and blew up a light phase on a floor, 0.86%, 0.79%, 1.4%,
+#: 2.4%, 2.7%). A run beyond DFSPH_REALISED times
 #: the target fails; one between the target and that is the issue's open point (<= 1x) and
 #: is reported as an expected failure, with its figure.
 DFSPH_REALISED = 3.0
@@ -154,9 +156,9 @@ def test_hydrostatic_column(solver):
     # the disorder (a perfect lattice would need 2% less). Layer means within 9%, slope within 7%.
     bins = np.floor(z[interior] / d).astype(int)
     # DFSPH: the frames' pressure is the mean over each frame interval; the column keeps
-    # moving (median |v| about 0.03 m/s, the surface ripples), its layers' means run 0.74-0.89
+    # moving (median |v| about 0.03 m/s, the surface ripples), its layers' means run 0.69-0.89
     # of rho0 g depth (lowest near the surface, where the depth from the top 100 particles is
-    # the least certain) and its slope 0.97: the slope holds the bound, the layers do not (an
+    # the least certain) and its slope 1.02: the slope holds the bound, the layers do not (an
     # expected failure below, open).
     slope = np.polyfit(depth, p[interior], 1)[0]
     print(f"hydrostatic {solver}: slope / rho0 g {slope / (rho0 * G):.4f}, layers / rho0 g depth "

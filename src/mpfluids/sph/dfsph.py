@@ -8,7 +8,15 @@ pressure force is the one of the WCSPH path (Eq. 17 and the mirrored wall term):
 
     F_i = -sum_j (pi_i + pi_j) grad W_ij - c_b pi_i G^b_i,   G^b_i = delta_lattice sum_b V_b grad W_ib
 
-(antisymmetric in i, j: momentum conserving; c_b = 2 as in :mod:`mpfluids.sph.forces`).
+(antisymmetric in i, j: momentum conserving). The wall term has c_b = 1, not the WCSPH force's
+mirror factor 2 (:mod:`mpfluids.sph.forces`): with 1 the force is the adjoint of the constraint
+(the wall's share of delta_i), so the system A = B^T M^-1 B is symmetric positive semi-definite
+and every diagonal 1/alpha_i is positive. With 2 the diagonal (G^f + 2 G^b) . (G^f + G^b) / m_i
+is negative for a particle pressed into a wall (G^b between -G^f and -G^f / 2); its alpha was
+floored to 0 and its compression never relieved: on the cylinder scene (scale 0.1) a yellow
+particle (100 kg/m^3) under the 9x heavier blue held the density solve at its 100-iteration cap
+for two steps, and the next step shot it off the floor at 358 m/s. The solve sets whatever
+pressure holds the fluid off the wall, so c_b only scales the pressure next to it.
 
 - Divergence solve (BK17 Algorithm 2), velocity level, unknown phi = pi dt >= 0:
   w_i = v_i - (1/m_i) [sum_j (phi_i + phi_j) grad W_ij + c_b phi_i G^b_i], and the rate
@@ -39,8 +47,8 @@ from .verlet import boundary_pair_at, pair_at
 
 __all__ = ["C_B", "OMEGA", "MIN_NEIGHBOURS"]
 
-#: Wall pressure mirror factor (p_b = p_i, V_b' = V_i: the WCSPH force's 2).
-C_B = 2.0
+#: Wall pressure factor: 1, the force as the adjoint of the constraint (module docstring).
+C_B = 1.0
 #: Jacobi relaxation (as SPlisHSPlasH and IISPH).
 OMEGA = 0.5
 #: Neighbours (fluid and boundary, i excluded) below which a particle gets no divergence source.
