@@ -279,3 +279,45 @@ def test_three_phases_layer_by_density(solver):
     assert wrong < LAYERED_WRONG_ORDER
     assert np.count_nonzero(~sc.container.contains(sim.x[:n], tol=0.5 * sim.d)) == 0
     check_dfsph(sim)
+
+
+@pytest.mark.slow
+def test_laplace_pressure_of_a_droplet():
+    # A spherical drop (R = 6 d) of one phase in another of the same density, no gravity: at
+    # rest the pressure inside exceeds the pressure outside by Young-Laplace's 2 sigma / R.
+    # Measured 0.94 of it at this resolution (the kernel-smoothed curvature of a sphere of
+    # radius 3h), the same at sigma = 2 and 5 N/m; the bound is 10%. WCSPH only: the DFSPH
+    # pressure is a per-step multiplier whose noise, about rho0 tol d^2 / dt^2 (some 200 Pa
+    # here at tol = 5e-4), is ten times this jump.
+    d, side, radius, sigma, end = 0.05, 1.0, 0.3, 5.0, 0.6
+    centre = side / 2
+    sc = scene_from_dict({
+        "particle_diameter": d,
+        "container": {"shape": "box", "min": [0, 0, 0], "max": [side] * 3},
+        "phases": [{"name": "outer", "rest_density": 1000.0, "viscosity": 0.05},
+                   {"name": "drop", "rest_density": 1000.0, "viscosity": 0.05}],
+        "fluid": [{"phase": "outer", "shape": "box", "min": [0, 0, 0], "max": [side] * 3}],
+        "physics": {"gravity": [0, 0, 0], "speed_of_sound": 20.0, "interfacial_tension": sigma, "cfl": 0.4},
+        "time": {"end": end, "frame_interval": 0.02},
+    }, source="laplace")
+    sim = Simulator(sc)
+    sim.prepare()
+    n = sim.n
+    inside = np.linalg.norm(sim.x[:n] - centre, axis=1) < radius
+    sim.phase[:n][inside] = 1  # the particles within the sphere become the drop
+    r_drop = (3 * np.count_nonzero(inside) * d**3 / (4 * np.pi)) ** (1 / 3)  # its lattice volume's radius
+    jumps = []
+
+    def on_frame(s, k):
+        if s.t < end / 2:  # after the start's ringing
+            return
+        f = s.fields_by_id()
+        r = np.sqrt((f["x"] - centre) ** 2 + (f["y"] - centre) ** 2 + (f["z"] - centre) ** 2)
+        core = (f["phase"] == 1) & (r < r_drop - 2 * s.h)
+        shell = (f["phase"] == 0) & (r > r_drop + 2 * s.h) & (r < r_drop + 4 * s.h)
+        jumps.append(f["pressure"][core].mean() - f["pressure"][shell].mean())
+
+    sim.run(on_frame=on_frame)
+    jump = float(np.mean(jumps))
+    print(f"laplace: jump {jump:.2f} Pa, 2 sigma / R {2 * sigma / r_drop:.2f} Pa, ratio {jump * r_drop / (2 * sigma):.3f}")
+    assert jump == pytest.approx(2 * sigma / r_drop, rel=0.10)
