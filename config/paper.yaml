@@ -2,9 +2,10 @@
 # 3 x 13,325; 30,005 + 109,802), d = 0.1 m, h = 0.2 m; for this 2-core machine,
 # `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours (results/paper/report/
 # states each run's time). About 3 G particle-steps of simulation in all.
-# End times: at rest in layers (issue 24; the report's table "At rest in layers"), as in the
-# default profile: the dam break at 9 s (no-slip walls, nu = 0.5), the cylinder at 8.5 s, the
-# cocktail, its pour ending on a ramp, at 14 s; each scene file says why.
+# End times: at rest in layers (issue 24; the report's table "At rest in layers"): the dam break
+# at 9 s (no-slip walls, nu = 0.5), the cocktail, its pour ending on a ramp, at 14 s, as in the
+# default profile; the cylinder at 10 s (at 8.5 s, the default's end, its wrong-order fraction
+# was still 0.056 at this scale, falling about 0.008 a second); each scene file says why.
 profile: paper
 results: results/paper
 scenes:
@@ -16,8 +17,8 @@ scenes:
   cylinder_3phase:
     file: config/scenes/cylinder_3phase.yaml
     scale: 1.0
-    end: 8.5
-    extract_times: [0.0, 0.5, 1.5, 8.5]   # stacked in reverse, collapsing, mixing, at rest in layers
+    end: 10.0
+    extract_times: [0.0, 0.5, 1.5, 10.0]  # stacked in reverse, collapsing, mixing, at rest in layers
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 1.0

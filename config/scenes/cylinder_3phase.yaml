@@ -31,7 +31,10 @@
 # at 6.2 s, 0.057 at 7 s, 0.051 at 7.8 s, 0.048 at 8 s, 0.044 at 8.5 s; the interfaces 1.26x /
 # 1.25x at 7 s, 1.21x / 1.20x at 8 s, 1.18x / 1.18x at 8.5 s; kinetic energy 16-330 J (under
 # 0.2 %), no particle above the surface. config/config.yaml ends at 8.5 s, leaving a margin
-# under 0.05 (a run from t = 0 differs in its bits from this continuation). Cost: at rest the
+# under 0.05 (a run from t = 0 differs in its bits from this continuation). At scale 1 (the paper
+# profile, WCSPH from t = 0) the fraction falls more slowly: 0.086 at 5 s, 0.068 at 7 s, 0.060 at
+# 8 s, 0.056 at 8.5 s (kinetic energy under 0.1 % from 5.5 s on), so config/paper.yaml ends at
+# 10 s. Cost (default profile): at rest the
 # WCSPH step is c-limited, 850 steps a simulated second (1,955 from 6.2 s to 8.5 s, 112 s wall
 # on the idle machine), so 8.5 s takes some 2,970 steps more than the 4,677 to 5 s.
 # - pressure_solver stays wcsph, the paper's. dfsph (issue 25) at scale 0.3 went unstable at
