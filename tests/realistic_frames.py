@@ -23,6 +23,12 @@ def frame(name):
 
 
 @functools.lru_cache(maxsize=None)
+def container(name):
+    """The frame's container (the normal noise leaves out the vertices by its walls)."""
+    return read_container(FRAMES / f"{name}.h5")
+
+
+@functools.lru_cache(maxsize=None)
 def extraction(name, method, options=()):
     """A frame's extraction by one method (``options``: sorted (key, value) pairs of
     ExtractParams), computed once per test session: the tests only read it."""

@@ -213,3 +213,26 @@ def test_several_selections_at_once_give_each_selection_alone():
         both = normal_noises(m, radius=0.2, selects=[None, upper], samples=samples)
         assert both == [normal_noise(m, radius=0.2, samples=samples),
                         normal_noise(m, radius=0.2, select=upper, samples=samples)]
+
+
+def test_a_resting_pool_is_smooth_away_from_its_container_walls():
+    # A pool at rest in a box: a cuboid whose faces lie d/2 inside the floor and the four walls,
+    # its top the free surface. Every face is flat, so all the normal noise of the whole mesh
+    # comes from its 90-degree edges; with the container given, the vertices within
+    # WALL_BAND h of the walls are left out and what is left (the free surface's middle, whose
+    # balls of radius h stop short of the edges) has none.
+    from mpfluids.containers import Box
+    from mpfluids.metrics.smoothness import WALL_BAND, phase_normal_noises
+
+    h = 0.1
+    edge = 0.4 * h  # the pool's faces d/2 = h/4 (here 0.4 h) inside the walls
+    pool = pv.Box(bounds=(edge, 1 - edge, edge, 1 - edge, edge, 0.6), level=40, quads=False).clean()
+    mesh = Mesh(np.asarray(pool.points, dtype=np.float64), np.asarray(pool.faces.reshape(-1, 4)[:, 1:], dtype=np.int64))
+    container = Box(lower=np.zeros(3), upper=np.array([1.0, 1.0, 2.0]))
+    (whole, _), (whole_bulk, _) = [x[0] for x in phase_normal_noises([mesh], particle_diameter=h / 2, support_radius=h)]
+    (away, area), _ = [x[0] for x in phase_normal_noises([mesh], particle_diameter=h / 2, support_radius=h,
+                                                         container=container)]
+    assert whole > 10.0 and whole_bulk == pytest.approx(whole)  # the edges (one piece: bulk = whole)
+    assert away == pytest.approx(0.0, abs=1e-6)
+    inner = (1 - 2 * WALL_BAND * h) ** 2  # the top's middle is what counts
+    assert area == pytest.approx(inner, rel=0.15)

@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 
 from mpfluids.metrics.extraction import measure_extraction
 from mpfluids.surface import METHODS, is_watertight, march, mesh_volume
-from realistic_frames import NAMES, extraction, frame
+from realistic_frames import NAMES, container, extraction, frame
 
 
 def mesh_free_surface_offset(meshes, fluid, grid, d):
@@ -129,10 +129,10 @@ def test_every_method_is_covered():
 def test_partition_bulk_noise_against_the_other_methods():
     """Issue 22's smoothness on the committed splashing frames, by the report's own measure
     (:func:`mpfluids.metrics.smoothness.phase_normal_noises`: bulk normal noise over the pieces
-    of at least 50 d^3): partition at most every other method's on every frame. Measured at
-    this commit (``pytest -s``): dam break 29.2 deg against anisotropic's 42.1, its sheet 10.5
-    against 16.2, the cylinder (three phases mixed at the particle scale) 44.7 against 46.3
-    (three relabel rounds, before they ran until the labels settled: 36.2, 10.5, 53.9)."""
+    of at least 50 d^3, away from the container's walls): partition at most every other method's
+    on every frame. Measured at this commit (``pytest -s``): dam break 24.0 deg against anisotropic's
+    46.7, its sheet 8.0 against 14.8, the cylinder (three phases mixed at the particle scale) 32.7
+    against 50.9 (over every vertex, before the wall band: 29.2 / 42.1, 10.5 / 16.2, 44.7 / 46.3)."""
     from mpfluids.metrics.smoothness import combined_rms, phase_normal_noises
     from realistic_frames import ALL
 
@@ -142,7 +142,7 @@ def test_partition_bulk_noise_against_the_other_methods():
         for method in METHODS:
             res = extraction(name, method)
             _, b = phase_normal_noises(res.meshes, particle_diameter=fr.particle_diameter,
-                                       support_radius=fr.support_radius, samples=100_000)
+                                       support_radius=fr.support_radius, samples=100_000, container=container(name))
             bulk[method] = combined_rms(b)
         print(f"\n{name}: bulk normal noise [deg] " + ", ".join(f"{m} {v:.1f}" for m, v in bulk.items()))
         others = {m: v for m, v in bulk.items() if m != "partition"}

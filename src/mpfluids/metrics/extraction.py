@@ -29,7 +29,7 @@ def _thickness_d(volume: float, area: float, *, particle_diameter: float, min_ar
 
 
 def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
-                       params: MeasureParams = MeasureParams()) -> dict:
+                       params: MeasureParams = MeasureParams(), container=None) -> dict:
     """All measures of one extraction.
 
     Parameters
@@ -47,6 +47,9 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
     mass : array_like, shape (n_phases,)
         Particle masses [kg].
     params : MeasureParams
+    container : container, optional
+        The scene's (:mod:`mpfluids.containers`): the normal noise leaves out the vertices
+        within ``WALL_BAND`` h of its walls (:func:`~mpfluids.metrics.smoothness.phase_normal_noises`).
 
     Returns
     -------
@@ -84,7 +87,7 @@ def measure_extraction(frame, inside, grid, meshes, *, method: str, mass,
     counts = np.bincount(np.asarray(ph, dtype=np.int64), minlength=n_ph)[:n_ph]
     vols = phase_volumes(meshes, counts, mass, frame.rest_density)
     noise, bulk = phase_normal_noises(meshes, particle_diameter=d, support_radius=h,
-                                      samples=params.normal_noise_samples)
+                                      samples=params.normal_noise_samples, container=container)
     valid = [mesh_validity(m) for m in meshes]
     drops = [droplet_shapes(m, particle_diameter=d) for m in meshes]
     all_area = sum(dr["area"] for dr in drops)

@@ -14,7 +14,10 @@
   bumps at the particle scale (a few d, below h) make neighbouring normals disagree with
   their mean. Unlike the angle between the normals at the two ends of an edge, it does not
   depend on the mesh resolution: a finer mesh of the same surface has the same mean normal
-  over a ball of radius h.
+  over a ball of radius h. Given the container, only the vertices more than
+  ``WALL_BAND`` h inside its walls count (:func:`phase_normal_noises`): the sheet against a
+  wall and its edge where it meets the free surface or an interface (90 degrees in a box at
+  rest) are the container's shape, not the surface's roughness.
 """
 
 from __future__ import annotations
@@ -29,11 +32,18 @@ from ..surface.attributes import mesh_vertex_normals
 
 __all__ = ["vertex_normals", "truth_errors", "normal_noise", "normal_noises", "phase_normal_noises", "combined_rms",
            "piece_volumes", "droplet_shapes",
-           "BULK_PIECE_VOLUME"]
+           "BULK_PIECE_VOLUME", "WALL_BAND"]
 
 #: Smallest piece counted by the bulk normal noise [d^3]: a droplet kept at its particles'
 #: volume is smaller, so rounder-and-noisier by this metric, than an inflated one.
 BULK_PIECE_VOLUME = 50.0
+#: Vertices within this many support radii h of a container wall are left out of the normal
+#: noise when the container is given. A resting pool's edge along the walls is a 90-degree
+#: crease; within h of it every vertex's local mean mixes the two faces, so the metric would
+#: rank the methods by how sharply they follow the particles into that corner (the default
+#: profile's dam break at rest, partition: 1.6 deg away from the walls against 39.5 within
+#: 1.5 h of them; symmetric 4.7 and 23.0).
+WALL_BAND = 1.5
 
 
 def vertex_normals(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
@@ -274,7 +284,8 @@ def droplet_shapes(mesh: Mesh, *, particle_diameter: float) -> dict:
                 sphericity=36.0 * np.pi * vol[drop] ** 2 / area[drop] ** 3)
 
 
-def phase_normal_noises(meshes, *, particle_diameter: float, support_radius: float, samples: int | None = None):
+def phase_normal_noises(meshes, *, particle_diameter: float, support_radius: float, samples: int | None = None,
+                        container=None):
     """Normal noise of every phase mesh, over the whole mesh and over its bulk (the pieces enclosing
     at least ``BULK_PIECE_VOLUME`` d^3): what the report tabulates.
 
@@ -286,6 +297,10 @@ def phase_normal_noises(meshes, *, particle_diameter: float, support_radius: flo
         d and h [m]; h is the radius of the local mean.
     samples : int, optional
         As for :func:`normal_noise`.
+    container : object with ``contains(points, tol=)``, optional
+        The scene's container (:mod:`mpfluids.containers`): only the vertices more than
+        ``WALL_BAND`` h inside its walls are counted (the local means still use every vertex).
+        Default: every vertex.
 
     Returns
     -------
@@ -295,8 +310,10 @@ def phase_normal_noises(meshes, *, particle_diameter: float, support_radius: flo
     whole, bulk = [], []
     for m in meshes:
         piece, vol = piece_volumes(m)
+        away = (np.ones(m.vertices.shape[0], dtype=bool) if container is None
+                else container.contains(m.vertices, tol=-WALL_BAND * float(support_radius)))
         w, b = normal_noises(m, radius=support_radius, samples=samples,
-                             selects=[None, vol[piece] >= BULK_PIECE_VOLUME * d ** 3])
+                             selects=[away, away & (vol[piece] >= BULK_PIECE_VOLUME * d ** 3)])
         whole.append(w)
         bulk.append(b)
     return whole, bulk

@@ -172,7 +172,7 @@ def measure_frame_files(h5path, extract_dir, out_json, out_section, *, scene: st
     mass = particle_masses(h5path, fr)
     inside, grid, _ = load_fields(Path(extract_dir) / "fields.npz")
     meshes = read_phase_meshes(extract_dir, fr.n_phases)
-    m = measure_extraction(fr, inside, grid, meshes, method=method, mass=mass, params=params)
+    m = measure_extraction(fr, inside, grid, meshes, method=method, mass=mass, params=params, container=container)
     m["surface"]["particles_dropped"] = n_lost
     _add_flat_areas(m["pairs"], fr, container)
     lo, hi = container.bounds() if container is not None else (fr.positions.min(axis=0), fr.positions.max(axis=0))

@@ -18,6 +18,7 @@ import yaml
 
 from ..metrics.health import ABOVE_SURFACE_D, LAYERED_WRONG_ORDER, SPRAY_NEIGHBOURS
 from ..metrics.params import MeasureParams
+from ..metrics.smoothness import BULK_PIECE_VOLUME, WALL_BAND
 from ..metrics.iso_sweep import ISO_RULE
 from ..metrics.summary import SUMMARY_QUANTITIES, SWEEP_SCENES
 from ..render.paper import PAPER_SCENES
@@ -479,7 +480,9 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
         "RMS over the vertices weighted by their areas, over all phase meshes weighted by mesh area [deg]. 0 on a "
         "plane and on a sheet or layer thinner than 2h (a mean over the whole ball would take in its other side "
         "and call it 90 deg), h / (2R) rad on a sphere of radius R; it does not grow with the mesh resolution. "
-        "*Bulk* normal noise: the same over the pieces enclosing at least 50 d^3.\n"
+        f"Vertices within {WALL_BAND:g} h of a container wall are left out: a pool's edge along a wall is a "
+        "90-degree crease of the container's making, and within h of it the local mean mixes its two faces. "
+        f"*Bulk* normal noise: the same over the pieces enclosing at least {BULK_PIECE_VOLUME:g} d^3.\n"
         "- **Separation**: fraction of (heavier, lighter) particle pairs with the heavier one higher: 0 layered by "
         "density, 1 reversed, about 0.5 mixed.\n"
         f"- **Iso values** used in the scenes: symmetric {calibration.ISO_SYMMETRIC} (calibrated on a resting lattice "
