@@ -72,13 +72,19 @@ def report_inputs(wildcards):
 
 def run_benchmarks(wildcards):
     """The benchmark file of every job the plan runs but the report's own: the report's runtimes
-    (a file left from a frame or scene no longer planned is not counted)."""
+    (a file left from a frame or scene no longer planned is not counted). Every rule with a
+    benchmark counts, once per frame, per scene or once, as its pattern's wildcards say."""
     scenes = PLAN.scene_names()
     frames = [dict(scene=s, method=m, frame=f) for s in scenes for m in METHODS for f in PLAN.frames(s)]
-    files = [rules.extract.benchmark.format(**job) for job in frames]
-    files += [rules.measure_frame.benchmark.format(**job) for job in frames]
-    for rule in (rules.simulate, rules.measure_health, rules.render_scene, rules.render_sections, rules.render_closeups):
-        files += [rule.benchmark.format(scene=s) for s in scenes]
-    for rule in (rules.measure_density_contrast, rules.measure_iso_sweep, rules.measure_tables, rules.render_plots):
-        files.append(str(rule.benchmark))
+    files = []
+    for rule in workflow.rules:
+        if not rule.benchmark or rule.name == "report":
+            continue
+        pattern = str(getattr(rules, rule.name).benchmark)
+        if "{frame}" in pattern:
+            files += [pattern.format(**job) for job in frames]
+        elif "{scene}" in pattern:
+            files += [pattern.format(scene=s) for s in scenes]
+        else:
+            files.append(pattern)
     return files

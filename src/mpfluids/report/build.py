@@ -530,9 +530,9 @@ def report_markdown(summary, interface, health, *, figures: dict, config: dict, 
                       "bulk normal noise [deg]", "droplets' area share", "droplet sphericity",
                       "self-intersecting faces (max)", "open or non-manifold edges (max)"],
                      rows))
-    md.append("\nBulk normal noise: over the mesh pieces enclosing at least 50 d^3 (droplets kept at their "
-              "particles' volume are small and round, so noisier by this metric than inflated ones). Droplets: "
-              "the pieces under 50 d^3, their share of the mesh area and their mean sphericity 36 pi V^2 / A^3 "
+    md.append(f"\nBulk normal noise: over the mesh pieces enclosing at least {BULK_PIECE_VOLUME:g} d^3 (droplets "
+              "kept at their particles' volume are small and round, so noisier by this metric than inflated ones). "
+              f"Droplets: the pieces under {BULK_PIECE_VOLUME:g} d^3, their share of the mesh area and their mean sphericity 36 pi V^2 / A^3 "
               "(1 for a sphere). "
               "Self-intersecting faces: faces of a phase mesh crossing another face of the same mesh that shares "
               "no vertex with them (the largest count of any frame); such meshes break booleans, remeshing and a "
