@@ -3,9 +3,13 @@
 # `snakemake -j2 --configfile config/paper.yaml`, in at most 2 hours (results/paper/report/
 # states each run's time). About 3 G particle-steps of simulation in all.
 # End times: at rest in layers (issue 24; the report's table "At rest in layers"): the dam break
-# at 9 s (no-slip walls, nu = 0.5), the cocktail, its pour ending on a ramp, at 14 s, as in the
-# default profile; the cylinder at 10 s (at 8.5 s, the default's end, its wrong-order fraction
-# was still 0.056 at this scale, falling about 0.008 a second); each scene file says why.
+# at 9 s (no-slip walls, nu = 0.5); the cylinder at 10 s (at 8.5 s, the default's end, its
+# wrong-order fraction was still 0.056 at this scale, falling about 0.008 a second); the
+# cocktail, its pour ending on a ramp, at 16 s (at 14 s, the default's end, its interface was
+# still 1.52x a flat one: yellow drops caught in the red, 1,228 particles more than 0.5 m under
+# the interface, 4% of the yellow, in hundreds of drops away from the glass, rising slowly
+# through the viscous red; the red-yellow neighbour pairs fell 4.8% a second from 12 s to 14 s).
+# Each scene file says why for the default profile.
 profile: paper
 results: results/paper
 scenes:
@@ -22,8 +26,8 @@ scenes:
   cocktail:
     file: config/scenes/cocktail.yaml
     scale: 1.0
-    end: 14.0
-    extract_times: [2.0, 5.0, 8.0, 14.0]  # yellow poured, red pouring, pour tapering, calm in layers
+    end: 16.0
+    extract_times: [2.0, 5.0, 8.0, 16.0]  # yellow poured, red pouring, pour tapering, calm in layers
 methods: [symmetric, anisotropic, multiphase, partition]
 measure: {free_surface_margin: 1.0}
 # Every method on the same grid, cells of d/2 = 0.05 m (partition's default; the others default
