@@ -27,6 +27,7 @@ SCRIPTS = ROOT / "workflow" / "scripts"
 LAYER_OF = {
     "__init__": "core", "kernels": "core", "neighbours": "core", "grid": "core", "lattice": "core",
     "containers": "core", "scene": "core", "parallel": "core", "particles": "core", "params": "core",
+    "compile_ahead": "core",
     "io": "io", "sph": "sph", "surface": "surface", "metrics": "metrics", "render": "render",
     "report": "report", "pipeline": "pipeline", "cli": "cli", "__main__": "cli",
 }

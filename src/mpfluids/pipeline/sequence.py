@@ -19,7 +19,6 @@ so that they overlay the particle files in the user's tool.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import os
 import re
 import sys
@@ -36,6 +35,7 @@ from ..io.formats import MESH_FORMATS, PARTICLE_ATTRIBUTES
 from ..io.mesh import read_mesh
 from ..io.particles import build_frame, common_frames, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
+from ..compile_ahead import Helpers, is_cached, mark_cached, start as start_compiling
 from ..parallel import set_threads
 from .extract import extract_frame
 
@@ -217,37 +217,15 @@ def frame_as_extraction_dir(out_dir, number: int, phase_names):
         yield tmp
 
 
-def _cache_places(src_dir: Path) -> list:
-    """Where numba keeps the cache of the modules in ``src_dir``: NUMBA_CACHE_DIR if set, else
-    ``__pycache__`` beside them or, if that is not writable, the user-wide cache."""
-    sub = f"{src_dir.name}_{hashlib.sha1(str(src_dir).encode()).hexdigest()}"  # numba's naming
-    if numba.config.CACHE_DIR:
-        return [Path(numba.config.CACHE_DIR) / sub]
-    return [src_dir / "__pycache__", Path.home() / ".cache" / "numba" / sub]
-
-
-def _stamp(method: str, vertex_data: bool) -> Path | None:
-    surface = Path(__file__).resolve().parents[1] / "surface"
-    for place in _cache_places(surface):
-        if place.is_dir() and any(place.glob("*.nbi")) and os.access(place, os.W_OK):
-            return place / f"mpfluids-extract-{method}-{int(bool(vertex_data))}.stamp"
-    return None
-
-
-def _kernel_sources() -> list:
-    root = Path(__file__).resolve().parents[1]
-    return [root / "kernels.py", root / "neighbours.py", root / "grid.py", *sorted((root / "surface").glob("*.py"))]
+def _stamp_name(method: str, vertex_data: bool) -> str:
+    return f"extract-{method}" + ("-vertex-data" if vertex_data else "")
 
 
 def kernels_cached(*, method: str, vertex_data: bool = False) -> bool:
-    """Whether an extraction like this one has run since the kernels' sources last changed.
-
-    Numba caches compiled kernels per source file (``cache=True``) in the places of
-    :func:`_cache_places`; after the first frame of a run that compiled, :func:`extract_sequence`
-    leaves a stamp there for ``(method, vertex_data)``. The kernels count as cached when that
-    stamp exists beside numba's index files and is newer than every source of the extraction.
-    Cheap (no compile, no import of the kernels): it decides the "compiling kernels, first run
-    only" notice before the first extraction.
+    """Whether an extraction like this one has run since the kernels' sources last changed
+    (:func:`mpfluids.compile_ahead.is_cached`; :func:`extract_sequence` leaves the stamp after
+    its first frame). Cheap (no compile, no import of the kernels): it decides the "compiling
+    kernels, first run only" notice and the compile helpers before the first extraction.
 
     Parameters
     ----------
@@ -255,17 +233,12 @@ def kernels_cached(*, method: str, vertex_data: bool = False) -> bool:
     vertex_data : bool
         Normals or attributes requested (they use kernels of their own).
     """
-    stamp = _stamp(method, vertex_data)
-    if stamp is None or not stamp.exists():
-        return False
-    t = stamp.stat().st_mtime
-    return all(src.stat().st_mtime <= t for src in _kernel_sources() if src.exists())
+    return is_cached(_stamp_name(method, vertex_data), _kernel_sources())
 
 
-def _mark_cached(method: str, vertex_data: bool):
-    stamp = _stamp(method, vertex_data)
-    if stamp is not None:
-        stamp.write_text("kernels of this extraction are in numba's cache\n")
+def _kernel_sources() -> list:
+    root = Path(__file__).resolve().parents[1]
+    return [root / "kernels.py", root / "neighbours.py", root / "grid.py", *sorted((root / "surface").rglob("*.py"))]
 
 
 @dataclass
@@ -408,9 +381,12 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
     if summary.skipped:
         log(f"{len(summary.skipped)} of {len(numbers)} frames already written in {out_dir}, skipped")
     vertex_data = bool(normals or attributes)
+    helpers = Helpers([])
     if todo and not kernels_cached(method=method, vertex_data=vertex_data):
         summary.compiled = True
-        log("compiling kernels, first run only (they are cached for the next runs)")
+        helpers = start_compiling(f"extract-{method}")
+        log("compiling kernels, first run only (they are cached for the next runs)"
+            + (f", {len(helpers) + 1} processes" if len(helpers) else ""))
     options = dict(method=method, params=params, container=container, normals=normals, attributes=attributes,
                    smooth_iterations=smooth_iterations, decimate=decimate, up=frames.up)
     files = {k: (summary.files[k], fields_path(out_dir, k) if fields else None) for k in todo}
@@ -421,7 +397,8 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         summary.volume_changes[number] = changes
         summary.computed.append(number)
         if summary.compiled and len(summary.computed) == 1:
-            _mark_cached(method, vertex_data)
+            helpers.stop()
+            mark_cached(_stamp_name(method, vertex_data))
         if smooth_iterations or decimate:
             log(f"frame {number}: volume change " + ", ".join(f"{n} {c:+.3%}" for n, c in zip(names, changes)))
         bar.update(1)
@@ -443,6 +420,7 @@ def extract_sequence(frames, out_dir, *, method: str, params=None, container=Non
         if rest:
             _extract_in_workers(frames, rest, files, options, jobs=min(jobs, len(rest)), record=record)
     finally:
+        helpers.stop()
         bar.close()
     summary.computed.sort()
     if usd is not None:

@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..compile_ahead import Helpers, is_cached, mark_cached, start as start_compiling
 from ..io.atomic import atomic_file
 from ..io.h5part import FrameWriter
+from ..parallel import PARALLEL_MIN_PARTICLES
 from ..scene import Scene
 from ..sph.simulate import Simulator
 
@@ -36,6 +38,18 @@ def checkpoint_path(out) -> Path:
     """
     out = Path(out)
     return out.with_name(out.name + ".parts") / "checkpoint.npz"
+
+
+def simulate_kernels(sim: Simulator) -> str:
+    """The name of the kernels a run like ``sim``'s compiles (its solver, and whether its
+    passes run serial or prange at its particle count): a manifest of mpfluids.compile_ahead."""
+    size = "parallel" if sim.n >= PARALLEL_MIN_PARTICLES else "serial"
+    return f"simulate-{'dfsph' if sim.dfsph else 'wcsph'}-{size}"
+
+
+def _kernel_sources() -> list:
+    root = Path(__file__).resolve().parents[1]
+    return [*sorted(root.glob("*.py")), *sorted((root / "sph").glob("*.py"))]
 
 
 def _save_checkpoint(sim: Simulator, path: Path):
@@ -77,6 +91,10 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
         Counters of this run (and ``note``).
     """
     sim = Simulator(scene, density_model=density_model)
+    # On a cold cache the spare cores compile the step's kernels ahead (mpfluids.compile_ahead).
+    kernels = simulate_kernels(sim)
+    cold = not is_cached(kernels, _kernel_sources())
+    helpers = start_compiling(kernels) if cold else Helpers([])
     ckpt = checkpoint_path(out)
     note = ""
     if resume and not ckpt.exists():  # never started, or finished (a finished run keeps none)
@@ -90,7 +108,19 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
     else:
         writer = FrameWriter(out, attrs=sim.file_attributes(), boundary_positions=sim.boundary.positions,
                              boundary_volumes=sim.boundary.volumes)
-    stats = sim.run(writer, end_time=end_time, progress=progress, on_frame=lambda s, k: _save_checkpoint(s, ckpt))
+
+    def on_frame(s, k):
+        _save_checkpoint(s, ckpt)
+        nonlocal cold
+        if cold and s.step_count > 0:  # every kernel of a step has run: cached
+            helpers.stop()
+            mark_cached(kernels)
+            cold = False
+
+    try:
+        stats = sim.run(writer, end_time=end_time, progress=progress, on_frame=on_frame)
+    finally:
+        helpers.stop()
     writer.finalize()
     stats.note = note
     return sim, stats

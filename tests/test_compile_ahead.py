@@ -1,0 +1,106 @@
+"""Compiling ahead on the spare cores: the manifests name our kernels as they are today."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mpfluids import compile_ahead
+
+ROOT = Path(__file__).resolve().parents[1]
+VTK = ROOT / "tests" / "data" / "splishsplash" / "vtk"
+MANIFESTS = sorted(p.stem for p in compile_ahead.MANIFEST_DIR.glob("*.json"))
+
+
+def test_every_method_of_extract_has_a_manifest():
+    from mpfluids.surface.params import METHODS
+
+    assert {f"extract-{m}" for m in METHODS} <= set(MANIFESTS)
+
+
+@pytest.mark.parametrize("name", MANIFESTS)
+def test_manifest_entries_are_our_kernels_with_numba_types(name):
+    import numba
+    from numba.core import types
+
+    entries = compile_ahead.load_manifest(name)
+    assert entries, name
+    for e in entries:
+        f = compile_ahead._dispatcher(e)
+        assert isinstance(f, numba.core.registry.CPUDispatcher), e
+        assert bool(f.targetoptions.get("parallel")) == bool(e.get("parallel")), e
+        assert all(isinstance(compile_ahead._numba_type(a), types.Type) for a in e["args"]), e
+
+
+def test_parts_keep_the_order_and_share_the_compile_time():
+    entries = [{"module": "m", "function": f"f{k}", "args": [], "seconds": s} for k, s in
+               enumerate([4.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0])]
+    parts = compile_ahead.manifest_parts(entries, 2)
+    assert [e for p in parts for e in p] == entries
+    assert [sum(e["seconds"] for e in p) for p in parts] == [6.0, 6.0]
+    assert compile_ahead.manifest_parts(entries, 1) == [entries]
+
+
+def test_no_helpers_on_one_core_or_when_switched_off(monkeypatch):
+    assert len(compile_ahead.start("extract-partition", cores=1)) == 0
+    assert len(compile_ahead.start("no-such-manifest", cores=8)) == 0
+    monkeypatch.setenv("MPFLUIDS_COMPILE_AHEAD", "0")
+    assert len(compile_ahead.start("extract-partition", cores=8)) == 0
+
+
+#: Runs `mpfluids extract` in this process and prints how many of our kernels it compiled.
+_COUNT = """
+import sys
+from numba.core import event
+from mpfluids.cli import main
+n = []
+class L(event.Listener):
+    def on_start(self, ev): pass
+    def on_end(self, ev):
+        if ev.data["dispatcher"].py_func.__module__.startswith("mpfluids"):
+            n.append(ev.data["dispatcher"].py_func.__qualname__)
+event.register("numba:compile", L())
+assert main(sys.argv[1:]) == 0
+print("compiled", len(n), n)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["partition", "symmetric"])
+def test_after_the_helpers_compiled_the_manifest_the_command_compiles_nothing(tmp_path, method):
+    """A manifest that no longer matches the kernels (a new kernel, a changed argument type)
+    would leave the command compiling what the helpers did not: the manifest is current when
+    the command, after all of it was compiled into an empty cache, compiles nothing."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MPFLUIDS_COMPILE_AHEAD="0",
+               PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    helper = subprocess.run([sys.executable, "-m", "mpfluids.compile_ahead", f"extract-{method}", "0", "1"],
+                            env=env, capture_output=True, text=True)
+    assert helper.returncode == 0, helper.stderr[-2000:]
+    args = ["extract", f"heavy={VTK}/ParticleData_heavy_{{}}.vtk", f"light={VTK}/ParticleData_light_{{}}.vtk",
+            "--particle-radius", "0.05", "--up", "y", "--frame", "5", "--method", method, "--out",
+            str(tmp_path / "meshes"), "--quiet"]
+    run = subprocess.run([sys.executable, "-c", _COUNT, *args], env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "compiled 0 []" in run.stdout, (
+        f"{run.stdout.strip()}: the manifest extract-{method} is stale; record it again with "
+        "`python benchmarks/cold_start.py --record`")
+
+
+def test_stopped_helpers_end_at_once_and_leave_no_half_written_cache_file(tmp_path, monkeypatch):
+    import time
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("MPFLUIDS_COMPILE_AHEAD", raising=False)
+    helpers = compile_ahead.start("extract-partition", cores=3)
+    assert len(helpers) == 2
+    time.sleep(4.0)  # past the imports, into the compiles
+    processes = list(helpers.processes)
+    t = time.perf_counter()
+    helpers.stop()
+    assert time.perf_counter() - t < 3.0
+    assert all(p.returncode is not None for p in processes)
+    assert not list((tmp_path / "cache").rglob("*.tmp.*"))
