@@ -13,7 +13,7 @@ average at each start (on a shared machine the load says how far to trust a figu
   README's example, default method);
 - ``--help``, ``extract --help`` and an argument error, which must not compile or import numba.
 
-A first run compiles with helper processes on the spare cores (:mod:`mpfluids.compile_ahead`);
+A first run compiles with helper processes on the spare cores (:mod:`mpfluids.startup`);
 ``--compare`` also times simulate and extract without them (``MPFLUIDS_COMPILE_AHEAD=0``),
 each right after the run with them.
 
@@ -21,7 +21,7 @@ each right after the run with them.
 
 records the compile helpers' manifests again (``extract-<method>`` of every method and the
 simulate runs of ``RECORDED_SIMULATIONS``, or the NAMEs given), each from a run with an empty cache, into
-``src/mpfluids/manifests/``; tests/test_compile_ahead.py says when they are stale.
+``src/mpfluids/manifests/``; tests/test_startup.py says when they are stale.
 
     python benchmarks/cold_start.py --kernels simulate scene.yaml --out /tmp/o.h5 --quiet
 
@@ -80,7 +80,7 @@ def commands(work: Path) -> dict[str, list[str]]:
 
 def time_cold(args: list[str], work: Path, *, ahead: bool = True) -> tuple[float, float, int]:
     """Wall seconds, the load average at the start and the exit code of one run with an empty
-    cache (``ahead``: with mpfluids.compile_ahead's helpers, as a user's first run has them)."""
+    cache (``ahead``: with mpfluids.startup's helpers, as a user's first run has them)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(prefix="cache_", dir=work),
                MPFLUIDS_COMPILE_AHEAD="1" if ahead else "0",
                PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
@@ -164,7 +164,7 @@ RECORDED_SIMULATIONS = {
 
 
 def record_manifests(names: list[str]) -> int:
-    """Record ``mpfluids.compile_ahead``'s manifests ``extract-<method>`` (the extract command of
+    """Record ``mpfluids.startup``'s manifests ``extract-<method>`` (the extract command of
     :func:`commands` with that method) and those of :data:`RECORDED_SIMULATIONS`, each in a
     process of its own with an empty cache."""
     for name in names:
@@ -178,9 +178,9 @@ def record_manifests(names: list[str]) -> int:
                 args = (commands(Path(tmp))["extract (one SPlisHSPlasH frame, default method)"]
                         + ["--method", name.removeprefix("extract-")])
                 what = "mpfluids " + " ".join(args).replace(tmp, "$WORK")
-            code = ("import sys; from mpfluids import compile_ahead; from mpfluids.cli import main; "
-                    "from mpfluids.parallel import start_numba_target; start_numba_target(); "
-                    f"e = compile_ahead.record({name!r}, lambda: main(sys.argv[1:]), command_name={what!r}); "
+            code = ("import sys; from mpfluids import startup; from mpfluids.cli import main; "
+                    "startup.start_numba_target(); "
+                    f"e = startup.record({name!r}, lambda: main(sys.argv[1:]), command_name={what!r}); "
                     "print(len(e), 'kernels')")
             env = dict(os.environ, MPFLUIDS_COMPILE_AHEAD="0", NUMBA_CACHE_DIR=str(Path(tmp) / "cache"),
                        PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))

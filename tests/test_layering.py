@@ -4,7 +4,7 @@ Every ``import`` and ``from ... import`` of the package, at module level and ins
 functions alike, is read with :mod:`ast` (nothing is imported). A module may import only
 from its own layer or from the layers it is allowed to see:
 
-    core (kernels, neighbours, grid, lattice, containers, scene, parallel, particles, params) -> io (files, formats)
+    core (kernels, neighbours, grid, lattice, containers, scene, parallel, particles, params, startup) -> io (files, formats)
     core -> sph -> surface -> metrics -> render -> report -> pipeline (io too) -> cli
 
 ``io`` sees only ``core``: the library stages take and return arrays and dataclasses,
@@ -27,7 +27,7 @@ SCRIPTS = ROOT / "workflow" / "scripts"
 LAYER_OF = {
     "__init__": "core", "kernels": "core", "neighbours": "core", "grid": "core", "lattice": "core",
     "containers": "core", "scene": "core", "parallel": "core", "particles": "core", "params": "core",
-    "compile_ahead": "core",
+    "startup": "core",
     "io": "io", "sph": "sph", "surface": "surface", "metrics": "metrics", "render": "render",
     "report": "report", "pipeline": "pipeline", "cli": "cli", "__main__": "cli",
 }

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 
@@ -400,7 +399,7 @@ def main(argv=None, *, own_process: bool = False) -> int:
 
     ``own_process``: the interpreter runs nothing but this command (the ``mpfluids``
     script), so numba's CPU target may be set up as
-    :func:`mpfluids.parallel.start_numba_target` does.
+    :func:`mpfluids.startup.start_numba_target` does.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
     # The command is the first word that is not an option (the top level has only flags).
@@ -415,7 +414,7 @@ def main(argv=None, *, own_process: bool = False) -> int:
             print(f"mpfluids {args.command}: error: {exc}", file=sys.stderr)
             return 2
     if own_process and args.command in _KERNEL_COMMANDS:
-        from .parallel import start_numba_target
+        from .startup import start_numba_target
 
         start_numba_target()
     return int(args.func(args) or 0)
@@ -425,27 +424,13 @@ def main(argv=None, *, own_process: bool = False) -> int:
 _KERNEL_COMMANDS = ("simulate", "extract", "measure")
 
 
-def _hdf5_files_open() -> bool:
-    h5py = sys.modules.get("h5py")
-    return h5py is not None and len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE)) > 0
-
-
 def run() -> None:
-    """The ``mpfluids`` command: :func:`main`, then exit without the interpreter's teardown.
+    """The ``mpfluids`` command: :func:`main`, then exit without the interpreter's teardown
+    (:func:`mpfluids.startup.exit_without_teardown`). Errors, ``--help`` and Ctrl-C leave as
+    usual."""
+    from .startup import exit_without_teardown
 
-    When a command returns, everything it wrote is closed and in place (written to a
-    temporary name, then renamed); what is left is the interpreter freeing numba's compiler
-    state, about 0.3-0.4 s per process here (0.39 s after one kernel call, 0.06 s with
-    numpy alone), a tenth of a one-frame extraction. So after flushing the streams it exits
-    at once, unless an HDF5 file is still open (then as usual, so that HDF5 closes it).
-    Errors, ``--help`` and Ctrl-C leave as usual too.
-    """
-    code = main(own_process=True)
-    sys.stdout.flush()
-    sys.stderr.flush()
-    if _hdf5_files_open():
-        sys.exit(code)
-    os._exit(code)
+    exit_without_teardown(main(own_process=True))
 
 
 if __name__ == "__main__":

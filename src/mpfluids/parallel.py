@@ -1,17 +1,16 @@
-"""Numba's set-up for our processes: how many threads the parallel kernels use (one switch for the
-CLI, the rules and the benchmarks), the thread pool that runs them, and a CPU target set up without
-what no kernel of ours uses."""
+"""Numba's threads for our processes: how many the parallel kernels use (one switch for the CLI,
+the rules and the benchmarks), the thread pool that runs them, and kernels with a serial and a
+prange variant."""
 
 from __future__ import annotations
 
 import itertools
-import sys
 import types
 from concurrent.futures import ThreadPoolExecutor
 
 import numba as nb
 
-__all__ = ["set_threads", "for_chunks", "GRAIN_ELEMENTS", "GRAIN_PARTICLES", "start_numba_target", "sized_kernel",
+__all__ = ["set_threads", "for_chunks", "GRAIN_ELEMENTS", "GRAIN_PARTICLES", "sized_kernel",
            "SizedKernel", "PARALLEL_MIN_PARTICLES"]
 
 
@@ -144,36 +143,3 @@ class SizedKernel:
 def sized_kernel(**options):
     """Decorator: ``@sized_kernel(cache=True, ...)`` makes a :class:`SizedKernel` of a prange kernel."""
     return lambda py_func: SizedKernel(py_func, **options)
-
-
-# Imported by numba when it sets up its CPU target (at the first kernel call), for features no
-# kernel of ours uses: scipy's BLAS for np.correlate and np.convolve, cffi for calling cffi
-# functions from kernels. Importing them is 0.4-0.5 s of a 3 s one-frame extraction here.
-_NOT_USED_BY_KERNELS = ("scipy.linalg.cython_blas", "cffi")
-
-
-def start_numba_target() -> None:
-    """Set up numba's CPU target with the modules of ``_NOT_USED_BY_KERNELS`` hidden.
-
-    For a process that runs nothing but our commands (the ``mpfluids`` script, the
-    workflow's rule scripts), before its first kernel call; elsewhere numba sets its
-    target up itself at the first kernel, with everything it finds installed.
-
-    A ``None`` entry in ``sys.modules`` makes ``import`` raise ImportError, which numba takes
-    as "not installed" (np.correlate then uses its own loop; linear algebra, np.dot included,
-    imports scipy's BLAS when a kernel using it is compiled). The entries are removed again
-    at once, so that anything imported later sees the modules as they are.
-    """
-    hidden = [name for name in _NOT_USED_BY_KERNELS if name not in sys.modules]
-    for name in hidden:
-        sys.modules[name] = None
-    try:
-        from numba.core.registry import cpu_target
-
-        cpu_target.target_context.refresh()
-    except (ImportError, AttributeError):
-        pass  # numba's internals moved, or a newer numba needs these: it sets up at the first kernel
-    finally:
-        for name in hidden:
-            if name in sys.modules and sys.modules[name] is None:
-                del sys.modules[name]

@@ -256,37 +256,3 @@ def test_version_is_the_installed_distribution(capsys):
     assert capsys.readouterr().out.strip() == f"mpfluids {version('mpfluids')}"
 
 
-def test_run_skips_the_teardown_only_when_no_hdf5_file_is_open(monkeypatch, tmp_path):
-    import h5py
-
-    from mpfluids import cli
-
-    exits = []
-    monkeypatch.setattr(cli, "main", lambda **how: 3)
-    monkeypatch.setattr(cli.os, "_exit", lambda code: exits.append(code))
-    cli.run()
-    assert exits == [3]  # the command's code, at once
-    with h5py.File(tmp_path / "open.h5", "w"):
-        with pytest.raises(SystemExit) as e:
-            cli.run()  # an open HDF5 file: the usual exit, so that HDF5 closes it
-    assert e.value.code == 3 and exits == [3]
-
-
-def test_the_command_sets_up_numba_without_scipy_blas_and_linear_algebra_still_compiles():
-    # A fresh interpreter, as the ``mpfluids`` script has: the target is set up without
-    # importing scipy.linalg or cffi, and a kernel calling BLAS (np.dot) compiles afterwards.
-    probe = (
-        "import sys\n"
-        "from mpfluids.parallel import start_numba_target\n"
-        "start_numba_target()\n"
-        "print(sorted(n for n in ('scipy.linalg', 'scipy.linalg.cython_blas', 'cffi') if n in sys.modules))\n"
-        "import numba, numpy as np\n"
-        "dot = numba.njit(lambda a, b: np.dot(a, b))\n"
-        "a = np.arange(6.0).reshape(2, 3)\n"
-        "print(dot(a, a.T).tolist())\n"
-    )
-    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    before, product = r.stdout.splitlines()
-    assert before == "[]"
-    assert product == "[[5.0, 14.0], [14.0, 50.0]]"

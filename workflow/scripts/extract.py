@@ -1,6 +1,7 @@
 """Rule ``extract``: one H5Part frame -> phase_<k>.ply + fields.npz (the same function as `mpfluids extract`)."""
 
-from mpfluids.parallel import set_threads, start_numba_target
+from mpfluids.parallel import set_threads
+from mpfluids.startup import start_numba_target
 from mpfluids.pipeline.extract import extract_frame_files
 
 sm = snakemake  # noqa: F821

@@ -35,7 +35,7 @@ from ..io.formats import MESH_FORMATS, PARTICLE_ATTRIBUTES
 from ..io.mesh import read_mesh
 from ..io.particles import build_frame, common_frames, parse_phase_source, select_frames
 from ..io.usd import write_usd_sequence
-from ..compile_ahead import Helpers, is_cached, mark_cached, start as start_compiling
+from ..startup import Helpers, is_cached, mark_cached, start as start_compiling
 from ..parallel import set_threads
 from .extract import extract_frame
 
@@ -223,7 +223,7 @@ def _stamp_name(method: str, vertex_data: bool) -> str:
 
 def kernels_cached(*, method: str, vertex_data: bool = False) -> bool:
     """Whether an extraction like this one has run since the kernels' sources last changed
-    (:func:`mpfluids.compile_ahead.is_cached`; :func:`extract_sequence` leaves the stamp after
+    (:func:`mpfluids.startup.is_cached`; :func:`extract_sequence` leaves the stamp after
     its first frame). Cheap (no compile, no import of the kernels): it decides the "compiling
     kernels, first run only" notice and the compile helpers before the first extraction.
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..compile_ahead import Helpers, is_cached, mark_cached, start as start_compiling
+from ..startup import Helpers, is_cached, mark_cached, start as start_compiling
 from ..io.atomic import atomic_file
 from ..io.h5part import FrameWriter
 from ..parallel import PARALLEL_MIN_PARTICLES
@@ -42,7 +42,7 @@ def checkpoint_path(out) -> Path:
 
 def simulate_kernels(sim: Simulator) -> str:
     """The name of the kernels a run like ``sim``'s compiles (its solver, and whether its
-    passes run serial or prange at its particle count): a manifest of mpfluids.compile_ahead."""
+    passes run serial or prange at its particle count): a manifest of mpfluids.startup."""
     size = "parallel" if sim.n >= PARALLEL_MIN_PARTICLES else "serial"
     return f"simulate-{'dfsph' if sim.dfsph else 'wcsph'}-{size}"
 
@@ -91,7 +91,7 @@ def simulate_to_file(scene: Scene, out, *, density_model: str | None = None, res
         Counters of this run (and ``note``).
     """
     sim = Simulator(scene, density_model=density_model)
-    # On a cold cache the spare cores compile the step's kernels ahead (mpfluids.compile_ahead).
+    # On a cold cache the spare cores compile the step's kernels ahead (mpfluids.startup).
     kernels = simulate_kernels(sim)
     cold = not is_cached(kernels, _kernel_sources())
     helpers = start_compiling(kernels) if cold else Helpers([])

@@ -1,4 +1,4 @@
-"""Compiling ahead on the spare cores: the manifests name our kernels as they are today."""
+"""A process's start-up (mpfluids.startup): compiling ahead on the spare cores, the manifests current."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from mpfluids import compile_ahead
+from mpfluids import startup
 
 ROOT = Path(__file__).resolve().parents[1]
 VTK = ROOT / "tests" / "data" / "splishsplash" / "vtk"
-MANIFESTS = sorted(p.stem for p in compile_ahead.MANIFEST_DIR.glob("*.json"))
+MANIFESTS = sorted(p.stem for p in startup.MANIFEST_DIR.glob("*.json"))
 
 
 def test_every_method_of_extract_has_a_manifest():
@@ -27,29 +27,29 @@ def test_manifest_entries_are_our_kernels_with_numba_types(name):
     import numba
     from numba.core import types
 
-    entries = compile_ahead.load_manifest(name)
+    entries = startup.load_manifest(name)
     assert entries, name
     for e in entries:
-        f = compile_ahead._dispatcher(e)
+        f = startup._dispatcher(e)
         assert isinstance(f, numba.core.registry.CPUDispatcher), e
         assert bool(f.targetoptions.get("parallel")) == bool(e.get("parallel")), e
-        assert all(isinstance(compile_ahead._numba_type(a), types.Type) for a in e["args"]), e
+        assert all(isinstance(startup._numba_type(a), types.Type) for a in e["args"]), e
 
 
 def test_parts_keep_the_order_and_share_the_compile_time():
     entries = [{"module": "m", "function": f"f{k}", "args": [], "seconds": s} for k, s in
                enumerate([4.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0])]
-    parts = compile_ahead.manifest_parts(entries, 2)
+    parts = startup.manifest_parts(entries, 2)
     assert [e for p in parts for e in p] == entries
     assert [sum(e["seconds"] for e in p) for p in parts] == [6.0, 6.0]
-    assert compile_ahead.manifest_parts(entries, 1) == [entries]
+    assert startup.manifest_parts(entries, 1) == [entries]
 
 
 def test_no_helpers_on_one_core_or_when_switched_off(monkeypatch):
-    assert len(compile_ahead.start("extract-partition", cores=1)) == 0
-    assert len(compile_ahead.start("no-such-manifest", cores=8)) == 0
+    assert len(startup.start("extract-partition", cores=1)) == 0
+    assert len(startup.start("no-such-manifest", cores=8)) == 0
     monkeypatch.setenv("MPFLUIDS_COMPILE_AHEAD", "0")
-    assert len(compile_ahead.start("extract-partition", cores=8)) == 0
+    assert len(startup.start("extract-partition", cores=8)) == 0
 
 
 #: Runs `mpfluids extract` in this process and prints how many of our kernels it compiled.
@@ -77,7 +77,7 @@ def test_after_the_helpers_compiled_the_manifest_the_command_compiles_nothing(tm
     the command, after all of it was compiled into an empty cache, compiles nothing."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), MPFLUIDS_COMPILE_AHEAD="0",
                PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
-    helper = subprocess.run([sys.executable, "-m", "mpfluids.compile_ahead", f"extract-{method}", "0", "1"],
+    helper = subprocess.run([sys.executable, "-m", "mpfluids.startup", f"extract-{method}", "0", "1"],
                             env=env, capture_output=True, text=True)
     assert helper.returncode == 0, helper.stderr[-2000:]
     args = ["extract", f"heavy={VTK}/ParticleData_heavy_{{}}.vtk", f"light={VTK}/ParticleData_light_{{}}.vtk",
@@ -95,7 +95,7 @@ def test_stopped_helpers_end_at_once_and_leave_no_half_written_cache_file(tmp_pa
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.delenv("MPFLUIDS_COMPILE_AHEAD", raising=False)
-    helpers = compile_ahead.start("extract-partition", cores=3)
+    helpers = startup.start("extract-partition", cores=3)
     assert len(helpers) == 2
     time.sleep(4.0)  # past the imports, into the compiles
     processes = list(helpers.processes)
@@ -104,3 +104,39 @@ def test_stopped_helpers_end_at_once_and_leave_no_half_written_cache_file(tmp_pa
     assert time.perf_counter() - t < 3.0
     assert all(p.returncode is not None for p in processes)
     assert not list((tmp_path / "cache").rglob("*.tmp.*"))
+
+
+def test_run_skips_the_teardown_only_when_no_hdf5_file_is_open(monkeypatch, tmp_path):
+    import h5py
+
+    from mpfluids import cli
+
+    exits = []
+    monkeypatch.setattr(cli, "main", lambda **how: 3)
+    monkeypatch.setattr(startup.os, "_exit", lambda code: exits.append(code))
+    cli.run()
+    assert exits == [3]  # the command's code, at once
+    with h5py.File(tmp_path / "open.h5", "w"):
+        with pytest.raises(SystemExit) as e:
+            cli.run()  # an open HDF5 file: the usual exit, so that HDF5 closes it
+    assert e.value.code == 3 and exits == [3]
+
+
+def test_the_command_sets_up_numba_without_scipy_blas_and_linear_algebra_still_compiles():
+    # A fresh interpreter, as the ``mpfluids`` script has: the target is set up without
+    # importing scipy.linalg or cffi, and a kernel calling BLAS (np.dot) compiles afterwards.
+    probe = (
+        "import sys\n"
+        "from mpfluids.startup import start_numba_target\n"
+        "start_numba_target()\n"
+        "print(sorted(n for n in ('scipy.linalg', 'scipy.linalg.cython_blas', 'cffi') if n in sys.modules))\n"
+        "import numba, numpy as np\n"
+        "dot = numba.njit(lambda a, b: np.dot(a, b))\n"
+        "a = np.arange(6.0).reshape(2, 3)\n"
+        "print(dot(a, a.T).tolist())\n"
+    )
+    r = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    before, product = r.stdout.splitlines()
+    assert before == "[]"
+    assert product == "[[5.0, 14.0], [14.0, 50.0]]"

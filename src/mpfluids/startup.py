@@ -1,23 +1,24 @@
-"""The first run's kernels compiled on the spare cores while the command runs.
+"""How a process of ours starts and ends: the start-up measures in one place, each with what it buys.
 
-numba compiles a kernel at its first call, one kernel at a time on one core, so a command's
-first run after an install (or after a kernel's source changed) costs the sum of its kernels'
-compile times: most of its time, while the other cores idle. Later runs load numba's cache.
-
-A *manifest* (``manifests/<name>.json`` in the package) lists the kernels one command compiles,
-in the order it compiles them, with their argument types and compile seconds; it is recorded
-from a cold run (:func:`record`, ``python benchmarks/cold_start.py --record``). On a cold
-cache :func:`start` cuts the list into parts of about equal compile time, keeps the first
-for the command itself and starts one helper process per spare core for each of the others
-(``python -m mpfluids.compile_ahead NAME PART PARTS``), which compiles its part into numba's
-cache. The command runs as it always does: a kernel a helper has finished by the time the
-command first calls it is loaded from the cache, any other is compiled by the command itself.
-So a stale manifest costs only the helpers' time, never a result
-(tests/test_compile_ahead.py checks that every manifest is current).
-
-Whether a command's kernels are cached is told by a stamp the command leaves beside numba's
-cache after its first run (:func:`mark_cached`, :func:`is_cached`): numba has no call that
-answers it without compiling.
+- :func:`start_numba_target`: numba's CPU target set up without two modules no kernel of ours
+  uses (0.4-0.5 s of a 3 s one-frame extraction).
+- :func:`is_cached`, :func:`mark_cached`: whether a command's kernels are in numba's cache, by
+  a stamp the command leaves there after its first run (numba has no call that answers it
+  without compiling). It decides the "compiling kernels" notice and the helpers below.
+- :func:`start`: on a cold cache, the command's kernels compiled on the spare cores while the
+  command runs (the first default extract of a frame 13.3 s against 19.7 s on 2 cores,
+  benchmarks/README.md "Cold start"). numba compiles one kernel at a time on one core. A
+  *manifest* (``manifests/<name>.json`` in the package, recorded from a cold run by
+  :func:`record`, ``python benchmarks/cold_start.py --record``) lists the kernels one command
+  compiles, in the order it compiles them, with their argument types and compile seconds. It is
+  cut into parts of about equal compile time; the command keeps the first, and one helper process
+  per spare core (``python -m mpfluids.startup NAME PART PARTS``) compiles another into numba's
+  cache. The command runs as it always does: a kernel a helper has finished by the time the
+  command first calls it is loaded from the cache, any other it compiles itself. So a stale
+  manifest costs only the helpers' time, never a result (tests/test_startup.py checks that every
+  manifest is current). ``MPFLUIDS_COMPILE_AHEAD=0`` switches the helpers off.
+- :func:`exit_without_teardown`: the ``mpfluids`` script's exit, without the interpreter freeing
+  numba's compiler state (0.3-0.4 s a process).
 """
 
 from __future__ import annotations
@@ -29,12 +30,46 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["start", "Helpers", "is_cached", "mark_cached", "load_manifest", "manifest_parts", "record", "MANIFEST_DIR", "MAX_HELPERS"]
+__all__ = ["start_numba_target", "is_cached", "mark_cached", "start", "Helpers", "load_manifest", "manifest_parts",
+           "record", "exit_without_teardown", "MANIFEST_DIR", "MAX_HELPERS"]
 
 MANIFEST_DIR = Path(__file__).resolve().parent / "manifests"
 #: Most helper processes: past a few, the parts become single kernels and the command itself
 #: is what remains to wait for.
 MAX_HELPERS = 3
+
+
+# Imported by numba when it sets up its CPU target (at the first kernel call), for features no
+# kernel of ours uses: scipy's BLAS for np.correlate and np.convolve, cffi for calling cffi
+# functions from kernels. Importing them is 0.4-0.5 s of a 3 s one-frame extraction here.
+_NOT_USED_BY_KERNELS = ("scipy.linalg.cython_blas", "cffi")
+
+
+def start_numba_target() -> None:
+    """Set up numba's CPU target with the modules of ``_NOT_USED_BY_KERNELS`` hidden.
+
+    For a process that runs nothing but our commands (the ``mpfluids`` script, the
+    workflow's rule scripts), before its first kernel call; elsewhere numba sets its
+    target up itself at the first kernel, with everything it finds installed.
+
+    A ``None`` entry in ``sys.modules`` makes ``import`` raise ImportError, which numba takes
+    as "not installed" (np.correlate then uses its own loop; linear algebra, np.dot included,
+    imports scipy's BLAS when a kernel using it is compiled). The entries are removed again
+    at once, so that anything imported later sees the modules as they are.
+    """
+    hidden = [name for name in _NOT_USED_BY_KERNELS if name not in sys.modules]
+    for name in hidden:
+        sys.modules[name] = None
+    try:
+        from numba.core.registry import cpu_target
+
+        cpu_target.target_context.refresh()
+    except (ImportError, AttributeError):
+        pass  # numba's internals moved, or a newer numba needs these: it sets up at the first kernel
+    finally:
+        for name in hidden:
+            if name in sys.modules and sys.modules[name] is None:
+                del sys.modules[name]
 
 
 def _cache_places(src_dir: Path) -> list:
@@ -140,7 +175,7 @@ def start(name: str, *, cores: int | None = None) -> Helpers:
         return Helpers([])
     src = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH", "")) if p))
-    procs = [subprocess.Popen([sys.executable, "-m", "mpfluids.compile_ahead", name, str(k), str(n + 1),
+    procs = [subprocess.Popen([sys.executable, "-m", "mpfluids.startup", name, str(k), str(n + 1),
                                str(os.getpid())], env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)
              for k in range(1, n + 1)]
@@ -173,8 +208,6 @@ def compile_part(name: str, part: int, parts: int, parent: int | None = None) ->
     """Compile part ``part`` of ``parts`` of manifest ``name`` into numba's cache; stops early
     when the process ``parent`` has gone. Returns the number of kernels compiled or loaded."""
     import signal
-
-    from .parallel import start_numba_target
 
     stopping = []
 
@@ -237,6 +270,27 @@ def record(name: str, command, *, command_name: str = "") -> list[dict]:
     tmp.write_text(f'{{"command": {json.dumps(command_name)},\n"kernels": [\n{lines}\n]}}\n')
     tmp.replace(manifest_path(name))
     return entries
+
+
+def _hdf5_files_open() -> bool:
+    h5py = sys.modules.get("h5py")
+    return h5py is not None and len(h5py.h5f.get_obj_ids(types=h5py.h5f.OBJ_FILE)) > 0
+
+
+def exit_without_teardown(code: int) -> None:
+    """Exit with ``code`` once the streams are flushed, skipping the interpreter's teardown.
+
+    When a command returns, everything it wrote is closed and in place (written to a
+    temporary name, then renamed); what is left is the interpreter freeing numba's compiler
+    state, about 0.3-0.4 s per process here (0.39 s after one kernel call, 0.06 s with
+    numpy alone), a tenth of a one-frame extraction. Unless an HDF5 file is still open: then
+    the usual exit, so that HDF5 closes it.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    if _hdf5_files_open():
+        sys.exit(code)
+    os._exit(code)
 
 
 if __name__ == "__main__":
