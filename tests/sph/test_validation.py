@@ -14,11 +14,13 @@ SOLVERS = ["wcsph", "dfsph"]
 
 #: DFSPH's realised largest compression against its target (physics.max_density_error,
 #: default 1%). Its solve bounds the linearised compression at 0.8 of the target, but the
-#: linearisation misses up to twice the target again where a front slides along a wall or
-#: layers collide: realised 1.2-2.8% in these scenes (Martin & Moyce 1.44%, two layers 1.40%,
+#: realised one is 1.2-2.8% in these scenes (Martin & Moyce 1.44%, two layers 1.40%,
 #: hydrostatic 1.18%, buoyancy 2.79%, three phases 2.76%; with the WCSPH wall mirror's c_b = 2,
 #: which made the system unsymmetric and blew up a light phase on a floor, 0.86%, 0.79%, 1.4%,
-#: 2.4%, 2.7%). A run beyond DFSPH_REALISED times
+#: 2.4%, 2.7%). Where: in the first three only while the column's pressure builds up, at the
+#: floor in the first 0.06 s (at most 0.83% from 0.1 s on); in buoyancy and three phases all
+#: run long, light particles pressed onto the floor by the heavier fluid (the worst particle is
+#: of the lightest phase in 74 of 75 and 60 of 71 steps above 1%). A run beyond DFSPH_REALISED times
 #: the target fails; one between the target and that is the issue's open point (<= 1x) and
 #: is reported as an expected failure, with its figure.
 DFSPH_REALISED = 3.0
