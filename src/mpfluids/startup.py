@@ -157,12 +157,6 @@ class Helpers:
                 p.wait()
         self.processes = []
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.stop()
-
 
 def start(name: str, *, cores: int | None = None) -> Helpers:
     """Start the helpers for manifest ``name`` (none with one core, no manifest, or
