@@ -127,7 +127,7 @@ def run_ours_tts(n_total: int, tension: float, tolerance: float, end: float, cfl
             "cpu_s": round(cpu, 3), "steps": st.steps,
             "density_iterations_per_step": round(st.density_iterations / max(st.steps, 1), 2),
             "divergence_iterations_per_step": round(st.divergence_iterations / max(st.steps, 1), 2),
-            "retried_steps": st.retried_steps, "capped_solves": st.capped_solves,
+            "retried_steps": st.retried_steps, "capped_solves": st.capped_solves, "corrections": st.corrections,
             "max_density_error": round(st.max_compression, 5), "max_density_error_after_settle": round(late, 5),
             "settle_s": SETTLE}
 

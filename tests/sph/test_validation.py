@@ -12,34 +12,20 @@ G = 9.81
 #: The pressure solvers every validation runs with (physics.pressure_solver).
 SOLVERS = ["wcsph", "dfsph"]
 
-#: DFSPH's realised largest compression against its target (physics.max_density_error,
-#: default 1%). Its solve bounds the linearised compression at 0.8 of the target, but the
-#: realised one is 1.2-2.8% in these scenes (Martin & Moyce 1.44%, two layers 1.40%,
-#: hydrostatic 1.18%, buoyancy 2.79%, three phases 2.76%; with the WCSPH wall mirror's c_b = 2,
-#: which made the system unsymmetric and blew up a light phase on a floor, 0.86%, 0.79%, 1.4%,
-#: 2.4%, 2.7%). Where: in the first three only while the column's pressure builds up, at the
-#: floor in the first 0.06 s (at most 0.83% from 0.1 s on); in buoyancy and three phases all
-#: run long, light particles pressed onto the floor by the heavier fluid (the worst particle is
-#: of the lightest phase in 74 of 75 and 60 of 71 steps above 1%). A run beyond DFSPH_REALISED times
-#: the target fails; one between the target and that is the issue's open point (<= 1x) and
-#: is reported as an expected failure, with its figure.
-DFSPH_REALISED = 3.0
-
 
 def check_dfsph(sim):
-    """Call last in a test: a DFSPH run's realised compression against its target.
+    """Call last in a test: a DFSPH run's realised largest compression (of every state a step
+    produced, every particle) is at most its target (physics.max_density_error, default 1%).
 
-    Fails beyond ``DFSPH_REALISED`` times the target, reports an expected failure (xfail)
-    above the target. (Solves that stop at the iteration cap are counted in
-    ``sim.stats.capped_solves``: up to 9 of 666 in these runs, at the first steps and at
-    collisions; the step goes on.)"""
+    The solve bounds the linearised compression at 0.8 of the target; the realised one went
+    beyond it, to 1.2-2.8% in these scenes (while a column's pressure builds up at the floor,
+    and where light particles are pressed onto the floor by a heavier fluid), until the
+    simulator corrected such states' positions (``RunStats.corrections``). (Solves that stop
+    at the iteration cap are counted in ``sim.stats.capped_solves``; the step goes on.)"""
     if not sim.dfsph:
         return
     realised, target = sim.stats.max_compression, sim.scene.density_tolerance
-    assert realised <= DFSPH_REALISED * target, sim.stats
-    if realised > target:
-        pytest.xfail(f"DFSPH's realised largest compression {realised:.4f} is above its target {target} "
-                     "(open: issue 25)")
+    assert realised <= target, sim.stats
 
 
 MARTIN_MOYCE = np.array([(0.832, 1.217), (1.219, 1.474), (1.997, 2.292), (2.547, 2.995), (3.345, 4.134), (4.034, 4.944)])
@@ -157,11 +143,8 @@ def test_hydrostatic_column(solver):
     # lattice rearranges under load and the symmetric gradient's zeroth-order error grows with
     # the disorder (a perfect lattice would need 2% less). Layer means within 9%, slope within 7%.
     bins = np.floor(z[interior] / d).astype(int)
-    # DFSPH: the frames' pressure is the mean over each frame interval; the column keeps
-    # moving (median |v| about 0.03 m/s, the surface ripples), its layers' means run 0.69-0.89
-    # of rho0 g depth (lowest near the surface, where the depth from the top 100 particles is
-    # the least certain) and its slope 1.02: the slope holds the bound, the layers do not (an
-    # expected failure below, open).
+    # DFSPH: the frames' pressure is the mean over each frame interval of the density solve's
+    # pressure and the divergence solve's impulse (their layers 0.97-1.04, slope 1.03).
     slope = np.polyfit(depth, p[interior], 1)[0]
     print(f"hydrostatic {solver}: slope / rho0 g {slope / (rho0 * G):.4f}, layers / rho0 g depth "
           f"{[round(float(np.mean(p[interior][bins == b]) / np.mean(expected[bins == b])), 3) for b in np.unique(bins)]} "
@@ -170,10 +153,7 @@ def test_hydrostatic_column(solver):
     assert max(lost) == 0
     off = [(b, depth[bins == b].mean()) for b in np.unique(bins)
            if np.mean(p[interior][bins == b]) != pytest.approx(np.mean(expected[bins == b]), rel=0.09)]
-    if solver == "wcsph":
-        assert not off, off
-    elif off:
-        pytest.xfail(f"DFSPH's column layers off rho0 g depth by more than 9% at {len(off)} depths (open: issue 25)")
+    assert not off, off
     check_dfsph(sim)
 
 

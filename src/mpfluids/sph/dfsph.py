@@ -275,10 +275,19 @@ def _kick(n, v, accel, dt, vstar):
 
 
 @nb.njit(cache=True, parallel=True)
+def _displace(n, x, u):
+    """x += u."""
+    for i in nb.prange(n):
+        for c in range(3):
+            x[i, c] += u[i, c]
+
+
+@nb.njit(cache=True, parallel=True)
 def _finish(n, x, v, u, dt, psi, phi, dt_v, delta, pi_rho, pi_v, acc):
     """The end of a step in one sweep: pi_rho = psi / dt^2, pi_v = phi / dt_v (the warm starts,
-    time-step free), x += u, v = u / dt, and acc_i += dt delta_i^2 (pi_rho_i + pi_v_i), the
-    step's pressure [Pa] times its dt."""
+    time-step free), x += u, v = u / dt, and acc_i += delta_i^2 (dt pi_rho_i + phi_i), the
+    step's pressure impulse [Pa s]: the density solve's pressure over dt and the divergence
+    solve's impulse itself (phi / dt_v is its pressure over dt_v, not over this step's dt)."""
     inv = 1.0 / dt
     f_rho = 1.0 / (dt * dt)
     f_v = 1.0 / dt_v
@@ -290,7 +299,7 @@ def _finish(n, x, v, u, dt, psi, phi, dt_v, delta, pi_rho, pi_v, acc):
         for c in range(3):
             x[i, c] += u[i, c]
             v[i, c] = u[i, c] * inv
-        acc[i] += dt * delta[i] * delta[i] * (pr + pv)
+        acc[i] += delta[i] * delta[i] * (dt * pr + phi[i])
 
 
 @nb.njit(cache=True, inline="always")

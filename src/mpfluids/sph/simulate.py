@@ -74,6 +74,9 @@ DFSPH_WARM_START_V = 1.0
 DFSPH_MAX_SHIFT = 0.15
 #: Tries of a DFSPH step before it goes on with the displacement it has.
 DFSPH_TRIES = 4
+#: Most position corrections of a DFSPH state whose realised compression is above the target
+#: (:meth:`Simulator._correct_positions`).
+DFSPH_CORRECTIONS = 3
 
 
 class SimulationError(RuntimeError):
@@ -128,6 +131,9 @@ class RunStats:
     density_iterations, divergence_iterations, capped_solves, retried_steps : int
         dfsph only: Jacobi iterations of the constant-density and divergence solves,
         solves that stopped at the iteration cap, and steps redone with a shorter dt.
+    corrections : int
+        dfsph only: position corrections of states whose realised compression was above the
+        target (:meth:`Simulator.prepare`).
     note : str
         What :func:`simulate_to_file` wants the user to know (e.g. a resume that found no
         checkpoint and started from t = 0), or "".
@@ -144,6 +150,7 @@ class RunStats:
     divergence_iterations: int = 0
     capped_solves: int = 0
     retried_steps: int = 0
+    corrections: int = 0
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -251,7 +258,7 @@ class Simulator:
             # the unknowns of the running solve with their Jacobi buffers.
             self._pi_rho, self._pi_v = np.zeros(cap, f8), np.zeros(cap, f8)
             self._kappa, self._kappa_next, self._phi = np.zeros(cap, f8), np.zeros(cap, f8), np.zeros(cap, f8)
-            self._work3 = np.zeros((cap, 3), f8)
+            self._work3, self._zero3 = np.zeros((cap, 3), f8), np.zeros((cap, 3), f8)
             # the pressure [Pa] times dt summed over the steps since the last frame, and their time
             self._p_acc, self._t_acc = np.zeros(cap, f8), 0.0
             self._active = np.zeros(cap, np.uint8)
@@ -278,6 +285,9 @@ class Simulator:
         # checkpoint's state, which belongs to the frame before.
         self._frame_error = -math.inf
         self._frame_step = -1
+        self._compression = -1.0
+        # A step has moved the particles since the last prepare() (a restored state is not one).
+        self._stepped = False
         self.stats = RunStats()
         lim = scene.limits
         self.max_density_error = lim["max_density_error"]
@@ -337,12 +347,7 @@ class Simulator:
             if not err <= self.max_density_error:  # also catches NaN
                 self._fail(f"density error {err:.3g} beyond the limit {self.max_density_error:g} "
                            "(physics.limits.max_density_error)", particle=worst)
-            if self.step_count > self._frame_step:
-                self._frame_error = max(self._frame_error, compression)
-            if self.step_count > 0:  # the realised largest compression of a state a step produced
-                comp = float(self.delta[:n].max()) / self.delta_lattice - 1.0
-                if comp > self.stats.max_compression:
-                    self.stats.max_compression = comp
+            self._compression = compression
         if self.dfsph:
             _df._alpha_pass(n, self.x, self.phase, self._inv_mass, self._nbr, self._nbr_count, self._pair_g,
                             self._bgrad, b.positions, lists.boundary_start, lists.boundary, self.h, self.delta_lattice,
@@ -488,6 +493,7 @@ class Simulator:
         self.t += dt
         self.step_count += 1
         self.last_dt = dt
+        self._stepped = True
         return dt
 
     def _fail(self, what: str, particle: int | None = None):
@@ -521,11 +527,51 @@ class Simulator:
         """
         n_before = self.n
         self._emit()
-        if (rebuild or not self._lists_valid or self.n != n_before
+        self._update_lists(rebuild or self.n != n_before)
+        self._density()
+        if self.dfsph and self._stepped:
+            # The solve bounds the linearised compression; where the realised one (a step's
+            # second-order part, largest where light particles are pressed onto a wall) is
+            # above the target, the positions are corrected at once (not in a state a resume
+            # restores, which no step produced).
+            for _ in range(DFSPH_CORRECTIONS):
+                if not self._realised_compression() > self.scene.density_tolerance:
+                    break
+                self._correct_positions()
+                self._update_lists(rebuild)
+                self._density()
+        self._stepped = False
+        if self.n:
+            if self.step_count > self._frame_step:
+                self._frame_error = max(self._frame_error, self._compression)
+            if self.step_count > 0:  # the realised largest compression of a state a step produced
+                comp = self._realised_compression()
+                if comp > self.stats.max_compression:
+                    self.stats.max_compression = comp
+
+    def _update_lists(self, rebuild: bool):
+        """Sort and build the Verlet lists when ``rebuild``, when they are invalid or when a
+        particle has moved beyond half the skin."""
+        if (rebuild or not self._lists_valid
                 or not self._lists.max_shift(self.n, self.x) <= 0.5 * (self.list_radius - self.h)):
             self._sort()
             self._build_lists()
-        self._density()
+
+    def _realised_compression(self) -> float:
+        """max_i delta_i / delta_lattice - 1 of the current state (its densities evaluated)."""
+        return float(self.delta[:self.n].max()) / self.delta_lattice - 1.0
+
+    def _correct_positions(self):
+        """A constant-density solve of the current state with no velocity (u = the pressure's
+        displacement alone) and x += u: one Newton step on the realised compression. The
+        velocities stay; the next step's divergence solve takes out what drives the
+        compression. (Its pressure is not added to the frame's mean: it acts in no time.)"""
+        n = self.n
+        k, _ = self._solve(self._pi_rho, 0.0, self._zero3, 1.0, True, DFSPH_SAFETY * self.scene.density_tolerance)
+        self.stats.density_iterations += k
+        self.stats.corrections += 1
+        _df._displace(n, self.x, self._work3)
+        keep_inside(self.scene.container, n, self.x, self.v, particle_diameter=self.d)
 
     def advance(self, limit: float = math.inf) -> float:
         """One time step after :meth:`prepare`: forces (Eqs. 5/17, 6, 18-21), dt (CFL), symplectic Euler.
@@ -621,6 +667,7 @@ class Simulator:
         self.next_id = int(state["next_id"])
         self._frame_error, self._frame_step = -math.inf, self.step_count
         self._lists_valid = False  # the positions changed under the lists
+        self._stepped = False
         if self.dfsph:  # a checkpoint is of a frame: the pressure means start afresh (as after a frame)
             self._p_acc[:n] = 0.0
             self._t_acc = 0.0
