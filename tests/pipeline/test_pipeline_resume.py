@@ -70,3 +70,35 @@ def test_killed_snakemake_resumes_the_simulation_bitwise(tmp_path):
     log = (tmp_path / "killed" / "logs" / "simulate" / f"{SCENE}.log").read_text()
     assert "resum" in log.lower(), log
     assert frames_equal(ref_target, target) == 21  # t = 0 .. 2 s every 0.1 s
+
+
+def test_scene_comment_keeps_the_simulation_and_a_changed_value_reruns_it(tmp_path):
+    # The simulate rule reads the scene file as `ancient` input with its content's digest as a
+    # parameter: a comment (a newer mtime) plans no job, a changed value plans the simulation.
+    scene = tmp_path / "scene.yaml"
+    scene.write_text((ROOT / "config" / "scenes" / f"{SCENE}.yaml").read_text())
+    cfg = yaml.safe_load((ROOT / "config" / "smoke.yaml").read_text())
+    cfg["results"] = str(tmp_path / "results")
+    cfg["scenes"] = {SCENE: {**cfg["scenes"][SCENE], "file": str(scene), "end": 0.05, "extract_times": [0.05]}}
+    path = tmp_path / "cfg.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    target = tmp_path / "results" / "simulate" / f"{SCENE}.h5"
+
+    def planned():
+        r = subprocess.run([sys.executable, "-m", "snakemake", str(target), "-n", "--configfile", str(path)],
+                           cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        return "rule simulate" in r.stdout + r.stderr
+
+    p = snakemake(path, target)
+    out, _ = p.communicate(timeout=600)
+    assert p.returncode == 0, out[-3000:]
+    assert not planned()
+    time.sleep(1.1)  # a strictly newer mtime on any file system
+    scene.write_text(scene.read_text() + "\n# a comment added after the run\n")
+    assert scene.stat().st_mtime > target.stat().st_mtime
+    assert not planned()
+    raw = yaml.safe_load(scene.read_text())
+    raw["phases"][0]["viscosity"] = 2 * raw["phases"][0]["viscosity"]
+    scene.write_text(yaml.safe_dump(raw))
+    assert planned()

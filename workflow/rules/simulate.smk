@@ -2,14 +2,17 @@
 # run is complete, so no later stage reads a half-written file. A killed run (the job, or
 # snakemake itself) leaves its completed frames and checkpoint under {output}.part.h5.parts/;
 # the rerun continues from there (--resume starts from t = 0 when there is no checkpoint yet).
+# The scene file is `ancient`: its content's digest is a parameter, so a changed value re-runs
+# the simulation (snakemake's params trigger) and a comment or a newer mtime does not.
 rule simulate:
     input:
-        scene=lambda w: PLAN.scene_file(w.scene),
+        scene=ancient(lambda w: PLAN.scene_file(w.scene)),
     output:
         f"{OUT}/simulate/{{scene}}.h5",
     params:
         scale=lambda w: PLAN.scene(w.scene)["scale"],
         end=lambda w: PLAN.end_time(w.scene),
+        scene_digest=lambda w: PLAN.scene_digest(w.scene),
     threads: 2
     resources:
         mem_mb=4000,

@@ -8,7 +8,11 @@ beyond the simulation's end, an unknown method, a misspelt or out-of-range key u
 
 from __future__ import annotations
 
+import hashlib
+import json
 from pathlib import Path
+
+import yaml
 
 from ..metrics.params import MeasureParams
 from ..render.paper import figure_layout
@@ -65,6 +69,15 @@ class Plan:
 
     def scene_file(self, name: str) -> str:
         return str(self.root / self._scenes[name][0]["file"])
+
+    def scene_digest(self, name: str) -> str:
+        """SHA-256 (16 hex digits) of what the scene file says, not how: its parsed YAML with
+        sorted keys, so that a comment or a layout change does not re-run the simulation and
+        a changed value does (the workflow's simulate rule takes the file as ``ancient`` input
+        and this as a parameter)."""
+        content = yaml.safe_load(Path(self.scene_file(name)).read_text())
+        canonical = json.dumps(content, sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(canonical.encode()).hexdigest()[:16]
 
     def end_time(self, name: str) -> float:
         return self._scenes[name][2]
