@@ -303,3 +303,26 @@ def test_laplace_pressure_of_a_droplet():
     jump = float(np.mean(jumps))
     print(f"laplace: jump {jump:.2f} Pa, 2 sigma / R {2 * sigma / r_drop:.2f} Pa, ratio {jump * r_drop / (2 * sigma):.3f}")
     assert jump == pytest.approx(2 * sigma / r_drop, rel=0.10)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, end", [("dam_break_2phase", 0.5), ("cylinder_3phase", 1.5), ("cocktail", 1.5)])
+def test_paper_scenes_with_dfsph_stay_within_the_density_target(name, end):
+    # The workflow's scenes (a fiftieth of the default profile's particles; the cocktail's pour
+    # under way, the cylinder's light phases under the 9x heavier one) run by DFSPH: every state
+    # a step produced within physics.max_density_error, every particle inside the container.
+    import yaml
+    from pathlib import Path
+
+    raw = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "scenes" / f"{name}.yaml").read_text())
+    raw["scale"] = 0.02
+    raw["physics"]["pressure_solver"] = "dfsph"
+    raw["time"] = {"end": end, "frame_interval": end / 3}
+    sc = scene_from_dict(raw, source=name)
+    sim = Simulator(sc)
+    sim.run()
+    print(f"{name} dfsph: {sim.n} particles, steps {sim.stats.steps}, corrections {sim.stats.corrections}, "
+          f"max compression {sim.stats.max_compression:.4f}")
+    assert sim.stats.steps > 20 and sim.stats.max_compression > 0.5 * sc.density_tolerance  # the fluid is loaded
+    assert np.count_nonzero(~sc.container.contains(sim.x[:sim.n], tol=0.5 * sim.d)) == 0
+    check_dfsph(sim)
