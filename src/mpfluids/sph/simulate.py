@@ -164,8 +164,9 @@ class Simulator:
     step by Bender & Koschier's divergence-free and constant-density solves on the number
     density (:mod:`mpfluids.sph.dfsph`) with a step limited by the flow's own speed; the
     non-pressure forces, boundaries and emitters are the same code. Its ``pressure`` is the
-    mean over the steps since the last frame of p_i = delta_i^2 (pi_rho_i + pi_v_i), the
-    pressure whose force (Eq. 17's form) the two solves applied.
+    mean since the last frame of the pressure whose force (Eq. 17's form) the two solves
+    applied: the sum over the steps of delta_i^2 (dt pi_rho_i + phi_i) (the density solve's
+    pressure times the step, the divergence solve's impulse) over their time.
 
     Parameters
     ----------
