@@ -42,7 +42,8 @@
 #   reached 1,049 m/s): its wall force was the WCSPH mirror's (factor 2), which made the solve's
 #   diagonal negative for a particle pressed into a wall (mpfluids.sph.dfsph says why). With the
 #   adjoint wall force (factor 1) dfsph runs this scene at scale 0.1 to 4 s: 1,180 steps, the
-#   largest density error of any step 1.9 %, wrong-order 0.11 at 4 s.
+#   largest density error of any step 1.9 %, wrong-order 0.11 at 4 s; with the position
+#   correction of over-compressed states (05a9b36) 1,206 steps (47 corrected), 0.99 %, 0.107.
 name: cylinder_3phase
 particle_diameter: 0.1
 support_radius: 0.2
