@@ -1,7 +1,10 @@
 """The solver against known answers: Martin & Moyce's dam break, hydrostatics, buoyancy."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
 from mpfluids.scene import scene_from_dict
 from mpfluids.sph.simulate import Simulator
@@ -311,9 +314,6 @@ def test_paper_scenes_with_dfsph_stay_within_the_density_target(name, end):
     # The workflow's scenes (a fiftieth of the default profile's particles; the cocktail's pour
     # under way, the cylinder's light phases under the 9x heavier one) run by DFSPH: every state
     # a step produced within physics.max_density_error, every particle inside the container.
-    import yaml
-    from pathlib import Path
-
     raw = yaml.safe_load((Path(__file__).resolve().parents[2] / "config" / "scenes" / f"{name}.yaml").read_text())
     raw["scale"] = 0.02
     raw["physics"]["pressure_solver"] = "dfsph"
