@@ -90,10 +90,10 @@ from ...result import SurfaceResult
 from ...sparse import SparseField
 from ....grid import Grid, bounding_box
 from ....neighbours import nearest_points
-from ....parallel import for_chunks
+from ....parallel import GRAIN_ELEMENTS, for_chunks
 from .morphology import label_regions
 from .relabel import fields_through, relabelled, swept_samples
-from .multilabel import (KUHN_CONNECTIVITY, edge_samples, first_indices, grid_constraints, multilabel_contour,
+from .multilabel import (KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_contour,
                          multilabel_triangles, stack_fields, weld)
 from .smoothing import mesh_topology, phase_pieces, region_volumes, smooth_partition
 
@@ -204,19 +204,34 @@ _NEIGHBOUR_OFFSETS = [np.array(o) - 1 for o in sorted((o for o in np.ndindex(3, 
                                                       key=lambda o: (sum(abs(c - 1) for c in o), o))]
 
 
-def _first_occurrences(values, n_values):
-    """np.unique(values, return_index=True) of values in [0, n_values): each distinct value
-    (ascending) and the index of its first occurrence, in one pass instead of a sort."""
-    first = first_indices(values, n_values)
-    distinct = np.flatnonzero(first >= 0)
-    return distinct, first[distinct]
-
-
 def nearest_samples(grid, positions):
     """Flat (C-order) index of every position's nearest grid sample (clipped to the grid), int64 shape (n,)."""
     nearest = np.clip(np.rint((positions - grid.origin) / grid.spacing).astype(np.int64), 0,
                       np.asarray(grid.shape) - 1)
     return np.ravel_multi_index(tuple(nearest.T), tuple(grid.shape))
+
+
+@nb.njit(cache=True, nogil=True)
+def _shell_regions(vertex_shell, lo, hi, inside, comp, region):
+    """region[s] = the connected region (``comp``) of the sample on the phase's side of shell s's
+    first edge point (in vertex order), -1 - s where that sample is in none (a tie of two
+    fields: the shell stays a volume of its own); shells without an edge point keep 0."""
+    seen = np.zeros(region.shape[0], dtype=np.bool_)
+    for v in range(vertex_shell.shape[0]):
+        s = vertex_shell[v]
+        if s < 0 or lo[v] < 0 or seen[s]:
+            continue
+        seen[s] = True
+        c = comp[lo[v]] if inside[lo[v]] else comp[hi[v]]
+        region[s] = c if c > 0 else -1 - s
+
+
+@nb.njit(cache=True, nogil=True)
+def _particle_pieces(beg, end, phase, k, nearest, comp, comp_piece, particle_piece):
+    """particle_piece[i] = the piece of phase k's region holding particle i's nearest sample."""
+    for i in range(beg, end):  # of the particles, in chunks (for_chunks)
+        if phase[i] == k:
+            particle_piece[i] = comp_piece[comp[nearest[i]]]
 
 
 def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positions, phase, nearest=None):
@@ -263,13 +278,8 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
         inside = f.positive().ravel()
         comp, n_comp = label_regions(inside.reshape(f.grid.shape), structure=KUHN_CONNECTIVITY)
         comp = comp.ravel()
-        v = np.nonzero((vertex_shell[k] >= 0) & (lo >= 0))[0]
-        sample = np.where(inside[lo[v]], lo[v], hi[v])
-        shell_of, first = _first_occurrences(vertex_shell[k, v], n_shells)
         region = np.zeros(n_shells, dtype=np.int64)
-        region[shell_of] = comp[sample[first]]
-        # (A shell whose sample is not labelled k, a tie of two fields, stays a volume of its own.)
-        region[shell_of] = np.where(region[shell_of] > 0, region[shell_of], -1 - shell_of)
+        _shell_regions(vertex_shell[k], lo, hi, inside, comp, region)
         # Renumber this phase's volumes 0.. in order of their first shell.
         _, first_shell, inv = np.unique(region[mine], return_index=True, return_inverse=True)
         order = np.argsort(first_shell, kind="stable")
@@ -281,8 +291,9 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
         known = mine[region[mine] > 0]
         comp_piece[region[known]] = shell_piece[known]
         comp_piece[0] = -1
-        sel = np.nonzero(phase == k)[0]
-        particle_piece[sel] = comp_piece[comp[nearest[sel]]]
+        for_chunks(_particle_pieces, positions.shape[0], phase, k, nearest, comp, comp_piece, particle_piece,
+                   grain=GRAIN_ELEMENTS)
+        sel = np.flatnonzero((phase == k) & (particle_piece < 0))
         # Where the nearest sample is another phase's (mixing at the particle scale): the
         # nearest of its 26 neighbours that is this phase's, in a fixed order.
         for o in _NEIGHBOUR_OFFSETS:
@@ -335,6 +346,33 @@ def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, parti
     return count * float(particle_volume)
 
 
+@nb.njit(cache=True, nogil=True)
+def _phase_faces(beg, end, faces, pairs, start, out, used, new):
+    """Phases [beg, end) of :func:`phase_meshes`: phase k's triangles in triangle order, facing
+    out of it, into out[start[k]:start[k + 1]], numbered by the vertices they use (``new[k]``,
+    ascending; ``used[k]``: which)."""
+    for k in range(beg, end):  # of the phases, in chunks (for_chunks)
+        j = start[k]
+        for t in range(faces.shape[0]):
+            if pairs[t, 0] == k:
+                out[j, 0], out[j, 1], out[j, 2] = faces[t, 0], faces[t, 1], faces[t, 2]
+            elif pairs[t, 1] == k:
+                out[j, 0], out[j, 1], out[j, 2] = faces[t, 0], faces[t, 2], faces[t, 1]
+            else:
+                continue
+            for r in range(3):
+                used[k, faces[t, r]] = True
+            j += 1
+        count = 0
+        for v in range(used.shape[1]):
+            new[k, v] = count
+            if used[k, v]:
+                count += 1
+        for i in range(start[k], start[k + 1]):
+            for r in range(3):
+                out[i, r] = new[k, out[i, r]]
+
+
 def phase_meshes(vertices, faces, pairs, n_phases: int) -> list:
     """One mesh per phase from the union mesh: the triangles that border phase k, facing out of it.
 
@@ -349,20 +387,17 @@ def phase_meshes(vertices, faces, pairs, n_phases: int) -> list:
     -------
     list of Mesh; the vertex coordinates are copies of the shared ones (bitwise equal).
     """
-    out = []
-    for k in range(n_phases):
-        sel = (pairs[:, 0] == k) | (pairs[:, 1] == k)
-        f = faces[sel]
-        flip = pairs[sel, 1] == k
-        f[flip] = f[flip][:, [0, 2, 1]]
-        if f.shape[0] == 0:
-            out.append(Mesh.empty())
-            continue
-        used = np.zeros(vertices.shape[0], dtype=bool)
-        used[f.ravel()] = True
-        new = np.cumsum(used) - 1
-        out.append(Mesh(vertices[used].copy(), new[f].astype(np.int64)))
-    return out
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+    # (A triangle borders two labels, so at most two phases.)
+    count = np.bincount(pairs[pairs < n_phases], minlength=n_phases)[:n_phases]
+    start = np.concatenate(([0], np.cumsum(count))).astype(np.int64)
+    out = np.empty((int(start[-1]), 3), dtype=np.int64)
+    used = np.zeros((n_phases, vertices.shape[0]), dtype=np.bool_)
+    new = np.empty((n_phases, vertices.shape[0]), dtype=np.int64)
+    for_chunks(_phase_faces, n_phases, faces, pairs, start, out, used, new)
+    return [Mesh(vertices[used[k]], out[start[k]:start[k + 1]]) if count[k] else Mesh.empty()
+            for k in range(n_phases)]
 
 
 @functools.lru_cache(maxsize=16)

@@ -583,50 +583,69 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
     return x
 
 
-@nb.njit(cache=True)
-def _phase_shells(faces, pairs, k, offset, vertex_piece, regions):
-    """One phase's step of :func:`phase_pieces`: union-find over the vertices of its triangles
-    (in triangle order, always linking to the lower root: root[v] ends as the lowest vertex of
-    v's shell), every used vertex's shell numbered by its root as np.unique's inverse of the
-    roots would (a running count of the roots, no sort), then its triangles' sides.
-    Returns the number of shells."""
-    n = vertex_piece.shape[0]
-    root = np.arange(n)
-    used = np.zeros(n, dtype=np.bool_)
-    found = False
-    for t in range(faces.shape[0]):
-        if pairs[t, 0] != k and pairs[t, 1] != k:
+@nb.njit(cache=True, nogil=True)
+def _phase_shells(beg, end, faces, pairs, vertex_piece, regions, n_shells):
+    """Phases [beg, end) of :func:`phase_pieces` (each in its own rows of ``vertex_piece`` and
+    its own entries of ``regions``, so that phases run in parallel), every phase's shells
+    numbered from 0: union-find over the vertices of its triangles (always linking to the
+    lower root: root[v] ends as the lowest vertex of v's shell, whatever the order of the
+    links), every used vertex's shell numbered by its root as np.unique's inverse of the roots
+    would (a running count of the roots, no sort), then its triangles' sides."""
+    n = vertex_piece.shape[1]
+    for k in range(beg, end):  # of the phases, in chunks (for_chunks)
+        n_shells[k] = 0
+        root = np.arange(n)
+        used = np.zeros(n, dtype=np.bool_)
+        found = False
+        for t in range(faces.shape[0]):
+            if pairs[t, 0] != k and pairs[t, 1] != k:
+                continue
+            found = True
+            for r in range(1, 3):
+                a = _root(root, faces[t, 0])
+                b = _root(root, faces[t, r])
+                if a < b:
+                    root[b] = a
+                elif b < a:
+                    root[a] = b
+            for r in range(3):
+                used[faces[t, r]] = True
+        if not found:
             continue
-        found = True
-        for r in range(1, 3):
-            a = _root(root, faces[t, 0])
-            b = _root(root, faces[t, r])
-            if a < b:
-                root[b] = a
-            elif b < a:
-                root[a] = b
-        for r in range(3):
-            used[faces[t, r]] = True
-    if not found:
-        return 0
-    rank = np.empty(n, dtype=np.int64)
-    n_shells = 0
-    for v in range(n):
-        a = v
-        while root[a] != a:
-            a = root[a]
-        root[v] = a
-        if used[v] and a == v:
-            n_shells += 1
-        rank[v] = n_shells - 1
-    for v in range(n):
-        if used[v]:
-            vertex_piece[v] = offset + rank[root[v]]
-    for t in range(faces.shape[0]):
-        for c in range(2):
-            if pairs[t, c] == k:
-                regions[t, c] = vertex_piece[faces[t, 0]]
-    return n_shells
+        rank = np.empty(n, dtype=np.int64)
+        count = 0
+        for v in range(n):
+            a = v
+            while root[a] != a:
+                a = root[a]
+            root[v] = a
+            if used[v] and a == v:
+                count += 1
+            rank[v] = count - 1
+        for v in range(n):
+            if used[v]:
+                vertex_piece[k, v] = rank[root[v]]
+        for t in range(faces.shape[0]):
+            for c in range(2):
+                if pairs[t, c] == k:
+                    regions[t, c] = vertex_piece[k, faces[t, 0]]
+        n_shells[k] = count
+
+
+@nb.njit(cache=True, nogil=True)
+def _number_pieces(beg, end, vertex_piece, regions, pairs, offset):
+    """Rows [beg, end) of ``vertex_piece`` and of ``regions``: each phase's shell numbers moved
+    past the shells of the phases before it (``offset`` by phase)."""
+    n_phases = vertex_piece.shape[0]
+    for i in range(beg, end):  # of max(vertices, triangles), in chunks (for_chunks)
+        if i < vertex_piece.shape[1]:
+            for k in range(1, n_phases):
+                if vertex_piece[k, i] >= 0:
+                    vertex_piece[k, i] += offset[k]
+        if i < regions.shape[0]:
+            for c in range(2):
+                if 0 < pairs[i, c] < n_phases:
+                    regions[i, c] += offset[pairs[i, c]]
 
 
 def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
@@ -657,17 +676,17 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     n = int(n_vertices)
     regions = np.empty_like(pairs)
     vertex_piece = np.full((n_phases, n), -1, dtype=np.int64)
-    piece_phase = []
-    offset = 0
-    for k in range(n_phases):
-        # The root of every shell is its lowest vertex: pieces numbered in that order.
-        n_shells = _phase_shells(faces, pairs, k, offset, vertex_piece[k], regions)
-        piece_phase += [k] * n_shells
-        offset += n_shells
-    n_pieces = offset
+    # The root of every shell is its lowest vertex: pieces numbered by phase, then in that order.
+    n_shells = np.zeros(n_phases, dtype=np.int64)
+    for_chunks(_phase_shells, n_phases, faces, pairs, vertex_piece, regions, n_shells)
+    offset = np.concatenate(([0], np.cumsum(n_shells)[:-1])).astype(np.int64)
+    if n_phases > 1:
+        for_chunks(_number_pieces, max(n, faces.shape[0]), vertex_piece, regions, pairs, offset, grain=GRAIN_ELEMENTS)
+    piece_phase = np.repeat(np.arange(n_phases, dtype=np.int64), n_shells)
+    n_pieces = int(n_shells.sum())
     air = ~(pairs < n_phases)
     regions[air] = n_pieces
-    return regions, np.array(piece_phase, dtype=np.int64), vertex_piece
+    return regions, piece_phase, vertex_piece
 
 
 def mesh_topology(faces, pairs, n_vertices: int):
