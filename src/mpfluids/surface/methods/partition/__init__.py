@@ -76,6 +76,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numba as nb
 import numpy as np
@@ -419,6 +420,21 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
     return _calibrated(round(ratio, 12), round(cell_fraction, 12), float(centre_smoothing))
 
 
+_BESIDE: list = []
+
+
+def _beside(function, *args) -> Future:
+    """``function(*args)`` in a thread beside the calling one (at once in it when the kernels
+    use one thread); its kernels release the GIL, so both threads compute."""
+    if nb.get_num_threads() == 1:
+        done = Future()
+        done.set_result(function(*args))
+        return done
+    if not _BESIDE:
+        _BESIDE.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="mpfluids-beside"))
+    return _BESIDE[0].submit(function, *args)
+
+
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float | None = None,
@@ -548,6 +564,10 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             t = time.perf_counter()
             if r:
                 fields = _psi_fields(phi, float(iso))
+            # (Shared by the grid-kept smoothing of the last contour; made in a thread of its own
+            # beside the pieces, which it does not depend on.)
+            topology = (_beside(mesh_topology, faces, pairs, vertices.shape[0])
+                        if smoothing_iterations > 0 and faces.shape[0] else None)
             regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
                 fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph, nearest)
             target = piece_volumes(vertices, vertex_piece, piece_phase.shape[0], x, ph, particle_piece,
@@ -556,9 +576,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             empty = target == 0
             if empty.any():
                 target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
-            # (Shared by the grid-kept smoothing of the last contour.)
-            topology = (mesh_topology(faces, pairs, vertices.shape[0]) if smoothing_iterations > 0 and faces.shape[0]
-                        else None)
+            topology = topology.result() if topology is not None else None
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,
                 max_step=0.25 * float(cell_size), regions=regions, target=target, volume_rounds=8,

@@ -43,7 +43,7 @@ __all__ = ["label_masks", "smooth_partition", "mesh_topology", "region_volumes",
            "junction_vertices"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _masks(faces, pairs, out):
     for t in range(faces.shape[0]):
         m = (np.int64(1) << pairs[t, 0]) | (np.int64(1) << pairs[t, 1])
@@ -142,7 +142,7 @@ def _normal_laplace(beg, end, x, start, nbr, w, vn, out):
         out[v, 2] = x[v, 2] + s * vn[v, 2]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _incidence(faces, n, start, tris):
     """Triangles around every vertex (CSR: tris[start[v]:start[v + 1]], in triangle order)."""
     cnt = np.zeros(n + 1, dtype=np.int64)
