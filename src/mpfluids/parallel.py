@@ -87,8 +87,11 @@ def for_chunks(kernel, n: int, *args, grain: int = 1) -> None:
     ticket = itertools.count()  # next() of a count is atomic: each chunk is taken once
     jobs = [pool.submit(_take_chunks, kernel, bounds, ticket, args) for _ in range(min(k, m) - 1)]
     _take_chunks(kernel, bounds, ticket, args)
+    # Every chunk is taken: a job still queued (its worker busy with another caller's chunks,
+    # a thread running beside this one) would find none, so it is dropped, not waited for.
     for job in jobs:
-        job.result()
+        if not job.cancel():
+            job.result()
 
 
 def _take_chunks(kernel, bounds, ticket, args) -> None:
