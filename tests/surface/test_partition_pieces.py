@@ -104,3 +104,20 @@ def test_a_phase_without_triangles_gets_an_empty_mesh():
     meshes = phase_meshes(np.eye(4, 3), faces, pairs, 2)
     assert meshes[1].faces.shape == (0, 3) and meshes[1].vertices.shape == (0, 3)
     np.testing.assert_array_equal(meshes[0].faces, [[0, 1, 2], [1, 3, 2]])
+
+
+def test_region_volumes_of_some_regions_have_the_bits_of_all():
+    """``only``: the wanted regions' volumes from their triangles alone, bit for bit those of
+    the call over every triangle (same reference point, same order); the others 0."""
+    from mpfluids.surface.methods.partition.smoothing import region_volumes
+
+    faces, pairs = random_union_mesh(400, 300, 3, 6)
+    vertices = np.random.default_rng(6).random((400, 3))
+    regions, piece_phase, _ = phase_pieces(faces, pairs, 400, 3)
+    n = piece_phase.shape[0]
+    every = region_volumes(vertices, faces, regions, n)
+    only = np.zeros(n, dtype=bool)
+    only[::3] = True
+    some = region_volumes(vertices, faces, regions, n, only=only)
+    assert np.array_equal(some[only], every[only])
+    assert (some[~only] == 0).all() and (every[~only] != 0).any()

@@ -575,7 +575,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
             # A piece no particle is nearest to (a sliver where phases mix) keeps its contour volume.
             empty = target == 0
             if empty.any():
-                target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0])[empty]
+                target[empty] = region_volumes(vertices, faces, regions, piece_phase.shape[0], only=empty)[empty]
             topology = topology.result() if topology is not None else None
             smoothed = smooth_partition(
                 vertices, faces, pairs, n_phases, iterations=smoothing_iterations, weight=smoothing_weight,

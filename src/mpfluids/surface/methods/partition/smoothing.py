@@ -261,13 +261,15 @@ def _row_mean(x):
     return np.array([s0 / n, s1 / n, s2 / n])
 
 
-def _measures(x, faces, out=None):
+def _measures(x, faces, out=None, ref=None):
     """Per triangle (vol, area2, nrm) of :func:`_tri_measures`, written into ``out`` when given
-    (arrays of a previous call: reusing them spares the page faults of fresh ones every round)."""
+    (arrays of a previous call: reusing them spares the page faults of fresh ones every round);
+    the volumes from ``ref``, by default the mean of all of x."""
     T = faces.shape[0]
     vol, area2, nrm = (np.empty(T), np.empty(T), np.empty((T, 3))) if out is None else out
     if T:
-        ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
+        if ref is None:
+            ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
         for_chunks(_tri_measures, T, x, faces, ref, vol, area2, nrm, grain=GRAIN_ELEMENTS)
     return vol, area2, nrm
 
@@ -302,7 +304,7 @@ def oriented_vertex_normals(vertices, faces, pairs) -> np.ndarray:
     return _oriented_normals(x, faces, _orientation(pairs), _incidences(faces, x.shape[0]))
 
 
-def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
+def region_volumes(vertices, faces, regions, n_regions: int, *, only=None) -> np.ndarray:
     """Enclosed volume of every region [m^3] of a union mesh whose triangles separate two regions.
 
     Parameters
@@ -313,6 +315,9 @@ def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
         The regions each triangle separates, its normal pointing out of regions[:, 0]; a value
         ``>= n_regions`` is the outside (air), which has no volume.
     n_regions : int
+    only : ndarray bool, shape (n_regions,), optional
+        The regions wanted: only their triangles are measured (the same bits for them), the
+        others' volumes are 0.
 
     Returns
     -------
@@ -320,8 +325,18 @@ def region_volumes(vertices, faces, regions, n_regions: int) -> np.ndarray:
     """
     x = np.ascontiguousarray(vertices, dtype=np.float64)
     faces = np.ascontiguousarray(faces, dtype=np.int64)
-    vol_t, _, _ = _measures(x, faces)
-    return _region_sums(vol_t, regions, n_regions)
+    regions = np.ascontiguousarray(regions, dtype=np.int64)
+    if only is None:
+        vol_t, _, _ = _measures(x, faces)
+        return _region_sums(vol_t, regions, n_regions)
+    wanted = np.append(np.asarray(only, dtype=bool), False)  # (the air: no volume)
+    sel = np.flatnonzero(wanted[np.minimum(regions, n_regions)].any(axis=1))
+    # (The reference point of every region's sum stays the mean of all vertices; the sums keep
+    # triangle order, so each wanted region's volume has the bits of the whole call's.)
+    ref = _row_mean(x) if x.shape[0] else np.zeros(3)
+    vol_t, _, _ = _measures(x, np.ascontiguousarray(faces[sel]), ref=ref)
+    vol = _region_sums(vol_t, np.ascontiguousarray(regions[sel]), n_regions)
+    return np.where(wanted[:n_regions], vol, 0.0)
 
 
 @nb.njit(cache=True)
