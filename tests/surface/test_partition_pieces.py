@@ -121,3 +121,21 @@ def test_region_volumes_of_some_regions_have_the_bits_of_all():
     some = region_volumes(vertices, faces, regions, n, only=only)
     assert np.array_equal(some[only], every[only])
     assert (some[~only] == 0).all() and (every[~only] != 0).any()
+
+
+@pytest.mark.parametrize("n_regions,n_triangles", [(5, 300), (600, 2000)])  # the count's path, the bit map's
+def test_region_pairs_are_np_uniques_pairs(n_regions, n_triangles):
+    """The pairs of regions that triangles separate (air = n_regions left out), as np.unique of
+    their keys gives them: sorted pairs and each triangle's pair."""
+    from mpfluids.surface.methods.partition.smoothing import _region_pairs
+
+    rng = np.random.default_rng(7)
+    ra = rng.integers(0, n_regions + 1, n_triangles)
+    rb = rng.integers(0, n_regions + 1, n_triangles)
+    tri_pair, first, second = _region_pairs(ra, rb, n_regions)
+    both = (ra < n_regions) & (rb < n_regions)
+    keys, inverse = np.unique(ra[both] * (n_regions + 1) + rb[both], return_inverse=True)
+    np.testing.assert_array_equal(first, keys // (n_regions + 1))
+    np.testing.assert_array_equal(second, keys % (n_regions + 1))
+    np.testing.assert_array_equal(tri_pair[both], inverse)
+    assert (tri_pair[~both] == -1).all()

@@ -38,6 +38,7 @@ import numpy as np
 
 from ....parallel import GRAIN_ELEMENTS, for_chunks
 from .morphology import _root  # the one union-find root search (path halving)
+from .multilabel import ranks_apply, sorted_ranks
 
 __all__ = ["label_masks", "smooth_partition", "mesh_topology", "region_volumes", "phase_pieces",
            "junction_vertices"]
@@ -387,6 +388,10 @@ def _region_pairs(ra, rb, n_regions: int):
         rank = np.zeros((n_regions + 1) ** 2, dtype=np.int64)
         rank[pairs] = np.arange(pairs.size)
         pair_of = rank[key]
+    elif ranks_apply(key):
+        # (np.unique's sorted keys and inverse from a bit map of the keys: no sort.)
+        first, pair_of = sorted_ranks(key)
+        pairs = key[first]
     else:
         pairs, pair_of = np.unique(key, return_inverse=True)
     tri_pair = np.full(ra.shape[0], -1, dtype=np.int64)
@@ -480,6 +485,49 @@ def _patch_triangles(faces, regions, n_regions, active, vstart, tris, n_vertices
     return moving, ring
 
 
+@nb.njit(cache=True)
+def _patch_mesh(faces, regions, moving, ring):
+    """The ``ring`` triangles as a mesh of their own: its vertices (ascending ids of the whole
+    mesh), its faces and regions (in triangle order), and which of its vertices move."""
+    n = moving.shape[0]
+    used = np.zeros(n, dtype=np.bool_)
+    n_tri = 0
+    for t in range(faces.shape[0]):
+        if ring[t]:
+            n_tri += 1
+            for r in range(3):
+                used[faces[t, r]] = True
+    local = np.empty(n, dtype=np.int64)
+    n_used = 0
+    n_moving = 0
+    for v in range(n):
+        local[v] = n_used
+        if used[v]:
+            n_used += 1
+            if moving[v]:
+                n_moving += 1
+    vertices = np.empty(n_used, dtype=np.int64)
+    moving_local = np.empty(n_moving, dtype=np.int64)
+    m = 0
+    for v in range(n):
+        if used[v]:
+            if moving[v]:
+                moving_local[m] = local[v]
+                m += 1
+            vertices[local[v]] = v
+    pf = np.empty((n_tri, 3), dtype=np.int64)
+    pr = np.empty((n_tri, 2), dtype=np.int64)
+    q = 0
+    for t in range(faces.shape[0]):
+        if ring[t]:
+            for r in range(3):
+                pf[q, r] = local[faces[t, r]]
+            pr[q, 0] = regions[t, 0]
+            pr[q, 1] = regions[t, 1]
+            q += 1
+    return vertices, pf, pr, moving_local
+
+
 class _Patch:
     """The triangles around the vertices of the active regions, as a mesh of their own, and the
     regions' volumes as they change: the enclosed volume at the patch's making plus the change of
@@ -489,19 +537,14 @@ class _Patch:
     def __init__(self, x, faces, regions, n_regions, active, incidence, vol):
         act = np.append(active, False)  # the air is never active
         moving, ring = _patch_triangles(faces, regions, n_regions, act, *incidence, x.shape[0])
-        tri = np.flatnonzero(ring)  # in triangle order: every vertex sums its triangles as the full mesh does
-        used = np.zeros(x.shape[0], dtype=bool)
-        used[faces[tri].ravel()] = True
-        self.vertices = np.flatnonzero(used)
-        local = np.cumsum(used) - 1
-        self.faces = local[faces[tri]]
-        self.regions = np.ascontiguousarray(regions[tri])
-        self.moving = np.flatnonzero(moving[self.vertices])
+        # (The patch's triangles in triangle order: every vertex sums its triangles as the full mesh does.)
+        self.vertices, self.faces, self.regions, self.moving = _patch_mesh(faces, regions, moving, ring)
         self.incidence = _incidences(self.faces, self.vertices.shape[0])
         self.active = active.copy()
         self.n_regions = n_regions
-        self.measures = (np.empty(tri.shape[0]), np.empty(tri.shape[0]), np.empty((tri.shape[0], 3)))
-        self.dl = np.empty(tri.shape[0])
+        n_tri = self.faces.shape[0]
+        self.measures = (np.empty(n_tri), np.empty(n_tri), np.empty((n_tri, 3)))
+        self.dl = np.empty(n_tri)
         xl = x[self.vertices]
         self.ref = xl.mean(axis=0)
         self.vol0 = vol.copy()
