@@ -548,7 +548,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     if compute_meshes:
         rounds = int(relabel_rounds) if keep_to_grid else 0
         stats["relabelled"], stats["relabelled_first_time"] = [], []
-        ever_changed = np.zeros(0, dtype=np.int64)
+        ever_changed = np.zeros(int(np.prod(grid.shape)), dtype=bool)  # by sample
         settled = False
         last_first_time = np.inf  # (the first round has no ratio: its count alone decides)
         contour, changed = None, None
@@ -589,8 +589,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 relabelled_phi, changed = relabelled(phi, float(iso), samples, labels)
                 # Samples by the surface flip back and forth from round to round: only a sample
                 # changing for the first time shows that the labels are still moving.
-                first_time = np.setdiff1d(changed, ever_changed, assume_unique=True)
-                ever_changed = np.union1d(ever_changed, changed)
+                first_time = changed[~ever_changed[changed]]
+                ever_changed[changed] = True
                 stats["relabelled"].append(int(changed.size))
                 stats["relabelled_first_time"].append(int(first_time.size))
                 timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t

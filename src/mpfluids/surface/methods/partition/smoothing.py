@@ -546,7 +546,7 @@ class _Patch:
         self.measures = (np.empty(n_tri), np.empty(n_tri), np.empty((n_tri, 3)))
         self.dl = np.empty(n_tri)
         xl = x[self.vertices]
-        self.ref = xl.mean(axis=0)
+        self.ref = _row_mean(xl)  # (xl.mean(axis=0), bit for bit: a gather is C-contiguous)
         self.vol0 = vol.copy()
         self.sub0 = self._sums(xl)
         self.x = xl
