@@ -5,7 +5,7 @@ import threading
 import numba as nb
 import numpy as np
 
-from mpfluids.parallel import GRAIN_ELEMENTS, for_chunks, set_threads
+from mpfluids.parallel import GRAIN_ELEMENTS, beside, for_chunks, set_threads
 
 
 @nb.njit(nogil=True)
@@ -44,3 +44,16 @@ def test_every_iteration_once_with_two_callers_sharing_the_pool():
     assert len(results) == 400
     for visits in results:
         assert (visits == 1).all()
+
+
+def test_beside_runs_in_another_thread_and_gives_the_result():
+    before = set_threads(None)
+    try:
+        for threads in (1, 2):
+            set_threads(threads)
+            job = beside(lambda a, b: (a + b, threading.get_ident()), 2, 3)
+            total, ident = job.result()
+            assert total == 5
+            assert (ident == threading.get_ident()) == (threads == 1)
+    finally:
+        set_threads(before)

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import itertools
 import types
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numba as nb
 
-__all__ = ["set_threads", "for_chunks", "GRAIN_ELEMENTS", "GRAIN_PARTICLES", "sized_kernel",
+__all__ = ["set_threads", "for_chunks", "beside", "GRAIN_ELEMENTS", "GRAIN_PARTICLES", "sized_kernel",
            "SizedKernel", "PARALLEL_MIN_PARTICLES"]
 
 
@@ -99,6 +99,22 @@ def _take_chunks(kernel, bounds, ticket, args) -> None:
     m = len(bounds) - 1
     while (i := next(ticket)) < m:
         kernel(bounds[i], bounds[i + 1], *args)
+
+
+_BESIDE: list = []
+
+
+def beside(function, *args) -> Future:
+    """``function(*args)`` in a thread beside the calling one, as a Future (run at once in the
+    calling thread when the kernels use one thread). For work independent of what the caller
+    does meanwhile, whose kernels release the GIL (their :func:`for_chunks` calls share the pool)."""
+    if nb.get_num_threads() == 1:
+        done = Future()
+        done.set_result(function(*args))
+        return done
+    if not _BESIDE:
+        _BESIDE.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="mpfluids-beside"))
+    return _BESIDE[0].submit(function, *args)
 
 
 #: Fewest particles for which a :class:`SizedKernel` runs its ``parallel=True`` (prange) variant.

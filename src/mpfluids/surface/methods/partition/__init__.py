@@ -76,7 +76,6 @@ from __future__ import annotations
 import functools
 import math
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
 
 import numba as nb
 import numpy as np
@@ -91,7 +90,7 @@ from ...result import SurfaceResult
 from ...sparse import SparseField
 from ....grid import Grid, bounding_box
 from ....neighbours import nearest_points
-from ....parallel import GRAIN_ELEMENTS, for_chunks
+from ....parallel import GRAIN_ELEMENTS, beside, for_chunks
 from .morphology import label_regions
 from .relabel import fields_through, relabelled, swept_samples
 from .multilabel import (KUHN_CONNECTIVITY, edge_samples, grid_constraints, multilabel_contour,
@@ -420,21 +419,6 @@ def _default_iso(particle_diameter: float, support_radius: float, cell_size: flo
     return _calibrated(round(ratio, 12), round(cell_fraction, 12), float(centre_smoothing))
 
 
-_BESIDE: list = []
-
-
-def _beside(function, *args) -> Future:
-    """``function(*args)`` in a thread beside the calling one (at once in it when the kernels
-    use one thread); its kernels release the GIL, so both threads compute."""
-    if nb.get_num_threads() == 1:
-        done = Future()
-        done.set_result(function(*args))
-        return done
-    if not _BESIDE:
-        _BESIDE.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="mpfluids-beside"))
-    return _BESIDE[0].submit(function, *args)
-
-
 def partition_surfaces(positions, phase, rest_density, *, particle_diameter: float, support_radius: float,
                        cell_size: float | None = None, iso: float | None = None,
                        smoothing_iterations: int | None = None, smoothing_weight: float | None = None,
@@ -566,7 +550,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 fields = _psi_fields(phi, float(iso))
             # (Shared by the grid-kept smoothing of the last contour; made in a thread of its own
             # beside the pieces, which it does not depend on.)
-            topology = (_beside(mesh_topology, faces, pairs, vertices.shape[0])
+            topology = (beside(mesh_topology, faces, pairs, vertices.shape[0])
                         if smoothing_iterations > 0 and faces.shape[0] else None)
             regions, piece_phase, vertex_piece, particle_piece = volume_pieces(
                 fields, vertex_keys, *phase_pieces(faces, pairs, vertices.shape[0], n_phases), x, ph, nearest)

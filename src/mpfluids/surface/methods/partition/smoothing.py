@@ -262,15 +262,14 @@ def _row_mean(x):
     return np.array([s0 / n, s1 / n, s2 / n])
 
 
-def _measures(x, faces, out=None, ref=None):
+def _measures(x, faces, out=None):
     """Per triangle (vol, area2, nrm) of :func:`_tri_measures`, written into ``out`` when given
     (arrays of a previous call: reusing them spares the page faults of fresh ones every round);
-    the volumes from ``ref``, by default the mean of all of x."""
+    the volumes from the mean of all of x, whichever triangles ``faces`` holds."""
     T = faces.shape[0]
     vol, area2, nrm = (np.empty(T), np.empty(T), np.empty((T, 3))) if out is None else out
     if T:
-        if ref is None:
-            ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
+        ref = _row_mean(x) if x.flags.c_contiguous and x.dtype == np.float64 else x.mean(axis=0)
         for_chunks(_tri_measures, T, x, faces, ref, vol, area2, nrm, grain=GRAIN_ELEMENTS)
     return vol, area2, nrm
 
@@ -332,10 +331,9 @@ def region_volumes(vertices, faces, regions, n_regions: int, *, only=None) -> np
         return _region_sums(vol_t, regions, n_regions)
     wanted = np.append(np.asarray(only, dtype=bool), False)  # (the air: no volume)
     sel = np.flatnonzero(wanted[np.minimum(regions, n_regions)].any(axis=1))
-    # (The reference point of every region's sum stays the mean of all vertices; the sums keep
-    # triangle order, so each wanted region's volume has the bits of the whole call's.)
-    ref = _row_mean(x) if x.shape[0] else np.zeros(3)
-    vol_t, _, _ = _measures(x, np.ascontiguousarray(faces[sel]), ref=ref)
+    # (The reference point stays the mean of all vertices and the sums keep triangle order, so
+    # each wanted region's volume has the bits of the whole call's.)
+    vol_t, _, _ = _measures(x, np.ascontiguousarray(faces[sel]))
     vol = _region_sums(vol_t, np.ascontiguousarray(regions[sel]), n_regions)
     return np.where(wanted[:n_regions], vol, 0.0)
 
