@@ -532,9 +532,8 @@ class _Patch:
     the patch's signed volumes (its boundary does not move, so that change does not depend on the
     reference point, which stays fixed)."""
 
-    def __init__(self, x, faces, regions, n_regions, active, incidence, vol):
-        act = np.append(active, False)  # the air is never active
-        moving, ring = _patch_triangles(faces, regions, n_regions, act, *incidence, x.shape[0])
+    def __init__(self, x, faces, regions, n_regions, active, incidence, vol, masks):
+        moving, ring = masks  # (:func:`_patch_masks`)
         # (The patch's triangles in triangle order: every vertex sums its triangles as the full mesh does.)
         self.vertices, self.faces, self.regions, self.moving = _patch_mesh(faces, regions, moving, ring)
         self.incidence = _incidences(self.faces, self.vertices.shape[0])
@@ -543,6 +542,7 @@ class _Patch:
         n_tri = self.faces.shape[0]
         self.measures = (np.empty(n_tri), np.empty(n_tri), np.empty((n_tri, 3)))
         self.dl = np.empty(n_tri)
+        self.pairs = _region_pairs(self.regions[:, 0], self.regions[:, 1], n_regions)
         xl = x[self.vertices]
         self.ref = _row_mean(xl)  # (xl.mean(axis=0), bit for bit: a gather is C-contiguous)
         self.vol0 = vol.copy()
@@ -562,7 +562,7 @@ class _Patch:
     def step(self, x, active, rhs, max_step):
         """One volume round on the active regions (a subset of the patch's), ``x`` moved in place."""
         _, area2, nrm = self.measures
-        p = _grounded_pressures(area2, self.regions, self.n_regions, active, rhs, None)
+        p = _grounded_pressures(area2, self.regions, self.n_regions, active, rhs, self.pairs)
         for_chunks(_interface_steps, len(self.dl), p, self.regions, self.n_regions, float(max_step), self.dl,
                    grain=GRAIN_ELEMENTS)
         disp = np.empty_like(self.x)
@@ -570,14 +570,35 @@ class _Patch:
         x[self.vertices[self.moving]] += disp[self.moving]
 
 
+def _patch_masks(faces, regions, n_regions, active, incidence, n_vertices):
+    """The masks of :func:`_patch_triangles` (moving vertices, triangles of the patch) of the
+    ``active`` regions (bool, shape (n_regions,))."""
+    return _patch_triangles(faces, regions, n_regions, np.append(active, False), *incidence, n_vertices)
+
+
+def _grounded_pairs(pairs, active):
+    """:func:`_region_pairs` of the regions with every inactive one made air, from the pairs of
+    all regions: the pairs of two active regions, in the same (ascending) order."""
+    tri_pair, i, j = pairs
+    kept = active[i] & active[j]
+    rank = np.cumsum(kept) - 1
+    both = tri_pair >= 0
+    both[both] = kept[tri_pair[both]]
+    grounded = np.full(tri_pair.shape[0], -1, dtype=np.int64)
+    grounded[both] = rank[tri_pair[both]]
+    return grounded, i[kept], j[kept]
+
+
 def _grounded_pressures(area2, regions, n_regions, active, rhs, pairs):
     """:func:`_volume_pressures` of the active regions (``None``: all), every other region held
-    (p = 0, grounded as the air is), with the air's p appended."""
+    (p = 0, grounded as the air is), with the air's p appended. ``pairs``: :func:`_region_pairs`
+    of all regions (computed when not given)."""
     if active is None:
         p = _volume_pressures(area2, regions[:, 0], regions[:, 1], n_regions, rhs, pairs, regions, 0.5)
     else:
         g = np.where(np.append(active, False)[np.minimum(regions, n_regions)], regions, n_regions)
-        p = _volume_pressures(area2, g[:, 0], g[:, 1], n_regions, np.where(active, rhs, 0.0), None, g, 0.5)
+        gp = None if pairs is None else _grounded_pairs(pairs, active)
+        p = _volume_pressures(area2, g[:, 0], g[:, 1], n_regions, np.where(active, rhs, 0.0), gp, g, 0.5)
     return np.append(p, 0.0)
 
 
@@ -618,9 +639,11 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
             off = np.abs(target - vol) > np.maximum(tol * np.abs(target), volume_floor)
             patch = None
         if r and patch is None and constraints is None:
-            patch = _Patch(x, faces, regions, n_regions, off, incidence, vol)
-            if patch.regions.shape[0] > PATCH_FRACTION * faces.shape[0]:
-                patch = None
+            # (Where the patch would hold most of the mesh, it is not made: on a splashing frame
+            # the regions off their volume after a round border nine tenths of the triangles.)
+            masks = _patch_masks(faces, regions, n_regions, off, incidence, x.shape[0])
+            if np.count_nonzero(masks[1]) <= PATCH_FRACTION * faces.shape[0]:
+                patch = _Patch(x, faces, regions, n_regions, off, incidence, vol, masks)
         if patch is not None:
             patch.step(x, off, target - vol, max_step)
             continue
