@@ -141,19 +141,21 @@ def test_region_pairs_are_np_uniques_pairs(n_regions, n_triangles):
     assert (tri_pair[~both] == -1).all()
 
 
-@pytest.mark.parametrize("n_regions,n_triangles", [(5, 300), (600, 2000)])
-def test_grounded_pairs_are_the_pairs_of_the_grounded_regions(n_regions, n_triangles):
+@pytest.mark.parametrize("n_regions,n_triangles", [(5, 300), (600, 20000)])  # one chunk, several
+def test_grounded_regions_and_pairs_are_those_of_the_regions_made_air(n_regions, n_triangles):
     """The volume rounds that hold some regions (made air) take the pairs of the others from
-    the pairs of all: the same as np.unique of the grounded regions' keys."""
-    from mpfluids.surface.methods.partition.smoothing import _grounded_pairs, _region_pairs
+    the pairs of all: the same as np.unique of the grounded regions' keys gives."""
+    from mpfluids.surface.methods.partition.smoothing import _grounded, _region_pairs
 
     rng = np.random.default_rng(8)
-    regions = rng.integers(0, n_regions + 1, (n_triangles, 2))
+    regions = rng.integers(0, n_regions + 2, (n_triangles, 2))  # (two values of air)
     active = rng.random(n_regions) < 0.6
-    g = np.where(np.append(active, False)[np.minimum(regions, n_regions)], regions, n_regions)
-    both = (g[:, 0] < n_regions) & (g[:, 1] < n_regions)
-    keys, inverse = np.unique(g[both, 0] * (n_regions + 1) + g[both, 1], return_inverse=True)
-    tri_pair, first, second = _grounded_pairs(_region_pairs(regions[:, 0], regions[:, 1], n_regions), active)
+    g_naive = np.where(np.append(active, False)[np.minimum(regions, n_regions)], regions, n_regions)
+    both = (g_naive[:, 0] < n_regions) & (g_naive[:, 1] < n_regions)
+    keys, inverse = np.unique(g_naive[both, 0] * (n_regions + 1) + g_naive[both, 1], return_inverse=True)
+    g, (tri_pair, first, second) = _grounded(regions, n_regions, active,
+                                             _region_pairs(regions[:, 0], regions[:, 1], n_regions))
+    np.testing.assert_array_equal(g, g_naive)
     np.testing.assert_array_equal(first, keys // (n_regions + 1))
     np.testing.assert_array_equal(second, keys % (n_regions + 1))
     np.testing.assert_array_equal(tri_pair[both], inverse)

@@ -576,29 +576,40 @@ def _patch_masks(faces, regions, n_regions, active, incidence, n_vertices):
     return _patch_triangles(faces, regions, n_regions, np.append(active, False), *incidence, n_vertices)
 
 
-def _grounded_pairs(pairs, active):
-    """:func:`_region_pairs` of the regions with every inactive one made air, from the pairs of
-    all regions: the pairs of two active regions, in the same (ascending) order."""
+@nb.njit(cache=True, nogil=True)
+def _ground(beg, end, regions, n_regions, act, tri_pair, pair_rank, g, g_pair):
+    """g = regions with every region not ``act`` made air (n_regions), g_pair = each triangle's
+    pair among the pairs left (``pair_rank`` of its pair, -1 where it has none)."""
+    for t in range(beg, end):  # of regions.shape[0], in chunks (for_chunks)
+        for c in range(2):
+            r = regions[t, c]
+            g[t, c] = r if act[min(r, n_regions)] else n_regions
+        q = tri_pair[t]
+        g_pair[t] = pair_rank[q] if q >= 0 else -1
+
+
+def _grounded(regions, n_regions: int, active, pairs):
+    """``regions`` with every inactive region made air, and its :func:`_region_pairs`, taken from
+    ``pairs``, those of all regions (the pairs of two active regions, in the same ascending order)."""
     tri_pair, i, j = pairs
     kept = active[i] & active[j]
-    rank = np.cumsum(kept) - 1
-    both = tri_pair >= 0
-    both[both] = kept[tri_pair[both]]
-    grounded = np.full(tri_pair.shape[0], -1, dtype=np.int64)
-    grounded[both] = rank[tri_pair[both]]
-    return grounded, i[kept], j[kept]
+    pair_rank = np.where(kept, np.cumsum(kept) - 1, -1)
+    g = np.empty_like(regions)
+    g_pair = np.empty(regions.shape[0], dtype=np.int64)
+    for_chunks(_ground, regions.shape[0], regions, n_regions, np.append(active, False), tri_pair, pair_rank, g, g_pair,
+               grain=GRAIN_ELEMENTS)
+    return g, (g_pair, i[kept], j[kept])
 
 
 def _grounded_pressures(area2, regions, n_regions, active, rhs, pairs):
     """:func:`_volume_pressures` of the active regions (``None``: all), every other region held
     (p = 0, grounded as the air is), with the air's p appended. ``pairs``: :func:`_region_pairs`
-    of all regions (computed when not given)."""
+    of all regions."""
     if active is None:
         p = _volume_pressures(area2, regions[:, 0], regions[:, 1], n_regions, rhs, pairs, regions, 0.5)
     else:
-        g = np.where(np.append(active, False)[np.minimum(regions, n_regions)], regions, n_regions)
-        gp = None if pairs is None else _grounded_pairs(pairs, active)
-        p = _volume_pressures(area2, g[:, 0], g[:, 1], n_regions, np.where(active, rhs, 0.0), gp, g, 0.5)
+        g, g_pairs = _grounded(regions, n_regions, active, pairs)
+        p = _volume_pressures(area2, g[:, 0], g[:, 1], n_regions, np.where(active, rhs, 0.0), g_pairs, g, 0.5)
     return np.append(p, 0.0)
 
 
@@ -618,6 +629,10 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
     regions = np.ascontiguousarray(regions, dtype=np.int64)
     ra, rb = regions[:, 0], regions[:, 1]
     pairs = _region_pairs(ra, rb, n_regions) if rounds else None
+    # (Triangles with each region on side 0 and on side 1: the larger sum over the regions off
+    # their volume is a lower bound on their patch's triangles.)
+    side_counts = [np.bincount(np.minimum(regions[:, c], n_regions), minlength=n_regions + 1)[:n_regions]
+                   for c in range(2)] if rounds else None
     if rounds and incidence is None:
         incidence = _incidences(faces, x.shape[0])
     dl = np.empty(faces.shape[0])
@@ -641,9 +656,11 @@ def _restore(x, faces, regions, n_regions, target, rounds, max_step, constraints
         if r and patch is None and constraints is None:
             # (Where the patch would hold most of the mesh, it is not made: on a splashing frame
             # the regions off their volume after a round border nine tenths of the triangles.)
-            masks = _patch_masks(faces, regions, n_regions, off, incidence, x.shape[0])
-            if np.count_nonzero(masks[1]) <= PATCH_FRACTION * faces.shape[0]:
-                patch = _Patch(x, faces, regions, n_regions, off, incidence, vol, masks)
+            most = PATCH_FRACTION * faces.shape[0]
+            if max(int(side_counts[0][off].sum()), int(side_counts[1][off].sum())) <= most:
+                masks = _patch_masks(faces, regions, n_regions, off, incidence, x.shape[0])
+                if np.count_nonzero(masks[1]) <= most:
+                    patch = _Patch(x, faces, regions, n_regions, off, incidence, vol, masks)
         if patch is not None:
             patch.step(x, off, target - vol, max_step)
             continue
