@@ -404,6 +404,21 @@ def _nearest(beg, end, xs, order, cell_start, origin, cell, dims, queries, index
 _MAX_CELL_VISITS = 2e8
 
 
+@nb.njit(cache=True, nogil=True)
+def _nearest_of_some(beg, end, queries, some, out):
+    """out[i] = the squared distance from query i to the nearest of the points ``some``."""
+    for i in range(beg, end):  # of queries.shape[0], in chunks (for_chunks)
+        best = np.inf
+        for s in range(some.shape[0]):
+            d0 = queries[i, 0] - some[s, 0]
+            d1 = queries[i, 1] - some[s, 1]
+            d2 = queries[i, 2] - some[s, 2]
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd < best:
+                best = dd
+        out[i] = best
+
+
 def nearest_points(points, queries):
     """The nearest of ``points`` to each query: exact, ties to the lowest index.
 
@@ -443,9 +458,9 @@ def nearest_points(points, queries):
     # The shells reach as far as a query's nearest point: far queries (as far as the box is
     # wide, in cells) would visit millions of cells each. Bounded from above by the nearest of
     # up to 256 of the points; past ~2e8 cell visits a k-d tree (scipy's) answers instead.
-    upper2 = np.full(q.shape[0], np.inf)
-    for s in x[:: max(n // 256, 1)][:256]:
-        np.minimum(upper2, ((q - s) ** 2).sum(axis=1), out=upper2)
+    upper2 = np.empty(q.shape[0])
+    for_chunks(_nearest_of_some, q.shape[0], q, np.ascontiguousarray(x[:: max(n // 256, 1)][:256]), upper2,
+               grain=GRAIN_PARTICLES)
     if float(((2 * np.ceil(np.sqrt(upper2) / cell) + 3) ** 3).sum()) > _MAX_CELL_VISITS:
         from scipy.spatial import cKDTree
 
