@@ -3,8 +3,9 @@
 Known answer: a closed 2-manifold that does not cross itself. The realistic frames of
 resources/frames/ (spray, thin sheets; the third, ``dam_break_2phase_sheet``, the sheet
 thrown up where the dam break's columns meet) are where the partition method's free
-smoothing folds: its volume step shrinks every splash piece by 12-33% along its normals
-and turns sheets thinner than that inside out. The default mesh follows the freely
+smoothing folds: its volume step shrinks every splash piece along its normals (their first
+contour holds 1.85 to 2.24 times their particles' volume) and turns sheets thinner than the
+move inside out. The default mesh follows the freely
 smoothed one only through the samples' labels and keeps every vertex on its grid edge, so
 it separates exactly the labels and cannot fold.
 

@@ -36,9 +36,13 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    shrinking, and keeps every interface shared. Per piece, so no volume moves between a
    droplet and the pool; the rest volume, not the contour's, because in splash the
    normalised field (V_j = 1/delta_j) fills the space between spread particles: on this
-   project's dam-break and cylinder frames the contour encloses 12-33% more than the
-   particles' volume, and the restored free surface lies 0.26-0.31 d inside the hull of
-   all particles (tests/surface/test_surface_realistic.py); on a lattice the two agree.
+   project's committed frames the first contour encloses 1.85 (dam break) and 2.24
+   (cylinder) times the particles' volume, 1.05 times on the sheet, and the restored free
+   surface lies 0.04-0.22 d inside the hull of all particles
+   (tests/surface/test_surface_realistic.py); on a lattice the two agree. (A volume round
+   moves an interface at most a quarter cell, eight of them two cells: the relabel rounds
+   of step 5 take the labels the rest of the way, 1.50 and 1.73 times in the second round,
+   1.26 and 1.41 in the third.)
 5. **A valid mesh that follows the smooth one.** Moving every piece in or out by that much
    folds sheets thinner than the move through themselves (free vertices: 2-6% of the
    faces of a splashing frame cross others). So the smoothed mesh only guides: every grid
