@@ -38,7 +38,7 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    normalised field (V_j = 1/delta_j) fills the space between spread particles: on this
    project's committed frames the first contour encloses 1.85 (dam break) and 2.24
    (cylinder) times the particles' volume, 1.05 times on the sheet, and the restored free
-   surface lies 0.04-0.22 d inside the hull of all particles
+   surface lies 0.04-0.22 d (median) inside the hull of all particles
    (tests/surface/test_surface_realistic.py); on a lattice the two agree. (A volume round
    moves an interface at most a quarter cell, eight of them two cells: the relabel rounds
    of step 5 take the labels the rest of the way, 1.50 and 1.73 times in the second round,
