@@ -146,17 +146,16 @@ class Helpers:
         return len(self.processes)
 
     def stop(self) -> None:
+        """Ask every helper to end, without waiting for it.
+
+        A helper inside an LLVM compile sees the signal only when that kernel is done, up
+        to seconds later on a loaded machine; the command need not wait for it: the helper
+        then ends by itself, and numba drops the cache file it was writing.
+        """
         for p in self.processes:
             if p.poll() is None:
                 p.terminate()
-        for p in self.processes:
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
         self.processes = []
-
 
 def start(name: str, *, cores: int | None = None) -> Helpers:
     """Start the helpers for manifest ``name`` (none with one core, no manifest, or
