@@ -50,7 +50,7 @@ voids and no overlaps at the interfaces, a free surface where the particles end)
    (:mod:`mpfluids.surface.methods.partition.relabel`), the labels are contoured again (only
    the blocks holding a changed sample: :func:`~mpfluids.surface.methods.partition.multilabel.multilabel_contour`), and
    once the labels have settled (at most ``relabel_rounds`` rounds, ``RELABEL_SETTLED``,
-   ``RELABEL_SHRINK``) every
+   ``RELABEL_SHRINK``, ``RELABEL_SETTLED_ROUNDS``) every
    vertex of the last contour is put where its
    grid edge meets the smoothed mesh's tangent plane, kept strictly between the edge's two
    samples (:class:`~mpfluids.surface.methods.partition.multilabel.GridConstraints`), given a
@@ -155,6 +155,12 @@ RELABEL_SETTLED = 0.001
 #: cylinder frames at 15 and 50 (bulk normal noise 35.3 and 25.6 deg after 12 and 11
 #: rounds, 34.2 and 24.5 after 24).
 RELABEL_SHRINK = 0.5
+#: ... or once the first-time changes have stayed at or below ``RELABEL_SETTLED`` this many
+#: rounds in a row, halving or not: on the committed frames the rounds then ran 17 instead of
+#: 24 (cylinder), 21 instead of 23 (dam break) and 7 instead of 19 (sheet), the bulk normal
+#: noise 31.3, 24.4 and 8.0 deg against 32.7, 24.0 and 8.0, the lattices and the 256k block
+#: as before (they settle by the halving rule first); 3 in a row: 18, 23 and 8 rounds.
+RELABEL_SETTLED_ROUNDS = 2
 #: Narrow-band levels of every phase field (see the module docstring).
 BAND_LOW = 0.02
 BAND_HIGH = 0.7
@@ -466,7 +472,8 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         the final, grid-kept contour follows the smooth surface instead of the colour
         field's terraces. The rounds stop once the labels have settled (at most
         ``RELABEL_SETTLED`` of the vertex count of samples change for the first time, and at
-        most ``RELABEL_SHRINK`` of the previous round's). Default ``ExtractParams``' (24).
+        most ``RELABEL_SHRINK`` of the previous round's, or at most ``RELABEL_SETTLED`` for
+        ``RELABEL_SETTLED_ROUNDS`` rounds in a row). Default ``ExtractParams``' (24).
     centre_smoothing : float in [0, 1], optional
         lambda of the kernel centres xbar_j = (1 - lambda) x_j + lambda xw_j (Yu & Turk's
         Eq. 24, xw_j the weighted mean of every particle within 2h) [dimensionless]; 0: the
@@ -539,6 +546,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
         ever_changed = np.zeros(int(np.prod(grid.shape)), dtype=bool)  # by sample
         settled = False
         last_first_time = np.inf  # (the first round has no ratio: its count alone decides)
+        rounds_below = 0  # (consecutive rounds at or below RELABEL_SETTLED)
         contour, changed = None, None
         nearest = nearest_samples(grid, x)
         volume_floor = VOLUME_FLOOR * float(particle_diameter) ** 3
@@ -583,8 +591,10 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 stats["relabelled_first_time"].append(int(first_time.size))
                 timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t
                 # Once the labels have settled, the next contour is the final one.
-                settled = (first_time.size <= RELABEL_SETTLED * vertices.shape[0]
-                           and first_time.size <= RELABEL_SHRINK * last_first_time)
+                below = first_time.size <= RELABEL_SETTLED * vertices.shape[0]
+                rounds_below = rounds_below + 1 if below else 0
+                settled = below and (first_time.size <= RELABEL_SHRINK * last_first_time
+                                     or rounds_below >= RELABEL_SETTLED_ROUNDS)
                 last_first_time = first_time.size
                 if changed.size:
                     phi = relabelled_phi
