@@ -42,3 +42,37 @@ def test_the_clipped_patch_is_the_surface_inside_the_box():
     kept = {tuple(v) for v in part.vertices}
     assert inner.shape[0] > 0 and all(tuple(v) in kept for v in inner)
     assert clip_to_box(mesh, hi + 1.0, hi + 2.0).n_triangles == 0
+
+
+def _colour_shares(image, colours):
+    """Share of the fluid's pixels nearest in hue to each colour (a pixel's RGB normalised)."""
+    px = image.reshape(-1, 3).astype(np.float64)
+    norm = np.linalg.norm(px, axis=1)
+    c = np.asarray(colours, dtype=np.float64)
+    c = c / np.linalg.norm(c, axis=1)[:, None]
+    cos = (px / np.maximum(norm, 1e-9)[:, None]) @ c.T
+    fluid = cos.max(axis=1) > 0.97  # the grey floor and the white background are far from both
+    nearest = np.argmax(cos[fluid], axis=1)
+    return np.bincount(nearest, minlength=len(c)) / max(int(fluid.sum()), 1)
+
+
+def test_an_interface_both_phases_share_shows_one_colour_through_a_cut():
+    """Known answer: partition's two layers share their interface faces (one in each mesh,
+    opposite orientations). A box that cuts the upper layer open shows, from above, the lower
+    layer's top, in its colour alone. Drawn two-sided, the coincident faces fight in the depth
+    test: most pixels take the upper layer's colour (its inner side), speckled with the lower's."""
+    from mpfluids.render.scene import PanelRenderer, scene_view
+
+    case = sc.flat_interface((12, 12, 10))
+    meshes = extract_surfaces(case.positions, case.phase, case.rest_density, method="partition",
+                              particle_diameter=case.d, support_radius=case.h).meshes
+    z_if = case.positions[case.phase == 0, 2].max() + 0.5 * case.d
+    lo = np.array([2 * case.d, 2 * case.d, z_if - 2 * case.d])
+    hi = np.array([10 * case.d, 10 * case.d, z_if + 2 * case.d])  # below the upper layer's top
+    shown = [clip_to_box(m, lo, hi) for m in meshes]
+    colours = [(0.9, 0.1, 0.1), (0.1, 0.3, 0.9)]
+    with PanelRenderer(scene_view(lower=lo, upper=hi, window_size=(200, 200)), colours) as renderer:
+        culled = _colour_shares(renderer.render(shown, cull_back_faces=True), colours)
+        two_sided = _colour_shares(renderer.render(shown), colours)
+    assert culled[0] >= 0.99, culled
+    assert two_sided[1] >= 0.5 and two_sided[0] > 0.001, two_sided  # what the culling removes

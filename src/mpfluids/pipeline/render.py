@@ -438,7 +438,8 @@ def render_closeup_figure(h5path, extract_dirs: dict, *, methods, frame: int, ou
             grid.append([out["images"][(m, 0)] for m in methods])
         else:
             with PanelRenderer(view, colours) as renderer:
-                grid.append([renderer.render(shown[m]) for m in methods])
+                # Several phases cut open together: their shared faces coincide (see render's doc).
+                grid.append([renderer.render(shown[m], cull_back_faces=len(patch.phases) > 1) for m in methods])
         what = ", ".join(names[k] for k in patch.phases) if patch.name == "interface" else "all phases"
         row_labels.append(f"{patch.name} ({what})")
     legend = [(c, n) for c, n in zip(colours, names)]

@@ -275,7 +275,7 @@ class PanelRenderer:
         p.camera.view_angle = view.view_angle
         self._plotter = p
 
-    def render(self, meshes, *, title: str | None = None) -> np.ndarray:
+    def render(self, meshes, *, title: str | None = None, cull_back_faces: bool = False) -> np.ndarray:
         """One panel: the phase meshes over the scene's container.
 
         Parameters
@@ -284,6 +284,12 @@ class PanelRenderer:
             One per phase, in the order of the colours [m]; empty ones are skipped.
         title : str, optional
             Text in the panel's top left corner.
+        cull_back_faces : bool
+            Draw only the faces that face the camera. For meshes cut open by a box: one
+            looks into the bodies, and where two phases share their interface faces (as
+            partition's do) both lie in one place, so that the depth test picks between
+            them pixel by pixel (a speckle of both colours); the face turned to the camera
+            is the surface seen from that side.
 
         Returns
         -------
@@ -296,7 +302,8 @@ class PanelRenderer:
         for mesh, c in zip(meshes, self.colours):
             if mesh.n_triangles == 0:
                 continue
-            actors.append(p.add_mesh(_polydata(mesh), color=c, smooth_shading=True, reset_camera=False, **_FLUID))
+            actors.append(p.add_mesh(_polydata(mesh), color=c, smooth_shading=True, reset_camera=False,
+                                     culling="back" if cull_back_faces else None, **_FLUID))
         if title:
             actors.append(p.add_text(title, font_size=10, color="black"))
         p.camera_position = self.view.camera
