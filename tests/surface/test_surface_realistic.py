@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 
 from mpfluids.metrics.extraction import measure_extraction
 from mpfluids.surface import METHODS, is_watertight, march, mesh_volume
-from realistic_frames import NAMES, container, extraction, frame
+from realistic_frames import ALL, NAMES, container, extraction, frame
 
 
 def mesh_free_surface_offset(meshes, fluid, grid, d):
@@ -130,11 +130,10 @@ def test_partition_bulk_noise_against_the_other_methods():
     """Issue 22's smoothness on the committed splashing frames, by the report's own measure
     (:func:`mpfluids.metrics.smoothness.phase_normal_noises`: bulk normal noise over the pieces
     of at least 50 d^3, away from the container's walls): partition at most every other method's
-    on every frame. Measured at this commit (``pytest -s``): dam break 24.0 deg against anisotropic's
-    46.7, its sheet 8.0 against 14.8, the cylinder (three phases mixed at the particle scale) 32.7
+    on every frame. Measured at this commit (``pytest -s``): dam break 24.4 deg against anisotropic's
+    46.7, its sheet 8.0 against 14.8, the cylinder (three phases mixed at the particle scale) 31.3
     against 50.9 (over every vertex, before the wall band: 29.2 / 42.1, 10.5 / 16.2, 44.7 / 46.3)."""
     from mpfluids.metrics.smoothness import combined_rms, phase_normal_noises
-    from realistic_frames import ALL
 
     for name in ALL:
         fr, _ = frame(name)
@@ -147,3 +146,25 @@ def test_partition_bulk_noise_against_the_other_methods():
         print(f"\n{name}: bulk normal noise [deg] " + ", ".join(f"{m} {v:.1f}" for m, v in bulk.items()))
         others = {m: v for m, v in bulk.items() if m != "partition"}
         assert bulk["partition"] <= min(others.values()), bulk
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_partition_relabel_rounds_end_where_the_documented_rule_first_holds(name):
+    """The rounds end after the first relabelling whose first-time changes are at most
+    RELABEL_SETTLED of the union mesh's vertices and, besides, at most RELABEL_SHRINK of the
+    round before's (the first round: no ratio) or the round before was below too
+    (RELABEL_SETTLED_ROUNDS = 2); else when no sample changes, or at ``relabel_rounds``.
+    The rule is evaluated here from the recorded counts, apart from the loop that applies it."""
+    from mpfluids.surface import ExtractParams
+    from mpfluids.surface.methods import partition as P
+
+    assert P.RELABEL_SETTLED_ROUNDS == 2  # the rule below spells out two rounds in a row
+    st = extraction(name, "partition").stats
+    first, changed, n = st["relabelled_first_time"], st["relabelled"], st["relabel_vertices"]
+    assert len(first) == len(changed) == len(n) >= 1
+    below = [f <= P.RELABEL_SETTLED * v for f, v in zip(first, n)]
+    settled = [below[r] and (r == 0 or first[r] <= P.RELABEL_SHRINK * first[r - 1] or below[r - 1])
+               for r in range(len(first))]
+    ends = [r for r in range(len(first)) if settled[r] or changed[r] == 0]
+    expected = ends[0] + 1 if ends else ExtractParams.relabel_rounds
+    assert len(first) == min(expected, ExtractParams.relabel_rounds), (first, n, changed)

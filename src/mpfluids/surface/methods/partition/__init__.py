@@ -542,7 +542,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
     meshes = []
     if compute_meshes:
         rounds = int(relabel_rounds) if keep_to_grid else 0
-        stats["relabelled"], stats["relabelled_first_time"] = [], []
+        stats["relabelled"], stats["relabelled_first_time"], stats["relabel_vertices"] = [], [], []
         ever_changed = np.zeros(int(np.prod(grid.shape)), dtype=bool)  # by sample
         settled = False
         last_first_time = np.inf  # (the first round has no ratio: its count alone decides)
@@ -589,6 +589,7 @@ def partition_surfaces(positions, phase, rest_density, *, particle_diameter: flo
                 ever_changed[changed] = True
                 stats["relabelled"].append(int(changed.size))
                 stats["relabelled_first_time"].append(int(first_time.size))
+                stats["relabel_vertices"].append(int(vertices.shape[0]))
                 timings["relabel"] = timings.get("relabel", 0.0) + time.perf_counter() - t
                 # Once the labels have settled, the next contour is the final one.
                 below = first_time.size <= RELABEL_SETTLED * vertices.shape[0]
