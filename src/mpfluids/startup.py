@@ -157,6 +157,7 @@ class Helpers:
                 p.terminate()
         self.processes = []
 
+
 def start(name: str, *, cores: int | None = None) -> Helpers:
     """Start the helpers for manifest ``name`` (none with one core, no manifest, or
     ``MPFLUIDS_COMPILE_AHEAD=0``). Call it only when the command's kernels are not cached."""
