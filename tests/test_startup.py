@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
@@ -100,9 +102,18 @@ def test_stopping_helpers_does_not_wait_for_their_compile_and_they_leave_no_half
     assert len(helpers) == 2
     time.sleep(4.0)  # past the imports, into the compiles
     processes = list(helpers.processes)
+    pids = [p.pid for p in processes]
     assert all(p.poll() is None for p in processes)  # still compiling: the case to test
-    helpers.stop()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")  # as the command records its warnings to print them
+        helpers.stop()
+        del processes
+        gc.collect()
     assert len(helpers) == 0
+    # (The command prints every warning: Popen's "subprocess N is still running" is not one.)
+    assert not [w for w in caught if "still running" in str(w.message)]
+    processes = [p for p in startup._ENDING if p.pid in pids]
+    assert len(processes) == 2
     # Each ends after the kernel it is compiling (the longest recorded takes about 4 s of
     # CPU), not after its share of the manifest (about 14 s each).
     for p in processes:

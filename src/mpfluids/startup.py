@@ -135,6 +135,12 @@ def manifest_parts(entries: list[dict], parts: int) -> list[list[dict]]:
     return out
 
 
+#: Helpers asked to end and maybe still compiling: held until the process exits, so that
+#: their Popen objects are not collected while they run (Popen's finaliser then warns
+#: "subprocess N is still running", which the command would print among its warnings).
+_ENDING: list = []
+
+
 class Helpers:
     """The helper processes :func:`start` started; :meth:`stop` ends them (their finished
     kernels stay in the cache)."""
@@ -155,6 +161,7 @@ class Helpers:
         for p in self.processes:
             if p.poll() is None:
                 p.terminate()
+                _ENDING.append(p)
         self.processes = []
 
 
