@@ -150,6 +150,13 @@ def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | Non
     FrameOutput
     """
     res, n_lost, frame = surfaces_of_frame(frame, method=method, params=params, container=container)
+    if fields_path is not None and res.parts:
+        # (Before any file of this frame is written.)
+        raise ValueError(
+            f"{fields_path}: not written: the frame at t = {frame.time:g} s was extracted in {len(res.parts)} "
+            "independent groups of particles, each on a grid of its own, because one grid over them all would "
+            f"need more than memory_budget_gib = {(params or ExtractParams()).memory_budget_gib:g}; the fields are "
+            "written on one grid: leave out the fields, raise memory_budget_gib, or leave the far particles out")
     names = list(frame.phase_names or [f"phase_{k}" for k in range(res.n_phases)])
     paths = [Path(mesh_paths(k, n) if callable(mesh_paths) else mesh_paths[k]) for k, n in enumerate(names)]
     volumes = particle_volumes(frame.positions, frame.support_radius) if attributes else None
@@ -157,7 +164,7 @@ def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | Non
     if smooth_iterations or decimate:
         from ..surface.postprocess import decimate_mesh, smooth_mesh
     if normals:
-        from ..surface.attributes import field_normals
+        from ..surface.attributes import result_normals
     for k, (name, mesh, path) in enumerate(zip(names, res.meshes, paths)):
         v, f = mesh.vertices, mesh.faces
         change = 0.0
@@ -167,7 +174,7 @@ def extract_frame(frame, mesh_paths, *, method: str, params: ExtractParams | Non
         if decimate and f.shape[0]:
             v, f, c = decimate_mesh(v, f, target_reduction=decimate)
             change = (1 + change) * (1 + c) - 1
-        nrm = _input_axes(field_normals(res.fields[k], v, faces=f), up) if normals else None
+        nrm = _input_axes(result_normals(res, k, v, faces=f), up) if normals else None
         sel = frame.phase == k
         attrs = _phase_attributes(frame, sel, v, attributes, volumes, up) \
             if attributes and v.shape[0] and sel.any() else None

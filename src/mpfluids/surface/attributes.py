@@ -28,7 +28,7 @@ from ..parallel import GRAIN_PARTICLES, for_chunks
 from .colour_field import particle_volumes
 from .sparse import SparseField
 
-__all__ = ["field_normals", "mesh_vertex_normals", "interpolate_attribute"]
+__all__ = ["field_normals", "result_normals", "mesh_vertex_normals", "interpolate_attribute"]
 
 
 @nb.njit(cache=True, inline="always")
@@ -154,6 +154,39 @@ def field_normals(field, vertices, *, grid: Grid | None = None, faces=None) -> n
     if faces is not None and not ok.all():
         out[~ok] = mesh_vertex_normals(v, faces)[~ok]
     return out.astype(np.float32)
+
+
+def result_normals(result, k: int, vertices, *, faces=None) -> np.ndarray:
+    """:func:`field_normals` of phase ``k`` of an extraction, on one grid or in groups.
+
+    Parameters
+    ----------
+    result : SurfaceResult
+        With ``parts`` (groups extracted apart), each vertex takes the gradient of the part
+        whose grid holds it (the parts' grids are disjoint boxes).
+    k : int
+        The phase.
+    vertices : array_like, shape (m, 3) [m]
+    faces : array_like of int, shape (f, 3), optional
+        As for :func:`field_normals`: the mesh's normal where the gradient vanishes.
+
+    Returns
+    -------
+    ndarray, shape (m, 3), float32; outward unit vectors.
+    """
+    if not result.parts:
+        return field_normals(result.fields[k], vertices, faces=faces)
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    out = np.zeros(v.shape, dtype=np.float32)
+    for part in result.parts:
+        held = np.all((v >= part.grid.origin) & (v <= part.grid.upper), axis=1)
+        if held.any():
+            out[held] = field_normals(part.fields[k], v[held])
+    if faces is not None:
+        flat = ~out.any(axis=1)
+        if flat.any():
+            out[flat] = mesh_vertex_normals(v, faces)[flat]
+    return out
 
 
 @nb.njit(cache=True, nogil=True)

@@ -18,6 +18,10 @@ in the kernels and the field they splat:
   sits where the particles' volume ends. It contours its own labels.
 
 Every parameter is a field of :class:`~mpfluids.surface.params.ExtractParams`.
+
+Particles too far apart for one grid within ``memory_budget_gib`` (an escaped particle), or
+whose one grid would be large and mostly empty between them, are extracted in independent
+groups (:mod:`mpfluids.surface.groups`), each on a grid of its own: ``SurfaceResult.parts``.
 """
 
 from __future__ import annotations
@@ -28,7 +32,9 @@ import numpy as np
 
 from ..grid import bounding_box
 from .colour_field import check_particles
+from .groups import independent_groups
 from .iso import default_iso
+from .marching import Mesh
 from .methods import mueller2003, partition, wang2019, yu_turk2013
 from .methods.yu_turk2013 import default_k_s
 from .params import METHODS, ExtractParams, Method
@@ -62,20 +68,112 @@ EXTRACTORS = {"symmetric": mueller2003.extract, "anisotropic": yu_turk2013.extra
               "partition": partition.extract}
 
 
-def _check_grid_budget(x, n_phases, cell_size, support_radius, budget_gib):
-    """Estimate the grid over the particles' box plus the widest kernel margin, refuse if too big."""
+#: Narrowest empty slab between two groups that are extracted apart, in kernel supports h
+#: (plus ``GROUP_GAP_CELLS`` cells): the neighbour searches reach 2h (kernel centres and
+#: covariances) and the kernels about as far (:func:`_grid_need`), so that beyond 4h no
+#: particle, kernel or grid of one group reaches another's.
+GROUP_GAP_SUPPORTS = 4.0
+GROUP_GAP_CELLS = 4
+#: Samples (2^26, 256 MiB a float32 field) above which one grid that fits the budget is still
+#: cut into groups where that saves most of its samples (:func:`~mpfluids.surface.groups.independent_groups`);
+#: every grid of this project's scenes and test frames is smaller, so that they are extracted on one.
+SPLIT_SAMPLES = float(2**26)
+
+
+def _grid_need(lower, upper, n_phases, cell_size, support_radius):
+    """Samples and bytes of one grid over the box [lower, upper] plus the widest kernel margin."""
     # The widest support any method uses: stretched anisotropic kernels reach about k_r / k_n
     # times less far than 2 h; two supports is a safe upper bound for the margin.
     margin = 2.0 * support_radius
-    lower, upper = bounding_box(x)
-    extent = upper - lower + 2 * margin
+    extent = np.asarray(upper) - np.asarray(lower) + 2 * margin
     samples = float(np.prod(np.floor(extent / cell_size) + 2))
-    need = samples * 4 * (n_phases + 3)  # float32 field per phase plus working arrays
-    if need > budget_gib * 2**30:
-        raise ValueError(
-            f"cell_size {cell_size:g} m over a {extent[0]:.3g} x {extent[1]:.3g} x {extent[2]:.3g} m box would need a grid "
-            f"of {samples:.3g} samples, about {need / 2**30:.3g} GiB, over memory_budget_gib = {budget_gib:g}; "
+    return extent, samples, samples * 4 * (n_phases + 3)  # float32 field per phase plus working arrays
+
+
+def _over_budget(lower, upper, n_phases, cell_size, support_radius, budget_gib) -> str:
+    """Why one grid over [lower, upper] does not fit ``budget_gib``; "" where it fits."""
+    extent, samples, need = _grid_need(lower, upper, n_phases, cell_size, support_radius)
+    if need <= budget_gib * 2**30:
+        return ""
+    return (f"cell_size {cell_size:g} m over a {extent[0]:.3g} x {extent[1]:.3g} x {extent[2]:.3g} m box would need a "
+            f"grid of {samples:.3g} samples, about {need / 2**30:.3g} GiB, over memory_budget_gib = {budget_gib:g}; "
             "use a larger cell_size or raise the budget")
+
+
+def _groups(x, n_phases, cell_size, support_radius, budget_gib) -> list:
+    """:func:`~mpfluids.surface.groups.independent_groups` of the particles under the budget."""
+    def why(lower, upper):
+        return _over_budget(lower, upper, n_phases, cell_size, support_radius, budget_gib)
+
+    return independent_groups(x, min_gap=GROUP_GAP_SUPPORTS * support_radius + GROUP_GAP_CELLS * cell_size,
+                              fits=lambda lower, upper: not why(lower, upper),
+                              samples=lambda lower, upper: _grid_need(lower, upper, n_phases, cell_size,
+                                                                      support_radius)[1],
+                              split_above=SPLIT_SAMPLES, describe=why)
+
+
+def _boxes_overlap(parts) -> list:
+    """Pairs (i, j), i < j, of parts whose grids' boxes overlap."""
+    lo = np.array([p.grid.origin for p in parts])
+    hi = np.array([p.grid.upper for p in parts])
+    hit = np.all((lo[:, None, :] <= hi[None, :, :]) & (lo[None, :, :] <= hi[:, None, :]), axis=2)
+    i, j = np.nonzero(np.triu(hit, 1))
+    return list(zip(i.tolist(), j.tolist()))
+
+
+def _extract_apart(x, ph, rest, p, groups, *, compute_meshes, budget_gib):
+    """Every group extracted on its own grid; groups whose grids overlap (a kernel reached
+    farther than the gap: extremely stretched anisotropic kernels) are merged and extracted
+    again together, until no two grids overlap. Returns the parts, in the order of groups."""
+    extract = EXTRACTORS[p["method"]]
+    parts = [extract(x[g], ph[g], rest, p, compute_meshes=compute_meshes) for g in groups]
+    while True:
+        pairs = _boxes_overlap(parts)
+        if not pairs:
+            return parts
+        root = list(range(len(groups)))
+
+        def find(a):
+            while root[a] != a:
+                a = root[a]
+            return a
+
+        for i, j in pairs:
+            a, b = find(i), find(j)
+            root[max(a, b)] = min(a, b)
+        merged = {}
+        for i in range(len(groups)):
+            merged.setdefault(find(i), []).append(i)
+        new_groups, new_parts = [], []
+        for members in merged.values():
+            if len(members) == 1:
+                new_groups.append(groups[members[0]])
+                new_parts.append(parts[members[0]])
+                continue
+            g = np.sort(np.concatenate([groups[m] for m in members]))
+            why = _over_budget(*bounding_box(x[g]), rest.shape[0], p["cell_size"], p["support_radius"], budget_gib)
+            if why:
+                raise ValueError(f"{g.shape[0]} particles whose kernels reach each other across an empty slab: {why}")
+            new_groups.append(g)
+            new_parts.append(extract(x[g], ph[g], rest, p, compute_meshes=compute_meshes))
+        groups, parts = new_groups, new_parts
+
+
+def _joined(parts, method: str, n_phases: int, compute_meshes: bool) -> SurfaceResult:
+    """One result of the parts: each phase's meshes one after the other, the timings summed."""
+    meshes = []
+    if compute_meshes:
+        for k in range(n_phases):
+            pieces = [pt.meshes[k] for pt in parts]
+            offsets = np.cumsum([0] + [m.vertices.shape[0] for m in pieces])
+            meshes.append(Mesh(np.concatenate([m.vertices for m in pieces]),
+                               np.concatenate([m.faces + o for m, o in zip(pieces, offsets)])))
+    timings = {}
+    for pt in parts:
+        for key, v in pt.timings.items():
+            timings[key] = timings.get(key, 0.0) + v
+    return SurfaceResult(method=method, grid=None, fields=[], meshes=meshes, params=dict(parts[0].params),
+                         timings=timings, stats={"groups": [pt.stats for pt in parts]}, parts=parts)
 
 
 def extract_surfaces(positions, phase, rest_density, *, method: str, particle_diameter: float,
@@ -120,8 +218,23 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
         One mesh per phase and the per-phase implicit functions on the shared grid;
         ``params`` holds every value used, defaults resolved.
 
+    Raises
+    ------
+    ValueError
+        For bad particles or parameters, and where one grid over a set of particles would
+        not fit ``memory_budget_gib`` and no empty slab wider than 4h + 4 cells runs through
+        them (the message gives the box and the memory it would need).
+
     Notes
     -----
+    Particles that one grid could not hold within ``memory_budget_gib`` (or more than
+    ``SPLIT_SAMPLES`` samples of which the groups' grids would hold at most a quarter) are
+    cut at empty slabs wider than ``GROUP_GAP_SUPPORTS`` h + ``GROUP_GAP_CELLS`` cells into
+    independent groups, each extracted on a grid of its own: ``parts`` holds their results,
+    ``meshes`` each phase's meshes of all parts one after the other, ``grid`` is None. No
+    kernel or neighbour search reaches across such a slab, so each group's meshes are the
+    ones the group alone gives.
+
     With ``narrow_band`` (the default) the kernel sums are evaluated only in the blocks of
     the grid that can hold a surface (:mod:`mpfluids.surface.narrowband`): there ``inside``
     is exact, elsewhere it holds a fill value of the right sign; the meshes are the same.
@@ -138,8 +251,13 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     x, ph, rest = check_particles(positions, phase, rest_density, particle_diameter, support_radius)
     n_phases = rest.shape[0]
     p = _resolve(params, method, float(particle_diameter), float(support_radius), rest)
-    _check_grid_budget(x, n_phases, p["cell_size"], support_radius, params.memory_budget_gib)
-    res = EXTRACTORS[method](x, ph, rest, p, compute_meshes=compute_meshes)
+    groups = _groups(x, n_phases, p["cell_size"], float(support_radius), params.memory_budget_gib)
+    if len(groups) == 1:
+        res = EXTRACTORS[method](x, ph, rest, p, compute_meshes=compute_meshes)
+    else:
+        parts = _extract_apart(x, ph, rest, p, groups, compute_meshes=compute_meshes,
+                               budget_gib=params.memory_budget_gib)
+        res = _joined(parts, method, n_phases, compute_meshes)
     res.params = {**p, **res.params}
     res.timings["total"] = time.perf_counter() - t0
     _warn_empty(res.meshes, np.bincount(ph, minlength=n_phases))

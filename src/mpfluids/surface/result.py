@@ -1,4 +1,5 @@
-"""The result of one extraction: meshes and per-phase implicit functions on one grid."""
+"""The result of one extraction: meshes and per-phase implicit functions on one grid (or,
+for particles extracted in independent groups, one result per group in ``parts``)."""
 
 from __future__ import annotations
 
@@ -18,9 +19,10 @@ class SurfaceResult:
     Attributes
     ----------
     method : str
-    grid : Grid
-        The shared sampling grid.
-    fields : list of SparseField, one per phase
+    grid : Grid or None
+        The shared sampling grid; None where the particles were extracted in groups
+        (``parts``).
+    fields : list of SparseField, one per phase (empty with ``parts``)
         Per-phase implicit function on ``grid`` (:class:`~mpfluids.surface.sparse.SparseField`:
         blocks of 4^3 samples, stored where the function is exact, constant elsewhere),
         positive inside the phase, zero on its surface (``field - iso`` for the per-phase
@@ -42,6 +44,13 @@ class SurfaceResult:
     stats : dict
         Per field, the narrow band's block fractions (see
         :func:`mpfluids.surface.narrowband.splat_narrow`); empty with ``narrow_band=False``.
+        With ``parts``: ``{"groups": [each part's stats]}``.
+    parts : list of SurfaceResult
+        Empty, unless one grid over all particles would not fit the memory budget and they
+        fell into groups with empty slabs between them that no kernel crosses
+        (:mod:`mpfluids.surface.groups`): then one result per group, each with its own grid
+        and fields (disjoint boxes), and ``meshes`` holds each phase's meshes of all parts
+        one after the other (vertices and faces in the order of ``parts``).
     """
 
     method: str
@@ -51,10 +60,15 @@ class SurfaceResult:
     params: dict
     timings: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
+    parts: list = field(default_factory=list)
     _inside: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @property
     def inside(self) -> np.ndarray:
+        if self.parts:
+            raise ValueError(f"this extraction ran in {len(self.parts)} independent groups, each on a grid of its "
+                             "own (one grid over all particles would not fit the memory budget): read each "
+                             "group's grid and fields in .parts")
         if self._inside is None:
             inside = np.empty((len(self.fields),) + self.grid.shape, dtype=np.float32)
             for k, f in enumerate(self.fields):
@@ -64,7 +78,7 @@ class SurfaceResult:
 
     @property
     def n_phases(self) -> int:
-        return len(self.fields)
+        return self.parts[0].n_phases if self.parts else len(self.fields)
 
     def triangle_counts(self) -> list:
         return [m.n_triangles for m in self.meshes]
