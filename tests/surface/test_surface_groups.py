@@ -17,6 +17,7 @@ from mpfluids.surface.groups import independent_groups
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 import surface_cases as sc  # noqa: E402
+from mesh_check import is_valid, mesh_defects  # noqa: E402
 
 METHODS = ["partition", "symmetric", "anisotropic", "multiphase"]
 
@@ -81,7 +82,9 @@ def test_particles_too_far_apart_for_one_grid_give_each_group_the_meshes_it_give
         m, a, b = res.meshes[k], alone.meshes[k], lone.meshes[k]
         assert np.array_equal(m.vertices, np.concatenate([a.vertices, b.vertices]))
         assert np.array_equal(m.faces, np.concatenate([a.faces, b.faces + a.vertices.shape[0]]))
-    # The lone particle is a closed droplet of about its own volume (partition: its particle's).
+    # Every phase mesh of the whole frame is a valid mesh (MeshLab), the lone droplet too,
+    # and the lone particle a closed droplet of about its own volume (partition: its particle's).
+    assert all(is_valid(mesh_defects(m)) for m in res.meshes)
     vol = mesh_volume(res.parts[1].meshes[0]) / c.d ** 3
     assert (0.5 <= vol <= 2.0) if method == "partition" else vol > 0.5
     with pytest.raises(ValueError, match="independent groups"):
