@@ -29,7 +29,7 @@ from .kernels import cubic_w
 from .parallel import GRAIN_PARTICLES, for_chunks
 
 __all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbour_pairs", "nearest_points",
-           "REACH"]
+           "run_capacity", "REACH"]
 
 #: Cells of the search radius / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
 #: candidates of cells of one radius (measured best for the SPH lists, the number density and
@@ -174,6 +174,164 @@ def kernel_sum(xi0, xi1, xi2, y, weight, cell_start, dims, cx, cy, cz, reach, h)
             if r2 < h2:
                 acc += weight[j] * cubic_w(math.sqrt(r2), h)
     return acc
+
+
+# The gathered search: the particles of a run of cells along x share the candidates of their
+# rows, gathered once (with those too far from the run's particles dropped) into contiguous
+# struct-of-arrays buffers in the cell-search order. Each particle then tests the whole block in
+# one vectorised pass and compacts its neighbours (branch-free), where the row search spent most
+# of its time on short rows, mispredicted tests and index wrap-around checks.
+
+
+def run_capacity(cell_start: np.ndarray, grid: CellGrid, *, reach: int, run_cells: int) -> int:
+    """Buffer length for :func:`gather_run`: (2 reach + 1)^2 times the most points of any
+    run_cells + 2 reach consecutive cells of a row (at least the points of any run's rows).
+
+    Parameters
+    ----------
+    cell_start : ndarray of int64, shape (n_cells + 1,)
+        Cell starts of the cell-sorted points (:func:`counting_sort` on ``grid``).
+    grid : CellGrid
+    reach, run_cells : int, keyword-only
+        Cells searched on every side, and cells of a run (>= 1).
+
+    Returns
+    -------
+    int, at least 1 and at most the number of points.
+    """
+    nx = int(grid.dims[0])
+    width = min(int(run_cells) + 2 * int(reach), nx)
+    # Cells are numbered x fastest: the points of cells c .. c + width - 1 of a row, as
+    # differences of cell_start (windows that run into the next row only overcount).
+    row = cell_start[width:] - cell_start[:-width]
+    n = int(cell_start[-1])
+    return max(min((2 * int(reach) + 1) ** 2 * int(row.max()), n), 1)
+
+
+@nb.njit(cache=True, inline="always")
+def _box_slab_gap(lo, hi, origin, cs, c, n, slack):
+    """Distance [m] from the interval [lo, hi] to the slab of cells c along one axis (0 where they
+    overlap; the first and last slabs reach on to infinity, as cell_coord clamps), less ``slack``,
+    at least 0."""
+    s_lo = origin + c * cs
+    g = 0.0
+    if c > 0 and hi < s_lo:
+        g = s_lo - hi
+    elif c < n - 1 and lo > s_lo + cs:
+        g = lo - (s_lo + cs)
+    return max(0.0, g - slack)
+
+
+@nb.njit(cache=True, inline="always")
+def gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, run_cells, reach, radius,
+               g0, g1, g2, gx, tagged):
+    """The candidates of the points from i on in the run of cells cx .. cx + run_cells - 1 of row (cy, cz).
+
+    ``x0, x1, x2`` are the cell-sorted coordinates and point i is the first of the run's points
+    in [i, end). Copies into ``g0, g1, g2`` the points of the rows within ``reach`` of the run,
+    cells cx - reach .. cx + run_cells - 1 + reach, in the order of the cell search, leaving out
+    those farther than ``radius`` (less rounding slack) from the box of the run's points, which
+    are no point's neighbours; with ``tagged``, each one's cell x index into ``gx`` (for
+    :func:`near_in_run`, when a run has more than one cell).
+
+    Returns
+    -------
+    m : int
+        Candidates gathered (``g*[:m]``).
+    run_hi : int
+        The run's last cell along x.
+    """
+    nx = dims[0]
+    ny = dims[1]
+    nz = dims[2]
+    run_hi = min(cx + run_cells - 1, nx - 1)
+    lo0 = hi0 = x0[i]
+    lo1 = hi1 = x1[i]
+    lo2 = hi2 = x2[i]
+    for p in range(i + 1, min(cell_start[run_hi + 1 + nx * (cy + ny * cz)], end)):
+        lo0 = min(lo0, x0[p])
+        hi0 = max(hi0, x0[p])
+        lo1 = min(lo1, x1[p])
+        hi1 = max(hi1, x1[p])
+        lo2 = min(lo2, x2[p])
+        hi2 = max(hi2, x2[p])
+    rr = radius * radius
+    # Distances below that of the box are below every point's: relative slacks far above rounding.
+    keep2 = rr * (1.0 + 1e-9)
+    cs = 1.0 / inv_cell
+    slack = 1e-9 * radius
+    m = np.uint64(0)  # unsigned indices: no wrap-around checks
+    for z in range(max(cz - reach, 0), min(cz + reach, nz - 1) + 1):
+        gz = _box_slab_gap(lo2, hi2, origin[2], cs, z, nz, slack)
+        for y in range(max(cy - reach, 0), min(cy + reach, ny - 1) + 1):
+            # Only the rows, and the cells of each row, that reach within radius of the box.
+            gy = _box_slab_gap(lo1, hi1, origin[1], cs, y, ny, slack)
+            rem = rr - gy * gy - gz * gz
+            if rem <= 0.0:
+                continue
+            half = math.sqrt(rem) + slack
+            lo = max(cx - reach, cell_coord(lo0 - half, origin[0], inv_cell, nx))
+            hi = min(run_hi + reach, cell_coord(hi0 + half, origin[0], inv_cell, nx))
+            base = nx * (y + ny * z)
+            s = cell_start[base + lo]
+            e = cell_start[base + hi + 1]
+            a0 = x0[s:e]
+            a1 = x1[s:e]
+            a2 = x2[s:e]
+            for t in range(a0.shape[0]):
+                p0 = a0[t]
+                p1 = a1[t]
+                p2 = a2[t]
+                e0 = max(max(lo0 - p0, p0 - hi0), 0.0)
+                e1 = max(max(lo1 - p1, p1 - hi1), 0.0)
+                e2 = max(max(lo2 - p2, p2 - hi2), 0.0)
+                g0[m] = p0
+                g1[m] = p1
+                g2[m] = p2
+                if tagged:
+                    gx[m] = cell_coord(p0, origin[0], inv_cell, nx)
+                m += np.uint64(e0 * e0 + e1 * e1 + e2 * e2 <= keep2)
+    return np.int64(m), run_hi
+
+
+@nb.njit(cache=True, inline="always")
+def near_in_run(xi0, xi1, xi2, cx, reach, radius, g0, g1, g2, gx, tagged, m, r2, near, near_r2):
+    """Point (xi0, xi1, xi2) of cell x index cx: its candidates of :func:`gather_run` within ``radius``.
+
+    Those (with ``tagged``, of the cells within ``reach`` of cx along x: the row search's) at
+    squared distance below radius^2, in the buffers' order: their indices into ``g*`` in ``near``
+    (uint64) and their squared distances (|x_i - g_t|^2, as :func:`offset`) in ``near_r2``.
+    ``r2`` is scratch of length >= m.
+
+    Returns
+    -------
+    int
+        Neighbours found (``near[:k]``, ``near_r2[:k]``).
+    """
+    rr = radius * radius
+    c0 = g0[:m]
+    c1 = g1[:m]
+    c2 = g2[:m]
+    d = r2[:m]
+    if tagged:
+        cc = gx[:m]
+        for t in range(m):  # vectorised
+            d0 = xi0 - c0[t]
+            d1 = xi1 - c1[t]
+            d2 = xi2 - c2[t]
+            d[t] = d0 * d0 + d1 * d1 + d2 * d2 if abs(cc[t] - cx) <= reach else np.inf
+    else:
+        for t in range(m):  # vectorised
+            d0 = xi0 - c0[t]
+            d1 = xi1 - c1[t]
+            d2 = xi2 - c2[t]
+            d[t] = d0 * d0 + d1 * d1 + d2 * d2
+    k = np.uint64(0)
+    for t in range(m):  # branch-free compaction
+        near[k] = t
+        near_r2[k] = d[t]
+        k += np.uint64(d[t] < rr)
+    return np.int64(k)
 
 
 @nb.njit(cache=True, nogil=True)

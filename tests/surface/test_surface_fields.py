@@ -6,7 +6,9 @@ import pytest
 
 from mpfluids.surface.methods.yu_turk2013 import anisotropic_kernels, default_k_s
 from mpfluids.surface.methods.wang2019 import binary_tree_fields
-from mpfluids.surface.colour_field import number_density
+from mpfluids.grid import bounding_box
+from mpfluids.neighbours import REACH, CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from mpfluids.surface.colour_field import number_density, particle_volumes
 from mpfluids.surface.colour_field import isotropic_kernels, symmetric_colour_field
 from mpfluids.surface.splat import splat, splat_corners
 from mpfluids.grid import Grid
@@ -147,3 +149,31 @@ def test_block_corners_match_naive(blob, kind):
     ref = naive_field(pts, cen, g, vol)
     assert ref.max() > 0.5 and (ref == 0).any()  # inside, at the surface and outside
     np.testing.assert_allclose(coarse.reshape(-1), ref, rtol=1e-5, atol=1e-6)
+
+
+@numba.njit
+def _row_search_density(xs, cell_start, origin, inv_cell, dims, h, out):
+    for i in range(xs.shape[0]):
+        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
+        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, np.ones(xs.shape[0]), cell_start, dims, cx, cy, cz,
+                            REACH, h)
+
+
+@pytest.mark.parametrize("cloud", ["blob", "splash"])
+def test_number_density_is_the_row_search_bit_for_bit(blob, cloud):
+    """number_density's gathered search adds kernel_sum's terms in kernel_sum's order (its twin, the
+    row search over cells of h / REACH), on a lattice and on clumps, a sheet and duplicates."""
+    if cloud == "blob":
+        x = blob[0]
+    else:
+        rng = np.random.default_rng(3)
+        x = np.vstack([rng.normal(scale=0.05, size=(300, 3)) + rng.uniform(0, 1, 3) for _ in range(3)]
+                      + [np.c_[rng.uniform(0, 2, (800, 2)), 0.02 * rng.normal(size=800)],
+                         rng.uniform(-1, 3, (100, 3)), np.repeat(rng.uniform(0, 1, (10, 3)), 12, axis=0)])
+    cg = CellGrid.covering(*bounding_box(x), H / REACH)
+    order, cell_start = counting_sort(assign_cells(x, cg), cg)
+    ref = np.empty(len(x))
+    _row_search_density(x[order], cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, H, ref)
+    got = number_density(x, H)
+    assert np.array_equal(got[order], ref)
+    assert np.array_equal(particle_volumes(x, H), 1.0 / got)

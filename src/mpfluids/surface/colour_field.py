@@ -11,12 +11,14 @@ the iso value, with the narrow band (:mod:`mpfluids.surface.narrowband`) or exac
 
 from __future__ import annotations
 
+import math
 
 import numba as nb
 import numpy as np
 
 from ..grid import Grid, bounding_box
-from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, kernel_sum, point_cell
+from ..kernels import cubic_w
+from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, gather_run, near_in_run, point_cell, run_capacity
 from ..particles import check_particle_arrays
 from ..parallel import GRAIN_PARTICLES, for_chunks
 from .narrowband import splat_narrow
@@ -29,11 +31,42 @@ __all__ = ["check_positions", "check_particles", "number_density", "particle_vol
 
 
 
+#: Cells of the runs of the number density's gathered search (cells of h / REACH hold about one
+#: particle each): 8 measured best (4 and 16 about 5-10% slower).
+_RUN_CELLS = 8
+
+
 @nb.njit(cache=True, nogil=True)
-def _number_density(beg, end, xs, ones, cell_start, origin, inv_cell, dims, h, out):
-    for i in range(beg, end):  # of xs.shape[0], in chunks (for_chunks)
-        cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-        out[i] = kernel_sum(xs[i, 0], xs[i, 1], xs[i, 2], xs, ones, cell_start, dims, cx, cy, cz, REACH, h)
+def _number_density(beg, end, x0, x1, x2, order, cell_start, origin, inv_cell, dims, h, invert, cap, out):
+    """delta_i (or 1 / delta_i with ``invert``) into ``out[order[i]]``: kernel_sum's terms in its
+    order, by the gathered search of runs of _RUN_CELLS cells (cells of h / REACH)."""
+    g0 = np.empty(cap)
+    g1 = np.empty(cap)
+    g2 = np.empty(cap)
+    gx = np.empty(cap, dtype=np.int64)
+    r2 = np.empty(cap)
+    near = np.empty(cap, dtype=np.uint64)
+    w = np.empty(cap)
+    run_y = -1
+    run_z = -1
+    run_lo = 0
+    run_hi = -1
+    m = 0
+    for i in range(beg, end):  # of x0.shape[0], in chunks (for_chunks)
+        xi0, xi1, xi2 = x0[i], x1[i], x2[i]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        if cy != run_y or cz != run_z or cx < run_lo or cx > run_hi:
+            run_y, run_z, run_lo = cy, cz, cx
+            m, run_hi = gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, _RUN_CELLS,
+                                   REACH, h, g0, g1, g2, gx, True)
+        k = near_in_run(xi0, xi1, xi2, cx, REACH, h, g0, g1, g2, gx, True, m, r2, near, w)
+        wk = w[:k]
+        for t in range(k):  # vectorised
+            wk[t] = cubic_w(math.sqrt(wk[t]), h)
+        acc = 0.0
+        for t in range(k):
+            acc += wk[t]
+        out[order[i]] = 1.0 / acc if invert else acc
 
 
 def check_positions(positions) -> np.ndarray:
@@ -98,6 +131,11 @@ def number_density(positions, support_radius: float) -> np.ndarray:
     -------
     ndarray, shape (n,), float64 [1/m^3]; the particle itself is included.
     """
+    return _density(positions, support_radius, invert=False)
+
+
+def _density(positions, support_radius: float, *, invert: bool) -> np.ndarray:
+    """number_density, or its reciprocal with ``invert`` (one pass)."""
     x = check_positions(positions)
     if not support_radius > 0:
         raise ValueError(f"support_radius must be positive [m], got {support_radius!r}")
@@ -106,11 +144,11 @@ def number_density(positions, support_radius: float) -> np.ndarray:
         return np.zeros(0)
     cg = CellGrid.covering(*bounding_box(x), support_radius / REACH)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
-    out_sorted = np.empty(n)
-    for_chunks(_number_density, n, x[order], np.ones(x.shape[0]), cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
-               float(support_radius), out_sorted, grain=GRAIN_PARTICLES)
+    xt = np.ascontiguousarray(x[order].T)  # cell-sorted coordinates, one contiguous array per axis
     out = np.empty(n)
-    out[order] = out_sorted
+    for_chunks(_number_density, n, xt[0], xt[1], xt[2], order, cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
+               float(support_radius), bool(invert), run_capacity(cell_start, cg, reach=REACH, run_cells=_RUN_CELLS),
+               out, grain=GRAIN_PARTICLES)
     return out
 
 
@@ -128,7 +166,7 @@ def particle_volumes(positions, support_radius: float) -> np.ndarray:
     -------
     ndarray, shape (n,), float64 [m^3].
     """
-    return 1.0 / number_density(positions, support_radius)
+    return _density(positions, support_radius, invert=True)
 
 
 def isotropic_kernels(positions, support_radius: float):

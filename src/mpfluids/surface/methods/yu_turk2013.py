@@ -35,7 +35,8 @@ import numba as nb
 import numpy as np
 
 from ...grid import bounding_box
-from ...neighbours import REACH, CellGrid, assign_cells, cell_coord, counting_sort, point_cell
+from ...neighbours import (REACH, CellGrid, assign_cells, cell_coord, counting_sort, gather_run, near_in_run,
+                           point_cell, run_capacity)
 from ...parallel import GRAIN_PARTICLES, for_chunks
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
@@ -330,14 +331,45 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
 
 
 @nb.njit(cache=True, nogil=True)
-def _smoothed_centres(beg, end, xs, cell_start, origin, inv_cell, dims, reach, l, lam, centres):
-    """Eqs. 24, 27 alone: _kernels' weighted mean (the same sums in the same order)."""
-    for i in range(beg, end):  # of xs.shape[0], in chunks (for_chunks)
-        sw, m0, m1, m2, _, _, _, _, _, _, _ = _moments(xs, xs[:0, 0], False, i, cell_start, origin, inv_cell, dims,
-                                                       reach, l, False)
-        centres[i, 0] = xs[i, 0] + lam * (m0 / sw)
-        centres[i, 1] = xs[i, 1] + lam * (m1 / sw)
-        centres[i, 2] = xs[i, 2] + lam * (m2 / sw)
+def _smoothed_centres(beg, end, x0, x1, x2, order, cell_start, origin, inv_cell, dims, l, lam, cap, centres):
+    """Eqs. 24, 27 alone: _kernels' weighted mean (the same sums in the same order), by the
+    gathered search of one cell's particles (cells of l / REACH), into ``centres[order[i]]``."""
+    g0 = np.empty(cap)
+    g1 = np.empty(cap)
+    g2 = np.empty(cap)
+    gx = np.empty(0, dtype=np.int64)  # untagged: the run is one cell
+    r2 = np.empty(cap)
+    near = np.empty(cap, dtype=np.uint64)
+    w = np.empty(cap)
+    nx, ny = dims[0], dims[1]
+    run_c = -1
+    m = 0
+    for i in range(beg, end):  # of x0.shape[0], in chunks (for_chunks)
+        xi0, xi1, xi2 = x0[i], x1[i], x2[i]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        if cx + nx * (cy + ny * cz) != run_c:  # a run of one cell: its particles share the whole block
+            run_c = cx + nx * (cy + ny * cz)
+            m = gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, 1, REACH, l,
+                           g0, g1, g2, gx, False)[0]
+        k = near_in_run(xi0, xi1, xi2, cx, REACH, l, g0, g1, g2, gx, False, m, r2, near, w)
+        wk = w[:k]
+        for t in range(k):  # vectorised: the square roots and divisions of the weights
+            q = math.sqrt(wk[t]) / l
+            wk[t] = 1.0 - q * q * q  # Eq. 28
+        sw = 0.0
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        for t in range(k):
+            j = near[t]
+            sw += wk[t]
+            m0 += wk[t] * (g0[j] - xi0)
+            m1 += wk[t] * (g1[j] - xi1)
+            m2 += wk[t] * (g2[j] - xi2)
+        o = order[i]
+        centres[o, 0] = xi0 + lam * (m0 / sw)
+        centres[o, 1] = xi1 + lam * (m1 / sw)
+        centres[o, 2] = xi2 + lam * (m2 / sw)
 
 
 def smoothed_centres(positions, *, support_radius: float, lambda_: float = ExtractParams.lambda_) -> np.ndarray:
@@ -371,10 +403,9 @@ def smoothed_centres(positions, *, support_radius: float, lambda_: float = Extra
     l = 2.0 * float(support_radius)
     cg = CellGrid.covering(*bounding_box(x), l / REACH)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
-    sorted_out = np.empty((n, 3))
-    for_chunks(_smoothed_centres, n, x[order], cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims, REACH, l,
-               float(lambda_), sorted_out, grain=GRAIN_PARTICLES)
-    out[order] = sorted_out
+    xt = np.ascontiguousarray(x[order].T)  # cell-sorted coordinates, one contiguous array per axis
+    for_chunks(_smoothed_centres, n, xt[0], xt[1], xt[2], order, cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
+               l, float(lambda_), run_capacity(cell_start, cg, reach=REACH, run_cells=1), out, grain=GRAIN_PARTICLES)
     return out
 
 
