@@ -29,7 +29,7 @@ from .kernels import cubic_w
 from .parallel import GRAIN_PARTICLES, for_chunks
 
 __all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbour_pairs", "nearest_points",
-           "run_capacity", "REACH"]
+           "run_capacity", "sorted_columns", "REACH"]
 
 #: Cells of the search radius / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
 #: candidates of cells of one radius (measured best for the SPH lists, the number density and
@@ -181,6 +181,36 @@ def kernel_sum(xi0, xi1, xi2, y, weight, cell_start, dims, cx, cy, cz, reach, h)
 # struct-of-arrays buffers in the cell-search order. Each particle then tests the whole block in
 # one vectorised pass and compacts its neighbours (branch-free), where the row search spent most
 # of its time on short rows, mispredicted tests and index wrap-around checks.
+
+
+@nb.njit(cache=True, nogil=True)
+def _sorted_columns(x, order, out):
+    for i in range(order.shape[0]):
+        j = order[i]
+        out[0, i] = x[j, 0]
+        out[1, i] = x[j, 1]
+        out[2, i] = x[j, 2]
+
+
+def sorted_columns(positions: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """The coordinates of ``positions[order]`` as one contiguous array per axis (struct of arrays).
+
+    Parameters
+    ----------
+    positions : ndarray, shape (n, 3), float64
+        Points [m].
+    order : ndarray of int64, shape (n,)
+        A permutation (:func:`counting_sort`).
+
+    Returns
+    -------
+    ndarray, shape (3, n), float64 [m]; one pass, where ``positions[order].T`` copied twice.
+    """
+    if positions.ndim != 2 or positions.shape[1] != 3 or order.shape != (positions.shape[0],):
+        raise ValueError(f"positions must have shape (n, 3) and order (n,), got {positions.shape}, {order.shape}")
+    out = np.empty((3, order.shape[0]))
+    _sorted_columns(positions, order, out)
+    return out
 
 
 def run_capacity(cell_start: np.ndarray, grid: CellGrid, *, reach: int, run_cells: int) -> int:

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..grid import Grid, bounding_box
 from ..kernels import cubic_w
-from ..neighbours import REACH, CellGrid, assign_cells, counting_sort, gather_run, near_in_run, point_cell, run_capacity
+from ..neighbours import (REACH, CellGrid, assign_cells, counting_sort, gather_run, near_in_run, point_cell,
+                          run_capacity, sorted_columns)
 from ..particles import check_particle_arrays
 from ..parallel import GRAIN_PARTICLES, for_chunks
 from .narrowband import splat_narrow
@@ -144,7 +145,7 @@ def _density(positions, support_radius: float, *, invert: bool) -> np.ndarray:
         return np.zeros(0)
     cg = CellGrid.covering(*bounding_box(x), support_radius / REACH)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
-    xt = np.ascontiguousarray(x[order].T)  # cell-sorted coordinates, one contiguous array per axis
+    xt = sorted_columns(x, order)  # cell-sorted, one contiguous array per axis
     out = np.empty(n)
     for_chunks(_number_density, n, xt[0], xt[1], xt[2], order, cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
                float(support_radius), bool(invert), run_capacity(cell_start, cg, reach=REACH, run_cells=_RUN_CELLS),

@@ -36,7 +36,7 @@ import numpy as np
 
 from ...grid import bounding_box
 from ...neighbours import (REACH, CellGrid, assign_cells, cell_coord, counting_sort, gather_run, near_in_run,
-                           point_cell, run_capacity)
+                           point_cell, run_capacity, sorted_columns)
 from ...parallel import GRAIN_PARTICLES, for_chunks
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
@@ -403,7 +403,7 @@ def smoothed_centres(positions, *, support_radius: float, lambda_: float = Extra
     l = 2.0 * float(support_radius)
     cg = CellGrid.covering(*bounding_box(x), l / REACH)
     order, cell_start = counting_sort(assign_cells(x, cg), cg)
-    xt = np.ascontiguousarray(x[order].T)  # cell-sorted coordinates, one contiguous array per axis
+    xt = sorted_columns(x, order)  # cell-sorted, one contiguous array per axis
     for_chunks(_smoothed_centres, n, xt[0], xt[1], xt[2], order, cell_start, cg.origin, 1.0 / cg.cell_size, cg.dims,
                l, float(lambda_), run_capacity(cell_start, cg, reach=REACH, run_cells=1), out, grain=GRAIN_PARTICLES)
     return out
