@@ -330,12 +330,38 @@ def region_volumes(vertices, faces, regions, n_regions: int, *, only=None) -> np
         vol_t, _, _ = _measures(x, faces)
         return _region_sums(vol_t, regions, n_regions)
     wanted = np.append(np.asarray(only, dtype=bool), False)  # (the air: no volume)
-    sel = np.flatnonzero(wanted[np.minimum(regions, n_regions)].any(axis=1))
+    if wanted.shape[0] != n_regions + 1:
+        raise ValueError(f"only must have one flag per region, shape ({n_regions},), got {np.shape(only)}")
+    if faces.shape[0] == 0:
+        return np.zeros(n_regions)
     # (The reference point stays the mean of all vertices and the sums keep triangle order, so
     # each wanted region's volume has the bits of the whole call's.)
-    vol_t, _, _ = _measures(x, np.ascontiguousarray(faces[sel]))
-    vol = _region_sums(vol_t, np.ascontiguousarray(regions[sel]), n_regions)
+    ref = _row_mean(x)
+    vol = _wanted_sums(x, faces, regions, n_regions, wanted, ref)
     return np.where(wanted[:n_regions], vol, 0.0)
+
+
+@nb.njit(cache=True)
+def _wanted_sums(x, faces, regions, n_regions, wanted, ref):
+    """:func:`_region_sums` of the :func:`_tri_measures` volumes of the triangles with a
+    ``wanted`` region on a side (wanted[n_regions], the air, False), in one pass: no masks,
+    gathers or measures of the whole mesh (a few slivers are wanted, every round)."""
+    s0 = np.zeros(n_regions + 1)
+    s1 = np.zeros(n_regions + 1)
+    for t in range(faces.shape[0]):
+        r0 = min(regions[t, 0], n_regions)
+        r1 = min(regions[t, 1], n_regions)
+        if not (wanted[r0] or wanted[r1]):
+            continue
+        i, j, k = faces[t, 0], faces[t, 1], faces[t, 2]
+        # (_tri_measures' expression, term for term: the same bits.)
+        ax, ay, az = x[i, 0] - ref[0], x[i, 1] - ref[1], x[i, 2] - ref[2]
+        bx, by, bz = x[j, 0] - ref[0], x[j, 1] - ref[1], x[j, 2] - ref[2]
+        cx, cy, cz = x[k, 0] - ref[0], x[k, 1] - ref[1], x[k, 2] - ref[2]
+        vol = (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
+        s0[r0] += vol
+        s1[r1] += vol
+    return s0[:n_regions] - s1[:n_regions]
 
 
 @nb.njit(cache=True)
