@@ -160,3 +160,25 @@ def test_grounded_regions_and_pairs_are_those_of_the_regions_made_air(n_regions,
     np.testing.assert_array_equal(second, keys % (n_regions + 1))
     np.testing.assert_array_equal(tri_pair[both], inverse)
     assert (tri_pair[~both] == -1).all() and 0 < both.sum() < n_triangles
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_pieces_of_shells_are_the_numpy_lookups(threads):
+    """The shells' pieces on each side of every triangle and at every vertex, as numpy's
+    fancy indexing and ``np.where`` give them (-1: a vertex bounding no shell of that phase)."""
+    from mpfluids.surface.methods.partition import _pieces_of_shells
+
+    rng = np.random.default_rng(7)
+    n_shells, n_tri, n_vert = 40, 30000, 20000  # (more vertices than triangles, and fewer: both orders)
+    lookup = rng.permutation(n_shells + 1).astype(np.int64)
+    for n_t, n_v in [(n_tri, n_vert), (n_vert, n_tri), (0, 5)]:
+        shells = rng.integers(0, n_shells + 1, (n_t, 2))
+        vertex_shell = rng.integers(-1, n_shells, (3, n_v))
+        before = set_threads(None)
+        try:
+            set_threads(threads)
+            regions, vertex_piece = _pieces_of_shells(lookup, shells, vertex_shell)
+        finally:
+            set_threads(before)
+        assert np.array_equal(regions, lookup[shells])
+        assert np.array_equal(vertex_piece, np.where(vertex_shell >= 0, lookup[np.maximum(vertex_shell, 0)], -1))

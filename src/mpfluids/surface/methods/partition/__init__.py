@@ -316,8 +316,37 @@ def volume_pieces(fields, vertex_keys, shells, shell_phase, vertex_shell, positi
     lookup = np.append(shell_piece, offset)  # air stays air
     piece_phase = np.zeros(offset, dtype=np.int64)
     piece_phase[shell_piece] = shell_phase
-    vertex_piece = np.where(vertex_shell >= 0, lookup[np.maximum(vertex_shell, 0)], -1)
-    return lookup[shells], piece_phase, vertex_piece, particle_piece
+    regions, vertex_piece = _pieces_of_shells(lookup, shells, vertex_shell)
+    return regions, piece_phase, vertex_piece, particle_piece
+
+
+@nb.njit(cache=True, nogil=True)
+def _shell_lookup(beg, end, lookup, shells, vertex_shell, regions, vertex_piece):
+    """Rows [beg, end) of ``regions`` (lookup of ``shells``) and columns of ``vertex_piece``
+    (lookup of ``vertex_shell``, -1 where that is -1)."""
+    for i in range(beg, end):  # of max(triangles, vertices), in chunks (for_chunks)
+        if i < shells.shape[0]:
+            regions[i, 0] = lookup[shells[i, 0]]
+            regions[i, 1] = lookup[shells[i, 1]]
+        if i < vertex_shell.shape[1]:
+            for k in range(vertex_shell.shape[0]):
+                s = vertex_shell[k, i]
+                vertex_piece[k, i] = lookup[s] if s >= 0 else -1
+
+
+def _pieces_of_shells(lookup, shells, vertex_shell):
+    """``lookup[shells]`` and ``np.where(vertex_shell >= 0, lookup[vertex_shell], -1)`` in one
+    parallel pass (the numpy expressions took five passes over the whole mesh, every round)."""
+    lookup = np.ascontiguousarray(lookup, dtype=np.int64)
+    shells = np.ascontiguousarray(shells, dtype=np.int64)
+    vertex_shell = np.ascontiguousarray(vertex_shell, dtype=np.int64)
+    if shells.size and not 0 <= shells.min() <= shells.max() < lookup.shape[0]:
+        raise ValueError("shells must index lookup")
+    regions = np.empty_like(shells)
+    vertex_piece = np.empty_like(vertex_shell)
+    for_chunks(_shell_lookup, max(shells.shape[0], vertex_shell.shape[1]), lookup, shells, vertex_shell, regions,
+               vertex_piece, grain=GRAIN_ELEMENTS)
+    return regions, vertex_piece
 
 
 def piece_volumes(vertices, vertex_piece, n_pieces: int, positions, phase, particle_piece, particle_volume: float):
