@@ -755,9 +755,9 @@ def _phase_shells(beg, end, faces, pairs, vertex_piece, regions, n_shells):
 
 
 @nb.njit(cache=True, nogil=True)
-def _number_pieces(beg, end, vertex_piece, regions, pairs, offset):
+def _number_pieces(beg, end, vertex_piece, regions, pairs, offset, n_pieces):
     """Rows [beg, end) of ``vertex_piece`` and of ``regions``: each phase's shell numbers moved
-    past the shells of the phases before it (``offset`` by phase)."""
+    past the shells of the phases before it (``offset`` by phase), the air's sides made ``n_pieces``."""
     n_phases = vertex_piece.shape[0]
     for i in range(beg, end):  # of max(vertices, triangles), in chunks (for_chunks)
         if i < vertex_piece.shape[1]:
@@ -766,7 +766,9 @@ def _number_pieces(beg, end, vertex_piece, regions, pairs, offset):
                     vertex_piece[k, i] += offset[k]
         if i < regions.shape[0]:
             for c in range(2):
-                if 0 < pairs[i, c] < n_phases:
+                if pairs[i, c] >= n_phases:
+                    regions[i, c] = n_pieces
+                elif pairs[i, c] > 0:
                     regions[i, c] += offset[pairs[i, c]]
 
 
@@ -802,12 +804,10 @@ def phase_pieces(faces, pairs, n_vertices: int, n_phases: int):
     n_shells = np.zeros(n_phases, dtype=np.int64)
     for_chunks(_phase_shells, n_phases, faces, pairs, vertex_piece, regions, n_shells)
     offset = np.concatenate(([0], np.cumsum(n_shells)[:-1])).astype(np.int64)
-    if n_phases > 1:
-        for_chunks(_number_pieces, max(n, faces.shape[0]), vertex_piece, regions, pairs, offset, grain=GRAIN_ELEMENTS)
     piece_phase = np.repeat(np.arange(n_phases, dtype=np.int64), n_shells)
     n_pieces = int(n_shells.sum())
-    air = ~(pairs < n_phases)
-    regions[air] = n_pieces
+    for_chunks(_number_pieces, max(n, faces.shape[0]), vertex_piece, regions, pairs, offset, n_pieces,
+               grain=GRAIN_ELEMENTS)
     return regions, piece_phase, vertex_piece
 
 
