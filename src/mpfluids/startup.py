@@ -158,6 +158,7 @@ class Helpers:
         to seconds later on a loaded machine; the command need not wait for it: the helper
         then ends by itself, and numba drops the cache file it was writing.
         """
+        _ENDING[:] = [p for p in _ENDING if p.poll() is None]  # (poll reaps the ones that have ended)
         for p in self.processes:
             if p.poll() is None:
                 p.terminate()
