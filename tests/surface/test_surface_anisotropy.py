@@ -84,3 +84,43 @@ def test_smoothed_centres_are_the_anisotropic_kernels_centres():
                                      neighbours="all_phases", lambda_=lam).centres
         assert np.array_equal(mine, theirs)
     assert np.array_equal(smoothed_centres(case.positions, support_radius=case.h, lambda_=0.0), case.positions)
+
+
+def _naive_kernels(x, phase, same_phase, h, lam, k_r, k_s, k_n, n_eps):
+    """Eqs. 24 to 32 by brute force over every pair (numpy), for the gathered search's twin test."""
+    l = 2.0 * h
+    centres, G, count = np.empty_like(x), np.empty((len(x), 3, 3)), np.empty(len(x), dtype=np.int64)
+    for i in range(len(x)):
+        d = x - x[i]
+        r = np.linalg.norm(d, axis=1)
+        sel = (r < l) & ((phase == phase[i]) if same_phase else True)
+        w = 1.0 - (r[sel] / l) ** 3
+        mean = (w[:, None] * d[sel]).sum(axis=0) / w.sum()
+        cov = np.einsum("n,np,nq->pq", w, d[sel], d[sel]) / w.sum() - np.outer(mean, mean)
+        sigma, rot = np.linalg.eigh(cov)
+        sigma, rot = sigma[::-1], rot[:, ::-1]
+        if sel.sum() > n_eps:
+            sg = k_s * np.array([sigma[0], max(sigma[1], sigma[0] / k_r), max(sigma[2], sigma[0] / k_r)])
+        else:
+            sg = np.full(3, k_n)
+        centres[i], G[i], count[i] = x[i] + lam * mean, (rot / sg) @ rot.T / h, sel.sum()
+    return centres, G, count
+
+
+@pytest.mark.parametrize("neighbours", ["same_phase", "all_phases"])
+def test_anisotropic_kernels_match_the_brute_force(neighbours):
+    """The gathered search (one cell-sort per phase with same-phase neighbours) against every pair:
+    a clustered, sheet-and-drops cloud with duplicate points and sparse phase labels."""
+    rng = np.random.default_rng(11)
+    x = np.vstack([rng.normal(size=(900, 3)) * 0.25, rng.uniform(-1.0, 1.0, (150, 3)),
+                   np.c_[rng.uniform(-1, 1, (400, 2)), 0.01 * rng.normal(size=400) - 0.6]])
+    x = np.vstack([x, x[:60]])[rng.permutation(len(x) + 60)]  # exact duplicates
+    phase = rng.choice(np.array([0, 3, 7]), len(x))
+    h, lam, k_r, k_s, k_n, n_eps = 0.1, 0.9, 4.0, 100.0, 0.5, 25
+    ak = anisotropic_kernels(x, phase, support_radius=h, neighbours=neighbours, lambda_=lam, k_r=k_r, k_s=k_s,
+                             k_n=k_n, n_eps=n_eps)
+    centres, G, count = _naive_kernels(x, phase, neighbours == "same_phase", h, lam, k_r, k_s, k_n, n_eps)
+    assert np.array_equal(ak.n_neighbours, count)
+    assert (count > n_eps).any() and (count <= n_eps).any()
+    np.testing.assert_allclose(ak.centres, centres, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(ak.G, G, rtol=1e-7, atol=1e-7 / h)

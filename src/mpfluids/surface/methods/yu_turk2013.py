@@ -35,8 +35,8 @@ import numba as nb
 import numpy as np
 
 from ...grid import bounding_box
-from ...neighbours import (REACH, CellGrid, assign_cells, cell_coord, counting_sort, gather_run, near_in_run,
-                           point_cell, run_capacity, sorted_columns)
+from ...neighbours import (REACH, CellGrid, assign_cells, counting_sort, gather_run, near_in_run, point_cell,
+                           run_capacity, sorted_columns)
 from ...parallel import GRAIN_PARTICLES, for_chunks
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
@@ -114,99 +114,70 @@ class AnisotropicKernels:
     n_neighbours: np.ndarray
 
 
-@nb.njit(cache=True, inline="always")
-def _slab_gap(v, origin, cs, c, n, slack):
-    """Distance [m] from coordinate v to the slab of cells c along one axis (0 inside it; the
-    first and last slabs reach on to infinity, as cell_coord clamps), less ``slack``, at least 0."""
-    lo = origin + c * cs
-    g = 0.0
-    if c > 0 and v < lo:
-        g = lo - v
-    elif c < n - 1 and v > lo + cs:
-        g = v - (lo + cs)
-    return max(0.0, g - slack)
-
-
-@nb.njit(cache=True, inline="always")
-def _moments(xs, ps, same_phase, i, cell_start, origin, inv_cell, dims, reach, l, with_covariance):
-    """Weighted sums over particle i's neighbours within l (Eqs. 26 to 28, 34, 35), as offsets
-    from x_i (which keeps them well conditioned): sum w, sum w d, and with ``with_covariance``
-    sum w d d^T (upper triangle), and the neighbour count."""
-    l2 = l * l
-    cx, cy, cz = point_cell(xs[i, 0], xs[i, 1], xs[i, 2], origin, inv_cell, dims)
-    sw = 0.0
-    m0 = 0.0
-    m1 = 0.0
-    m2 = 0.0
-    s00 = 0.0
-    s01 = 0.0
-    s02 = 0.0
-    s11 = 0.0
-    s12 = 0.0
-    s22 = 0.0
-    cnt = 0
-    # Only the rows of cells, and the cells of each row, that reach within l of x_i (a third of
-    # the (2 reach + 1)^3 cells lie beyond): the particles left out all lie beyond l, so the
-    # sums add the same terms in the same order. (slack: rounding of the cell bounds.)
-    cs = 1.0 / inv_cell
-    slack = 1e-9 * l
-    nx = dims[0]
-    for dz in range(-reach, reach + 1):
-        if cz + dz < 0 or cz + dz >= dims[2]:
-            continue
-        gz = _slab_gap(xs[i, 2], origin[2], cs, cz + dz, dims[2], slack)
-        for dy in range(-reach, reach + 1):
-            if cy + dy < 0 or cy + dy >= dims[1]:
-                continue
-            gy = _slab_gap(xs[i, 1], origin[1], cs, cy + dy, dims[1], slack)
-            rem = l2 - gy * gy - gz * gz
-            if rem <= 0.0:
-                continue
-            half = math.sqrt(rem) + slack
-            lo = max(cx - reach, cell_coord(xs[i, 0] - half, origin[0], inv_cell, nx))
-            hi = min(cx + reach, cell_coord(xs[i, 0] + half, origin[0], inv_cell, nx))
-            base = nx * (cy + dy + dims[1] * (cz + dz))
-            s = cell_start[base + lo]
-            e = cell_start[base + hi + 1]
-            for j in range(s, e):
-                if same_phase and ps[j] != ps[i]:
-                    continue
-                d0 = xs[j, 0] - xs[i, 0]
-                d1 = xs[j, 1] - xs[i, 1]
-                d2 = xs[j, 2] - xs[i, 2]
-                r2 = d0 * d0 + d1 * d1 + d2 * d2
-                if r2 < l2:
-                    q = math.sqrt(r2) / l
-                    w = 1.0 - q * q * q  # Eqs. 28, 35
-                    sw += w
-                    m0 += w * d0
-                    m1 += w * d1
-                    m2 += w * d2
-                    if with_covariance:
-                        s00 += w * d0 * d0
-                        s01 += w * d0 * d1
-                        s02 += w * d0 * d2
-                        s11 += w * d1 * d1
-                        s12 += w * d1 * d2
-                        s22 += w * d2 * d2
-                    cnt += 1
-    return sw, m0, m1, m2, s00, s01, s02, s11, s12, s22, cnt
-
-
 @nb.njit(cache=True, nogil=True)
-def _kernels(beg, end, xs, ps, same_phase, cell_start, origin, inv_cell, dims, reach, h, lam, k_r, k_s, k_n, n_eps,
-             centres, gmat, metric, det, ext, nn, cov, rot):
-    """Per particle i (cell-sorted ``xs``, cells of l / reach searched ``reach`` deep):
-    the weighted mean and covariance of its neighbours within l = 2h in one pass, then G.
-    ``cov``/``rot`` are (n, 3, 3) scratch, so the loop allocates nothing."""
-    for i in range(beg, end):  # of xs.shape[0], in chunks (for_chunks)
-        sw, m0, m1, m2, s00, s01, s02, s11, s12, s22, cnt = _moments(
-            xs, ps, same_phase, i, cell_start, origin, inv_cell, dims, reach, 2.0 * h, True)
+def _kernels(beg, end, x0, x1, x2, dest, cell_start, origin, inv_cell, dims, h, lam, k_r, k_s, k_n, n_eps, cap,
+             centres, gmat, metric, det, ext, nn):
+    """Per particle i (cell-sorted ``x0, x1, x2``, cells of l / REACH): the weighted mean and
+    covariance of its neighbours within l = 2h in one pass (Eqs. 26 to 28, 34, 35), by the
+    gathered search of one cell's particles, then G; into row ``dest[i]`` of the outputs.
+
+    The sums run over offsets d = x_j - x_i (which keeps them well conditioned) in the order
+    of the cell search, the order of the row search they replaced (bit-identical)."""
+    l = 2.0 * h
+    g0 = np.empty(cap)
+    g1 = np.empty(cap)
+    g2 = np.empty(cap)
+    gx = np.empty(0, dtype=np.int64)  # untagged: the run is one cell
+    r2 = np.empty(cap)
+    near = np.empty(cap, dtype=np.uint64)
+    w = np.empty(cap)
+    a = np.empty((3, 3))
+    r = np.empty((3, 3))
+    nx, ny = dims[0], dims[1]
+    run_c = -1
+    m = 0
+    for i in range(beg, end):  # of x0.shape[0], in chunks (for_chunks)
+        xi0, xi1, xi2 = x0[i], x1[i], x2[i]
+        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+        if cx + nx * (cy + ny * cz) != run_c:  # a run of one cell: its particles share the whole block
+            run_c = cx + nx * (cy + ny * cz)
+            m = gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, 1, REACH, l,
+                           g0, g1, g2, gx, False)[0]
+        cnt = near_in_run(xi0, xi1, xi2, cx, REACH, l, g0, g1, g2, gx, False, m, r2, near, w)
+        wk = w[:cnt]
+        for t in range(cnt):  # vectorised: the square roots and divisions of the weights
+            q = math.sqrt(wk[t]) / l
+            wk[t] = 1.0 - q * q * q  # Eqs. 28, 35
+        sw = 0.0
+        m0 = 0.0
+        m1 = 0.0
+        m2 = 0.0
+        s00 = 0.0
+        s01 = 0.0
+        s02 = 0.0
+        s11 = 0.0
+        s12 = 0.0
+        s22 = 0.0
+        for t in range(cnt):
+            j = near[t]
+            wt = wk[t]
+            d0 = g0[j] - xi0
+            d1 = g1[j] - xi1
+            d2 = g2[j] - xi2
+            sw += wt
+            m0 += wt * d0
+            m1 += wt * d1
+            m2 += wt * d2
+            s00 += wt * d0 * d0
+            s01 += wt * d0 * d1
+            s02 += wt * d0 * d2
+            s11 += wt * d1 * d1
+            s12 += wt * d1 * d2
+            s22 += wt * d2 * d2
         m0 /= sw  # weighted mean offset (Eqs. 27, 33)
         m1 /= sw
         m2 /= sw
         # Weighted covariance about the weighted mean (Eqs. 26, 34).
-        a = cov[i]
         a[0, 0] = s00 / sw - m0 * m0
         a[0, 1] = s01 / sw - m0 * m1
         a[0, 2] = s02 / sw - m0 * m2
@@ -216,7 +187,6 @@ def _kernels(beg, end, xs, ps, same_phase, cell_start, origin, inv_cell, dims, r
         a[1, 0] = a[0, 1]
         a[2, 0] = a[0, 2]
         a[2, 1] = a[1, 2]
-        r = rot[i]
         jacobi_eigen3(a, r)  # Eq. 29
         # Order the eigenpairs so that sigma_1 >= sigma_2 >= sigma_3.
         i0, i1, i2 = 0, 1, 2
@@ -235,23 +205,24 @@ def _kernels(beg, end, xs, ps, same_phase, cell_start, origin, inv_cell, dims, r
             sg0 = k_n
             sg1 = k_n
             sg2 = k_n
+        o = dest[i]
         # G = (1/h) R Sigma~^-1 R^T (Eq. 32), M = G^T G, G^-1 = h R Sigma~ R^T.
         for p in range(3):
             for q in range(3):
                 r0 = r[p, i0] * r[q, i0]
                 r1 = r[p, i1] * r[q, i1]
                 r2_ = r[p, i2] * r[q, i2]
-                gmat[i, p, q] = (r0 / sg0 + r1 / sg1 + r2_ / sg2) / h
+                gmat[o, p, q] = (r0 / sg0 + r1 / sg1 + r2_ / sg2) / h
                 if p <= q:
-                    metric[i, p * 3 + q - (p * (p + 1)) // 2] = (r0 / (sg0 * sg0) + r1 / (sg1 * sg1)
+                    metric[o, p * 3 + q - (p * (p + 1)) // 2] = (r0 / (sg0 * sg0) + r1 / (sg1 * sg1)
                                                                   + r2_ / (sg2 * sg2)) / (h * h)
-        det[i] = 1.0 / (h * h * h * sg0 * sg1 * sg2)
+        det[o] = 1.0 / (h * h * h * sg0 * sg1 * sg2)
         for p in range(3):
-            ext[i, p] = h * math.sqrt((r[p, i0] * sg0) ** 2 + (r[p, i1] * sg1) ** 2 + (r[p, i2] * sg2) ** 2)
-        centres[i, 0] = xs[i, 0] + lam * m0  # Eq. 24: (1 - lambda) x_i + lambda xw_i
-        centres[i, 1] = xs[i, 1] + lam * m1
-        centres[i, 2] = xs[i, 2] + lam * m2
-        nn[i] = cnt
+            ext[o, p] = h * math.sqrt((r[p, i0] * sg0) ** 2 + (r[p, i1] * sg1) ** 2 + (r[p, i2] * sg2) ** 2)
+        centres[o, 0] = xi0 + lam * m0  # Eq. 24: (1 - lambda) x_i + lambda xw_i
+        centres[o, 1] = xi1 + lam * m1
+        centres[o, 2] = xi2 + lam * m2
+        nn[o] = cnt
 
 
 def anisotropic_kernels(positions, phase, *, support_radius: float, particle_diameter: float | None = None,
@@ -316,17 +287,19 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
     if n == 0:
         return out
     h = float(support_radius)
-    reach = REACH  # 0.78 s with 1, 0.65 with 2, 0.66 with 3, 0.70 with 4 at 256k particles
-    cg = CellGrid.covering(*bounding_box(x), 2.0 * h / reach)
-    order, cell_start = counting_sort(assign_cells(x, cg), cg)
-    sorted_out = AnisotropicKernels(np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 6)), np.empty(n),
-                                    np.empty((n, 3)), np.empty(n, dtype=np.int64))
-    for_chunks(_kernels, n, x[order], ph[order], neighbours == "same_phase", cell_start, cg.origin,
-               1.0 / cg.cell_size, cg.dims, reach, h, float(lambda_), float(k_r), float(k_s), float(k_n), int(n_eps),
-             sorted_out.centres, sorted_out.G, sorted_out.metric, sorted_out.det, sorted_out.extent,
-             sorted_out.n_neighbours, np.empty((n, 3, 3)), np.empty((n, 3, 3)), grain=GRAIN_PARTICLES)
-    for name in ("centres", "G", "metric", "det", "extent", "n_neighbours"):
-        getattr(out, name)[order] = getattr(sorted_out, name)
+    cg = CellGrid.covering(*bounding_box(x), 2.0 * h / REACH)
+    # Same-phase neighbours: each phase's particles cell-sorted alone on the one grid. The
+    # counting sort is stable, so a particle's same-phase neighbours come in the order of the
+    # all-particle search (same sums), and its gathered candidates are its own phase's only.
+    groups = [None] if neighbours == "all_phases" else [np.flatnonzero(ph == v) for v in np.unique(ph)]
+    for idx in groups:
+        xp = x if idx is None else x[idx]
+        order, cell_start = counting_sort(assign_cells(xp, cg), cg)
+        xt = sorted_columns(xp, order)  # cell-sorted, one contiguous array per axis
+        for_chunks(_kernels, xp.shape[0], xt[0], xt[1], xt[2], order if idx is None else idx[order], cell_start,
+                   cg.origin, 1.0 / cg.cell_size, cg.dims, h, float(lambda_), float(k_r), float(k_s), float(k_n),
+                   int(n_eps), run_capacity(cell_start, cg, reach=REACH, run_cells=1), out.centres, out.G, out.metric,
+                   out.det, out.extent, out.n_neighbours, grain=GRAIN_PARTICLES)
     return out
 
 
