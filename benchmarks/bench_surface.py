@@ -568,7 +568,9 @@ def main(argv=None) -> int:
                               cube_size="d/4 = 0.5r", pysplashsurf_iso=PSS_ISO, ours_symmetric_iso="calibrated 0.58583",
                               pysplashsurf_positions="float32", smoothing="none"))
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(dict(meta=meta, results=results), indent=2))
+    # (The whole-command record, ``--process``, is another run's: it stays.)
+    kept = {k: v for k, v in (json.loads(out.read_text()) if out.exists() else {}).items() if k == "process"}
+    out.write_text(json.dumps(dict(meta=meta, results=results, **kept), indent=2))
     print(f"wrote {out}")
     return 0
 
