@@ -144,3 +144,29 @@ def test_the_command_extracts_a_frame_with_an_escaped_particle_and_refuses_field
     assert refused.returncode != 0
     assert "fields_0000.npz: not written" in refused.stderr and "memory_budget_gib = 8" in refused.stderr
     assert not list((tmp_path / "with_fields").glob("*.ply"))
+
+
+@pytest.mark.parametrize("method", ["partition", "symmetric"])
+def test_groups_whose_grids_overlap_are_extracted_together(method, monkeypatch):
+    # Two droplets 1.5 h apart, cut there (the gap and the gain rule made small for the test):
+    # their grids' margins overlap, so they are merged again, and the result is the extraction
+    # of all particles on one grid, bit for bit.
+    from mpfluids.surface import extract as ex
+    from mpfluids.surface import groups
+
+    c = sc.droplet()
+    width = np.ptp(c.positions[:, 0])
+    x = np.vstack([c.positions, c.positions + [width + 1.5 * c.h, 0.0, 0.0]])
+    ph = np.concatenate([c.phase, c.phase])
+    whole = extract_surfaces(x, ph, c.rest_density, method=method, particle_diameter=c.d, support_radius=c.h)
+    assert whole.parts == []
+    monkeypatch.setattr(ex, "GROUP_GAP_SUPPORTS", 1.0)
+    monkeypatch.setattr(ex, "GROUP_GAP_CELLS", 0)
+    monkeypatch.setattr(ex, "SPLIT_SAMPLES", 1.0)
+    monkeypatch.setattr(groups, "SPLIT_GAIN", 0.0)
+    assert len(ex._groups(x, 2, whole.params["cell_size"], c.h, 8.0)) == 2
+    res = extract_surfaces(x, ph, c.rest_density, method=method, particle_diameter=c.d, support_radius=c.h)
+    assert res.parts == [] and res.grid.shape == whole.grid.shape
+    assert np.array_equal(res.grid.origin, whole.grid.origin)
+    for m, w in zip(res.meshes, whole.meshes):
+        assert np.array_equal(m.vertices, w.vertices) and np.array_equal(m.faces, w.faces)

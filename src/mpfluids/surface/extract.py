@@ -121,6 +121,24 @@ def _boxes_overlap(parts) -> list:
     return list(zip(i.tolist(), j.tolist()))
 
 
+def _overlap_classes(n: int, pairs) -> list:
+    """The classes of 0 .. n-1 joined by ``pairs`` (union-find), each ascending, by first member."""
+    root = list(range(n))
+
+    def find(a):
+        while root[a] != a:
+            a = root[a]
+        return a
+
+    for i, j in pairs:
+        a, b = find(i), find(j)
+        root[max(a, b)] = min(a, b)
+    classes = {}
+    for i in range(n):
+        classes.setdefault(find(i), []).append(i)
+    return list(classes.values())
+
+
 def _extract_apart(x, ph, rest, p, groups, *, compute_meshes, budget_gib):
     """Every group extracted on its own grid; groups whose grids overlap (a kernel reached
     farther than the gap: extremely stretched anisotropic kernels) are merged and extracted
@@ -131,21 +149,8 @@ def _extract_apart(x, ph, rest, p, groups, *, compute_meshes, budget_gib):
         pairs = _boxes_overlap(parts)
         if not pairs:
             return parts
-        root = list(range(len(groups)))
-
-        def find(a):
-            while root[a] != a:
-                a = root[a]
-            return a
-
-        for i, j in pairs:
-            a, b = find(i), find(j)
-            root[max(a, b)] = min(a, b)
-        merged = {}
-        for i in range(len(groups)):
-            merged.setdefault(find(i), []).append(i)
         new_groups, new_parts = [], []
-        for members in merged.values():
+        for members in _overlap_classes(len(groups), pairs):
             if len(members) == 1:
                 new_groups.append(groups[members[0]])
                 new_parts.append(parts[members[0]])
@@ -257,7 +262,8 @@ def extract_surfaces(positions, phase, rest_density, *, method: str, particle_di
     else:
         parts = _extract_apart(x, ph, rest, p, groups, compute_meshes=compute_meshes,
                                budget_gib=params.memory_budget_gib)
-        res = _joined(parts, method, n_phases, compute_meshes)
+        # (All merged back into one: the extraction of all particles together.)
+        res = parts[0] if len(parts) == 1 else _joined(parts, method, n_phases, compute_meshes)
     res.params = {**p, **res.params}
     res.timings["total"] = time.perf_counter() - t0
     _warn_empty(res.meshes, np.bincount(ph, minlength=n_phases))
