@@ -29,7 +29,7 @@ from .kernels import cubic_w
 from .parallel import GRAIN_PARTICLES, for_chunks
 
 __all__ = ["CellGrid", "assign_cells", "counting_sort", "cells_near_points", "neighbour_pairs", "nearest_points",
-           "run_capacity", "sorted_columns", "REACH"]
+           "run_buffers", "run_capacity", "sorted_columns", "REACH"]
 
 #: Cells of the search radius / REACH, searched REACH cells deep: with 2, about 125 / 216 of the
 #: candidates of cells of one radius (measured best for the SPH lists, the number density and
@@ -250,6 +250,14 @@ def _box_slab_gap(lo, hi, origin, cs, c, n, slack):
     elif c < n - 1 and lo > s_lo + cs:
         g = lo - (s_lo + cs)
     return max(0.0, g - slack)
+
+
+@nb.njit(cache=True, inline="always")
+def run_buffers(cap, tagged):
+    """The scratch of :func:`gather_run` and :func:`near_in_run`, ``cap`` long
+    (:func:`run_capacity`): ``(g0, g1, g2, gx, r2, near, near_r2)``, ``gx`` empty unless ``tagged``."""
+    return (np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap if tagged else 0, dtype=np.int64),
+            np.empty(cap), np.empty(cap, dtype=np.uint64), np.empty(cap))
 
 
 @nb.njit(cache=True, inline="always")

@@ -19,7 +19,7 @@ import numpy as np
 from ..grid import Grid, bounding_box
 from ..kernels import cubic_w
 from ..neighbours import (REACH, CellGrid, assign_cells, counting_sort, gather_run, near_in_run, point_cell,
-                          run_capacity, sorted_columns)
+                          run_buffers, run_capacity, sorted_columns)
 from ..particles import check_particle_arrays
 from ..parallel import GRAIN_PARTICLES, for_chunks
 from .narrowband import splat_narrow
@@ -41,13 +41,7 @@ _RUN_CELLS = 8
 def _number_density(beg, end, x0, x1, x2, order, cell_start, origin, inv_cell, dims, h, invert, cap, out):
     """delta_i (or 1 / delta_i with ``invert``) into ``out[order[i]]``: kernel_sum's terms in its
     order, by the gathered search of runs of _RUN_CELLS cells (cells of h / REACH)."""
-    g0 = np.empty(cap)
-    g1 = np.empty(cap)
-    g2 = np.empty(cap)
-    gx = np.empty(cap, dtype=np.int64)
-    r2 = np.empty(cap)
-    near = np.empty(cap, dtype=np.uint64)
-    w = np.empty(cap)
+    g0, g1, g2, gx, r2, near, w = run_buffers(cap, True)
     run_y = -1
     run_z = -1
     run_lo = 0

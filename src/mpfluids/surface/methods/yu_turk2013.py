@@ -36,7 +36,7 @@ import numpy as np
 
 from ...grid import bounding_box
 from ...neighbours import (REACH, CellGrid, assign_cells, counting_sort, gather_run, near_in_run, point_cell,
-                           run_capacity, sorted_columns)
+                           run_buffers, run_capacity, sorted_columns)
 from ...parallel import GRAIN_PARTICLES, for_chunks
 from ..colour_field import check_positions
 from ..eigen3 import jacobi_eigen3
@@ -114,6 +114,28 @@ class AnisotropicKernels:
     n_neighbours: np.ndarray
 
 
+@nb.njit(cache=True, inline="always")
+def _weighted_neighbours(i, x0, x1, x2, end, cell_start, origin, inv_cell, dims, l, run_c, m, g0, g1, g2, gx, r2,
+                         near, w):
+    """Particle i's neighbours within l by the gathered search of its cell (cells of l / REACH;
+    the cell's candidates gathered into ``g*`` when i starts a new cell, ``run_c`` and ``m`` the
+    cell and candidate count gathered last) and their weights 1 - (r/l)^3 (Eqs. 28, 35) into
+    ``w``, in the order of the cell search. Returns ``(cnt, run_c, m)``: ``near[:cnt]`` indexes
+    ``g*``."""
+    xi0, xi1, xi2 = x0[i], x1[i], x2[i]
+    cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
+    c = cx + dims[0] * (cy + dims[1] * cz)
+    if c != run_c:  # a run of one cell: its particles share the whole block
+        run_c = c
+        m = gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, 1, REACH, l,
+                       g0, g1, g2, gx, False)[0]
+    cnt = near_in_run(xi0, xi1, xi2, cx, REACH, l, g0, g1, g2, gx, False, m, r2, near, w)
+    for t in range(cnt):  # vectorised: the square roots and divisions of the weights
+        q = math.sqrt(w[t]) / l
+        w[t] = 1.0 - q * q * q
+    return cnt, run_c, m
+
+
 @nb.njit(cache=True, nogil=True)
 def _kernels(beg, end, x0, x1, x2, dest, cell_start, origin, inv_cell, dims, h, lam, k_r, k_s, k_n, n_eps, cap,
              centres, gmat, metric, det, ext, nn):
@@ -124,30 +146,16 @@ def _kernels(beg, end, x0, x1, x2, dest, cell_start, origin, inv_cell, dims, h, 
     The sums run over offsets d = x_j - x_i (which keeps them well conditioned) in the order
     of the cell search, the order of the row search they replaced (bit-identical)."""
     l = 2.0 * h
-    g0 = np.empty(cap)
-    g1 = np.empty(cap)
-    g2 = np.empty(cap)
-    gx = np.empty(0, dtype=np.int64)  # untagged: the run is one cell
-    r2 = np.empty(cap)
-    near = np.empty(cap, dtype=np.uint64)
-    w = np.empty(cap)
+    g0, g1, g2, gx, r2, near, w = run_buffers(cap, False)  # untagged: the run is one cell
     a = np.empty((3, 3))
     r = np.empty((3, 3))
-    nx, ny = dims[0], dims[1]
     run_c = -1
     m = 0
     for i in range(beg, end):  # of x0.shape[0], in chunks (for_chunks)
+        cnt, run_c, m = _weighted_neighbours(i, x0, x1, x2, end, cell_start, origin, inv_cell, dims, l, run_c, m,
+                                             g0, g1, g2, gx, r2, near, w)
         xi0, xi1, xi2 = x0[i], x1[i], x2[i]
-        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
-        if cx + nx * (cy + ny * cz) != run_c:  # a run of one cell: its particles share the whole block
-            run_c = cx + nx * (cy + ny * cz)
-            m = gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, 1, REACH, l,
-                           g0, g1, g2, gx, False)[0]
-        cnt = near_in_run(xi0, xi1, xi2, cx, REACH, l, g0, g1, g2, gx, False, m, r2, near, w)
         wk = w[:cnt]
-        for t in range(cnt):  # vectorised: the square roots and divisions of the weights
-            q = math.sqrt(wk[t]) / l
-            wk[t] = 1.0 - q * q * q  # Eqs. 28, 35
         sw = 0.0
         m0 = 0.0
         m1 = 0.0
@@ -307,28 +315,14 @@ def anisotropic_kernels(positions, phase, *, support_radius: float, particle_dia
 def _smoothed_centres(beg, end, x0, x1, x2, order, cell_start, origin, inv_cell, dims, l, lam, cap, centres):
     """Eqs. 24, 27 alone: _kernels' weighted mean (the same sums in the same order), by the
     gathered search of one cell's particles (cells of l / REACH), into ``centres[order[i]]``."""
-    g0 = np.empty(cap)
-    g1 = np.empty(cap)
-    g2 = np.empty(cap)
-    gx = np.empty(0, dtype=np.int64)  # untagged: the run is one cell
-    r2 = np.empty(cap)
-    near = np.empty(cap, dtype=np.uint64)
-    w = np.empty(cap)
-    nx, ny = dims[0], dims[1]
+    g0, g1, g2, gx, r2, near, w = run_buffers(cap, False)  # untagged: the run is one cell
     run_c = -1
     m = 0
     for i in range(beg, end):  # of x0.shape[0], in chunks (for_chunks)
+        k, run_c, m = _weighted_neighbours(i, x0, x1, x2, end, cell_start, origin, inv_cell, dims, l, run_c, m,
+                                           g0, g1, g2, gx, r2, near, w)
         xi0, xi1, xi2 = x0[i], x1[i], x2[i]
-        cx, cy, cz = point_cell(xi0, xi1, xi2, origin, inv_cell, dims)
-        if cx + nx * (cy + ny * cz) != run_c:  # a run of one cell: its particles share the whole block
-            run_c = cx + nx * (cy + ny * cz)
-            m = gather_run(x0, x1, x2, cell_start, origin, inv_cell, dims, i, end, cx, cy, cz, 1, REACH, l,
-                           g0, g1, g2, gx, False)[0]
-        k = near_in_run(xi0, xi1, xi2, cx, REACH, l, g0, g1, g2, gx, False, m, r2, near, w)
         wk = w[:k]
-        for t in range(k):  # vectorised: the square roots and divisions of the weights
-            q = math.sqrt(wk[t]) / l
-            wk[t] = 1.0 - q * q * q  # Eq. 28
         sw = 0.0
         m0 = 0.0
         m1 = 0.0
